@@ -1,0 +1,1 @@
+"""Minimum-time pacing and power management of an electric bicycle over a known route."""

@@ -1,0 +1,141 @@
+"""Independent checks of a plan: fine-step re-integration and constraint audit.
+
+The re-integration drives the shared model with the plan's segment controls, held constant on
+each segment, with classical RK4 at a step much finer than the mesh: a different integrator
+from the collocation that made the plan, so a plan that exploits its discretisation shows up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ebike_ocp.model import (
+    cadence_radps,
+    dynamic_force_limit_n,
+    pedal_force_n,
+    smooth_cadence_radps,
+    time_rates,
+)
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+
+CADENCE_MODELS: dict[str, Callable[[Any, Params], Any]] = {
+    "smooth": smooth_cadence_radps,
+    "gears": cadence_radps,
+}
+
+
+@dataclass(frozen=True)
+class IntegrationCheck:
+    """Re-integrated travel time and final states against the plan's."""
+
+    travel_time_s: float
+    plan_travel_time_s: float
+    max_abs_soc_error: float
+    max_abs_sof_error: float
+    max_abs_v_error_mps: float
+    substeps: int
+
+    @property
+    def travel_time_rel_error(self) -> float:
+        return abs(self.travel_time_s - self.plan_travel_time_s) / self.plan_travel_time_s
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "integrated_travel_time_s": self.travel_time_s,
+            "plan_travel_time_s": self.plan_travel_time_s,
+            "travel_time_rel_error": self.travel_time_rel_error,
+            "max_abs_soc_error": self.max_abs_soc_error,
+            "max_abs_sof_error": self.max_abs_sof_error,
+            "max_abs_v_error_mps": self.max_abs_v_error_mps,
+            "substeps_per_segment": self.substeps,
+        }
+
+
+def integrate_plan(
+    plan: Plan, params: Params, *, step_m: float = 2.0, cadence_model: str | None = None
+) -> IntegrationCheck:
+    """Integrate the model in distance (RK4, about ``step_m`` per step) under the plan's
+    controls and compare node by node. State: (t, v, SOF, SOC)."""
+    model = cadence_model or plan.summary.get("drivetrain_model", "smooth")
+    cadence_of = CADENCE_MODELS[model]
+    t = plan.table
+    x = t["distance_m"].to_numpy(float)
+    grade = t["grade"].to_numpy(float)
+    pr, pem, fb = (t[c].to_numpy(float) for c in ("p_rider_w", "p_em_w", "brake_n"))
+    headwind = _headwinds(plan, params)
+    n_seg = len(x) - 1
+    substeps = max(1, int(np.ceil(np.max(np.diff(x)) / step_m)))
+
+    def rhs(y: np.ndarray, i: int) -> np.ndarray:
+        v = max(y[1], 1e-3)
+        cad = cadence_of(v, params)
+        f_pedal = pedal_force_n(pr[i], cad, params)
+        r = time_rates(v, y[2], y[3], pr[i], pem[i], fb[i], f_pedal, grade[i], headwind[i], params)
+        return np.array([1.0, r.dv_dt, r.dsof_dt, r.dsoc_dt]) / v
+
+    y = np.array([0.0, t["v_mps"].iloc[0], t["sof"].iloc[0], t["soc"].iloc[0]])
+    states = np.empty((n_seg + 1, 4))
+    states[0] = y
+    for i in range(n_seg):
+        h = (x[i + 1] - x[i]) / substeps
+        for _ in range(substeps):
+            k1 = rhs(y, i)
+            k2 = rhs(y + 0.5 * h * k1, i)
+            k3 = rhs(y + 0.5 * h * k2, i)
+            k4 = rhs(y + h * k3, i)
+            y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        states[i + 1] = y
+    return IntegrationCheck(
+        travel_time_s=float(states[-1, 0]),
+        plan_travel_time_s=plan.travel_time_s,
+        max_abs_soc_error=float(np.max(np.abs(states[:, 3] - t["soc"].to_numpy(float)))),
+        max_abs_sof_error=float(np.max(np.abs(states[:, 2] - t["sof"].to_numpy(float)))),
+        max_abs_v_error_mps=float(np.max(np.abs(states[:, 1] - t["v_mps"].to_numpy(float)))),
+        substeps=substeps,
+    )
+
+
+def _headwinds(plan: Plan, params: Params) -> np.ndarray:
+    if "headwind_mps" in plan.table.columns:
+        return plan.table["headwind_mps"].to_numpy(float)
+    if params.environment.wind_speed_mps != 0.0:
+        raise ValueError("the plan has no headwind_mps column but the parameters have wind")
+    return np.zeros(len(plan.table))
+
+
+def constraint_report(plan: Plan, params: Params, *, tol: float = 1e-4) -> dict[str, float]:
+    """Worst violation of each constraint of Eq. 8 over all nodes (0 where it holds).
+
+    Forces in N, powers in W, speeds in m/s, SOF and SOC dimensionless; ``tol`` is the
+    relative slack allowed before a violation counts.
+    """
+    t = plan.table
+    lim, rider, motor = params.limits, params.rider, params.motor
+    v, sof, soc = t["v_mps"], t["sof"], t["soc"]
+    pr, pem, fb = t["p_rider_w"], t["p_em_w"], t["brake_n"]
+    f_max = dynamic_force_limit_n(sof.to_numpy(float), t["cadence_radps"].to_numpy(float), rider)
+
+    def worst(excess: Any, scale: float) -> float:
+        e = np.max(np.asarray(excess, dtype=float))
+        return float(e) if e > tol * scale else 0.0
+
+    return {
+        "speed <= v_max (m/s)": worst(v - lim.v_max_mps, lim.v_max_mps),
+        "speed >= 0 (m/s)": worst(-v, lim.v_max_mps),
+        "0 <= SOF <= 1": max(worst(sof - 1.0, 1.0), worst(-sof, 1.0)),
+        "0 <= SOC <= 1": max(worst(soc - 1.0, 1.0), worst(-soc, 1.0)),
+        "0 <= P_rider <= P_rider_max (W)": max(
+            worst(pr - rider.p_max_w, rider.p_max_w), worst(-pr, rider.p_max_w)
+        ),
+        "F_rider <= F_max (N)": worst(t["f_rider_n"] - f_max, rider.mvc_n),
+        "P_gen_max <= P_EM <= P_mot_max (W)": max(
+            worst(pem - motor.p_motoring_max_w, motor.p_motoring_max_w),
+            worst(-motor.p_regen_max_w - pem, motor.p_regen_max_w),
+        ),
+        "F_b >= 0 (N)": worst(-fb, 100.0),
+    }

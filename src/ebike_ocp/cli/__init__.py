@@ -1,0 +1,57 @@
+"""The ``ebike-ocp`` command line: thin typer commands over the library.
+
+Each command parses its arguments, calls the library once, prints and writes. Errors the user
+can cause (:class:`ebike_ocp.errors.EbikeOcpError`) become one line on stderr and exit code 2
+(bad input) or 3 (infeasible / solver failure), never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from ebike_ocp.errors import EbikeOcpError
+
+app = typer.Typer(
+    name="ebike-ocp",
+    help="Minimum-time pacing and power management of an e-bike over a known route.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+route_app = typer.Typer(help="Inspect route files.", no_args_is_help=True)
+app.add_typer(route_app, name="route")
+
+
+def _register() -> None:
+    # Importing a command module registers its commands on `app` / `route_app`.
+    from ebike_ocp.cli import optimize_cmd  # noqa: F401
+    from ebike_ocp.cli import route_cmd  # noqa: F401
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: run the app and map user errors to exit codes."""
+    _register()
+    try:
+        app(args=argv, standalone_mode=False)
+    except EbikeOcpError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        return exc.exit_code
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except typer.Abort:
+        typer.echo("aborted", err=True)
+        return 130
+    except Exception as exc:  # click's usage errors carry their own exit code
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            return exc.exit_code
+        raise
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

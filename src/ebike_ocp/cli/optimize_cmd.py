@@ -1,0 +1,49 @@
+"""``ebike-ocp optimize``: the minimum-time plan over a route (collocation NLP + IPOPT)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ebike_ocp.cli import app
+from ebike_ocp.cli.common import resolve_params, resolve_route
+from ebike_ocp.ocp import OcpSettings, solve_route
+from ebike_ocp.output import write_plan_outputs
+from ebike_ocp.plan import format_duration
+
+
+@app.command()
+def optimize(
+    route: str = typer.Argument(
+        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
+    ),
+    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
+    dx: float = typer.Option(125.0, "--dx", help="Mesh step, metres."),
+    soc_final: float = typer.Option(None, "--soc-final", help="Lower bound on the final SOC."),
+    degree: int = typer.Option(2, "--degree", help="Collocation points per interval."),
+    scheme: str = typer.Option("radau", "--scheme", help="radau or legendre."),
+    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
+) -> None:
+    """Solve for the fastest ride; write plan.csv, summary.json and plan.png into OUT."""
+    settings = OcpSettings(dx_m=dx, degree=degree, scheme=scheme, soc_final_min=soc_final)
+    params = resolve_params(params_file)
+    rte = resolve_route(route)
+    result = solve_route(rte, params, settings)
+    plan = result.plan
+    s = plan.summary
+    paths = write_plan_outputs(plan, out)
+    typer.echo(
+        f"{s['route']}: {s['distance_m'] / 1000:.1f} km, {s['climbing_m']:.0f} m climbing, "
+        f"dx {s['dx_m']:.1f} m ({s['n_intervals']} intervals)"
+    )
+    typer.echo(
+        f"status {s['status']} (IPOPT {s['solver_status']}, {s['iterations']} iterations, "
+        f"constraint violation {s['constraint_violation']:.1e})"
+    )
+    typer.echo(
+        f"travel time {format_duration(s['travel_time_s'])}  final SOC {s['final_soc']:.3f}  "
+        f"max SOF {s['max_sof']:.3f}"
+    )
+    typer.echo(f"build {s['build_time_s']:.2f} s  solve {s['solve_time_s']:.2f} s")
+    typer.echo(f"wrote {', '.join(str(p) for p in paths.values())}")

@@ -1,0 +1,51 @@
+"""Elementary functions that work on numpy arrays and on CasADi symbols alike.
+
+The physics in this package is written once, in terms of these functions, so the same
+expression is evaluated symbolically by the NLP and numerically by the DP, the simulator and
+the checks.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+_CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
+
+
+def is_symbolic(*xs: Any) -> bool:
+    """True if any argument is a CasADi matrix (SX, MX or DM)."""
+    return any(isinstance(x, _CASADI_TYPES) for x in xs)
+
+
+def sqrt(x: Any) -> Any:
+    return ca.sqrt(x) if is_symbolic(x) else np.sqrt(x)
+
+
+def arctan(x: Any) -> Any:
+    return ca.atan(x) if is_symbolic(x) else np.arctan(x)
+
+
+def cos(x: Any) -> Any:
+    return ca.cos(x) if is_symbolic(x) else np.cos(x)
+
+
+def tanh(x: Any) -> Any:
+    return ca.tanh(x) if is_symbolic(x) else np.tanh(x)
+
+
+def smooth_abs(x: Any, width: float) -> Any:
+    """sqrt(x^2 + width^2): |x| rounded within ``width`` of zero (differentiable)."""
+    return sqrt(x * x + width * width)
+
+
+def smooth_min(a: Any, b: Any, width: float) -> Any:
+    """A differentiable min(a, b), within ``width`` of the true one (equal far from a = b)."""
+    return 0.5 * (a + b - smooth_abs(a - b, width))
+
+
+def smooth_max(a: Any, b: Any, width: float) -> Any:
+    """A differentiable max(a, b)."""
+    return 0.5 * (a + b + smooth_abs(a - b, width))

@@ -1,0 +1,72 @@
+"""Cadence and pedal force: the real gears with a shifting rule, and its smooth twin.
+
+Gear ratio G = chainring teeth / sprocket teeth (wheel turns per crank turn), so the cadence
+in gear G is omega = v / (G r_w) and the pedal force for rider power P is
+F_rider = P / (l_c omega) (crank power P = F_rider l_c omega).
+
+Real gears (simulator, DP): the rider picks the gear whose cadence is closest (in ratio) to the
+preferred cadence; once in the lowest gear, cadence falls with speed. Smooth (NLP):
+omega = smooth_min(omega_pref, v / (G_min r_w)), i.e. the same rule with an infinitely fine
+cassette, which keeps the NLP differentiable. Both share :func:`gear_ratios`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ebike_ocp.model.backend import smooth_min
+from ebike_ocp.params import Params
+
+
+def gear_ratios(p: Params) -> np.ndarray:
+    """All distinct gear ratios (wheel turns per crank turn), ascending."""
+    dt = p.drivetrain
+    ratios = np.array([c / s for c in dt.chainring_teeth for s in dt.cassette_teeth])
+    return np.unique(ratios)
+
+
+def cadence_in_gear_radps(v_mps: Any, gear_ratio: Any, p: Params) -> Any:
+    """Cadence, rad/s, at speed ``v_mps`` in gear ``gear_ratio``."""
+    return v_mps / (gear_ratio * p.bike.wheel_radius_m)
+
+
+def select_gear(v_mps: Any, p: Params) -> np.ndarray:
+    """The gear ratio the shifting rule picks at each speed (numpy only).
+
+    The gear whose cadence is closest to the preferred cadence in log ratio, so the rider
+    shifts up when the cadence would be further above it than below it in the next gear.
+    """
+    ratios = gear_ratios(p)
+    v = np.atleast_1d(np.asarray(v_mps, dtype=float))
+    wanted = v / (p.drivetrain.preferred_cadence_radps * p.bike.wheel_radius_m)
+    with np.errstate(divide="ignore"):
+        dist = np.abs(np.log(np.maximum(wanted[:, None], 1e-12)) - np.log(ratios[None, :]))
+    g = ratios[np.argmin(dist, axis=1)]
+    return g.reshape(np.shape(v_mps)) if np.ndim(v_mps) else g[0]
+
+
+def cadence_radps(v_mps: Any, p: Params) -> Any:
+    """Cadence, rad/s, with the real gears and the shifting rule (numpy only)."""
+    return cadence_in_gear_radps(v_mps, select_gear(v_mps, p), p)
+
+
+def smooth_cadence_radps(v_mps: Any, p: Params) -> Any:
+    """Cadence, rad/s, of the smooth drivetrain (numpy or CasADi): preferred cadence, falling
+    with speed below the speed at which the lowest gear reaches it."""
+    g_min = float(gear_ratios(p)[0])
+    omega_low_gear = cadence_in_gear_radps(v_mps, g_min, p)
+    return smooth_min(
+        omega_low_gear, p.drivetrain.preferred_cadence_radps, p.drivetrain.cadence_smoothing_radps
+    )
+
+
+def pedal_force_n(p_rider_w: Any, cadence: Any, p: Params) -> Any:
+    """Pedal force, N, that delivers crank power ``p_rider_w`` at ``cadence`` rad/s."""
+    return p_rider_w / (p.bike.crank_length_m * cadence)
+
+
+def crank_power_w(f_pedal_n: Any, cadence: Any, p: Params) -> Any:
+    """Crank power, W, of pedal force ``f_pedal_n`` at ``cadence`` rad/s."""
+    return f_pedal_n * p.bike.crank_length_m * cadence

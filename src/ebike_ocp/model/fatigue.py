@@ -1,0 +1,69 @@
+"""The rider's fatigue model (Eqs. 2-5) in terms of the state of fatigue SOF.
+
+The paper's state is the maximal isometric force F_max_iso; with
+``F_max_iso = MVC - SOF (MVC - F_th_iso)`` (Eq. 4) the same dynamics are written for SOF, which
+is the state the optimisers carry (0 = fresh, 1 = maximally fatigued).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ebike_ocp.params import Params, Rider
+
+
+def threshold_force_n(rider: Rider) -> float:
+    """F_th_iso, N (Eq. 3): the force at which fatigue and recovery balance when it is the
+    whole available force; about 468 N with the paper's values."""
+    k, r = rider.fatigue_k_per_s, rider.recovery_r_per_s
+    return rider.mvc_n * (r / (2.0 * k)) * (-1.0 + math.sqrt(1.0 + 4.0 * k / r))
+
+
+def f_max_iso_n(sof: Any, rider: Rider) -> Any:
+    """Maximal isometric force available at a given SOF, N (Eq. 4 inverted)."""
+    return rider.mvc_n - sof * (rider.mvc_n - threshold_force_n(rider))
+
+
+def sof_from_f_max_iso(f_max_iso: Any, rider: Rider) -> Any:
+    """SOF, -, from the maximal isometric force (Eq. 4)."""
+    return (rider.mvc_n - f_max_iso) / (rider.mvc_n - threshold_force_n(rider))
+
+
+def dsof_dt_per_s(sof: Any, f_iso_n: Any, rider: Rider) -> Any:
+    """dSOF/dt, 1/s, when the rider applies the force ``f_iso_n`` (Eq. 2 through Eq. 4)."""
+    f_max_iso = f_max_iso_n(sof, rider)
+    df_dt = (
+        -rider.fatigue_k_per_s * f_max_iso * f_iso_n / rider.mvc_n
+        + rider.recovery_r_per_s * (rider.mvc_n - f_max_iso)
+    )
+    return -df_dt / (rider.mvc_n - threshold_force_n(rider))
+
+
+def dynamic_force_limit_n(sof: Any, cadence_radps: Any, rider: Rider) -> Any:
+    """F_max, N (Eq. 5): the pedal force available at this SOF and cadence."""
+    return f_max_iso_n(sof, rider) * (1.0 - cadence_radps / rider.omega_max_radps)
+
+
+def equilibrium_sof(f_iso_n: float, rider: Rider) -> float:
+    """The SOF a constant force ``f_iso_n`` drives the rider to (dSOF/dt = 0), -.
+
+    Solves -k F_max_iso F/MVC + R (MVC - F_max_iso) = 0 for F_max_iso.
+    """
+    k, r, mvc = rider.fatigue_k_per_s, rider.recovery_r_per_s, rider.mvc_n
+    f_max_iso = r * mvc / (k * f_iso_n / mvc + r)
+    return float(sof_from_f_max_iso(f_max_iso, rider))
+
+
+def sustainable_pedal_force_n(cadence_radps: float, p: Params) -> float:
+    """The largest pedal force the rider can hold indefinitely at this cadence, N.
+
+    At the limit F = F_max = c F_max_iso with c = 1 - omega/omega_max, and the fatigue is in
+    equilibrium: (k c / MVC) F_max_iso^2 + R F_max_iso - R MVC = 0.
+    """
+    rider = p.rider
+    k, r, mvc = rider.fatigue_k_per_s, rider.recovery_r_per_s, rider.mvc_n
+    c = 1.0 - cadence_radps / rider.omega_max_radps
+    a = k * c / mvc
+    f_max_iso = (-r + math.sqrt(r * r + 4.0 * a * r * mvc)) / (2.0 * a)
+    return c * f_max_iso

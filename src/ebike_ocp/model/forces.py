@@ -1,0 +1,47 @@
+"""Resistive forces on the bicycle (Eq. 1): aerodynamic drag and the road force."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ebike_ocp.model.backend import cos, smooth_abs, sqrt
+from ebike_ocp.params import Params
+
+
+def aero_force_n(v_mps: Any, headwind_mps: Any, p: Params) -> Any:
+    """Drag, N: 0.5 rho C_d A v_air |v_air| with v_air = v + headwind (tailwind < 0).
+
+    The |v_air| is rounded within ``environment.air_speed_smoothing_mps`` of zero so that a
+    tailwind equal to the riding speed does not break the NLP's derivatives.
+    """
+    env, bike = p.environment, p.bike
+    v_air = v_mps + headwind_mps
+    k = 0.5 * env.air_density_kgpm3 * bike.drag_coefficient * bike.frontal_area_m2
+    return k * v_air * smooth_abs(v_air, env.air_speed_smoothing_mps)
+
+
+def road_force_n(grade: Any, p: Params) -> Any:
+    """Gravity plus rolling resistance, N: m g (mu cos(theta) + sin(theta)), tan(theta) = grade.
+
+    ``grade`` is rise over horizontal run (0.1 = 10 %).
+    """
+    m_g = p.total_mass_kg * p.environment.gravity_mps2
+    inv_hyp = 1.0 / sqrt(1.0 + grade * grade)  # cos(theta)
+    return m_g * (p.bike.rolling_resistance + grade) * inv_hyp
+
+
+def resistance_force_n(v_mps: Any, grade: Any, headwind_mps: Any, p: Params) -> Any:
+    """Total resistance, N: drag plus road force."""
+    return aero_force_n(v_mps, headwind_mps, p) + road_force_n(grade, p)
+
+
+def headwind_mps(heading_rad: Any, p: Params) -> Any:
+    """Head-wind component along the direction of travel, m/s (negative for a tailwind).
+
+    The wind blows from ``environment.wind_from_deg`` (clockwise from north); riding towards
+    that direction meets it head on.
+    """
+    wind = p.environment
+    return wind.wind_speed_mps * cos(np.deg2rad(wind.wind_from_deg) - heading_rad)

@@ -1,0 +1,56 @@
+"""Settings of the spatial-domain minimum-time problem and its transcription."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ebike_ocp.errors import InputError
+
+DEFAULT_IPOPT_OPTIONS: dict[str, Any] = {
+    "tol": 1e-8,
+    "acceptable_tol": 1e-6,
+    "constr_viol_tol": 1e-8,
+    "max_iter": 1000,
+    "mu_strategy": "adaptive",
+    # Keep the adaptive barrier update from falling back to the monotone mode: it halves the
+    # iterations on long routes.
+    "adaptive_mu_globalization": "never-monotone-mode",
+    "linear_solver": "mumps",
+    # Return a point inside the original bounds (IPOPT relaxes them by ~1e-8 internally).
+    "honor_original_bounds": "yes",
+    "print_level": 0,
+    "sb": "yes",
+}
+
+
+@dataclass(frozen=True)
+class OcpSettings:
+    """How the problem is posed and transcribed.
+
+    dx_m: mesh step, m (the route is resampled to the nearest uniform step that ends at the
+    finish); degree / scheme: collocation points per interval; soc_final_min: lower bound on
+    SOC at the finish (None: only SOC >= 0); ipopt: options passed to IPOPT over the defaults.
+    """
+
+    dx_m: float = 125.0
+    degree: int = 2
+    scheme: str = "radau"
+    soc_final_min: float | None = None
+    ipopt: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.dx_m) and 1.0 <= self.dx_m <= 5000.0):
+            raise InputError(f"--dx must lie between 1 and 5000 m, got {self.dx_m:g}")
+        if self.scheme not in ("radau", "legendre"):
+            raise InputError(f"collocation scheme must be radau or legendre, got {self.scheme!r}")
+        if not 1 <= self.degree <= 9:
+            raise InputError(f"collocation degree must lie between 1 and 9, got {self.degree}")
+        if self.soc_final_min is not None and not (
+            math.isfinite(self.soc_final_min) and 0.0 <= self.soc_final_min <= 1.0
+        ):
+            raise InputError(f"--soc-final must lie between 0 and 1, got {self.soc_final_min:g}")
+
+    def ipopt_options(self) -> dict[str, Any]:
+        return {**DEFAULT_IPOPT_OPTIONS, **self.ipopt}

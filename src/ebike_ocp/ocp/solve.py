@@ -1,0 +1,206 @@
+"""Solve the minimum-time problem on a route with IPOPT and return a :class:`Plan`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ebike_ocp.errors import InfeasibleError
+from ebike_ocp.model import headwind_mps, smooth_cadence_radps
+from ebike_ocp.ocp.diagnostics import constraint_violations, describe_failure
+from ebike_ocp.ocp.initial_guess import initial_guess
+from ebike_ocp.ocp.settings import OcpSettings
+from ebike_ocp.ocp.transcription import (
+    Transcription,
+    build_transcription,
+    constraint_bounds,
+    variable_bounds,
+)
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+from ebike_ocp.plan_table import make_plan_table
+from ebike_ocp.routes import Route
+
+IPOPT_CONVERGED = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "acceptable"}
+
+
+@dataclass
+class MeshInputs:
+    """The route as the NLP sees it: nodes, and grade and headwind per interval."""
+
+    nodes_m: np.ndarray
+    elevation_m: np.ndarray
+    grade: np.ndarray
+    headwind_mps: np.ndarray
+
+    @property
+    def n_intervals(self) -> int:
+        return len(self.nodes_m) - 1
+
+    @property
+    def dx_m(self) -> float:
+        return float(self.nodes_m[1] - self.nodes_m[0])
+
+
+def mesh_inputs(route: Route, dx_m: float, p: Params) -> MeshInputs:
+    """Resample ``route`` to a uniform mesh of about ``dx_m`` and read off the inputs."""
+    mesh = route.resample(dx_m)
+    nodes = mesh.distance_m
+    return MeshInputs(
+        nodes_m=nodes,
+        elevation_m=route.elevation_at(nodes),
+        grade=route.segment_grades(nodes),
+        headwind_mps=headwind_mps(route.segment_headings(nodes), p),
+    )
+
+
+@dataclass
+class OcpResult:
+    """A solve: the plan, plus what a warm start or a diagnosis needs."""
+
+    plan: Plan
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    transcription: Transcription
+    mesh: MeshInputs
+
+
+def solve_mesh(
+    tr: Transcription,
+    mesh: MeshInputs,
+    x_initial: np.ndarray,
+    settings: OcpSettings,
+    *,
+    warm_start: OcpResult | None = None,
+) -> dict[str, Any]:
+    """Run IPOPT once on a built transcription; raw results and stats."""
+    p = tr.params
+    t0 = time.perf_counter()
+    par = np.vstack([mesh.grade, mesh.headwind_mps]).T.ravel()
+    lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min)
+    lbg, ubg = constraint_bounds(tr)
+    args: dict[str, Any] = {"p": par, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+    if warm_start is not None:
+        args.update(x0=warm_start.w, lam_x0=warm_start.lam_x, lam_g0=warm_start.lam_g)
+    else:
+        states, controls = initial_guess(mesh.nodes_m, mesh.grade, mesh.headwind_mps, p, x_initial)
+        tau = tr.scheme.tau[1:]
+        coll = states[:, :-1, None] + (states[:, 1:, None] - states[:, :-1, None]) * tau
+        args["x0"] = np.clip(tr.pack(states, controls, coll.transpose(0, 2, 1)), lbx, ubx)
+    guess_time = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    sol = tr.solver(**args)
+    solve_time = time.perf_counter() - t1
+    stats = tr.solver.stats()
+    return {
+        "w": np.asarray(sol["x"]).ravel(),
+        "g": np.asarray(sol["g"]).ravel(),
+        "lam_x": np.asarray(sol["lam_x"]).ravel(),
+        "lam_g": np.asarray(sol["lam_g"]).ravel(),
+        "lbg": lbg,
+        "ubg": ubg,
+        "lbx": lbx,
+        "ubx": ubx,
+        "stats": stats,
+        "solve_time_s": solve_time,
+        "guess_time_s": guess_time,
+    }
+
+
+def solve_route(
+    route: Route,
+    params: Params,
+    settings: OcpSettings | None = None,
+    *,
+    transcription: Transcription | None = None,
+    raise_on_failure: bool = True,
+) -> OcpResult:
+    """The minimum-time plan over ``route``.
+
+    Raises InfeasibleError (naming the most violated constraint) when IPOPT does not converge,
+    unless ``raise_on_failure`` is False, in which case the plan's summary says so.
+    """
+    settings = settings or OcpSettings()
+    mesh = mesh_inputs(route, settings.dx_m, params)
+    tr = transcription
+    if tr is None or tr.n_intervals != mesh.n_intervals:
+        tr = build_transcription(
+            params,
+            mesh.n_intervals,
+            mesh.dx_m,
+            degree=settings.degree,
+            scheme=settings.scheme,
+            ipopt_options=settings.ipopt_options(),
+        )
+    init = params.initial
+    x_initial = np.array([init.v_mps, init.sof, init.soc])
+    raw = solve_mesh(tr, mesh, x_initial, settings)
+    plan = _make_plan(tr, mesh, raw, route, settings)
+    result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
+    if raise_on_failure and not plan.converged:
+        raise InfeasibleError(describe_failure(plan.summary, settings))
+    return result
+
+
+def _make_plan(
+    tr: Transcription, mesh: MeshInputs, raw: dict[str, Any], route: Route, settings: OcpSettings
+) -> Plan:
+    p = tr.params
+    parts = tr.unpack(raw["w"])
+    v, sof, soc = parts["nodes"]
+    p_rider, p_em, brake = parts["controls"]
+    coll_v = parts["collocation"][0]  # (d, N)
+    B = tr.scheme.B
+    dx = mesh.dx_m
+    dt = dx * (B[1:, None] / coll_v).sum(axis=0) + (dx * B[0] / v[:-1] if B[0] else 0.0)
+    time_s = np.concatenate([[0.0], np.cumsum(dt)])
+    table = make_plan_table(
+        distance_m=mesh.nodes_m,
+        elevation_m=mesh.elevation_m,
+        grade=mesh.grade,
+        time_s=time_s,
+        v_mps=v,
+        sof=sof,
+        soc=soc,
+        p_rider_w=p_rider,
+        p_em_w=p_em,
+        brake_n=brake,
+        cadence_radps=smooth_cadence_radps(v[:-1], p),
+        params=p,
+    )
+    stats = raw["stats"]
+    return_status = str(stats.get("return_status", "unknown"))
+    status = IPOPT_CONVERGED.get(return_status)
+    if status is None:
+        status = "infeasible" if "Infeasible" in return_status else "failed"
+    violations = constraint_violations(tr, raw)
+    summary: dict[str, Any] = {
+        "method": "nlp",
+        "status": status,
+        "solver": "ipopt",
+        "solver_status": return_status,
+        "iterations": int(stats.get("iter_count", -1)),
+        "build_time_s": tr.build_time_s,
+        "guess_time_s": raw["guess_time_s"],
+        "solve_time_s": raw["solve_time_s"],
+        "travel_time_s": float(time_s[-1]),
+        "final_soc": float(soc[-1]),
+        "max_sof": float(np.max(sof)),
+        "distance_m": float(mesh.nodes_m[-1]),
+        "climbing_m": float(route.climbing_m),
+        "route": route.name,
+        "dx_m": mesh.dx_m,
+        "n_intervals": mesh.n_intervals,
+        "collocation": {"scheme": tr.scheme.scheme, "degree": tr.scheme.degree},
+        "n_variables": tr.n_variables,
+        "soc_final_min": settings.soc_final_min,
+        "constraint_violation": max(violations.values()) if violations else 0.0,
+        "constraint_violation_by_group": violations,
+        "drivetrain_model": "smooth",
+        "params": p.to_dict(),
+    }
+    return Plan(table=table, summary=summary)

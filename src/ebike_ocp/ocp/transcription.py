@@ -1,0 +1,255 @@
+"""Direct collocation of the spatial-domain minimum-time problem, built once per mesh.
+
+Independent variable: distance x. States (v, SOF, SOC) with
+
+    dv/dx = (dv/dt) / v,   dSOF/dx = (dSOF/dt) / v,   dSOC/dx = (dSOC/dt) / v,   dt/dx = 1 / v,
+
+controls (P_rider, P_EM, F_b) piecewise constant on each mesh interval, grade and headwind
+piecewise constant too (NLP parameters, so one build serves any route of the same length in
+intervals). The physics comes from :mod:`ebike_ocp.model`, evaluated on CasADi symbols with the
+smooth drivetrain.
+
+Decision variables are scaled to order one and stored interval by interval
+([x_i, u_i, x_i^1 .. x_i^d] for each interval i, then x_N) so the KKT matrix is banded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ebike_ocp.model import (
+    dynamic_force_limit_n,
+    pedal_force_n,
+    smooth_cadence_radps,
+    time_rates,
+)
+from ebike_ocp.ocp.collocation import CollocationScheme, collocation_scheme
+from ebike_ocp.params import Params
+
+N_STATES = 3  # v, SOF, SOC
+N_CONTROLS = 3  # P_rider, P_EM, F_brake
+N_INPUTS = 2  # grade, headwind
+STATE_NAMES = ("speed", "SOF", "SOC")
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """Physical = scale * scaled, for states (v, SOF, SOC) and controls (P_r, P_EM, F_b)."""
+
+    state: np.ndarray
+    control: np.ndarray
+
+    @classmethod
+    def for_params(cls, p: Params) -> Scaling:
+        p_em_ref = max(p.motor.p_motoring_max_w, p.motor.p_regen_max_w, 1.0)
+        return cls(
+            state=np.array([10.0, 1.0, 1.0]),
+            control=np.array([p.rider.p_max_w, p_em_ref, 100.0]),
+        )
+
+
+@dataclass
+class Transcription:
+    """A built NLP: the IPOPT solver, the variable layout and what is needed to read it.
+
+    Layout of the scaled decision vector: the start state x_0, then for each interval i the
+    block [u_i, x_i^1 .. x_i^d] and, for Legendre points only, the end state x_{i+1}. With
+    Radau points the last collocation point is the interval's end, so it is the next node and
+    no continuity constraint is needed.
+    """
+
+    n_intervals: int
+    dx_m: float
+    scheme: CollocationScheme
+    scaling: Scaling
+    solver: ca.Function
+    n_w: int  # variables per interval block
+    n_g: int  # constraints per interval
+    g_groups: tuple[tuple[str, slice], ...]  # name and rows (within one interval's block)
+    build_time_s: float
+    params: Params
+
+    @property
+    def n_variables(self) -> int:
+        return N_STATES + self.n_w * self.n_intervals
+
+    @property
+    def radau(self) -> bool:
+        return self.scheme.scheme == "radau"
+
+    def _blocks(self, w: np.ndarray) -> np.ndarray:
+        return np.asarray(w, dtype=float).ravel()[N_STATES:].reshape(self.n_intervals, self.n_w).T
+
+    def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
+        """Physical states at nodes (3 x N+1), at collocation points (3 x d x N), controls."""
+        N, d = self.n_intervals, self.scheme.degree
+        w = np.asarray(w, dtype=float).ravel()
+        W = self._blocks(w)
+        xs = self.scaling.state
+        controls = W[0:N_CONTROLS, :] * self.scaling.control[:, None]
+        coll = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :].reshape(d, N_STATES, N)
+        coll = coll.transpose(1, 0, 2) * xs[:, None, None]
+        ends = coll[:, -1, :] if self.radau else W[N_CONTROLS + N_STATES * d :, :] * xs[:, None]
+        nodes = np.hstack([w[:N_STATES, None] * xs[:, None], ends])
+        return {"nodes": nodes, "controls": controls, "collocation": coll}
+
+    def pack(self, nodes: np.ndarray, controls: np.ndarray, coll: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`unpack` (physical values in, scaled vector out)."""
+        N, d = self.n_intervals, self.scheme.degree
+        xs, us = self.scaling.state, self.scaling.control
+        W = np.empty((self.n_w, N))
+        W[0:N_CONTROLS] = controls / us[:, None]
+        W[N_CONTROLS : N_CONTROLS + N_STATES * d] = (
+            (coll / xs[:, None, None]).transpose(1, 0, 2).reshape(d * N_STATES, N)
+        )
+        if not self.radau:
+            W[N_CONTROLS + N_STATES * d :] = nodes[:, 1:] / xs[:, None]
+        return np.concatenate([nodes[:, 0] / xs, W.T.ravel()])
+
+
+def _interval_function(
+    p: Params, scheme: CollocationScheme, scaling: Scaling, h: float
+) -> ca.Function:
+    """The residuals, end state, time and path constraints of one interval (SX)."""
+    d = scheme.degree
+    xs = ca.DM(scaling.state)
+    us = ca.DM(scaling.control)
+    x0 = ca.SX.sym("x0", N_STATES)
+    u = ca.SX.sym("u", N_CONTROLS)
+    xc = ca.SX.sym("xc", N_STATES * d)
+    par = ca.SX.sym("par", N_INPUTS)
+    grade, headwind = par[0], par[1]
+    up = u * us
+    p_rider, p_em, brake = up[0], up[1], up[2]
+
+    points = [x0] + [xc[N_STATES * j : N_STATES * (j + 1)] for j in range(d)]
+    phys = [pt * xs for pt in points]
+
+    coll_res = []
+    force_margin = []
+    dt = 0
+    for j in range(d + 1):
+        v, sof, soc = phys[j][0], phys[j][1], phys[j][2]
+        cadence = smooth_cadence_radps(v, p)
+        f_pedal = pedal_force_n(p_rider, cadence, p)
+        # P_rider <= l_c omega F_max, written without division so it holds for P_rider = 0.
+        margin = (
+            p.bike.crank_length_m * cadence * dynamic_force_limit_n(sof, cadence, p.rider)
+            - p_rider
+        )
+        force_margin.append(margin / us[0])
+        if j == 0:
+            continue
+        rates = time_rates(v, sof, soc, p_rider, p_em, brake, f_pedal, grade, headwind, p)
+        f_x = ca.vertcat(rates.dv_dt, rates.dsof_dt, rates.dsoc_dt) / v  # d/dx, physical
+        xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
+        coll_res.append(h * f_x / xs - xp)
+        dt += scheme.B[j] * h / v
+    if scheme.B[0] != 0.0:  # Legendre: the start point has quadrature weight 0 anyway
+        dt += scheme.B[0] * h / phys[0][0]
+    x_end = sum(scheme.D[r] * points[r] for r in range(d + 1))
+    return ca.Function(
+        "interval",
+        [x0, u, xc, par],
+        [ca.vertcat(*coll_res), x_end, dt, ca.vertcat(*force_margin)],
+        ["x0", "u", "xc", "par"],
+        ["coll", "x_end", "dt", "force_margin"],
+    )
+
+
+def build_transcription(
+    p: Params,
+    n_intervals: int,
+    dx_m: float,
+    *,
+    degree: int = 3,
+    scheme: str = "radau",
+    ipopt_options: dict | None = None,
+) -> Transcription:
+    """Build the collocation NLP for ``n_intervals`` intervals of ``dx_m`` metres."""
+    import time
+
+    t0 = time.perf_counter()
+    sch = collocation_scheme(degree, scheme)
+    scaling = Scaling.for_params(p)
+    N, d = n_intervals, degree
+    interval = _interval_function(p, sch, scaling, dx_m)
+    n_w = N_STATES + N_CONTROLS + N_STATES * d
+
+    radau = sch.scheme == "radau"
+    n_w = N_CONTROLS + N_STATES * d + (0 if radau else N_STATES)
+
+    w = ca.MX.sym("w", N_STATES + n_w * N)
+    par = ca.MX.sym("par", N_INPUTS * N)
+    x_start = w[:N_STATES]
+    W = ca.reshape(w[N_STATES:], n_w, N)
+    U = W[0:N_CONTROLS, :]
+    XC = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :]
+    ends = XC[N_STATES * (d - 1) :, :] if radau else W[N_CONTROLS + N_STATES * d :, :]
+    X0 = ca.horzcat(x_start, ends[:, : N - 1])
+    PAR = ca.reshape(par, N_INPUTS, N)
+
+    mapped = interval.map(N, "serial")
+    coll, x_end, dt, margin = mapped(X0, U, XC, PAR)
+    n_coll, n_margin = N_STATES * d, d + 1
+    n_cont = 0 if radau else N_STATES
+    G = ca.vertcat(coll, margin) if radau else ca.vertcat(coll, margin, ends - x_end)
+    groups = (
+        ("collocation", slice(0, n_coll)),
+        ("rider force limit F_rider <= F_max", slice(n_coll, n_coll + n_margin)),
+        ("continuity", slice(n_coll + n_margin, n_coll + n_margin + n_cont)),
+    )
+    n_g = n_coll + n_margin + n_cont
+    t_ref = N * dx_m / scaling.state[0]
+    f = ca.sum2(dt) / t_ref
+
+    opts = {"ipopt": ipopt_options or {}, "print_time": False}
+    solver = ca.nlpsol("ebike_ocp", "ipopt", {"x": w, "p": par, "f": f, "g": ca.vec(G)}, opts)
+    return Transcription(
+        n_intervals=N,
+        dx_m=dx_m,
+        scheme=sch,
+        scaling=scaling,
+        solver=solver,
+        n_w=n_w,
+        n_g=n_g,
+        g_groups=groups,
+        build_time_s=time.perf_counter() - t0,
+        params=p,
+    )
+
+
+def constraint_bounds(tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
+    """lbg, ubg: equalities for collocation and continuity, margin >= 0."""
+    lb = np.zeros(tr.n_g)
+    ub = np.zeros(tr.n_g)
+    ub[tr.g_groups[1][1]] = np.inf
+    return np.tile(lb, tr.n_intervals), np.tile(ub, tr.n_intervals)
+
+
+def variable_bounds(
+    tr: Transcription,
+    x_initial: np.ndarray,
+    soc_final_min: float | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """lbx, ubx (scaled): Eq. 8 box constraints, the initial state fixed, final SOC bound."""
+    p = tr.params
+    d = tr.scheme.degree
+    lim = p.limits
+    x_lo = np.array([lim.v_min_mps, 0.0, 0.0])
+    x_hi = np.array([lim.v_max_mps, 1.0, 1.0])
+    u_lo = np.array([0.0, -p.motor.p_regen_max_w, 0.0])
+    u_hi = np.array([p.rider.p_max_w, p.motor.p_motoring_max_w, lim.brake_max_n])
+    xs, us = tr.scaling.state, tr.scaling.control
+    n_ends = 0 if tr.radau else 1
+    blk_lo = np.concatenate([u_lo / us, np.tile(x_lo / xs, d + n_ends)])
+    blk_hi = np.concatenate([u_hi / us, np.tile(x_hi / xs, d + n_ends)])
+    x0 = np.asarray(x_initial, dtype=float) / xs
+    lbx = np.concatenate([x0, np.tile(blk_lo, tr.n_intervals)])
+    ubx = np.concatenate([x0, np.tile(blk_hi, tr.n_intervals)])
+    if soc_final_min is not None:
+        lbx[-1] = max(lbx[-1], soc_final_min)
+    return lbx, ubx

@@ -1,0 +1,207 @@
+"""The full parameter set, its named variants, validation and TOML loading."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ebike_ocp.errors import InputError
+from ebike_ocp.params.components import (
+    Battery,
+    Bike,
+    Drivetrain,
+    Environment,
+    InitialState,
+    Limits,
+    Motor,
+    Rider,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """Everything the model needs, grouped by component, in SI units."""
+
+    rider: Rider = dataclasses.field(default_factory=Rider)
+    bike: Bike = dataclasses.field(default_factory=Bike)
+    drivetrain: Drivetrain = dataclasses.field(default_factory=Drivetrain)
+    battery: Battery = dataclasses.field(default_factory=Battery)
+    motor: Motor = dataclasses.field(default_factory=Motor)
+    environment: Environment = dataclasses.field(default_factory=Environment)
+    limits: Limits = dataclasses.field(default_factory=Limits)
+    initial: InitialState = dataclasses.field(default_factory=InitialState)
+    name: str = "paper"
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Rider plus bicycle (rotating inertia neglected, as in the paper)."""
+        return self.rider.mass_kg + self.bike.mass_kg
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict (JSON/TOML-ready), SI units."""
+        out: dict[str, Any] = {"name": self.name}
+        for f in dataclasses.fields(self):
+            if f.name == "name":
+                continue
+            comp = getattr(self, f.name)
+            out[f.name] = {
+                cf.name: list(v) if isinstance(v := getattr(comp, cf.name), tuple) else v
+                for cf in dataclasses.fields(comp)
+            }
+        return out
+
+    def replace(self, **sections: Mapping[str, Any]) -> Params:
+        """A copy with some fields overridden, e.g. ``p.replace(rider={"mass_kg": 70})``."""
+        return _apply_overrides(self, dict(sections), origin="override")
+
+
+def _check_value(section: str, f: dataclasses.Field, value: Any) -> Any:
+    """Coerce ``value`` for field ``f`` and check it lies in the field's interval."""
+    where = f"{section}.{f.name}"
+    meta = f.metadata
+    if isinstance(f.default, tuple):
+        if not isinstance(value, list | tuple) or len(value) == 0:
+            raise InputError(f"parameter {where} must be a non-empty list of numbers, got {value!r}")
+        return tuple(_check_number(where, v, meta) for v in value)
+    return _check_number(where, value, meta)
+
+
+def _check_number(where: str, value: Any, meta: Mapping[str, Any]) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"parameter {where} must be a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise InputError(f"parameter {where} must be finite, got {value!r}")
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if lo is not None and (x <= lo if meta.get("lo_open") else x < lo):
+        op = ">" if meta.get("lo_open") else ">="
+        raise InputError(f"parameter {where} must be {op} {lo:g}, got {value!r}")
+    if hi is not None and x > hi:
+        raise InputError(f"parameter {where} must be <= {hi:g}, got {value!r}")
+    return x
+
+
+def validate(p: Params) -> None:
+    """Check every field's range, then the relations between fields; raise InputError."""
+    for f in dataclasses.fields(p):
+        if f.name == "name":
+            continue
+        comp = getattr(p, f.name)
+        for cf in dataclasses.fields(comp):
+            _check_value(f.name, cf, getattr(comp, cf.name))
+    lim, b, m = p.limits, p.battery, p.motor
+    if lim.v_min_mps >= lim.v_max_mps:
+        raise InputError(
+            f"parameter limits.v_min_mps ({lim.v_min_mps:g}) must be below "
+            f"limits.v_max_mps ({lim.v_max_mps:g})"
+        )
+    if not lim.v_min_mps <= p.initial.v_mps <= lim.v_max_mps:
+        raise InputError(
+            f"parameter initial.v_mps ({p.initial.v_mps:g}) must lie in "
+            f"[limits.v_min_mps, limits.v_max_mps] = [{lim.v_min_mps:g}, {lim.v_max_mps:g}]"
+        )
+    # Eq. 6 has a real solution only while P_batt <= V_oc^2 / (4 R).
+    p_batt_max = m.p_motoring_max_w / m.efficiency
+    p_batt_limit = b.open_circuit_voltage_v**2 / (4.0 * b.internal_resistance_ohm)
+    if p_batt_max >= p_batt_limit:
+        raise InputError(
+            f"parameter battery.internal_resistance_ohm ({b.internal_resistance_ohm:g}) is too "
+            f"high: the battery cannot deliver motor.p_motoring_max_w / motor.efficiency = "
+            f"{p_batt_max:.0f} W (its limit V_oc^2/4R is {p_batt_limit:.0f} W)"
+        )
+    omega_top = p.drivetrain.preferred_cadence_radps
+    if omega_top >= p.rider.omega_max_radps:
+        raise InputError(
+            f"parameter drivetrain.preferred_cadence_radps ({omega_top:g}) must be below "
+            f"rider.omega_max_radps ({p.rider.omega_max_radps:g})"
+        )
+
+
+def _apply_overrides(base: Params, data: Mapping[str, Any], *, origin: str) -> Params:
+    """Return ``base`` with the sections of ``data`` applied; unknown keys are errors."""
+    known = {f.name: f for f in dataclasses.fields(Params)}
+    sections: dict[str, Any] = {}
+    name = base.name
+    for key, value in data.items():
+        if key == "name":
+            if not isinstance(value, str):
+                raise InputError(f"{origin}: 'name' must be a string, got {value!r}")
+            name = value
+            continue
+        if key == "base":
+            continue
+        if key not in known:
+            raise InputError(
+                f"{origin}: unknown parameter section {key!r} "
+                f"(known: {', '.join(k for k in known if k != 'name')})"
+            )
+        if not isinstance(value, Mapping):
+            raise InputError(f"{origin}: [{key}] must be a table of parameters, got {value!r}")
+        comp = getattr(base, key)
+        fields = {f.name: f for f in dataclasses.fields(comp)}
+        changes = {}
+        for fname, fval in value.items():
+            if fname not in fields:
+                raise InputError(
+                    f"{origin}: unknown parameter {key}.{fname} (known: {', '.join(fields)})"
+                )
+            changes[fname] = _check_value(key, fields[fname], fval)
+        sections[key] = dataclasses.replace(comp, **changes)
+    return dataclasses.replace(base, name=name, **sections)
+
+
+PARAMETER_SETS: dict[str, Params] = {
+    "paper": Params(),
+    "paper-70rpm": Params(
+        name="paper-70rpm",
+        drivetrain=Drivetrain(preferred_cadence_radps=70.0 * 2.0 * math.pi / 60.0),
+    ),
+}
+"""Named parameter sets. ``paper``: the paper's values plus the documented assumptions.
+``paper-70rpm``: the same rider at 70 rpm, where 500 W lasts the 2 minutes the paper reports."""
+
+
+def get_parameter_set(name: str) -> Params:
+    """A named parameter set; InputError listing the names if unknown."""
+    try:
+        return PARAMETER_SETS[name]
+    except KeyError:
+        raise InputError(
+            f"unknown parameter set {name!r} (known: {', '.join(PARAMETER_SETS)})"
+        ) from None
+
+
+def load_params(path: str | Path | None = None, *, base: str | Params = "paper") -> Params:
+    """Load parameters: a named set (``base``), overridden by the TOML file ``path``.
+
+    The file holds tables named after the components (``[rider]``, ``[battery]`` ...) with
+    the fields to change; a top-level ``base = "paper-70rpm"`` picks another starting set.
+    A value out of range, a NaN, a wrong type or an unknown key raises InputError naming
+    the field and the value.
+    """
+    params = get_parameter_set(base) if isinstance(base, str) else base
+    if path is None:
+        return params
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise InputError(f"parameter file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read parameter file {path}: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"parameter file {path} is not valid TOML: {exc}") from None
+    if "base" in data:
+        if not isinstance(data["base"], str):
+            raise InputError(f"{path}: 'base' must be the name of a parameter set")
+        params = get_parameter_set(data["base"])
+    return _apply_overrides(params, data, origin=str(path))

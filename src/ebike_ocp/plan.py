@@ -1,0 +1,110 @@
+"""The one result type every method produces: a per-node table plus a summary.
+
+Rows are mesh nodes. State columns (``time_s, v_mps, sof, soc``) are values at the node;
+control columns (``p_rider_w, p_em_w, p_batt_w, f_rider_n, f_max_n, cadence_radps, brake_n``)
+and ``grade`` describe the segment that starts at the node (the last row repeats the last
+segment's). ``p_em_w`` > 0 is assist, < 0 regeneration; ``p_batt_w`` > 0 discharges.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ebike_ocp.errors import InputError
+from ebike_ocp.io import write_json_atomic, write_text_atomic
+
+PLAN_COLUMNS: tuple[str, ...] = (
+    "distance_m",
+    "elevation_m",
+    "grade",
+    "time_s",
+    "v_mps",
+    "sof",
+    "soc",
+    "p_rider_w",
+    "p_em_w",
+    "p_batt_w",
+    "f_rider_n",
+    "f_max_n",
+    "cadence_radps",
+    "brake_n",
+)
+
+CONVERGED_STATUSES = ("optimal", "acceptable")
+"""Summary ``status`` values of a solve that may be used as a plan."""
+
+
+@dataclass
+class Plan:
+    """A ride over a route: per-node table (SI units) and a JSON-ready summary.
+
+    ``summary`` always holds ``method``, ``status``, ``travel_time_s``, ``final_soc``,
+    ``max_sof``, ``distance_m``, ``climbing_m`` and ``params`` (nested by component).
+    """
+
+    table: pd.DataFrame
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        missing = [c for c in PLAN_COLUMNS if c not in self.table.columns]
+        if missing:
+            raise ValueError(f"plan table lacks columns {missing}")
+
+    @property
+    def travel_time_s(self) -> float:
+        return float(self.table["time_s"].iloc[-1])
+
+    @property
+    def converged(self) -> bool:
+        return self.summary.get("status") in CONVERGED_STATUSES
+
+    def column(self, name: str) -> np.ndarray:
+        return self.table[name].to_numpy(dtype=float)
+
+    def write(self, out_dir: str | Path) -> dict[str, Path]:
+        """Write ``plan.csv`` and ``summary.json`` into ``out_dir`` (each atomically)."""
+        out = Path(out_dir)
+        paths = {"plan": out / "plan.csv", "summary": out / "summary.json"}
+        write_text_atomic(paths["plan"], self.table.to_csv(index=False, float_format="%.6g"))
+        write_json_atomic(paths["summary"], self.summary)
+        return paths
+
+    @classmethod
+    def read(cls, path: str | Path) -> Plan:
+        """Read a plan from its folder (or its ``plan.csv``); ``summary.json`` if present."""
+        p = Path(path)
+        csv_path = p / "plan.csv" if p.is_dir() else p
+        if not csv_path.is_file():
+            raise InputError(f"plan file {csv_path} does not exist")
+        try:
+            table = pd.read_csv(csv_path)
+        except (OSError, ValueError) as exc:
+            raise InputError(f"cannot read plan {csv_path}: {exc}") from None
+        missing = [c for c in PLAN_COLUMNS if c not in table.columns]
+        if missing:
+            raise InputError(f"plan {csv_path} lacks columns: {', '.join(missing)}")
+        if not np.all(np.isfinite(table[list(PLAN_COLUMNS)].to_numpy(dtype=float))):
+            raise InputError(f"plan {csv_path} holds NaN or infinite values")
+        summary_path = csv_path.with_name("summary.json")
+        summary: dict[str, Any] = {}
+        if summary_path.is_file():
+            try:
+                summary = json.loads(summary_path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise InputError(f"cannot read {summary_path}: {exc}") from None
+        return cls(table=table, summary=summary)
+
+
+def format_duration(seconds: float) -> str:
+    """'h:mm:ss' for a duration in seconds."""
+    if not math.isfinite(seconds):
+        return "n/a"
+    s = round(seconds)
+    return f"{s // 3600}:{(s % 3600) // 60:02d}:{s % 60:02d}"

@@ -1,0 +1,67 @@
+"""Assemble the per-node plan table from states and segment controls (shared by all methods)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ebike_ocp.model import battery_power_w, dynamic_force_limit_n, pedal_force_n
+from ebike_ocp.params import Params
+from ebike_ocp.plan import PLAN_COLUMNS
+
+
+def _per_node(segment_values: np.ndarray) -> np.ndarray:
+    """Segment values (N) as node values (N+1): the last node repeats the last segment."""
+    seg = np.asarray(segment_values, dtype=float)
+    return np.append(seg, seg[-1])
+
+
+def make_plan_table(
+    *,
+    distance_m: np.ndarray,
+    elevation_m: np.ndarray,
+    grade: np.ndarray,
+    time_s: np.ndarray,
+    v_mps: np.ndarray,
+    sof: np.ndarray,
+    soc: np.ndarray,
+    p_rider_w: np.ndarray,
+    p_em_w: np.ndarray,
+    brake_n: np.ndarray,
+    cadence_radps: np.ndarray,
+    params: Params,
+) -> pd.DataFrame:
+    """The plan table of :data:`ebike_ocp.plan.PLAN_COLUMNS`.
+
+    Node arrays have N+1 entries; ``grade``, the controls and ``cadence_radps`` have N (one
+    per segment) or N+1. Pedal force and the force limit are evaluated at the segment's start
+    state and cadence.
+    """
+    n = len(distance_m)
+
+    def node(a: Any) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        return a if len(a) == n else _per_node(a)
+
+    pr, pem, cad = node(p_rider_w), node(p_em_w), node(cadence_radps)
+    table = pd.DataFrame(
+        {
+            "distance_m": np.asarray(distance_m, dtype=float),
+            "elevation_m": np.asarray(elevation_m, dtype=float),
+            "grade": node(grade),
+            "time_s": np.asarray(time_s, dtype=float),
+            "v_mps": np.asarray(v_mps, dtype=float),
+            "sof": np.asarray(sof, dtype=float),
+            "soc": np.asarray(soc, dtype=float),
+            "p_rider_w": pr,
+            "p_em_w": pem,
+            "p_batt_w": battery_power_w(pem, params),
+            "f_rider_n": np.where(cad > 0, pedal_force_n(pr, np.maximum(cad, 1e-9), params), 0.0),
+            "f_max_n": dynamic_force_limit_n(np.asarray(sof, dtype=float), cad, params.rider),
+            "cadence_radps": cad,
+            "brake_n": node(brake_n),
+        }
+    )
+    return table[list(PLAN_COLUMNS)]
