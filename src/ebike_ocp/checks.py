@@ -16,17 +16,44 @@ import numpy as np
 from ebike_ocp.model import (
     cadence_radps,
     dynamic_force_limit_n,
+    headwind_mps,
     pedal_force_n,
     smooth_cadence_radps,
     time_rates,
 )
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
+from ebike_ocp.routes import Route
 
 CADENCE_MODELS: dict[str, Callable[[Any, Params], Any]] = {
     "smooth": smooth_cadence_radps,
     "gears": cadence_radps,
 }
+
+
+@dataclass(frozen=True)
+class Road:
+    """A piecewise-constant road: grade and headwind (m/s) on the cells between ``edges_m``."""
+
+    edges_m: np.ndarray
+    grade: np.ndarray
+    headwind_mps: np.ndarray
+
+    def __post_init__(self) -> None:
+        if not len(self.edges_m) == len(self.grade) + 1 == len(self.headwind_mps) + 1:
+            raise ValueError("a road needs one grade and headwind per cell")
+
+    @classmethod
+    def from_route(cls, route: Route, params: Params, step_m: float = 10.0) -> Road:
+        """The route itself at its own resolution."""
+        edges = route.resample(step_m).distance_m
+        return cls(edges, route.segment_grades(edges),
+                   headwind_mps(route.segment_headings(edges), params))
+
+    def at(self, x_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Grade and headwind at positions ``x_m`` (the cell containing each)."""
+        i = np.clip(np.searchsorted(self.edges_m, x_m, side="right") - 1, 0, len(self.grade) - 1)
+        return self.grade[i], self.headwind_mps[i]
 
 
 @dataclass(frozen=True)
@@ -57,25 +84,44 @@ class IntegrationCheck:
 
 
 def integrate_plan(
-    plan: Plan, params: Params, *, step_m: float = 2.0, cadence_model: str | None = None
+    plan: Plan,
+    params: Params,
+    *,
+    road: Road | None = None,
+    step_m: float = 2.0,
+    cadence_model: str | None = None,
 ) -> IntegrationCheck:
     """Integrate the model in distance (RK4, about ``step_m`` per step) under the plan's
-    controls and compare node by node. State: (t, v, SOF, SOC)."""
+    controls, open loop from the plan's initial state, and compare node by node.
+    State: (t, v, SOF, SOC).
+
+    ``road``: the road the plan was computed for (e.g. ``OcpResult.mesh.road()``, the NLP's
+    per-collocation-cell grades); default the plan's segment grades. Riding a plan on the
+    real road, with feedback, is the simulator's job.
+    """
     model = cadence_model or plan.summary.get("drivetrain_model", "smooth")
     cadence_of = CADENCE_MODELS[model]
     t = plan.table
     x = t["distance_m"].to_numpy(float)
-    grade = t["grade"].to_numpy(float)
     pr, pem, fb = (t[c].to_numpy(float) for c in ("p_rider_w", "p_em_w", "brake_n"))
-    headwind = _headwinds(plan, params)
     n_seg = len(x) - 1
     substeps = max(1, int(np.ceil(np.max(np.diff(x)) / step_m)))
+    frac = np.arange(substeps + 1) / substeps
+    edges = (x[:-1, None] + np.diff(x)[:, None] * frac[None, :])  # (n_seg, substeps + 1)
+    if road is not None:
+        mid = 0.5 * (edges[:, :-1] + edges[:, 1:])
+        grade, headwind = road.at(mid)
+    else:
+        grade = np.repeat(t["grade"].to_numpy(float)[:-1, None], substeps, axis=1)
+        headwind = np.repeat(_headwinds(plan, params)[:-1, None], substeps, axis=1)
 
-    def rhs(y: np.ndarray, i: int) -> np.ndarray:
+    def rhs(y: np.ndarray, i: int, k: int) -> np.ndarray:
         v = max(y[1], 1e-3)
         cad = cadence_of(v, params)
         f_pedal = pedal_force_n(pr[i], cad, params)
-        r = time_rates(v, y[2], y[3], pr[i], pem[i], fb[i], f_pedal, grade[i], headwind[i], params)
+        r = time_rates(
+            v, y[2], y[3], pr[i], pem[i], fb[i], f_pedal, grade[i, k], headwind[i, k], params
+        )
         return np.array([1.0, r.dv_dt, r.dsof_dt, r.dsoc_dt]) / v
 
     y = np.array([0.0, t["v_mps"].iloc[0], t["sof"].iloc[0], t["soc"].iloc[0]])
@@ -83,11 +129,11 @@ def integrate_plan(
     states[0] = y
     for i in range(n_seg):
         h = (x[i + 1] - x[i]) / substeps
-        for _ in range(substeps):
-            k1 = rhs(y, i)
-            k2 = rhs(y + 0.5 * h * k1, i)
-            k3 = rhs(y + 0.5 * h * k2, i)
-            k4 = rhs(y + h * k3, i)
+        for k in range(substeps):
+            k1 = rhs(y, i, k)
+            k2 = rhs(y + 0.5 * h * k1, i, k)
+            k3 = rhs(y + 0.5 * h * k2, i, k)
+            k4 = rhs(y + h * k3, i, k)
             y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         states[i + 1] = y
     return IntegrationCheck(

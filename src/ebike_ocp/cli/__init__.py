@@ -26,8 +26,10 @@ app.add_typer(route_app, name="route")
 
 def _register() -> None:
     # Importing a command module registers its commands on `app` / `route_app`.
-    from ebike_ocp.cli import optimize_cmd  # noqa: F401
-    from ebike_ocp.cli import route_cmd  # noqa: F401
+    from ebike_ocp.cli import (
+        optimize_cmd,  # noqa: F401
+        route_cmd,  # noqa: F401
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

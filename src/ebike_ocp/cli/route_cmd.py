@@ -22,13 +22,15 @@ def route_info(
         return
     typer.echo(f"route        {summary['name']}  ({summary['source']})")
     typer.echo(f"distance     {summary['distance_m'] / 1000:.2f} km")
-    typer.echo(f"climbing     {summary['climbing_m']:.0f} m  (descent {summary['descent_m']:.0f} m)")
+    typer.echo(
+        f"climbing     {summary['climbing_m']:.0f} m  (descent {summary['descent_m']:.0f} m)"
+    )
     typer.echo(
         f"elevation    {summary['elevation_min_m']:.0f} .. {summary['elevation_max_m']:.0f} m"
     )
     typer.echo(
-        f"grade        max {100 * summary['max_grade']:.1f} %, min {100 * summary['min_grade']:.1f} %"
-        " (mean over 200 m)"
+        f"grade        max {100 * summary['max_grade']:.1f} %, "
+        f"min {100 * summary['min_grade']:.1f} % (mean over 200 m)"
     )
     for note in summary.get("notes", []):
         typer.echo(f"note         {note}")

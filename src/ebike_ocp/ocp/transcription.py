@@ -5,9 +5,9 @@ Independent variable: distance x. States (v, SOF, SOC) with
     dv/dx = (dv/dt) / v,   dSOF/dx = (dSOF/dt) / v,   dSOC/dx = (dSOC/dt) / v,   dt/dx = 1 / v,
 
 controls (P_rider, P_EM, F_b) piecewise constant on each mesh interval, grade and headwind
-piecewise constant too (NLP parameters, so one build serves any route of the same length in
-intervals). The physics comes from :mod:`ebike_ocp.model`, evaluated on CasADi symbols with the
-smooth drivetrain.
+given at each collocation point (NLP parameters, so one build serves any route with the same
+number of intervals). The physics comes from :mod:`ebike_ocp.model`, evaluated on CasADi
+symbols with the smooth drivetrain.
 
 Decision variables are scaled to order one and stored interval by interval
 ([x_i, u_i, x_i^1 .. x_i^d] for each interval i, then x_N) so the KKT matrix is banded.
@@ -30,8 +30,8 @@ from ebike_ocp.ocp.collocation import CollocationScheme, collocation_scheme
 from ebike_ocp.params import Params
 
 N_STATES = 3  # v, SOF, SOC
+OBJECTIVE_UNIT_S = 10.0  # travel time in units of 10 s keeps IPOPT's multipliers near one
 N_CONTROLS = 3  # P_rider, P_EM, F_brake
-N_INPUTS = 2  # grade, headwind
 STATE_NAMES = ("speed", "SOF", "SOC")
 
 
@@ -120,8 +120,7 @@ def _interval_function(
     x0 = ca.SX.sym("x0", N_STATES)
     u = ca.SX.sym("u", N_CONTROLS)
     xc = ca.SX.sym("xc", N_STATES * d)
-    par = ca.SX.sym("par", N_INPUTS)
-    grade, headwind = par[0], par[1]
+    par = ca.SX.sym("par", 2 * d)  # grade at each collocation point, then headwind
     up = u * us
     p_rider, p_em, brake = up[0], up[1], up[2]
 
@@ -143,6 +142,7 @@ def _interval_function(
         force_margin.append(margin / us[0])
         if j == 0:
             continue
+        grade, headwind = par[j - 1], par[d + j - 1]
         rates = time_rates(v, sof, soc, p_rider, p_em, brake, f_pedal, grade, headwind, p)
         f_x = ca.vertcat(rates.dv_dt, rates.dsof_dt, rates.dsoc_dt) / v  # d/dx, physical
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
@@ -183,14 +183,14 @@ def build_transcription(
     n_w = N_CONTROLS + N_STATES * d + (0 if radau else N_STATES)
 
     w = ca.MX.sym("w", N_STATES + n_w * N)
-    par = ca.MX.sym("par", N_INPUTS * N)
+    par = ca.MX.sym("par", 2 * d * N)
     x_start = w[:N_STATES]
     W = ca.reshape(w[N_STATES:], n_w, N)
     U = W[0:N_CONTROLS, :]
     XC = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :]
     ends = XC[N_STATES * (d - 1) :, :] if radau else W[N_CONTROLS + N_STATES * d :, :]
     X0 = ca.horzcat(x_start, ends[:, : N - 1])
-    PAR = ca.reshape(par, N_INPUTS, N)
+    PAR = ca.reshape(par, 2 * d, N)
 
     mapped = interval.map(N, "serial")
     coll, x_end, dt, margin = mapped(X0, U, XC, PAR)
@@ -203,8 +203,7 @@ def build_transcription(
         ("continuity", slice(n_coll + n_margin, n_coll + n_margin + n_cont)),
     )
     n_g = n_coll + n_margin + n_cont
-    t_ref = N * dx_m / scaling.state[0]
-    f = ca.sum2(dt) / t_ref
+    f = ca.sum2(dt) / OBJECTIVE_UNIT_S
 
     opts = {"ipopt": ipopt_options or {}, "print_time": False}
     solver = ca.nlpsol("ebike_ocp", "ipopt", {"x": w, "p": par, "f": f, "g": ca.vec(G)}, opts)

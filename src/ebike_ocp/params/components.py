@@ -150,7 +150,9 @@ class Motor:
 class Environment:
     """Air, gravity and wind (wind is one of the limits the paper names)."""
 
-    air_density_kgpm3: float = param(1.2, "assumption: ~20 degC near sea level", lo=0.0, lo_open=True)
+    air_density_kgpm3: float = param(
+        1.2, "assumption: ~20 degC near sea level", lo=0.0, lo_open=True
+    )
     gravity_mps2: float = param(9.81, "standard", lo=0.0, lo_open=True)
     wind_speed_mps: float = param(0.0, "assumption: still air, as in the paper", lo=0.0)
     wind_from_deg: float = param(

@@ -68,7 +68,9 @@ def _check_value(section: str, f: dataclasses.Field, value: Any) -> Any:
     meta = f.metadata
     if isinstance(f.default, tuple):
         if not isinstance(value, list | tuple) or len(value) == 0:
-            raise InputError(f"parameter {where} must be a non-empty list of numbers, got {value!r}")
+            raise InputError(
+                f"parameter {where} must be a non-empty list of numbers, got {value!r}"
+            )
         return tuple(_check_number(where, v, meta) for v in value)
     return _check_number(where, value, meta)
 

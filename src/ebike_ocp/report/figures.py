@@ -8,11 +8,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # figures are files; never open a window
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-from ebike_ocp.io import atomic_path  # noqa: E402
-from ebike_ocp.plan import Plan, format_duration  # noqa: E402
+from ebike_ocp.io import atomic_path
+from ebike_ocp.plan import Plan, format_duration
 
 MPS_TO_KMH = 3.6
 
@@ -32,18 +34,25 @@ def plot_plans(
         t = plan.table
         km = t["distance_m"] / 1000.0
         tag = f"{label} ({format_duration(plan.travel_time_s)})"
-        ax_v.plot(km, t["v_mps"] * MPS_TO_KMH, lw=0.8, label=tag)
+        window = _smoothing_rows(t["distance_m"])
+        line = ax_v.plot(km, _rolling(t["v_mps"], window) * MPS_TO_KMH, lw=1.0, label=tag)[0]
+        if window > 1 and len(plans) == 1:
+            ax_v.plot(km, t["v_mps"] * MPS_TO_KMH, lw=0.4, alpha=0.35, color=line.get_color())
         ax_sof.plot(km, t["sof"], lw=0.8)
         ax_soc.plot(km, t["soc"], lw=0.8)
         if len(plans) == 1:
-            ax_p.step(km, t["p_rider_w"], where="post", lw=0.6, label="rider")
-            ax_p.step(km, t["p_em_w"], where="post", lw=0.6, label="motor (> 0 assist)")
+            for col, name in (("p_rider_w", "rider"), ("p_em_w", "motor (> 0 assist)")):
+                seg = ax_p.plot(km, _rolling(t[col], window), lw=1.0, label=name)[0]
+                if window > 1:
+                    ax_p.plot(km, t[col], lw=0.4, alpha=0.35, color=seg.get_color())
         else:
-            ax_p.step(km, t["p_rider_w"] + t["p_em_w"], where="post", lw=0.6)
+            ax_p.plot(km, _rolling(t["p_rider_w"] + t["p_em_w"], window), lw=0.8)
     v_max = plans[0].summary.get("params", {}).get("limits", {}).get("v_max_mps")
     if v_max:
         ax_v.axhline(v_max * MPS_TO_KMH, color="0.5", ls=":", lw=0.8)
     ax_v.set_ylabel("speed (km/h)")
+    if _smoothing_rows(base["distance_m"]) > 1:
+        ax_v.set_title("bold: 2 km means; faint: every mesh node", fontsize=8, loc="right")
     ax_v.legend(loc="lower right", fontsize=8)
     ax_sof.set_ylabel("SOF (-)")
     ax_sof.set_ylim(-0.02, 1.02)
@@ -59,6 +68,22 @@ def plot_plans(
     if title:
         fig.suptitle(title)
     return fig
+
+
+SMOOTHING_SPAN_M = 2000.0  # long routes: bold lines are 2 km means, faint lines the raw nodes
+SMOOTH_ABOVE_M = 40_000.0
+
+
+def _smoothing_rows(distance_m: pd.Series) -> int:
+    """Rows in a 2 km window on routes longer than 40 km; 1 (no smoothing) otherwise."""
+    d = distance_m.to_numpy(float)
+    if len(d) < 3 or d[-1] < SMOOTH_ABOVE_M:
+        return 1
+    return max(1, round(SMOOTHING_SPAN_M / float(np.median(np.diff(d)))))
+
+
+def _rolling(values: pd.Series, window: int) -> pd.Series:
+    return values if window <= 1 else values.rolling(window, center=True, min_periods=1).mean()
 
 
 def plot_plan(plan: Plan, *, title: str = "") -> Figure:
