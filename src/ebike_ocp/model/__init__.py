@@ -2,6 +2,7 @@
 
 from ebike_ocp.model.battery import (
     battery_current_a,
+    battery_power_split_w,
     battery_power_w,
     capacity_c,
     dsoc_dt_per_s,
@@ -40,6 +41,7 @@ __all__ = [
     "acceleration_mps2",
     "aero_force_n",
     "battery_current_a",
+    "battery_power_split_w",
     "battery_power_w",
     "cadence_in_gear_radps",
     "cadence_radps",

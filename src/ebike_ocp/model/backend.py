@@ -32,8 +32,9 @@ def cos(x: Any) -> Any:
     return ca.cos(x) if is_symbolic(x) else np.cos(x)
 
 
-def tanh(x: Any) -> Any:
-    return ca.tanh(x) if is_symbolic(x) else np.tanh(x)
+def fmax(a: Any, b: Any) -> Any:
+    """Elementwise max (not differentiable at a = b)."""
+    return ca.fmax(a, b) if is_symbolic(a, b) else np.maximum(a, b)
 
 
 def smooth_abs(x: Any, width: float) -> Any:

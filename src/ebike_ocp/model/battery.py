@@ -4,24 +4,27 @@ from __future__ import annotations
 
 from typing import Any
 
-from ebike_ocp.model.backend import sqrt, tanh
+from ebike_ocp.model.backend import fmax, sqrt
 from ebike_ocp.params import Params
 
 SECONDS_PER_HOUR = 3600.0
 
 
-def battery_power_w(p_em_w: Any, p: Params) -> Any:
-    """Battery power, W (> 0 discharging), for the motor's power at the wheel ``p_em_w``.
+def battery_power_split_w(p_motoring_w: Any, p_generating_w: Any, p: Params) -> Any:
+    """Battery power, W (> 0 discharging), of a motor delivering ``p_motoring_w`` >= 0 to the
+    wheel or taking ``p_generating_w`` >= 0 from it: P_mot / eta - eta P_gen.
 
-    P_batt = P_EM / eta when motoring and P_EM * eta when generating, joined smoothly:
-    P (a + b tanh(P / w)) with a = (1/eta + eta) / 2, b = (1/eta - eta) / 2 and
-    w = ``motor.efficiency_smoothing_w``. It is exact at P = 0 and for |P| >> w; the largest
-    error, near |P| = w, is about 0.24 b w (0.8 W at the default 20 W and eta = 0.85). A sharp
-    switch (w -> 0) makes IPOPT crawl wherever the optimal motor power is near zero.
+    Linear in both, which is how the NLP carries the motor (two non-negative controls, never
+    both positive at an optimum: using both at once only wastes battery energy).
     """
     eta = p.motor.efficiency
-    w = p.motor.efficiency_smoothing_w
-    return p_em_w * (0.5 * (1.0 / eta + eta) + 0.5 * (1.0 / eta - eta) * tanh(p_em_w / w))
+    return p_motoring_w / eta - eta * p_generating_w
+
+
+def battery_power_w(p_em_w: Any, p: Params) -> Any:
+    """Battery power, W (> 0 discharging), for the motor's power at the wheel ``p_em_w``
+    (> 0 assist, < 0 regeneration): P_EM / eta when motoring, eta P_EM when generating."""
+    return battery_power_split_w(fmax(p_em_w, 0.0), fmax(-p_em_w, 0.0), p)
 
 
 def battery_current_a(p_batt_w: Any, p: Params) -> Any:

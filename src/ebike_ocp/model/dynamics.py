@@ -47,18 +47,22 @@ def time_rates(
     grade: Any,
     headwind_mps: Any,
     p: Params,
+    p_batt_w: Any = None,
 ) -> Rates:
     """Time derivatives of (v, SOF, SOC) for v > 0. ``f_pedal_n`` is the pedal force, which
     the caller derives from P_rider and the cadence of its drivetrain model; ``soc`` is
-    carried for symmetry (Eq. 6 does not depend on it)."""
+    carried for symmetry (Eq. 6 does not depend on it). ``p_batt_w`` defaults to
+    ``battery_power_w(p_em_w)``; the NLP passes the power of its motor/generator split."""
     del soc
+    if p_batt_w is None:
+        p_batt_w = battery_power_w(p_em_w, p)
     dv = acceleration_mps2(
         v_mps, drive_force_n(v_mps, p_rider_w, p_em_w, p), brake_n, grade, headwind_mps, p
     )
     return Rates(
         dv_dt=dv,
         dsof_dt=dsof_dt_per_s(sof, f_pedal_n, p.rider),
-        dsoc_dt=dsoc_dt_per_s(battery_power_w(p_em_w, p), p),
+        dsoc_dt=dsoc_dt_per_s(p_batt_w, p),
     )
 
 

@@ -1,11 +1,13 @@
-"""A cheap, vectorised ride that seeds IPOPT: steady speeds under even pacing.
+"""A cheap, vectorised ride that seeds IPOPT: quasi-steady speeds under a terrain-aware split.
 
-The rider holds 90 % of the power they can sustain at the preferred cadence, the motor adds a
-constant assist sized to spend most of the battery over the estimated ride time, and on each
-segment the bicycle rides at the steady speed of that power (clamped to the speed limits, the
-rider pedalling and the motor regenerating or braking where the limit is reached). SOF and SOC
-follow from integrating the model along the resulting times. The guess need not be feasible;
-it only has to put IPOPT in the right neighbourhood.
+The rider holds 90 % of the power they can sustain at the preferred cadence. The motor assists
+in proportion to how much steeper the road is than a threshold grade g0 (full power 10 % above
+it), regenerates what is not needed to hold the speed limit (the rider keeps pedalling there),
+and g0 is found by bisection so that the battery just reaches a small reserve. On each interval
+the bicycle rides the steady speed of its wheel power, clamped to the speed limits; SOF and SOC
+are then integrated forward along the resulting times with the shared model. The guess need not
+be feasible; a terrain-aware split starts IPOPT closer to the optimum than a constant assist
+(40 instead of 122 iterations on the Tunitas/Page Mill ride at dx = 125 m).
 """
 
 from __future__ import annotations
@@ -18,7 +20,6 @@ from ebike_ocp.model import (
     crank_power_w,
     dsoc_dt_per_s,
     dsof_dt_per_s,
-    energy_capacity_j,
     pedal_force_n,
     road_force_n,
     smooth_cadence_radps,
@@ -27,7 +28,10 @@ from ebike_ocp.model import (
 from ebike_ocp.params import Params
 
 GUESS_RIDER_FRACTION = 0.9  # of the sustainable power: a margin for the fatigue limit
-GUESS_BATTERY_FRACTION = 0.8  # of the battery's energy spent by the constant assist
+GUESS_ASSIST_SPAN = 0.10  # grade above the threshold at which the assist reaches full power
+GUESS_SOC_RESERVE = 0.05  # the bisection empties the battery down to this
+GUESS_MIN_SPEED_MPS = 1.5
+BISECTION_STEPS = 30
 
 
 def steady_speed_mps(
@@ -40,13 +44,11 @@ def steady_speed_mps(
     """
     f_road = road_force_n(grade, p)
     v = np.full(np.shape(grade), 30.0)
+    dv_eps = 1e-4
     for _ in range(40):
-        f_aero = aero_force_n(v, headwind, p)
-        dv_eps = 1e-4
-        f_res = (f_aero + f_road) * v - p_wheel_w
-        df = ((aero_force_n(v + dv_eps, headwind, p) + f_road) * (v + dv_eps) - f_res - p_wheel_w)
-        df = np.maximum(df / dv_eps, 1e-3)
-        v = np.maximum(v - f_res / df, 0.05)
+        f_res = (aero_force_n(v, headwind, p) + f_road) * v - p_wheel_w
+        df = (aero_force_n(v + dv_eps, headwind, p) + f_road) * (v + dv_eps) - p_wheel_w - f_res
+        v = np.maximum(v - f_res / np.maximum(df / dv_eps, 1e-3), 0.05)
     return v
 
 
@@ -58,42 +60,42 @@ def initial_guess(
     x_initial: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """States at the nodes (3 x N+1) and controls (3 x N), physical units."""
-    lim = p.limits
+    lim, motor = p.limits, p.motor
     eta_g = p.bike.drivetrain_efficiency
     omega = p.drivetrain.preferred_cadence_radps
-    p_rider = GUESS_RIDER_FRACTION * crank_power_w(sustainable_pedal_force_n(omega, p), omega, p)
-    p_rider = min(p_rider, p.rider.p_max_w)
+    p_sustain = crank_power_w(sustainable_pedal_force_n(omega, p), omega, p)
+    p_r = np.full_like(grade, min(GUESS_RIDER_FRACTION * p_sustain, p.rider.p_max_w))
     dx = np.diff(nodes_m)
+    gain = motor.p_motoring_max_w / GUESS_ASSIST_SPAN
 
-    # Estimate the ride time without assist to size a constant assist.
-    v_plain = np.clip(steady_speed_mps(eta_g * p_rider, grade, headwind, p), lim.v_min_mps,
-                      lim.v_max_mps)
-    t_est = float(np.sum(dx / v_plain))
-    usable_j = GUESS_BATTERY_FRACTION * x_initial[2] * energy_capacity_j(p) * p.motor.efficiency
-    p_assist = min(p.motor.p_motoring_max_w, usable_j / max(t_est, 1.0))
+    def ride(g0: float) -> tuple[np.ndarray, ...]:
+        p_em = np.clip(gain * (grade - g0), 0.0, motor.p_motoring_max_w)
+        v = steady_speed_mps(eta_g * p_r + p_em, grade, headwind, p)
+        too_fast = v > lim.v_max_mps
+        v = np.clip(v, max(lim.v_min_mps, GUESS_MIN_SPEED_MPS), lim.v_max_mps)
+        # At the speed limit: keep pedalling, regenerate what is not needed, brake the rest.
+        need_w = (aero_force_n(v, headwind, p) + road_force_n(grade, p)) * v
+        regen = np.clip(need_w - eta_g * p_r, -motor.p_regen_max_w, motor.p_motoring_max_w)
+        p_em = np.where(too_fast, regen, p_em)
+        brake = np.where(too_fast, np.maximum((eta_g * p_r + p_em - need_w) / v, 0.0), 0.0)
+        dt = dx / v
+        dsoc = dsoc_dt_per_s(battery_power_w(p_em, p), p) * dt
+        soc = x_initial[2] + np.concatenate([[0.0], np.cumsum(dsoc)])
+        return v, p_em, brake, dt, soc
 
-    p_em = np.full_like(grade, p_assist)
-    p_r = np.full_like(grade, p_rider)
-    v = steady_speed_mps(eta_g * p_r + p_em, grade, headwind, p)
-    too_fast = v > lim.v_max_mps
-    v = np.clip(v, max(lim.v_min_mps, 1.5), lim.v_max_mps)
-    # At the speed limit: keep pedalling, regenerate what is not needed, brake the rest.
-    need_w = (aero_force_n(v, headwind, p) + road_force_n(grade, p)) * v
-    regen = np.clip(need_w - eta_g * p_r, -p.motor.p_regen_max_w, p.motor.p_motoring_max_w)
-    p_em = np.where(too_fast, regen, p_em)
-    brake = np.where(too_fast, np.maximum((eta_g * p_r + p_em - need_w) / v, 0.0), 0.0)
+    lo, hi = -1.0, 1.0  # g0 = 1: no assist at all; g0 = -1: full assist everywhere
+    for _ in range(BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        if np.min(ride(mid)[4]) < GUESS_SOC_RESERVE:
+            lo = mid
+        else:
+            hi = mid
+    v, p_em, brake, dt, soc = ride(hi)
 
-    dt = dx / v
-    cadence = smooth_cadence_radps(v, p)
-    f_pedal = pedal_force_n(p_r, cadence, p)
+    f_pedal = pedal_force_n(p_r, smooth_cadence_radps(v, p), p)
     sof = np.empty(len(nodes_m))
     sof[0] = x_initial[1]
-    for i in range(len(dt)):  # dSOF/dt is affine in SOF at a fixed force: a cheap explicit step
+    for i in range(len(dt)):  # an explicit step per interval is plenty for a guess
         sof[i + 1] = np.clip(sof[i] + dt[i] * dsof_dt_per_s(sof[i], f_pedal[i], p.rider), 0, 1)
-    dsoc = dsoc_dt_per_s(battery_power_w(p_em, p), p) * dt
-    soc = np.clip(x_initial[2] + np.concatenate([[0.0], np.cumsum(dsoc)]), 0.02, 1.0)
-
-    v_nodes = np.concatenate([[x_initial[0]], v])
-    states = np.vstack([v_nodes, sof, soc])
-    controls = np.vstack([p_r, p_em, brake])
-    return states, controls
+    states = np.vstack([np.concatenate([[x_initial[0]], v]), sof, np.clip(soc, 0.0, 1.0)])
+    return states, np.vstack([p_r, p_em, brake])

@@ -19,6 +19,7 @@ from ebike_ocp.ocp.transcription import (
     Transcription,
     build_transcription,
     constraint_bounds,
+    travel_time_s,
     variable_bounds,
 )
 from ebike_ocp.params import Params
@@ -200,11 +201,9 @@ def _make_plan(
     p = tr.params
     parts = tr.unpack(raw["w"])
     v, sof, soc = parts["nodes"]
-    p_rider, p_em, brake = parts["controls"]
-    coll_v = parts["collocation"][0]  # (d, N)
-    B = tr.scheme.B
-    dx = mesh.dx_m
-    dt = dx * (B[1:, None] / coll_v).sum(axis=0) + (dx * B[0] / v[:-1] if B[0] else 0.0)
+    p_rider, p_mot, p_gen, brake = parts["controls"]
+    p_em = p_mot - p_gen
+    dt = travel_time_s(v[:-1], parts["collocation"][0], tr.scheme, mesh.dx_m)
     time_s = np.concatenate([[0.0], np.cumsum(dt)])
     table = make_plan_table(
         distance_m=mesh.nodes_m,
@@ -248,6 +247,7 @@ def _make_plan(
         "soc_final_min": settings.soc_final_min,
         "constraint_violation": max(violations.values()) if violations else 0.0,
         "constraint_violation_by_group": violations,
+        "max_simultaneous_motor_generator_w": float(np.max(np.minimum(p_mot, p_gen))),
         "drivetrain_model": "smooth",
         "params": p.to_dict(),
     }

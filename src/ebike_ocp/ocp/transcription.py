@@ -16,11 +16,13 @@ Decision variables are scaled to order one and stored interval by interval
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ebike_ocp.model import (
+    battery_power_split_w,
     dynamic_force_limit_n,
     pedal_force_n,
     smooth_cadence_radps,
@@ -31,13 +33,17 @@ from ebike_ocp.params import Params
 
 N_STATES = 3  # v, SOF, SOC
 OBJECTIVE_UNIT_S = 10.0  # travel time in units of 10 s keeps IPOPT's multipliers near one
-N_CONTROLS = 3  # P_rider, P_EM, F_brake
+N_CONTROLS = 4  # P_rider, P_motoring, P_generating, F_brake (P_EM = P_mot - P_gen)
+# Objective units (10 s) per interval of full motor power: 1 ms, under 0.01 % of a ride's time.
+# (A product penalty P_mot P_gen instead made the Hessian indefinite and IPOPT slow.)
+MOTOR_USE_PENALTY = 1e-4
 STATE_NAMES = ("speed", "SOF", "SOC")
 
 
 @dataclass(frozen=True)
 class Scaling:
-    """Physical = scale * scaled, for states (v, SOF, SOC) and controls (P_r, P_EM, F_b)."""
+    """Physical = scale * scaled, for states (v, SOF, SOC) and controls
+    (P_rider, P_motoring, P_generating, F_b)."""
 
     state: np.ndarray
     control: np.ndarray
@@ -47,7 +53,7 @@ class Scaling:
         p_em_ref = max(p.motor.p_motoring_max_w, p.motor.p_regen_max_w, 1.0)
         return cls(
             state=np.array([10.0, 1.0, 1.0]),
-            control=np.array([p.rider.p_max_w, p_em_ref, 100.0]),
+            control=np.array([p.rider.p_max_w, p_em_ref, p_em_ref, 100.0]),
         )
 
 
@@ -84,7 +90,8 @@ class Transcription:
         return np.asarray(w, dtype=float).ravel()[N_STATES:].reshape(self.n_intervals, self.n_w).T
 
     def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
-        """Physical states at nodes (3 x N+1), at collocation points (3 x d x N), controls."""
+        """Physical states at nodes (3 x N+1), at collocation points (3 x d x N), and the
+        controls (4 x N: P_rider, P_motoring, P_generating, F_b)."""
         N, d = self.n_intervals, self.scheme.degree
         w = np.asarray(w, dtype=float).ravel()
         W = self._blocks(w)
@@ -97,7 +104,13 @@ class Transcription:
         return {"nodes": nodes, "controls": controls, "collocation": coll}
 
     def pack(self, nodes: np.ndarray, controls: np.ndarray, coll: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`unpack` (physical values in, scaled vector out)."""
+        """Inverse of :meth:`unpack` (physical values in, scaled vector out). ``controls`` may
+        also be 3 x N (P_rider, P_EM, F_b), split here into motoring and generating."""
+        if controls.shape[0] == 3:
+            p_em = controls[1]
+            controls = np.vstack(
+                [controls[0], np.maximum(p_em, 0.0), np.maximum(-p_em, 0.0), controls[2]]
+            )
         N, d = self.n_intervals, self.scheme.degree
         xs, us = self.scaling.state, self.scaling.control
         W = np.empty((self.n_w, N))
@@ -122,14 +135,15 @@ def _interval_function(
     xc = ca.SX.sym("xc", N_STATES * d)
     par = ca.SX.sym("par", 2 * d)  # grade at each collocation point, then headwind
     up = u * us
-    p_rider, p_em, brake = up[0], up[1], up[2]
+    p_rider, p_mot, p_gen, brake = up[0], up[1], up[2], up[3]
+    p_em = p_mot - p_gen
+    p_batt = battery_power_split_w(p_mot, p_gen, p)
 
     points = [x0] + [xc[N_STATES * j : N_STATES * (j + 1)] for j in range(d)]
     phys = [pt * xs for pt in points]
 
     coll_res = []
     force_margin = []
-    dt = 0
     for j in range(d + 1):
         v, sof, soc = phys[j][0], phys[j][1], phys[j][2]
         cadence = smooth_cadence_radps(v, p)
@@ -143,21 +157,33 @@ def _interval_function(
         if j == 0:
             continue
         grade, headwind = par[j - 1], par[d + j - 1]
-        rates = time_rates(v, sof, soc, p_rider, p_em, brake, f_pedal, grade, headwind, p)
+        rates = time_rates(
+            v, sof, soc, p_rider, p_em, brake, f_pedal, grade, headwind, p, p_batt_w=p_batt
+        )
         f_x = ca.vertcat(rates.dv_dt, rates.dsof_dt, rates.dsoc_dt) / v  # d/dx, physical
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
         coll_res.append(h * f_x / xs - xp)
-        dt += scheme.B[j] * h / v
-    if scheme.B[0] != 0.0:  # Legendre: the start point has quadrature weight 0 anyway
-        dt += scheme.B[0] * h / phys[0][0]
     x_end = sum(scheme.D[r] * points[r] for r in range(d + 1))
     return ca.Function(
         "interval",
         [x0, u, xc, par],
-        [ca.vertcat(*coll_res), x_end, dt, ca.vertcat(*force_margin)],
+        [ca.vertcat(*coll_res), x_end, ca.vertcat(*force_margin)],
         ["x0", "u", "xc", "par"],
-        ["coll", "x_end", "dt", "force_margin"],
+        ["coll", "x_end", "force_margin"],
     )
+
+
+def travel_time_s(x0_v_mps: Any, coll_v_mps: Any, scheme: CollocationScheme, h_m: float) -> Any:
+    """Travel time of each interval, s: the quadrature of 1/v over the interval.
+
+    ``coll_v_mps`` holds the speed at the collocation points (d rows, one column per
+    interval), ``x0_v_mps`` at the interval starts (1 row); numpy or CasADi alike.
+    """
+    d = scheme.degree
+    t = sum(scheme.B[j + 1] * h_m / coll_v_mps[j, :] for j in range(d))
+    if scheme.B[0] != 0.0:  # only for degree 1: Radau and Legendre give tau = 0 no weight
+        t = t + scheme.B[0] * h_m / x0_v_mps
+    return t
 
 
 def build_transcription(
@@ -177,8 +203,6 @@ def build_transcription(
     scaling = Scaling.for_params(p)
     N, d = n_intervals, degree
     interval = _interval_function(p, sch, scaling, dx_m)
-    n_w = N_STATES + N_CONTROLS + N_STATES * d
-
     radau = sch.scheme == "radau"
     n_w = N_CONTROLS + N_STATES * d + (0 if radau else N_STATES)
 
@@ -193,7 +217,7 @@ def build_transcription(
     PAR = ca.reshape(par, 2 * d, N)
 
     mapped = interval.map(N, "serial")
-    coll, x_end, dt, margin = mapped(X0, U, XC, PAR)
+    coll, x_end, margin = mapped(X0, U, XC, PAR)
     n_coll, n_margin = N_STATES * d, d + 1
     n_cont = 0 if radau else N_STATES
     G = ca.vertcat(coll, margin) if radau else ca.vertcat(coll, margin, ends - x_end)
@@ -203,7 +227,14 @@ def build_transcription(
         ("continuity", slice(n_coll + n_margin, n_coll + n_margin + n_cont)),
     )
     n_g = n_coll + n_margin + n_cont
-    f = ca.sum2(dt) / OBJECTIVE_UNIT_S
+    # The objective needs only the speeds, so it (and its gradient) skips the mapped physics.
+    v_scale = scaling.state[0]
+    coll_v = XC[0 : N_STATES * d : N_STATES, :] * v_scale
+    f = ca.sum2(travel_time_s(X0[0, :] * v_scale, coll_v, sch, dx_m)) / OBJECTIVE_UNIT_S
+    # Motoring and generating at once only burns battery energy, but where that costs nothing
+    # (a full battery on a descent, where the brake would do as well) the tie is left open.
+    # A tiny price on motor use settles it, so P_EM = P_mot - P_gen has one side zero.
+    f = f + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
 
     opts = {"ipopt": ipopt_options or {}, "print_time": False}
     solver = ca.nlpsol("ebike_ocp", "ipopt", {"x": w, "p": par, "f": f, "g": ca.vec(G)}, opts)
@@ -240,8 +271,10 @@ def variable_bounds(
     lim = p.limits
     x_lo = np.array([lim.v_min_mps, 0.0, 0.0])
     x_hi = np.array([lim.v_max_mps, 1.0, 1.0])
-    u_lo = np.array([0.0, -p.motor.p_regen_max_w, 0.0])
-    u_hi = np.array([p.rider.p_max_w, p.motor.p_motoring_max_w, lim.brake_max_n])
+    u_lo = np.zeros(N_CONTROLS)
+    u_hi = np.array(
+        [p.rider.p_max_w, p.motor.p_motoring_max_w, p.motor.p_regen_max_w, lim.brake_max_n]
+    )
     xs, us = tr.scaling.state, tr.scaling.control
     n_ends = 0 if tr.radau else 1
     blk_lo = np.concatenate([u_lo / us, np.tile(x_lo / xs, d + n_ends)])

@@ -138,12 +138,6 @@ class Motor:
         0.85, "assumption: typical of a geared/direct-drive hub motor with its controller",
         lo=0.0, hi=1.0, lo_open=True,
     )
-    efficiency_smoothing_w: float = param(
-        20.0,
-        "numerical: power over which the efficiency switches smoothly between motoring and "
-        "generating (see model.battery.battery_power_w)",
-        lo=0.0, lo_open=True,
-    )
 
 
 @dataclass(frozen=True)
