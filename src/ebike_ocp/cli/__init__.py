@@ -27,8 +27,10 @@ app.add_typer(route_app, name="route")
 def _register() -> None:
     # Importing a command module registers its commands on `app` / `route_app`.
     from ebike_ocp.cli import (
+        dp_cmd,  # noqa: F401
         optimize_cmd,  # noqa: F401
         route_cmd,  # noqa: F401
+        validate_cmd,  # noqa: F401
     )
 
 

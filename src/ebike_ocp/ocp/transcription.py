@@ -77,6 +77,27 @@ class Transcription:
     g_groups: tuple[tuple[str, slice], ...]  # name and rows (within one interval's block)
     build_time_s: float
     params: Params
+    nlp: dict[str, ca.MX]
+
+    def make_solver(self, ipopt_options: dict[str, Any]) -> ca.Function:
+        """Another IPOPT instance on the same NLP (e.g. with warm-start options); no rebuild
+        of the expressions, only of the solver's derivative functions."""
+        opts = {"ipopt": ipopt_options, "print_time": False}
+        return ca.nlpsol("ebike_ocp", "ipopt", self.nlp, opts)
+
+    def block_slice(self, interval: int) -> slice:
+        """The scaled decision variables of one interval's block."""
+        start = N_STATES + self.n_w * interval
+        return slice(start, start + self.n_w)
+
+    def node_state_slice(self, node: int) -> slice:
+        """The scaled variables holding the state at ``node`` (0 .. N)."""
+        if node == 0:
+            return slice(0, N_STATES)
+        d = self.scheme.degree
+        offset = N_CONTROLS + N_STATES * (d - 1) if self.radau else N_CONTROLS + N_STATES * d
+        start = N_STATES + self.n_w * (node - 1) + offset
+        return slice(start, start + N_STATES)
 
     @property
     def n_variables(self) -> int:
@@ -237,7 +258,8 @@ def build_transcription(
     f = f + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
 
     opts = {"ipopt": ipopt_options or {}, "print_time": False}
-    solver = ca.nlpsol("ebike_ocp", "ipopt", {"x": w, "p": par, "f": f, "g": ca.vec(G)}, opts)
+    nlp = {"x": w, "p": par, "f": f, "g": ca.vec(G)}
+    solver = ca.nlpsol("ebike_ocp", "ipopt", nlp, opts)
     return Transcription(
         n_intervals=N,
         dx_m=dx_m,
@@ -249,6 +271,7 @@ def build_transcription(
         g_groups=groups,
         build_time_s=time.perf_counter() - t0,
         params=p,
+        nlp=nlp,
     )
 
 

@@ -1,0 +1,119 @@
+"""The DP's uniform grids over speed, SOF and SOC, rider power, and its memory estimate."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ebike_ocp.dp.settings import DPSettings
+from ebike_ocp.errors import InputError
+from ebike_ocp.params import Params
+
+BYTES_PER_VALUE = 4  # the value function is float32
+BASELINE_MB = 250.0  # interpreter, numpy, numba, casadi, pandas, matplotlib once imported
+
+
+def uniform_grid(lo: float, hi: float, max_step: float) -> np.ndarray:
+    """Uniform points from ``lo`` to ``hi`` (both included), spacing at most ``max_step``."""
+    n = max(2, math.ceil((hi - lo) / max_step - 1e-9) + 1)
+    return np.linspace(lo, hi, n)
+
+
+@dataclass(frozen=True)
+class StateGrid:
+    """The grids: speed (m/s), SOF, SOC (-) and the rider-power candidates (W)."""
+
+    v: np.ndarray
+    sof: np.ndarray
+    soc: np.ndarray
+    p_rider: np.ndarray
+
+    @classmethod
+    def build(cls, settings: DPSettings, p: Params) -> StateGrid:
+        lim = p.limits
+        return cls(
+            v=uniform_grid(lim.v_min_mps, lim.v_max_mps, settings.dv_mps),
+            sof=uniform_grid(0.0, 1.0, settings.dsof),
+            soc=uniform_grid(0.0, 1.0, settings.dsoc),
+            p_rider=uniform_grid(0.0, p.rider.p_max_w, settings.dp_rider_w),
+        )
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (len(self.v), len(self.sof), len(self.soc))
+
+    @property
+    def n_states(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def spacing(self) -> tuple[float, float, float]:
+        return (
+            float(self.v[1] - self.v[0]),
+            float(self.sof[1] - self.sof[0]),
+            float(self.soc[1] - self.soc[0]),
+        )
+
+    def describe(self) -> dict[str, float | int]:
+        dv, dsof, dsoc = self.spacing
+        return {
+            "n_v": len(self.v),
+            "n_sof": len(self.sof),
+            "n_soc": len(self.soc),
+            "n_p_rider": len(self.p_rider),
+            "dv_mps": dv,
+            "dsof": dsof,
+            "dsoc": dsoc,
+            "dp_rider_w": float(self.p_rider[1] - self.p_rider[0]),
+            "n_states_per_stage": self.n_states,
+        }
+
+
+def memory_estimate_mb(grid: StateGrid, n_segments: int) -> float:
+    """What a solve needs, MB: the value function of every node (float32), the
+    stage-independent transition tables, and the interpreter with its libraries."""
+    n_v, n_sof, _ = grid.shape
+    n_r = len(grid.p_rider) + 1
+    value = (n_segments + 1) * grid.n_states * BYTES_PER_VALUE
+    # sof index (int32) + weight (float32) per (v0, v1, rider candidate, sof0), plus float64
+    # temporaries of the same size while they are built.
+    tables = n_v * n_v * n_r * n_sof * (4 + 4 + 4 * 8)
+    per_stage = n_v * n_v * (n_r + n_sof) * 8 * 12
+    return (value + tables + per_stage) / 2**20 + BASELINE_MB
+
+
+def available_memory_mb() -> float:
+    """Memory the machine can still give, MB (MemAvailable; physical memory if unknown)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    try:
+        import os
+
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
+    except (ValueError, OSError, AttributeError):
+        return math.inf
+
+
+def check_memory(grid: StateGrid, n_segments: int, settings: DPSettings) -> float:
+    """The estimate, MB; InputError (with the estimate) if it exceeds the limit."""
+    est = memory_estimate_mb(grid, n_segments)
+    limit = settings.max_memory_mb
+    origin = "the limit set"
+    if limit is None:
+        limit = 0.8 * available_memory_mb()
+        origin = "80 % of the memory available"
+    if est > limit:
+        n_v, n_sof, n_soc = grid.shape
+        raise InputError(
+            f"DP grid too large: {n_segments} segments x {n_v} x {n_sof} x {n_soc} states "
+            f"needs about {est:.0f} MB, more than {origin} ({limit:.0f} MB); "
+            "coarsen --dv/--dsof/--dsoc or increase --dx"
+        )
+    return est

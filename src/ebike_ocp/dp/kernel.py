@@ -1,0 +1,102 @@
+"""The backward step of the DP, compiled with numba: one stage, all states, all controls.
+
+For a state (v0, SOF0, SOC0) on the grid and a control (v1 on the speed grid, a rider-power
+candidate), the next state is (v1, SOF1, SOC0 + dSOC): v1 is a grid point, SOF1 depends on
+(v0, v1, P_rider, SOF0) only and dSOC on (v0, v1, P_rider, stage) only. So the cost-to-go is
+interpolated bilinearly in (SOF, SOC), the SOC part being a shift of a whole SOC row by
+dSOC / h_SOC cells, which the innermost loop runs over contiguously.
+
+Infeasible is +inf throughout. A weight that is exactly zero never multiplies a corner (the
+branches below), so inf * 0 = nan cannot arise, and an interpolation touching an infeasible
+corner with a positive weight is infeasible (conservative at the edge of the feasible set).
+The fast-math flags exclude ``nnan`` and ``ninf``, so inf keeps its meaning.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+NO_SOC_SHIFT = np.inf  # marks an infeasible (v0, v1, rider) combination in the shift arrays
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+@njit(inline="always", fastmath=FAST, cache=True)
+def _relax(out, ob, V, vb, n_soc, a, s, d):  # pragma: no cover - compiled
+    """out[ob + i] = min(out[ob + i], d + V at (the SOF row starting at vb, blended with the
+    next row by a) shifted by s SOC cells), for the i where the shifted SOC is on the grid.
+
+    Indices are unsigned so numba emits no negative-index wrap-around and LLVM vectorises
+    the loops (about six times faster than with signed indices).
+    """
+    k = int(np.floor(s))
+    b = np.float32(s - k)
+    lo = max(0, -k)
+    hi = min(n_soc, n_soc - k - (1 if b > 0 else 0))
+    if hi <= lo:
+        return
+    a32 = np.float32(a)
+    ca = np.float32(1.0) - a32
+    cb = np.float32(1.0) - b
+    n = np.uint64(hi - lo)
+    o = np.uint64(ob + lo)
+    x = np.uint64(vb + k + lo)
+    x1 = x + np.uint64(1)
+    y = x + np.uint64(n_soc)
+    y1 = y + np.uint64(1)
+    if a32 > 0:
+        if b > 0:
+            for t in range(n):
+                r0 = ca * V[x + t] + a32 * V[y + t]
+                r1 = ca * V[x1 + t] + a32 * V[y1 + t]
+                out[o + t] = min(out[o + t], d + cb * r0 + b * r1)
+        else:
+            for t in range(n):
+                out[o + t] = min(out[o + t], d + ca * V[x + t] + a32 * V[y + t])
+    else:
+        if b > 0:
+            for t in range(n):
+                out[o + t] = min(out[o + t], d + cb * V[x + t] + b * V[x1 + t])
+        else:
+            for t in range(n):
+                out[o + t] = min(out[o + t], d + V[x + t])
+
+
+@njit(parallel=True, fastmath=FAST, cache=True)
+def backward_stage(Vn3, dt, J, A, S, Jf, Af, Sf, coast_ok, out3):  # pragma: no cover - compiled
+    """One backward step: ``out3[v0, sof0, soc0]`` = min over controls of dt + V_next.
+
+    Vn3 (n_v, n_sof, n_soc) float32, C-contiguous: the next node's value; dt (n_v, n_v):
+    segment time; J, A (n_v, n_v, n_r, n_sof): SOF1 cell index (-1: infeasible) and weight,
+    rider-power grid; S (n_v, n_v, n_r): dSOC in SOC cells (inf: infeasible); Jf, Af, Sf
+    (n_v, n_v, n_sof): the same for the fatigue-limited rider power; coast_ok (n_v, n_v):
+    where 'coast and brake' (rider and motor off, SOC unchanged) is a candidate; it uses the
+    rider grid's first column (P_rider = 0).
+    """
+    n_v, n_sof, n_soc = Vn3.shape
+    n_r = J.shape[2]
+    V = Vn3.ravel()
+    out = out3.ravel()
+    plane = n_sof * n_soc
+    for task in prange(n_v * n_sof):
+        iv0 = task // n_sof
+        isof = task - iv0 * n_sof
+        ob = task * n_soc
+        for i in range(n_soc):
+            out[ob + i] = np.inf
+        for iv1 in range(n_v):
+            d = np.float32(dt[iv0, iv1])
+            base = iv1 * plane
+            for ir in range(n_r):
+                j = J[iv0, iv1, ir, isof]
+                s = S[iv0, iv1, ir]
+                if j >= 0 and s < 1e30:
+                    _relax(out, ob, V, base + j * n_soc, n_soc, A[iv0, iv1, ir, isof], s, d)
+            j = Jf[iv0, iv1, isof]
+            s = Sf[iv0, iv1, isof]
+            if j >= 0 and s < 1e30:
+                _relax(out, ob, V, base + j * n_soc, n_soc, Af[iv0, iv1, isof], s, d)
+            if coast_ok[iv0, iv1]:
+                j = J[iv0, iv1, 0, isof]
+                if j >= 0:
+                    _relax(out, ob, V, base + j * n_soc, n_soc, A[iv0, iv1, 0, isof], 0.0, d)

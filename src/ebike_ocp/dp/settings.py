@@ -1,0 +1,79 @@
+"""Settings of the grid dynamic programme: state grid, control grid, drivetrain, limits."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from ebike_ocp.errors import InputError
+
+DRIVETRAIN_MODELS = ("smooth", "gears")
+
+
+@dataclass(frozen=True)
+class DPSettings:
+    """How the DP is posed.
+
+    dx_m: position step, m (the NLP's mesh: :func:`ebike_ocp.ocp.mesh_inputs`);
+    dv_mps, dsof, dsoc: largest state-grid spacings (each grid is uniform from its lower to
+    its upper bound, with the smallest number of points that keeps the spacing at or below
+    the value given; the paper's 0.44 m/s, 0.042, 0.024 by default);
+    dp_rider_w: spacing of the rider-power grid from 0 to ``rider.p_max_w`` (to which the
+    fatigue-limited rider power of each state and transition is added as one more candidate);
+    drivetrain: ``"smooth"`` (the NLP's cadence model; the default, so the DP and the NLP
+    solve the same problem) or ``"gears"`` (the real cassette and shifting rule);
+    soc_final_min: lower bound on the SOC at the finish (None: SOC >= 0 only);
+    max_memory_mb: refuse grids whose memory estimate exceeds this (None: 80 % of the
+    memory available when the solve starts);
+    forward_substeps: RK4 steps per segment of the forward pass;
+    forward_v_refine: the forward pass (and the feedback law) chooses the next speed on a grid
+    this many times finer than the state grid, the value function being interpolated in speed
+    too (1: on the state grid, as the backward pass does);
+    threads: threads of the backward kernel (None: the faster of 1 and all cores, measured on
+    the first stages).
+    """
+
+    dx_m: float = 125.0
+    dv_mps: float = 0.44
+    dsof: float = 0.042
+    dsoc: float = 0.024
+    dp_rider_w: float = 100.0
+    drivetrain: str = "smooth"
+    soc_final_min: float | None = None
+    max_memory_mb: float | None = None
+    forward_substeps: int = 6
+    forward_v_refine: int = 4
+    threads: int | None = None
+
+    def __post_init__(self) -> None:
+        def positive(name: str, value: float, lo: float, hi: float, flag: str) -> None:
+            if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
+                raise InputError(f"{flag} must lie between {lo:g} and {hi:g}, got {value!r}")
+
+        positive("dx_m", self.dx_m, 1.0, 5000.0, "--dx")
+        positive("dv_mps", self.dv_mps, 0.01, 10.0, "--dv")
+        positive("dsof", self.dsof, 0.002, 0.5, "--dsof")
+        positive("dsoc", self.dsoc, 0.002, 0.5, "--dsoc")
+        positive("dp_rider_w", self.dp_rider_w, 1.0, 1000.0, "--dp-rider")
+        if self.drivetrain not in DRIVETRAIN_MODELS:
+            raise InputError(
+                f"drivetrain model must be one of {', '.join(DRIVETRAIN_MODELS)}, "
+                f"got {self.drivetrain!r}"
+            )
+        if self.soc_final_min is not None and not (
+            math.isfinite(self.soc_final_min) and 0.0 <= self.soc_final_min <= 1.0
+        ):
+            raise InputError(f"--soc-final must lie between 0 and 1, got {self.soc_final_min:g}")
+        if self.max_memory_mb is not None and not self.max_memory_mb > 0:
+            raise InputError(f"max_memory_mb must be positive, got {self.max_memory_mb!r}")
+        if not 1 <= self.forward_substeps <= 1000:
+            raise InputError(f"forward_substeps must lie in 1..1000, got {self.forward_substeps}")
+
+        if self.threads is not None and not 1 <= self.threads <= 256:
+            raise InputError(f"threads must lie in 1..256, got {self.threads}")
+        if not 1 <= self.forward_v_refine <= 64:
+            raise InputError(f"forward_v_refine must lie in 1..64, got {self.forward_v_refine}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)

@@ -1,0 +1,469 @@
+"""The grid DP: backward in position over (v, SOF, SOC), then a forward pass that uses the
+value function as a feedback law through the continuous model."""
+
+from __future__ import annotations
+
+import resource
+import time
+import tracemalloc
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from ebike_ocp.dp.grid import StateGrid, check_memory
+from ebike_ocp.dp.kernel import NO_SOC_SHIFT, backward_stage
+from ebike_ocp.dp.settings import DPSettings
+from ebike_ocp.dp.table import Decision, DPTable, _cells
+from ebike_ocp.dp.transitions import (
+    CADENCE_MODELS,
+    CadenceFn,
+    Cadences,
+    fatigue_limited_power_w,
+    integrate_segment,
+    motor_split,
+    rider_step,
+    segment_time_s,
+    soc_change,
+    wheel_power_needed_w,
+)
+from ebike_ocp.errors import InfeasibleError
+from ebike_ocp.ocp import MeshInputs, OcpSettings, mesh_inputs
+from ebike_ocp.ocp.collocation import collocation_scheme
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+from ebike_ocp.plan_table import make_plan_table
+from ebike_ocp.routes import Route
+
+Progress = Callable[[str, int, int], None]
+"""progress(stage, done, total): stage is "prepare", "backward" or "forward"."""
+
+STAGES = ("prepare", "backward", "forward")
+
+
+@dataclass
+class DPResult:
+    """A DP solve: the plan of the forward pass and the feedback table."""
+
+    plan: Plan
+    table: DPTable
+    mesh: MeshInputs
+
+
+def _noop(stage: str, done: int, total: int) -> None:
+    return None
+
+
+def _peak_rss_mb() -> float:
+    """The process's peak resident memory so far, MB (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+# --------------------------------------------------------------------------------------------
+# Backward pass
+
+
+@dataclass
+class _Tables:
+    """What does not change from stage to stage (the mesh is uniform)."""
+
+    dt: np.ndarray  # (n_v, n_v)
+    J: np.ndarray  # (n_v, n_v, n_r, n_sof) int32, -1 infeasible
+    A: np.ndarray  # float32 weights
+    p_fat: np.ndarray  # (n_v, n_v, n_sof)
+    Jf: np.ndarray
+    Af: np.ndarray
+    fat_idx: np.ndarray  # flat indices into (n_v, n_v, n_sof) where the fatigue candidate is used
+
+
+def _sof_cells(sof1: np.ndarray, ok: np.ndarray, grid: StateGrid) -> tuple[np.ndarray, np.ndarray]:
+    j, a, valid = _cells(sof1, grid.sof)
+    J = np.where(ok & valid, j, -1).astype(np.int32)
+    return J, np.where(J >= 0, a, 0.0).astype(np.float32)
+
+
+def _stage_tables(grid: StateGrid, dx: float, cadence: CadenceFn, p: Params) -> _Tables:
+    v0 = grid.v[:, None]
+    v1 = grid.v[None, :]
+    dt = segment_time_s(v0, v1, dx)
+    cad = Cadences.of(v0, v1, cadence, p)
+
+    def expand(c: Cadences, extra: int) -> Cadences:
+        idx = (...,) + (None,) * extra
+        return Cadences(c.start[idx], c.mid[idx], c.end[idx])
+
+    pr = grid.p_rider[None, None, :, None]
+    sof0 = grid.sof[None, None, None, :]
+    sof1, ok = rider_step(pr, sof0, dt[:, :, None, None], expand(cad, 2), p)
+    J, A = _sof_cells(sof1, ok, grid)
+
+    cad3 = expand(cad, 1)
+    p_fat = fatigue_limited_power_w(grid.sof[None, None, :], dt[:, :, None], cad3, p)
+    sof1f, okf = rider_step(p_fat, grid.sof[None, None, :], dt[:, :, None], cad3, p)
+    # Where the limit does not bind below P_rider_max the candidate repeats the grid's top one.
+    okf = okf & (p_fat < p.rider.p_max_w) & (p_fat > 0.0)
+    Jf, Af = _sof_cells(sof1f, okf, grid)
+    return _Tables(dt=dt, J=J, A=A, p_fat=p_fat, Jf=Jf, Af=Af, fat_idx=np.flatnonzero(Jf >= 0))
+
+
+def _soc_shift(p_wheel: np.ndarray, p_r: np.ndarray, dt: np.ndarray, h_soc: float, p: Params):
+    """SOC change in SOC cells of each (v0, v1, rider) combination; inf where infeasible."""
+    p_em, brake_w, ok = motor_split(p_wheel, p_r, p)
+    ok = ok & ~((brake_w > 0.0) & (p_r > 0.0))  # pedalling while braking: dominated
+    with np.errstate(invalid="ignore"):  # beyond the motor's limit Eq. 6 has no real root
+        s = soc_change(p_em, dt, p) / h_soc
+    r = np.round(s)
+    s = np.where(np.abs(s - r) < 1e-9, r, s)
+    return np.where(ok, s, NO_SOC_SHIFT)
+
+
+class _ThreadChoice:
+    """Threads for the kernel. A fixed number, or (None) the faster of one thread and all
+    cores, measured on the first stages: a stage takes a few milliseconds, and when another
+    process shares a core the wake-up of a second thread costs more than it saves."""
+
+    TRIAL = 8  # stages timed with each choice
+
+    def __init__(self, threads: int | None) -> None:
+        top = numba.config.NUMBA_NUM_THREADS
+        self.fixed = None if threads is None else max(1, min(int(threads), top))
+        self.options = [1, top] if top > 1 else [1]
+        self.times: dict[int, list[float]] = {k: [] for k in self.options}
+        self.current = self.fixed or self.options[0]
+        self.chosen = self.fixed
+
+    def next(self) -> int:
+        if self.chosen is not None:
+            return self.chosen
+        done = sum(len(t) for t in self.times.values())
+        if done >= self.TRIAL * len(self.options):
+            self.chosen = min(self.options, key=lambda k: float(np.median(self.times[k])))
+            return self.chosen
+        self.current = self.options[done % len(self.options)]
+        return self.current
+
+    def record(self, seconds: float) -> None:
+        if self.chosen is None:
+            self.times[self.current].append(seconds)
+
+
+def backward(
+    mesh: MeshInputs,
+    grid: StateGrid,
+    settings: DPSettings,
+    p: Params,
+    progress: Progress = _noop,
+    info: dict[str, Any] | None = None,
+) -> np.ndarray:
+    """The value function at every node, (N+1, n_v, n_sof, n_soc) float32, s to go.
+    ``info``, if given, receives ``kernel_threads`` (the thread count used)."""
+    n = mesh.n_intervals
+    dx = mesh.dx_m
+    cadence = CADENCE_MODELS[settings.drivetrain]
+    progress("prepare", 0, 1)
+    tab = _stage_tables(grid, dx, cadence, p)
+    progress("prepare", 1, 1)
+    value = np.empty((n + 1, *grid.shape), dtype=np.float32)
+    value[n] = 0.0
+    if settings.soc_final_min is not None:
+        value[n][:, :, grid.soc < settings.soc_final_min - 1e-12] = np.inf
+    h_soc = float(grid.soc[1] - grid.soc[0])
+    v0 = grid.v[:, None]
+    v1 = grid.v[None, :]
+    pr = grid.p_rider[None, None, :]
+    dt3 = tab.dt[:, :, None]
+    every = max(1, n // 200)
+    n_v, n_sof = len(grid.v), len(grid.sof)
+    fat_pair = tab.fat_idx // n_sof  # the (v0, v1) pair of each used fatigue candidate
+    fat_p = tab.p_fat.ravel()[tab.fat_idx]
+    fat_dt = tab.dt.ravel()[fat_pair]
+    Sf = np.full((n_v, n_v, n_sof), NO_SOC_SHIFT)
+    threads = _ThreadChoice(settings.threads)
+    # Dynamic scheduling in small chunks: the stage is short and a core may be shared.
+    old_chunk = numba.set_parallel_chunksize(4)
+    old_threads = numba.get_num_threads()
+    try:
+        for i in range(n - 1, -1, -1):
+            p_wheel = wheel_power_needed_w(
+                v0, v1, tab.dt, mesh.grade[i], mesh.headwind_mps[i], dx, p
+            )
+            S = _soc_shift(p_wheel[:, :, None], pr, dt3, h_soc, p)
+            Sf.ravel()[tab.fat_idx] = _soc_shift(p_wheel.ravel()[fat_pair], fat_p, fat_dt, h_soc, p)
+            numba.set_num_threads(threads.next())
+            t_k = time.perf_counter()
+            backward_stage(
+                value[i + 1], tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0, value[i]
+            )
+            threads.record(time.perf_counter() - t_k)
+            if i % every == 0:
+                progress("backward", n - i, n)
+    finally:
+        numba.set_parallel_chunksize(old_chunk)
+        numba.set_num_threads(old_threads)
+    if info is not None:
+        info["kernel_threads"] = threads.chosen or threads.current
+    progress("backward", n, n)
+    return value
+
+
+# --------------------------------------------------------------------------------------------
+# Forward pass
+
+
+def _apply(dec: Decision, e: np.ndarray, dt: float, dx: float, p: Params):
+    """Motor power and brake force for the 'effort' e (motor power, continued below the
+    regeneration limit by the brake; for 'coast and brake', the brake alone)."""
+    scale = dt / dx  # brake power -> brake force
+    if dec.coast:
+        return np.zeros_like(e), np.maximum(-e, 0.0) * scale
+    p_em = np.clip(e, -p.motor.p_regen_max_w, p.motor.p_motoring_max_w)
+    return p_em, np.maximum(-p.motor.p_regen_max_w - e, 0.0) * scale
+
+
+def _shoot(
+    y0: np.ndarray,
+    dec: Decision,
+    grade: np.ndarray,
+    headwind: np.ndarray,
+    steps: np.ndarray,
+    cadence: CadenceFn,
+    p: Params,
+    *,
+    tol_mps: float = 1e-6,
+    max_iter: int = 4,
+) -> tuple[float, float, np.ndarray]:
+    """Integrate the model over the segment under the decision's controls. If the end speed
+    leaves [v_min, v_max] (the decision's power balance is an approximation), adjust the motor
+    power (or brake) by secant steps so the segment ends at the decision's target speed; the
+    rider's power stays as decided. Returns (P_EM, F_b, y1)."""
+    dt = dec.predicted["dt_s"]
+    dx = float(np.sum(steps))
+    scale = dt / dx
+    lim = p.limits
+    e_hi = 0.0 if dec.coast else p.motor.p_motoring_max_w
+    e_lo = -(0.0 if dec.coast else p.motor.p_regen_max_w) - lim.brake_max_n / scale
+    e0 = dec.p_em_w - dec.brake_w
+
+    def run(e: np.ndarray) -> np.ndarray:
+        p_em, brake = _apply(dec, e, dt, dx, p)
+        return integrate_segment(
+            y0, dec.p_rider_w, p_em, brake, grade, headwind, steps, cadence, p
+        )
+
+    best_e, best_y = e0, run(np.array([e0]))[:, 0]
+    if lim.v_min_mps <= best_y[1] <= lim.v_max_mps:
+        p_em, brake = _apply(dec, np.array([best_e]), dt, dx, p)
+        return float(p_em[0]), float(brake[0]), best_y
+    target = dec.v_target_mps
+    e1 = e0 + 5.0 if e0 + 5.0 <= e_hi else e0 - 5.0
+    y1 = run(np.array([e1]))[:, 0]
+    slope = (y1[1] - best_y[1]) / (e1 - e0)
+    if abs(y1[1] - target) < abs(best_y[1] - target):
+        best_e, best_y = e1, y1
+    for _ in range(max_iter):
+        err = target - best_y[1]
+        if abs(err) <= tol_mps or not slope > 0:
+            break
+        e_new = float(np.clip(best_e + err / slope, e_lo, e_hi))
+        if e_new == best_e:
+            break
+        y_new = run(np.array([e_new]))[:, 0]
+        if y_new[1] != best_y[1]:
+            slope = max((y_new[1] - best_y[1]) / (e_new - best_e), 1e-9)
+        best_e, best_y = e_new, y_new
+    p_em, brake = _apply(dec, np.array([best_e]), dt, dx, p)
+    return float(p_em[0]), float(brake[0]), best_y
+
+
+def _substeps(road, x0: float, x1: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """RK4 steps over [x0, x1]: n uniform ones, split at the road's cell edges inside."""
+    inner = road.edges_m[(road.edges_m > x0 + 1e-9) & (road.edges_m < x1 - 1e-9)]
+    edges = np.unique(np.concatenate([np.linspace(x0, x1, n + 1), inner]))
+    edges = edges[np.concatenate([[True], np.diff(edges) > 1e-6])]
+    edges[-1] = x1
+    grade, wind = road.at(0.5 * (edges[:-1] + edges[1:]))
+    return np.diff(edges), grade, wind
+
+
+def forward(
+    table: DPTable,
+    mesh: MeshInputs,
+    settings: DPSettings,
+    p: Params,
+    progress: Progress = _noop,
+) -> dict[str, np.ndarray]:
+    """Ride the route from the initial state, choosing each segment's control from the value
+    function at the actual state and integrating the model over the segment, on the road of
+    ``mesh.road()`` (the NLP's collocation cells when the mesh has them, else the segments)."""
+    n = mesh.n_intervals
+    road = mesh.road()
+    cadence = CADENCE_MODELS[settings.drivetrain]
+    init = p.initial
+    states = np.empty((n + 1, 4))
+    states[0] = (0.0, init.v_mps, init.sof, init.soc)
+    controls = np.zeros((n, 3))
+    every = max(1, n // 200)
+    for i in range(n):
+        _t, v, sof, soc = states[i]
+        dec = table.decide(i, v, min(max(sof, 0.0), 1.0), min(max(soc, 0.0), 1.0))
+        if dec is None:
+            raise InfeasibleError(
+                f"DP forward pass: no feasible control at {mesh.nodes_m[i] / 1000:.2f} km "
+                f"(v {v:.2f} m/s, SOF {sof:.3f}, SOC {soc:.3f}); the grid may be too coarse"
+            )
+        steps, grade, wind = _substeps(road, mesh.nodes_m[i], mesh.nodes_m[i + 1],
+                                       settings.forward_substeps)
+        p_em, brake, y1 = _shoot(states[i], dec, grade, wind, steps, cadence, p)
+        for _ in range(3):  # the decision's SOC was predicted on the segment's mean grade
+            if not (y1[3] < 0.0 and p_em > 0.0):
+                break
+            drop = states[i, 3] - y1[3]
+            p_em *= max(0.0, states[i, 3] - 1e-7) / drop if drop > 0 else 0.0
+            y1 = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake, grade,
+                                   wind, steps, cadence, p)[:, 0]
+        for _ in range(3):  # likewise a regeneration that would overfill the battery:
+            if not (y1[3] > 1.0 and p_em < 0.0):  # less regeneration, more brake
+                break
+            rise = y1[3] - states[i, 3]
+            new = p_em * (max(0.0, 1.0 - 1e-7 - states[i, 3]) / rise if rise > 0 else 0.0)
+            brake += (new - p_em) / (0.5 * (states[i, 1] + y1[1]))
+            p_em = new
+            y1 = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake, grade,
+                                   wind, steps, cadence, p)[:, 0]
+        v_top = p.limits.v_max_mps
+        for _ in range(4):  # a correction above may have left the speed over v_max: brake
+            if not y1[1] > v_top:
+                break
+            dx_i = float(np.sum(steps))
+            brake += 1.02 * p.total_mass_kg * (y1[1] ** 2 - v_top**2) / (2.0 * dx_i) + 1e-6
+            y1 = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake, grade,
+                                   wind, steps, cadence, p)[:, 0]
+        controls[i] = (dec.p_rider_w, p_em, brake)
+        states[i + 1] = y1
+        if i % every == 0:
+            progress("forward", i + 1, n)
+    progress("forward", n, n)
+    return {"states": states, "controls": controls}
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def solve_mesh_dp(
+    mesh: MeshInputs,
+    params: Params,
+    settings: DPSettings,
+    *,
+    route_name: str = "",
+    climbing_m: float = float("nan"),
+    progress: Progress | None = None,
+) -> DPResult:
+    """The DP on a given mesh (uniform spacing, as :func:`ebike_ocp.ocp.mesh_inputs` makes)."""
+    progress = progress or _noop
+    grid = StateGrid.build(settings, params)
+    n = mesh.n_intervals
+    estimate = check_memory(grid, n, settings)
+    steps = np.diff(mesh.nodes_m)
+    if not np.allclose(steps, steps[0], rtol=1e-9, atol=1e-9):
+        raise ValueError("the DP needs a uniform mesh")
+
+    t0 = time.perf_counter()
+    tracemalloc.start()
+    try:
+        info: dict[str, Any] = {}
+        value = backward(mesh, grid, settings, params, progress, info)
+        _, traced_peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    t1 = time.perf_counter()
+    table = DPTable(
+        value_s=value,
+        grid=grid,
+        nodes_m=np.asarray(mesh.nodes_m, dtype=float),
+        grade=np.asarray(mesh.grade, dtype=float),
+        headwind_mps=np.asarray(mesh.headwind_mps, dtype=float),
+        params=params,
+        settings=settings,
+        route=route_name,
+    )
+    init = params.initial
+    v_start = float(table.value_at(0, init.v_mps, init.sof, init.soc))
+    if not np.isfinite(v_start):
+        raise InfeasibleError(
+            "DP: no feasible ride from the initial state on this grid "
+            "(the route may be too steep for the limits, or the grid too coarse)"
+        )
+    ride = forward(table, mesh, settings, params, progress)
+    t2 = time.perf_counter()
+
+    states, controls = ride["states"], ride["controls"]
+    t, v, sof, soc = states.T
+    p_rider, p_em, brake = controls.T
+    cadence = CADENCE_MODELS[settings.drivetrain]
+    plan_table = make_plan_table(
+        distance_m=mesh.nodes_m,
+        elevation_m=mesh.elevation_m,
+        grade=mesh.grade,
+        time_s=t,
+        v_mps=v,
+        sof=sof,
+        soc=soc,
+        p_rider_w=p_rider,
+        p_em_w=p_em,
+        brake_n=brake,
+        cadence_radps=cadence(v[:-1], params),
+        params=params,
+    )
+    if params.environment.wind_speed_mps != 0.0:
+        plan_table["headwind_mps"] = np.append(mesh.headwind_mps, mesh.headwind_mps[-1])
+    summary: dict[str, Any] = {
+        "method": "dp",
+        "status": "optimal",
+        "solver": "grid dynamic programming (numba)",
+        "travel_time_s": float(t[-1]),
+        "dp_value_s": v_start,
+        "final_soc": float(soc[-1]),
+        "max_sof": float(np.max(sof)),
+        "distance_m": float(mesh.nodes_m[-1]),
+        "climbing_m": float(climbing_m),
+        "route": route_name,
+        "dx_m": mesh.dx_m,
+        "n_intervals": n,
+        "grid": grid.describe(),
+        "transitions_per_stage": grid.n_states * len(grid.v) * (len(grid.p_rider) + 2),
+        "solve_time_s": t2 - t0,
+        "backward_time_s": t1 - t0,
+        "forward_time_s": t2 - t1,
+        "kernel_threads": info.get("kernel_threads"),
+        "memory_estimate_mb": estimate,
+        "value_function_mb": value.nbytes / 2**20,
+        "dp_traced_peak_mb": traced_peak / 2**20,
+        "peak_memory_mb": _peak_rss_mb(),
+        "soc_final_min": settings.soc_final_min,
+        "drivetrain_model": settings.drivetrain,
+        "forward_road": "collocation cells" if mesh.cell_edges_m is not None else "segments",
+        "settings": settings.to_dict(),
+        "params": params.to_dict(),
+    }
+    return DPResult(plan=Plan(table=plan_table, summary=summary), table=table, mesh=mesh)
+
+
+def solve_route_dp(
+    route: Route,
+    params: Params,
+    settings: DPSettings | None = None,
+    *,
+    progress: Progress | None = None,
+) -> DPResult:
+    """The DP's minimum-time plan over ``route`` on the NLP's mesh of ``settings.dx_m``."""
+    settings = settings or DPSettings()
+    # The NLP's mesh, with its collocation cells: the backward pass decides on the segments'
+    # mean grades, the forward pass rides the cells, exactly the road the NLP solves for.
+    nlp = OcpSettings(dx_m=settings.dx_m)
+    mesh = mesh_inputs(route, settings.dx_m, params, collocation_scheme(nlp.degree, nlp.scheme))
+    return solve_mesh_dp(
+        mesh, params, settings, route_name=route.name, climbing_m=route.climbing_m,
+        progress=progress,
+    )

@@ -1,0 +1,276 @@
+"""One segment of the DP: from (v0, SOF0, SOC0) at a node to the speed v1 at the next node.
+
+Everything here evaluates the shared model (:mod:`ebike_ocp.model`) on numpy arrays; nothing
+restates its equations. The DP's decision on a segment of length dx is the next speed v1 (a
+point of the speed grid) and the rider's crank power P_rider, held over the segment. What
+follows from them:
+
+* travel time: the speed is taken linear in distance over the segment, so
+  dt = dx ln(v1 / v0) / (v1 - v0) (dx / v for v1 = v0);
+* the power needed at the wheel: the work-energy balance over the segment,
+  P_wheel dt = m (v1^2 - v0^2) / 2 + dx * mean resistance (Simpson's rule on
+  :func:`~ebike_ocp.model.resistance_force_n`);
+* the motor's power from the power balance P_wheel = (rider's power at the wheel) + P_EM
+  (:func:`~ebike_ocp.model.drive_force_n` at unit speed gives the former), inside its limits;
+  when even full regeneration is too little, the brake takes the rest;
+* SOF integrated exactly over dt under the constant pedal force (the fatigue model is affine
+  in SOF, so its solution is an exponential; its coefficients come from
+  :func:`~ebike_ocp.model.dsof_dt_per_s`); SOC from :func:`~ebike_ocp.model.dsoc_dt_per_s`
+  (which does not depend on SOC) times dt;
+* the rider's force limit (Eq. 8) checked at both ends of the segment, at each end's cadence.
+
+The forward pass applies the chosen P_rider and re-integrates the model in distance (RK4),
+adjusting the motor power (or brake) so that the segment ends at the chosen v1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ebike_ocp.model import (
+    battery_power_w,
+    cadence_radps,
+    drive_force_n,
+    dsoc_dt_per_s,
+    dsof_dt_per_s,
+    dynamic_force_limit_n,
+    pedal_force_n,
+    resistance_force_n,
+    smooth_cadence_radps,
+    time_rates,
+)
+from ebike_ocp.params import Params
+
+CadenceFn = Callable[[Any, Params], Any]
+
+def _gears_cadence(v: Any, p: Params) -> Any:
+    """The real gears' cadence for speed arrays of any shape (select_gear takes 1-D ones)."""
+    v = np.asarray(v, dtype=float)
+    return np.reshape(cadence_radps(v.ravel(), p), v.shape) if v.ndim > 1 else cadence_radps(v, p)
+
+
+CADENCE_MODELS: dict[str, CadenceFn] = {"smooth": smooth_cadence_radps, "gears": _gears_cadence}
+
+
+def segment_time_s(v0: Any, v1: Any, dx_m: Any) -> np.ndarray:
+    """Travel time over ``dx_m`` with speed linear in distance from v0 to v1, s."""
+    v0 = np.asarray(v0, dtype=float)
+    r = np.asarray(v1, dtype=float) / v0 - 1.0
+    small = np.abs(r) < 1e-4
+    safe = np.where(small, 1.0, r)
+    factor = np.where(small, 1.0 - r / 2.0 + r * r / 3.0, np.log1p(safe) / safe)
+    return dx_m / v0 * factor
+
+
+def wheel_power_needed_w(
+    v0: Any, v1: Any, dt_s: Any, grade: Any, headwind: Any, dx_m: Any, p: Params
+) -> np.ndarray:
+    """Propulsive power at the wheel, W, that takes v0 to v1 over dx in dt without braking
+    (the work-energy balance with Simpson's mean of the resistance)."""
+    v0 = np.asarray(v0, dtype=float)
+    v1 = np.asarray(v1, dtype=float)
+    vm = 0.5 * (v0 + v1)
+    r_mean = (
+        resistance_force_n(v0, grade, headwind, p)
+        + 4.0 * resistance_force_n(vm, grade, headwind, p)
+        + resistance_force_n(v1, grade, headwind, p)
+    ) / 6.0
+    d_kinetic = 0.5 * p.total_mass_kg * (v1 * v1 - v0 * v0)
+    return (d_kinetic + r_mean * dx_m) / dt_s
+
+
+def rider_wheel_power_w(p_rider_w: Any, p: Params) -> Any:
+    """The rider's crank power as power at the wheel, W (drive_force_n at unit speed)."""
+    return drive_force_n(1.0, p_rider_w, 0.0, p)
+
+
+def motor_split(p_wheel_w: Any, p_rider_w: Any, p: Params) -> tuple[Any, Any, Any]:
+    """Motor power, brake power (>= 0, W at the wheel) and feasibility of the power balance.
+
+    P_EM = P_wheel - rider's wheel power; below the regeneration limit the motor regenerates
+    fully and the brake takes the rest; above the motoring limit the transition is infeasible.
+    """
+    p_em_raw = p_wheel_w - rider_wheel_power_w(p_rider_w, p)
+    p_em = np.maximum(p_em_raw, -p.motor.p_regen_max_w)
+    return p_em, p_em - p_em_raw, p_em_raw <= p.motor.p_motoring_max_w
+
+
+def soc_change(p_em_w: Any, dt_s: Any, p: Params) -> Any:
+    """SOC change over dt at constant motor power (Eq. 6 does not depend on SOC)."""
+    return dsoc_dt_per_s(battery_power_w(p_em_w, p), p) * dt_s
+
+
+def sof_after(sof0: Any, f_pedal_n: Any, dt_s: Any, p: Params) -> Any:
+    """SOF after dt under a constant pedal force: the exact solution of the (affine) fatigue
+    model, SOF_eq + (SOF0 - SOF_eq) exp(lambda dt), with rate and slope from the model."""
+    r0 = dsof_dt_per_s(0.0, f_pedal_n, p.rider)
+    lam = dsof_dt_per_s(1.0, f_pedal_n, p.rider) - r0  # < 0
+    sof_eq = -r0 / lam
+    return sof_eq + (sof0 - sof_eq) * np.exp(lam * dt_s)
+
+
+@dataclass(frozen=True)
+class Cadences:
+    """Cadence at the segment's start, middle (drives the fatigue) and end, rad/s."""
+
+    start: Any
+    mid: Any
+    end: Any
+
+    @classmethod
+    def of(cls, v0: Any, v1: Any, cadence: CadenceFn, p: Params) -> Cadences:
+        v0 = np.asarray(v0, dtype=float)
+        v1 = np.asarray(v1, dtype=float)
+        return cls(cadence(v0, p), cadence(0.5 * (v0 + v1), p), cadence(v1, p))
+
+
+def rider_step(
+    p_rider_w: Any, sof0: Any, dt_s: Any, cad: Cadences, p: Params
+) -> tuple[Any, Any]:
+    """SOF at the segment's end and whether the rider's force limit holds at both ends."""
+    sof1 = sof_after(sof0, pedal_force_n(p_rider_w, cad.mid, p), dt_s, p)
+    ok_start = pedal_force_n(p_rider_w, cad.start, p) <= dynamic_force_limit_n(
+        sof0, cad.start, p.rider
+    )
+    ok_end = pedal_force_n(p_rider_w, cad.end, p) <= dynamic_force_limit_n(sof1, cad.end, p.rider)
+    return sof1, ok_start & ok_end & (sof1 <= 1.0) & (p_rider_w <= p.rider.p_max_w)
+
+
+def fatigue_limited_power_w(
+    sof0: Any, dt_s: Any, cad: Cadences, p: Params, *, iterations: int = 14
+) -> np.ndarray:
+    """The largest rider power (<= P_rider_max) whose force limit holds over the segment, W
+    (bisection, then one secant step; the feasible side is returned, so the result always
+    satisfies the limit)."""
+    shape = np.broadcast_shapes(np.shape(sof0), np.shape(dt_s), np.shape(cad.mid))
+    lo = np.zeros(shape)
+    hi = np.full(shape, float(p.rider.p_max_w))
+
+    def margin(p_r: np.ndarray) -> np.ndarray:
+        # The smaller of the force margins at the segment's two ends, N (>= 0: feasible).
+        sof1 = sof_after(sof0, pedal_force_n(p_r, cad.mid, p), dt_s, p)
+        m0 = dynamic_force_limit_n(sof0, cad.start, p.rider) - pedal_force_n(p_r, cad.start, p)
+        m1 = dynamic_force_limit_n(sof1, cad.end, p.rider) - pedal_force_n(p_r, cad.end, p)
+        return np.minimum(m0, np.where(sof1 <= 1.0, m1, -1.0))
+
+    g_lo, g_hi = margin(lo), margin(hi)
+    top_ok = g_hi >= 0.0
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        g = margin(mid)
+        ok = g >= 0.0
+        lo, g_lo = np.where(ok, mid, lo), np.where(ok, g, g_lo)
+        hi, g_hi = np.where(ok, hi, mid), np.where(ok, g_hi, g)
+    # One secant step inside the final bracket; kept only where it is feasible.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sec = lo + (hi - lo) * g_lo / (g_lo - g_hi)
+    sec = np.where(np.isfinite(sec), np.clip(sec, lo, hi), lo)
+    lo = np.where(margin(sec) >= 0.0, sec, lo)
+    return np.where(top_ok, float(p.rider.p_max_w), lo)
+
+
+@dataclass
+class Candidates:
+    """Every control the DP considers from one state on one segment, shape (n_v1, n_cand):
+    columns are the rider-power grid, then the fatigue-limited power, then 'coast and brake'
+    (rider and motor off, brake only; valid where the segment needs braking)."""
+
+    v1: np.ndarray
+    p_rider_w: np.ndarray
+    p_em_w: np.ndarray
+    brake_w: np.ndarray
+    dt_s: np.ndarray
+    sof1: np.ndarray
+    soc1: np.ndarray
+    feasible: np.ndarray
+    coast: np.ndarray  # True in the 'coast and brake' column
+
+
+def candidates(
+    v0: float,
+    sof0: float,
+    soc0: float,
+    v1_grid: np.ndarray,
+    p_rider_grid: np.ndarray,
+    grade: float,
+    headwind: float,
+    dx_m: float,
+    cadence: CadenceFn,
+    p: Params,
+) -> Candidates:
+    """All candidate controls from the (off-grid) state (v0, SOF0, SOC0) over ``dx_m``."""
+    v1 = np.asarray(v1_grid, dtype=float)[:, None]
+    dt = segment_time_s(v0, v1, dx_m)
+    cad = Cadences.of(v0, v1, cadence, p)
+    p_fat = fatigue_limited_power_w(sof0, dt, cad, p)
+    n_v1 = v1.shape[0]
+    pr = np.concatenate(
+        [np.broadcast_to(p_rider_grid, (n_v1, len(p_rider_grid))), p_fat, np.zeros((n_v1, 1))],
+        axis=1,
+    )
+    sof1, ok_rider = rider_step(pr, sof0, dt, cad, p)
+    p_wheel = wheel_power_needed_w(v0, v1, dt, grade, headwind, dx_m, p)
+    p_em, brake_w, ok_motor = motor_split(p_wheel, pr, p)
+    coast = np.zeros(pr.shape, dtype=bool)
+    coast[:, -1] = True
+    p_em = np.where(coast, 0.0, p_em)
+    brake_w = np.where(coast, np.maximum(-p_wheel, 0.0), brake_w)
+    ok_coast = ~coast | (p_wheel < 0.0)
+    with np.errstate(invalid="ignore"):  # beyond the motor's limit Eq. 6 has no real root
+        soc1 = soc0 + soc_change(p_em, dt, p)
+    # Pedalling while braking is dominated by resting while braking (same speed and SOC).
+    wasted = (brake_w > 0.0) & (pr > 0.0)
+    feasible = ok_rider & ok_motor & ok_coast & ~wasted & (soc1 >= 0.0) & (soc1 <= 1.0)
+    return Candidates(
+        v1=np.broadcast_to(v1, pr.shape),
+        p_rider_w=pr,
+        p_em_w=p_em,
+        brake_w=brake_w,
+        dt_s=np.broadcast_to(dt, pr.shape),
+        sof1=sof1,
+        soc1=soc1,
+        feasible=feasible,
+        coast=coast,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Re-integration of a segment (forward pass)
+
+
+def integrate_segment(
+    y0: np.ndarray,
+    p_rider_w: float,
+    p_em_w: np.ndarray,
+    brake_n: np.ndarray,
+    grade: np.ndarray,
+    headwind: np.ndarray,
+    step_m: np.ndarray,
+    cadence: CadenceFn,
+    p: Params,
+) -> np.ndarray:
+    """RK4 in distance of (t, v, SOF, SOC) under constant controls, one step per entry of
+    ``step_m`` with that step's grade and headwind; a batch of motor/brake alternatives at
+    once. ``y0`` is (4,), the result (4, batch)."""
+    p_em_w = np.atleast_1d(np.asarray(p_em_w, dtype=float))
+    brake_n = np.broadcast_to(np.asarray(brake_n, dtype=float), p_em_w.shape)
+    y = np.repeat(np.asarray(y0, dtype=float)[:, None], p_em_w.shape[0], axis=1)
+
+    def rhs(y: np.ndarray, g: float, w: float) -> np.ndarray:
+        v = np.maximum(y[1], 1e-3)
+        cad = cadence(v, p)
+        f_pedal = pedal_force_n(p_rider_w, cad, p)
+        r = time_rates(v, y[2], y[3], p_rider_w, p_em_w, brake_n, f_pedal, g, w, p)
+        return np.stack([np.ones_like(v), r.dv_dt, r.dsof_dt, r.dsoc_dt]) / v
+
+    for h, g, w in zip(step_m, grade, headwind, strict=True):
+        k1 = rhs(y, g, w)
+        k2 = rhs(y + 0.5 * h * k1, g, w)
+        k3 = rhs(y + 0.5 * h * k2, g, w)
+        k4 = rhs(y + h * k3, g, w)
+        y = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y

@@ -1,0 +1,411 @@
+"""The DP-vs-NLP validation report: both methods on one route, grid convergence of the DP,
+mesh refinement of the NLP, and both plans re-checked by the independent fine integration.
+
+:func:`run_validation` computes everything (a :class:`Validation`), :func:`write_validation`
+writes ``report.md``, its figures and a self-contained ``report.html`` (figures inlined).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from itertools import pairwise
+from pathlib import Path
+from typing import Any
+
+from ebike_ocp.checks import constraint_report, integrate_plan
+from ebike_ocp.io import write_text_atomic
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.report.figures import MPS_TO_KMH, plt, save_figure
+from ebike_ocp.routes import Route
+
+#: The DP grids of the convergence table: (label, dv m/s, dSOF, dSOC).
+DP_GRIDS: tuple[tuple[str, float, float, float], ...] = (
+    ("coarse", 0.88, 0.084, 0.048),
+    ("paper", 0.44, 0.042, 0.024),
+    ("fine", 0.33, 0.028, 0.012),
+)
+#: The NLP meshes of the refinement table, m.
+NLP_DX: tuple[float, ...] = (250.0, 125.0, 50.0)
+PAPER_DX = 125.0
+
+Log = Callable[[str], None]
+
+
+@dataclass
+class Validation:
+    """Everything the report shows."""
+
+    route: str
+    distance_m: float
+    climbing_m: float
+    nlp: Plan
+    dp: Plan
+    dp_rows: list[dict[str, Any]]
+    nlp_rows: list[dict[str, Any]]
+    checks: dict[str, dict[str, float]]
+    constraints: dict[str, dict[str, float]]
+    command: str = ""
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def gap(self) -> float:
+        """(DP - NLP) / NLP travel time at the paper's resolution."""
+        return (self.dp.travel_time_s - self.nlp.travel_time_s) / self.nlp.travel_time_s
+
+
+def run_validation(
+    route: Route,
+    params: Params,
+    *,
+    dp_grids: Sequence[tuple[str, float, float, float]] = DP_GRIDS,
+    nlp_dx: Sequence[float] = NLP_DX,
+    dx_m: float = PAPER_DX,
+    log: Log | None = None,
+    dp_progress: Callable[[str], Any] | None = None,
+    command: str = "",
+) -> Validation:
+    """Solve the NLP on each mesh of ``nlp_dx`` and the DP on each grid of ``dp_grids`` (all
+    at ``dx_m``), and check the paper-resolution plans of both."""
+    from ebike_ocp.dp import DPSettings, solve_route_dp
+    from ebike_ocp.ocp import OcpSettings, solve_route
+
+    say = log or (lambda _msg: None)
+    nlp_rows: list[dict[str, Any]] = []
+    nlp_ref: Plan | None = None
+    for dx in sorted(set(nlp_dx) | {dx_m}, reverse=True):
+        say(f"NLP, dx {dx:g} m")
+        t0 = time.perf_counter()
+        nlp_res = solve_route(route, params, OcpSettings(dx_m=dx))
+        plan = nlp_res.plan
+        wall = time.perf_counter() - t0
+        s = plan.summary
+        nlp_rows.append(
+            {
+                "dx_m": s["dx_m"],
+                "n_intervals": s["n_intervals"],
+                "status": s["status"],
+                "travel_time_s": plan.travel_time_s,
+                "iterations": s["iterations"],
+                "time_s": wall,
+                "in_table": dx in nlp_dx,
+            }
+        )
+        if dx == dx_m:
+            nlp_ref, nlp_road = plan, nlp_res.mesh.road()
+    assert nlp_ref is not None
+    nlp_rows = [r for r in nlp_rows if r.pop("in_table")]
+
+    dp_rows: list[dict[str, Any]] = []
+    dp_ref: Plan | None = None
+    for label, dv, dsof, dsoc in dp_grids:
+        say(f"DP, {label} grid (dv {dv:g}, dSOF {dsof:g}, dSOC {dsoc:g})")
+        settings = DPSettings(dx_m=dx_m, dv_mps=dv, dsof=dsof, dsoc=dsoc)
+        progress = dp_progress(label) if dp_progress else None
+        res = solve_route_dp(route, params, settings, progress=progress)
+        s = res.plan.summary
+        g = s["grid"]
+        dp_rows.append(
+            {
+                "grid": label,
+                "dv_mps": g["dv_mps"],
+                "dsof": g["dsof"],
+                "dsoc": g["dsoc"],
+                "states": f"{g['n_v']} x {g['n_sof']} x {g['n_soc']}",
+                "travel_time_s": res.plan.travel_time_s,
+                "gap": (res.plan.travel_time_s - nlp_ref.travel_time_s) / nlp_ref.travel_time_s,
+                "value_s": s["dp_value_s"],
+                "solve_time_s": s["solve_time_s"],
+                "memory_mb": s["dp_traced_peak_mb"],
+                "value_function_mb": s["value_function_mb"],
+            }
+        )
+        if label == "paper" or dp_ref is None:
+            dp_ref, dp_road = res.plan, res.mesh.road()
+        del res
+    assert dp_ref is not None
+
+    say("independent re-integration of both plans")
+    nlp_integrated = integrate_plan(nlp_ref, params, road=nlp_road).travel_time_s
+    for r in dp_rows:
+        r["gap_integrated"] = (r["travel_time_s"] - nlp_integrated) / nlp_integrated
+    checks = {
+        "NLP": integrate_plan(nlp_ref, params, road=nlp_road).as_dict(),
+        "DP": integrate_plan(dp_ref, params, road=dp_road).as_dict(),
+    }
+    constraints = {
+        "NLP": constraint_report(nlp_ref, params),
+        "DP": constraint_report(dp_ref, params),
+    }
+    val = Validation(
+        route=route.name,
+        distance_m=float(route.distance_m[-1]),
+        climbing_m=float(route.climbing_m),
+        nlp=nlp_ref,
+        dp=dp_ref,
+        dp_rows=dp_rows,
+        nlp_rows=nlp_rows,
+        checks=checks,
+        constraints=constraints,
+        command=command,
+    )
+    val.notes = _notes(val)
+    return val
+
+
+def _notes(v: Validation) -> list[str]:
+    notes = []
+    gaps = [r["gap_integrated"] for r in v.dp_rows]
+    if len(gaps) >= 2 and not all(b <= a + 1e-4 for a, b in pairwise(gaps)):
+        notes.append("The DP's travel time does not fall monotonically as its grid is refined.")
+    c = v.checks["NLP"]
+    if c["travel_time_rel_error"] > 1e-3:
+        notes.append(
+            f"The NLP's own travel time ({c['plan_travel_time_s']:.1f} s) differs from its plan "
+            f"re-integrated on the same road ({c['integrated_travel_time_s']:.1f} s) by "
+            f"{100 * c['travel_time_rel_error']:.2f} %: the collocation's time estimate is off "
+            "by more than the DP's grid error, so the DP is also compared with the "
+            "re-integrated NLP time (last gap column)."
+        )
+    if min(gaps) < -1e-3:  # against the NLP plan as ridden
+        notes.append(
+            "A DP plan is faster than the NLP by more than 0.1 % on the same road, and it "
+            "passes the same independent re-integration: IPOPT has found a worse local "
+            "optimum (or the collocation is pessimistic); the NLP is not the global optimum."
+        )
+    return notes
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+
+
+def trajectories_figure(nlp: Plan, dp: Plan, title: str = ""):
+    """Speed, SOF, SOC, rider power and motor power against distance, both methods."""
+    fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True, constrained_layout=True)
+    base = nlp.table
+    km = base["distance_m"] / 1000.0
+    axes[0].fill_between(km, base["elevation_m"], base["elevation_m"].min(), color="0.85")
+    axes[0].plot(km, base["elevation_m"], color="0.3", lw=0.8)
+    axes[0].set_ylabel("elevation (m)")
+    panels = [
+        ("v_mps", "speed (km/h)", MPS_TO_KMH, False),
+        ("sof", "SOF (-)", 1.0, False),
+        ("soc", "SOC (-)", 1.0, False),
+        ("p_rider_w", "rider power (W)", 1.0, True),
+        ("p_em_w", "motor power (W)", 1.0, True),
+    ]
+    for plan, label, style in ((nlp, "NLP", "-"), (dp, "DP", "--")):
+        t = plan.table
+        x = t["distance_m"] / 1000.0
+        tag = f"{label} ({format_duration(plan.travel_time_s)})"
+        for ax, (col, _, scale, step) in zip(axes[1:], panels, strict=True):
+            y = t[col] * scale
+            if step:
+                ax.step(x, y, where="post", lw=0.6, ls=style, label=tag)
+            else:
+                ax.plot(x, y, lw=0.8, ls=style, label=tag)
+    for ax, (_, ylabel, _, _) in zip(axes[1:], panels, strict=True):
+        ax.set_ylabel(ylabel)
+    axes[1].legend(loc="lower right", fontsize=8)
+    axes[-1].set_xlabel("distance (km)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def convergence_figure(v: Validation):
+    """Travel time of each DP grid against its SOC spacing, with the NLP's."""
+    fig, ax = plt.subplots(figsize=(6, 3.6), constrained_layout=True)
+    dsoc = [r["dsoc"] for r in v.dp_rows]
+    ax.plot(dsoc, [r["travel_time_s"] / 3600 for r in v.dp_rows], "o-", label="DP (forward pass)")
+    for r in v.dp_rows:
+        ax.annotate(r["grid"], (r["dsoc"], r["travel_time_s"] / 3600), fontsize=8,
+                    textcoords="offset points", xytext=(4, 4))
+    for r in v.nlp_rows:
+        ax.axhline(r["travel_time_s"] / 3600, lw=0.7, ls=":", color="0.4")
+    ax.axhline(v.nlp.travel_time_s / 3600, color="C1", lw=1.0, label="NLP, dx 125 m")
+    ax.set_xlabel("DP grid: dSOC (dv, dSOF refined alike)")
+    ax.set_ylabel("travel time (h)")
+    ax.invert_xaxis()
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering
+
+
+def _fmt(x: Any, spec: str = ".1f") -> str:
+    if isinstance(x, float):
+        return format(x, spec) if math.isfinite(x) else "n/a"
+    return str(x)
+
+
+def _tables(v: Validation) -> list[tuple[str, list[str], list[list[str]]]]:
+    n, d = v.nlp, v.dp
+    side = [
+        ["travel time", format_duration(n.travel_time_s), format_duration(d.travel_time_s)],
+        ["travel time (s)", _fmt(n.travel_time_s), _fmt(d.travel_time_s)],
+        ["final SOC", _fmt(n.summary["final_soc"], ".3f"), _fmt(d.summary["final_soc"], ".3f")],
+        ["max SOF", _fmt(n.summary["max_sof"], ".3f"), _fmt(d.summary["max_sof"], ".3f")],
+        ["solve time (s)", _fmt(n.summary["solve_time_s"], ".2f"),
+         _fmt(d.summary["solve_time_s"], ".2f")],
+        ["drivetrain model", n.summary["drivetrain_model"], d.summary["drivetrain_model"]],
+    ]
+    dp_rows = [
+        [r["grid"], f"{r['dv_mps']:.3f} / {r['dsof']:.4f} / {r['dsoc']:.4f}", r["states"],
+         format_duration(r["travel_time_s"]), _fmt(r["travel_time_s"]),
+         f"{100 * r['gap']:+.3f} %", f"{100 * r['gap_integrated']:+.3f} %",
+         _fmt(r["solve_time_s"], ".1f"), _fmt(r["memory_mb"], ".0f")]
+        for r in v.dp_rows
+    ]
+    nlp_rows = [
+        [_fmt(r["dx_m"], ".1f"), str(r["n_intervals"]), r["status"],
+         format_duration(r["travel_time_s"]), _fmt(r["travel_time_s"]),
+         f"{100 * (r['travel_time_s'] / v.nlp.travel_time_s - 1):+.3f} %",
+         str(r["iterations"]), _fmt(r["time_s"], ".1f")]
+        for r in v.nlp_rows
+    ]
+    chk = [
+        [m, _fmt(c["plan_travel_time_s"]), _fmt(c["integrated_travel_time_s"]),
+         f"{100 * c['travel_time_rel_error']:.4f} %", f"{c['max_abs_sof_error']:.2e}",
+         f"{c['max_abs_soc_error']:.2e}", f"{c['max_abs_v_error_mps']:.2e}",
+         ", ".join(k for k, e in v.constraints[m].items() if e) or "none"]
+        for m, c in v.checks.items()
+    ]
+    return [
+        ("Travel time, both methods at dx 125 m", ["", "NLP (IPOPT)", "DP (grid)"], side),
+        ("DP grid convergence (dx 125 m; gap to the NLP at dx 125 m)",
+         ["grid", "dv / dSOF / dSOC", "states v x SOF x SOC", "travel time", "(s)",
+          "gap to NLP", "gap to NLP re-integrated", "runtime (s)", "memory (MB)"], dp_rows),
+        ("NLP mesh refinement", ["dx (m)", "intervals", "status", "travel time", "(s)",
+                                  "vs dx 125 m", "iterations", "runtime (s)"], nlp_rows),
+        ("Independent re-integration (RK4, 2 m steps) of both plans",
+         ["plan", "plan time (s)", "integrated (s)", "time error", "max SOF error",
+          "max SOC error", "max speed error (m/s)", "Eq. 8 violations"], chk),
+    ]
+
+
+def _intro(v: Validation) -> list[str]:
+    lines = [
+        f"Route **{v.route}**: {v.distance_m / 1000:.1f} km, {v.climbing_m:.0f} m climbing. "
+        f"DP travel time {format_duration(v.dp.travel_time_s)} against the NLP's "
+        f"{format_duration(v.nlp.travel_time_s)}: gap **{100 * v.gap:+.3f} %** at the paper's "
+        "resolution (dx 125 m, dV 0.44 m/s, dSOF 0.042, dSOC 0.024).",
+        "",
+        "Both solve the same problem: smooth drivetrain, the same mesh from `mesh_inputs`, "
+        "the same road (the NLP's collocation cells; the DP's backward pass decides on each "
+        "segment's mean grade, its forward pass rides the cells). The DP's travel time is that "
+        "of its forward pass: the value function used as a feedback law from the actual state, "
+        "integrated through the model. 'memory' is the DP's traced peak (tracemalloc; the "
+        "value function of every node is most of it); the process peak is larger by the "
+        "interpreter and libraries (~250 MB).",
+    ]
+    if v.command:
+        lines += ["", f"Regenerate with `{v.command}`."]
+    return lines
+
+
+def render_markdown(v: Validation, figures: dict[str, str]) -> str:
+    out = [f"# DP vs NLP validation: {v.route}", "", *_intro(v), ""]
+    for title, head, rows in _tables(v):
+        out += [f"## {title}", "", "| " + " | ".join(head) + " |",
+                "|" + "---|" * len(head)]
+        out += ["| " + " | ".join(r) + " |" for r in rows]
+        out.append("")
+    if v.notes:
+        out += ["## Notes", "", *[f"- {n}" for n in v.notes], ""]
+    out += ["## Figures", ""]
+    for caption, name in figures.items():
+        out += [f"![{caption}]({name})", "", f"*{caption}*", ""]
+    return "\n".join(out)
+
+
+def render_html(v: Validation, figures: dict[str, bytes]) -> str:
+    def md_inline(s: str) -> str:
+        s = html.escape(s)
+        parts = s.split("**")
+        s = "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
+        parts = s.split("`")
+        return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
+
+    body = [f"<h1>DP vs NLP validation: {html.escape(v.route)}</h1>"]
+    body += [f"<p>{md_inline(p)}</p>" for p in _intro(v) if p]
+    for title, head, rows in _tables(v):
+        body.append(f"<h2>{html.escape(title)}</h2><table><tr>"
+                    + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>")
+        for r in rows:
+            body.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>")
+        body.append("</table>")
+    if v.notes:
+        body.append("<h2>Notes</h2><ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in v.notes)
+                    + "</ul>")
+    body.append("<h2>Figures</h2>")
+    for caption, png in figures.items():
+        b64 = base64.b64encode(png).decode("ascii")
+        body.append(f'<figure><img alt="{html.escape(caption)}" '
+                    f'src="data:image/png;base64,{b64}"/>'
+                    f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;}"
+             "table{border-collapse:collapse;margin:1em 0;}"
+             "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right;}"
+             "img{max-width:100%;}")
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>DP vs NLP validation</title>"
+            f"<style>{style}</style></head><body>" + "\n".join(body) + "</body></html>\n")
+
+
+def write_validation(
+    v: Validation, out_dir: str | Path, *, fig_dir: str = "", name: str = "report"
+) -> dict[str, Path]:
+    """Write NAME.md, NAME.html and the figures (PNG, under ``fig_dir`` inside ``out_dir``)
+    atomically; the HTML has the figures inlined, so it stands alone."""
+    out = Path(out_dir)
+    figs = {
+        "State and control trajectories, NLP (solid) and DP (dashed)": (
+            "trajectories.png", trajectories_figure(v.nlp, v.dp, title=f"{v.route}: NLP vs DP")),
+        "Travel time against the DP grid": ("convergence.png", convergence_figure(v)),
+    }
+    paths: dict[str, Path] = {}
+    rel: dict[str, str] = {}
+    data: dict[str, bytes] = {}
+    for caption, (fname, fig) in figs.items():
+        path = out / fig_dir / fname if fig_dir else out / fname
+        save_figure(fig, path)
+        paths[fname] = path
+        rel[caption] = f"{fig_dir}/{fname}" if fig_dir else fname
+        data[caption] = path.read_bytes()
+    paths["report.md"] = out / f"{name}.md"
+    write_text_atomic(paths["report.md"], render_markdown(v, rel))
+    paths["report.html"] = out / f"{name}.html"
+    write_text_atomic(paths["report.html"], render_html(v, data))
+    return paths
+
+
+def summary_rows(v: Validation) -> list[list[str]]:
+    """The convergence table as plain rows (for the CLI's echo)."""
+    return [[r["grid"], format_duration(r["travel_time_s"]), f"{100 * r['gap']:+.3f} %",
+             f"({100 * r['gap_integrated']:+.3f} % re-integrated)",
+             f"{r['solve_time_s']:.1f} s", f"{r['memory_mb']:.0f} MB"] for r in v.dp_rows]
+
+
+__all__ = [
+    "DP_GRIDS",
+    "NLP_DX",
+    "Validation",
+    "convergence_figure",
+    "render_html",
+    "render_markdown",
+    "run_validation",
+    "summary_rows",
+    "trajectories_figure",
+    "write_validation",
+]

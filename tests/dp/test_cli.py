@@ -1,0 +1,60 @@
+"""The dp and validate commands."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ebike_ocp.cli import main
+from ebike_ocp.dp import DPTable
+
+
+@pytest.fixture
+def route_csv(tmp_path):
+    path = tmp_path / "r.csv"
+    x = np.linspace(0, 2000, 21)
+    z = 30 * np.sin(x / 400.0)
+    rows = "\n".join(f"{a},{b}" for a, b in zip(x, z, strict=True))
+    path.write_text("distance_m,elevation_m\n" + rows)
+    return path
+
+
+def test_dp_command(route_csv, tmp_path):
+    out = tmp_path / "out"
+    rc = main(["dp", str(route_csv), "--dv", "0.88", "--dsof", "0.084", "--dsoc", "0.048",
+               "--out", str(out), "--save-table", str(out / "table.npz")])
+    assert rc == 0
+    for name in ("plan.csv", "summary.json", "plan.png", "table.npz"):
+        assert (out / name).is_file()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["method"] == "dp" and s["travel_time_s"] > 0
+    assert DPTable.load(out / "table.npz").n_segments == s["n_intervals"]
+
+
+def test_dp_command_bad_input(route_csv, tmp_path):
+    assert main(["dp", str(route_csv), "--dv", "-1", "--out", str(tmp_path)]) == 2
+    assert main(["dp", str(tmp_path / "nope.gpx"), "--out", str(tmp_path)]) == 2
+
+
+def test_validation_report_small(route_csv, params, tmp_path):
+    from ebike_ocp.report.validation import run_validation, write_validation
+    from ebike_ocp.routes import load_route
+
+    route = load_route(route_csv)
+    v = run_validation(route, params,
+                       dp_grids=(("coarse", 1.3, 0.125, 0.1), ("paper", 0.88, 0.084, 0.048)),
+                       nlp_dx=(250.0, 125.0))
+    paths = write_validation(v, tmp_path / "val", fig_dir="fig")
+    md = paths["report.md"].read_text()
+    assert "grid convergence" in md and "mesh refinement" in md and "re-integration" in md
+    html = paths["report.html"].read_text()
+    assert "data:image/png;base64," in html and 'src="fig/' not in html
+    assert (tmp_path / "val" / "fig" / "trajectories.png").is_file()
+
+
+@pytest.mark.slow
+def test_validate_command(tmp_path):
+    assert main(["validate", "mt-tam-climb", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "report.html").is_file()

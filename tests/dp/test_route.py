@@ -1,0 +1,54 @@
+"""The DP on real routes: against the NLP, and through the independent re-integration."""
+
+from __future__ import annotations
+
+import pytest
+
+from ebike_ocp.checks import constraint_report, integrate_plan
+from ebike_ocp.dp import DPSettings, solve_route_dp
+from ebike_ocp.ocp import OcpSettings, solve_route
+from ebike_ocp.plan import PLAN_COLUMNS
+
+
+def test_plan_schema_and_summary(climb_dp):
+    plan = climb_dp.plan
+    assert list(plan.table.columns[: len(PLAN_COLUMNS)]) == list(PLAN_COLUMNS)
+    s = plan.summary
+    for key in ("method", "status", "travel_time_s", "grid", "solve_time_s", "peak_memory_mb",
+                "drivetrain_model", "params", "final_soc", "max_sof", "distance_m"):
+        assert key in s
+    assert s["method"] == "dp" and s["status"] == "optimal" and s["drivetrain_model"] == "smooth"
+    assert s["grid"]["n_v"] == 31 and s["grid"]["n_sof"] == 25 and s["grid"]["n_soc"] == 43
+
+
+def test_dp_plan_passes_integration_check(climb_dp, params):
+    chk = integrate_plan(climb_dp.plan, params, road=climb_dp.mesh.road())
+    assert chk.travel_time_rel_error < 0.005
+    assert chk.max_abs_soc_error < 0.02 and chk.max_abs_sof_error < 0.02
+    assert not any(constraint_report(climb_dp.plan, params).values())
+
+
+def test_dp_close_to_nlp_on_the_climb(climb, climb_dp, params):
+    nlp = solve_route(climb, params, OcpSettings(dx_m=125.0)).plan
+    gap = climb_dp.plan.travel_time_s / nlp.travel_time_s - 1.0
+    # The SOC grid (0.024) explains a few tenths of a percent on a 26-minute climb. The DP
+    # may also be faster: it is global, IPOPT local (see docs/validation.md).
+    assert abs(gap) < 0.015
+
+
+def test_gears_drivetrain(hilly, params):
+    res = solve_route_dp(hilly, params, DPSettings(dv_mps=0.88, dsof=0.084, dsoc=0.048,
+                                                   drivetrain="gears"))
+    assert res.plan.summary["drivetrain_model"] == "gears"
+    chk = integrate_plan(res.plan, params, road=res.mesh.road())
+    assert chk.travel_time_rel_error < 0.005
+
+
+@pytest.mark.slow
+def test_dp_converges_towards_nlp_on_the_climb(climb, params):
+    nlp = solve_route(climb, params, OcpSettings(dx_m=125.0)).plan.travel_time_s
+    gaps = []
+    for dv, dsof, dsoc in [(0.88, 0.084, 0.048), (0.44, 0.042, 0.024), (0.33, 0.028, 0.012)]:
+        res = solve_route_dp(climb, params, DPSettings(dv_mps=dv, dsof=dsof, dsoc=dsoc))
+        gaps.append(res.plan.travel_time_s / nlp - 1.0)
+    assert gaps[0] > gaps[1] > gaps[2]

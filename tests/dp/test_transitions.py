@@ -1,0 +1,78 @@
+"""The segment model: exact SOF step, fatigue-limited power, time and power balance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ebike_ocp.dp.transitions import (
+    CADENCE_MODELS,
+    Cadences,
+    fatigue_limited_power_w,
+    motor_split,
+    rider_step,
+    segment_time_s,
+    sof_after,
+    wheel_power_needed_w,
+)
+from ebike_ocp.model import dsof_dt_per_s, dynamic_force_limit_n, pedal_force_n
+
+
+def test_fatigue_model_is_affine_in_sof(params):
+    # sof_after relies on dSOF/dt being affine in SOF for a constant force.
+    f = np.array([0.0, 150.0, 300.0, 450.0])
+    r0, r1, rh = (dsof_dt_per_s(s, f, params.rider) for s in (0.0, 1.0, 0.37))
+    assert np.allclose(rh, r0 + 0.37 * (r1 - r0), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("sof0, force", [(0.0, 300.0), (0.6, 100.0), (0.3, 0.0)])
+def test_sof_after_matches_fine_integration(params, sof0, force):
+    dt, n = 20.0, 4000
+    s = sof0
+    for _ in range(n):  # explicit Euler, tiny step
+        s += dt / n * dsof_dt_per_s(s, force, params.rider)
+    assert sof_after(sof0, force, dt, params) == pytest.approx(s, abs=1e-5)
+
+
+def test_segment_time_exact_for_linear_speed():
+    # v linear in x from 4 to 8 over 100 m: t = int dx / v = 100 ln 2 / 4
+    assert segment_time_s(4.0, 8.0, 100.0) == pytest.approx(100 * np.log(2) / 4)
+    assert segment_time_s(5.0, 5.0, 100.0) == pytest.approx(20.0)
+    assert segment_time_s(5.0, 5.0 + 1e-9, 100.0) == pytest.approx(20.0)
+
+
+def test_wheel_power_on_flat_at_constant_speed(params):
+    from ebike_ocp.model import resistance_force_n
+
+    v = 8.0
+    dt = segment_time_s(v, v, 125.0)
+    p = wheel_power_needed_w(v, v, dt, 0.0, 0.0, 125.0, params)
+    assert p == pytest.approx(resistance_force_n(v, 0.0, 0.0, params) * v)
+
+
+def test_motor_split_limits(params):
+    p_em, brake, ok = motor_split(np.array([2000.0, 100.0, -2000.0]), 0.0, params)
+    assert list(ok) == [False, True, True]
+    assert p_em[2] == -params.motor.p_regen_max_w and brake[2] == pytest.approx(1200.0)
+    assert brake[1] == 0.0
+
+
+def test_fatigue_limited_power_is_feasible_and_tight(params):
+    cad = CADENCE_MODELS["smooth"]
+    v0, v1, dx = 6.0, 6.0, 125.0
+    dt = segment_time_s(v0, v1, dx)
+    c = Cadences.of(v0, v1, cad, params)
+    sof0 = np.array([0.0, 0.5, 0.8, 0.95])
+    p_fat = fatigue_limited_power_w(sof0, dt, c, params)
+    _, ok = rider_step(p_fat, sof0, dt, c, params)
+    assert ok.all()
+    _, ok_more = rider_step(np.minimum(p_fat + 0.5, 1e9), sof0, dt, c, params)
+    binding = p_fat < params.rider.p_max_w
+    assert not ok_more[binding].any()
+    # fresh rider at 90 rpm: 500 W is within the limit
+    assert p_fat[0] == params.rider.p_max_w
+    # the limit binds at the end of the segment
+    sof1 = sof_after(sof0[2], pedal_force_n(p_fat[2], c.mid, params), dt, params)
+    f_end = pedal_force_n(p_fat[2], c.end, params)
+    margin = dynamic_force_limit_n(sof1, c.end, params.rider) - f_end
+    assert 0.0 <= margin < 0.5  # N
