@@ -126,3 +126,14 @@ def _console_script() -> list[str]:
     """The installed ``ebike-ocp`` beside this interpreter, else ``python -m ebike_ocp``."""
     script = Path(sys.executable).with_name("ebike-ocp")
     return [str(script)] if script.exists() else [sys.executable, "-m", "ebike_ocp"]
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [(["optimize", "--dx", "abc"], "--dx"), (["optimize", "--bogus"], "--bogus"),
+     (["no-such-command"], "no-such-command")],
+)
+def test_usage_errors_are_one_line_exit_2(capsys, args: list[str], fragment: str) -> None:  # type: ignore[no-untyped-def]
+    code, _, err = run(args, capsys)
+    assert code == 2
+    assert err.startswith("error: ") and err.count("\n") == 1 and fragment in err

@@ -98,3 +98,10 @@ def test_one_model_evaluates_symbolically_and_numerically_alike() -> None:
     f = ca.Function("f", [xs], [ca.vertcat(*sym)])
     out = np.array(f([v, sof, pr, pem, grade])).ravel()
     assert out == pytest.approx(np.array(num), rel=1e-12)
+
+
+def test_gear_selection_keeps_the_shape_of_its_input() -> None:
+    v = np.linspace(1.0, 14.0, 12).reshape(3, 4)
+    g = cadence_radps(v, P)
+    assert g.shape == (3, 4)
+    assert g[1, 2] == pytest.approx(cadence_radps(float(v[1, 2]), P))

@@ -27,9 +27,11 @@ app.add_typer(route_app, name="route")
 def _register() -> None:
     # Importing a command module registers its commands on `app` / `route_app`.
     from ebike_ocp.cli import (
+        compare_cmd,  # noqa: F401
         dp_cmd,  # noqa: F401
         optimize_cmd,  # noqa: F401
         route_cmd,  # noqa: F401
+        simulate_cmd,  # noqa: F401
         validate_cmd,  # noqa: F401
     )
 
@@ -47,12 +49,17 @@ def main(argv: list[str] | None = None) -> int:
     except typer.Abort:
         typer.echo("aborted", err=True)
         return 130
-    except Exception as exc:  # click's usage errors carry their own exit code
-        import click
-
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            return exc.exit_code
+    except Exception as exc:
+        # Usage errors (a bad option value, an unknown option) are click exceptions; typer
+        # vendors click in recent versions, so recognise them by their interface.
+        if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):
+            ctx = getattr(exc, "ctx", None)
+            if type(exc).__name__ == "NoArgsIsHelpError" and ctx is not None:
+                typer.echo(ctx.get_help())
+                return 0
+            command = f"{ctx.command_path}: " if ctx is not None else ""
+            typer.echo(f"error: {command}{exc.format_message()}", err=True)
+            return int(exc.exit_code)
         raise
     return 0
 

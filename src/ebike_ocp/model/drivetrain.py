@@ -12,6 +12,7 @@ cassette, which keeps the NLP differentiable. Both share :func:`gear_ratios`.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -21,10 +22,15 @@ from ebike_ocp.params import Params
 
 
 def gear_ratios(p: Params) -> np.ndarray:
-    """All distinct gear ratios (wheel turns per crank turn), ascending."""
-    dt = p.drivetrain
-    ratios = np.array([c / s for c in dt.chainring_teeth for s in dt.cassette_teeth])
-    return np.unique(ratios)
+    """All distinct gear ratios (wheel turns per crank turn), ascending (read-only)."""
+    return _gear_ratios(p.drivetrain.chainring_teeth, p.drivetrain.cassette_teeth)
+
+
+@functools.lru_cache(maxsize=64)
+def _gear_ratios(chainrings: tuple[float, ...], cassette: tuple[float, ...]) -> np.ndarray:
+    ratios = np.unique(np.array([c / s for c in chainrings for s in cassette]))
+    ratios.setflags(write=False)
+    return ratios
 
 
 def cadence_in_gear_radps(v_mps: Any, gear_ratio: Any, p: Params) -> Any:
@@ -39,12 +45,11 @@ def select_gear(v_mps: Any, p: Params) -> np.ndarray:
     shifts up when the cadence would be further above it than below it in the next gear.
     """
     ratios = gear_ratios(p)
-    v = np.atleast_1d(np.asarray(v_mps, dtype=float))
-    wanted = v / (p.drivetrain.preferred_cadence_radps * p.bike.wheel_radius_m)
-    with np.errstate(divide="ignore"):
-        dist = np.abs(np.log(np.maximum(wanted[:, None], 1e-12)) - np.log(ratios[None, :]))
+    v = np.asarray(v_mps, dtype=float)
+    wanted = v.reshape(-1) / (p.drivetrain.preferred_cadence_radps * p.bike.wheel_radius_m)
+    dist = np.abs(np.log(np.maximum(wanted[:, None], 1e-12)) - np.log(ratios[None, :]))
     g = ratios[np.argmin(dist, axis=1)]
-    return g.reshape(np.shape(v_mps)) if np.ndim(v_mps) else g[0]
+    return g.reshape(v.shape) if v.ndim else g[0]
 
 
 def cadence_radps(v_mps: Any, p: Params) -> Any:

@@ -1,0 +1,37 @@
+"""``ebike-ocp compare``: the optimal plan against even pacing and the paper's baselines."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ebike_ocp.cli import app
+from ebike_ocp.cli.common import resolve_params, resolve_route
+from ebike_ocp.errors import InputError
+from ebike_ocp.report import write_comparison
+from ebike_ocp.sim import SimSettings, default_runs, run_comparison
+
+
+@app.command()
+def compare(
+    route: str = typer.Argument(
+        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
+    ),
+    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
+    dx: float = typer.Option(125.0, "--dx", help="Mesh step of the NLP, metres."),
+    dt: float = typer.Option(0.5, "--dt", help="Simulation step, s."),
+    out: Path = typer.Option(Path("out/comparison"), "--out", help="Output folder."),
+) -> None:
+    """Run every strategy; write comparison.csv, comparison.md and the figures into OUT."""
+    if not 1.0 <= dx <= 5000.0:
+        raise InputError(f"--dx must lie between 1 and 5000 m, got {dx:g}")
+    params = resolve_params(params_file)
+    rte = resolve_route(route)
+    comp = run_comparison(rte, params, default_runs(rte, params, dx_m=dx,
+                                                    settings=SimSettings(dt_s=dt)))
+    paths = write_comparison(comp.plans, comp.labels, params, out,
+                             title=f"{rte.name}: {rte.total_distance_m / 1000:.1f} km, "
+                                   f"{rte.climbing_m:.0f} m climbing")
+    typer.echo(paths["md"].read_text(encoding="utf-8"))
+    typer.echo(f"wrote {out}/comparison.csv, comparison.md and {len(paths) - 2} figures")

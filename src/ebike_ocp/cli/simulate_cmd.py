@@ -1,0 +1,53 @@
+"""``ebike-ocp simulate``: ride a route in the simulator with one strategy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ebike_ocp.cli import app
+from ebike_ocp.cli.common import resolve_params, resolve_route
+from ebike_ocp.output import write_plan_outputs
+from ebike_ocp.plan import format_duration
+from ebike_ocp.sim import STRATEGY_NAMES, SimSettings, simulate_strategy
+
+
+@app.command()
+def simulate(
+    route: str = typer.Argument(
+        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
+    ),
+    strategy: str = typer.Option(
+        "aggressive", "--strategy", help=f"One of {', '.join(STRATEGY_NAMES)}."
+    ),
+    plan: Path = typer.Option(
+        None, "--plan", help="Plan folder or plan.csv to ride (with --strategy plan)."
+    ),
+    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
+    drivetrain: str = typer.Option("gears", "--drivetrain", help="gears or smooth."),
+    dt: float = typer.Option(0.5, "--dt", help="Simulation step, s."),
+    sample: float = typer.Option(50.0, "--sample", help="Spacing of the plan.csv rows, m."),
+    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
+) -> None:
+    """Simulate one strategy; write plan.csv, summary.json and plan.png into OUT."""
+    settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)
+    params = resolve_params(params_file)
+    rte = resolve_route(route)
+    result = simulate_strategy(rte, params, strategy, plan=plan, settings=settings)
+    s = result.plan.summary
+    paths = write_plan_outputs(result.plan, out)
+    typer.echo(
+        f"{s['route']}: {s['route_distance_m'] / 1000:.1f} km, {s['climbing_m']:.0f} m climbing; "
+        f"strategy {s['strategy']} ({s['drivetrain_model']}, dt {s['dt_s']:g} s)"
+    )
+    typer.echo(
+        f"status {s['status']}  travel time {format_duration(s['travel_time_s'])}  "
+        f"final SOC {s['final_soc']:.3f}  max SOF {s['max_sof']:.3f}"
+    )
+    typer.echo(
+        f"stops {s['stops']}  rest {s['rest_time_s'] / 60:.1f} min  battery "
+        f"{s['battery_energy_wh']:.0f} Wh  rider {s['rider_work_wh']:.0f} Wh  "
+        f"clipped steps {s['clipped_steps']}"
+    )
+    typer.echo(f"wrote {', '.join(str(p) for p in paths.values())}")

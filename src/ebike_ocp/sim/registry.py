@@ -1,0 +1,48 @@
+"""Strategies by name, as the command line knows them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ebike_ocp.errors import InputError
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+from ebike_ocp.routes import Route
+from ebike_ocp.sim.simulator import SimResult, SimSettings, simulate
+from ebike_ocp.sim.strategies import (
+    AggressiveStrategy,
+    ConservativeStrategy,
+    EvenConfig,
+    PlanFollower,
+    calibrate_even_assist,
+)
+
+STRATEGY_NAMES = ("aggressive", "conservative", "even", "even-no-regen", "plan")
+
+
+def simulate_strategy(
+    route: Route,
+    params: Params,
+    name: str,
+    *,
+    plan: Plan | str | Path | None = None,
+    settings: SimSettings | None = None,
+) -> SimResult:
+    """Ride ``route`` with the strategy called ``name`` (``plan``: a plan, or its folder / csv,
+    for the "plan" strategy). Even pacing is calibrated to empty the battery at the finish."""
+    if name not in STRATEGY_NAMES:
+        raise InputError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")
+    if name == "plan":
+        if plan is None:
+            raise InputError("--strategy plan needs --plan DIR_OR_CSV (an optimize or dp output)")
+        to_follow = plan if isinstance(plan, Plan) else Plan.read(plan)
+        return simulate(route, params, PlanFollower(to_follow), settings)
+    if plan is not None:
+        raise InputError(f"--plan is only used with --strategy plan, not {name}")
+    if name == "aggressive":
+        return simulate(route, params, AggressiveStrategy(), settings)
+    if name == "conservative":
+        return simulate(route, params, ConservativeStrategy(), settings)
+    return calibrate_even_assist(
+        route, params, EvenConfig(regen_at_limit=name == "even"), settings
+    )[1]

@@ -1,0 +1,116 @@
+"""Even pacing: what a sensible rider without terrain preview does today.
+
+The rider holds the power they can sustain indefinitely (the pedal force at which fatigue and
+recovery balance, at the preferred cadence: about 494 W with the defaults); the motor gives a
+constant assist sized to empty the battery at the finish; at the speed limit the rider keeps
+pedalling while the motor regenerates whatever holding v_max does not need (variant
+``regen_at_limit=False``: the rider eases off and the motor idles instead, the brake doing the
+rest).
+
+Sizing the constant assist needs the ride's duration; :func:`calibrate_even_assist` finds it by
+riding the route repeatedly (bisection on the assist power until the battery is just empty at the
+finish). That is hindsight no rider has, so it flatters this baseline, never the optimum.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from ebike_ocp.model import crank_power_w, resistance_force_n, sustainable_pedal_force_n
+from ebike_ocp.params import Params
+from ebike_ocp.routes import Route
+from ebike_ocp.sim.simulator import (
+    Command,
+    Observation,
+    SimResult,
+    SimSettings,
+    StrategyContext,
+    simulate,
+)
+
+
+@dataclass(frozen=True)
+class EvenConfig:
+    """power_fraction: the rider's power as a fraction of the sustainable power;
+    p_assist_w: the constant motor assist (None: calibrate it with
+    :func:`calibrate_even_assist`; riding without calibration uses 0); regen_at_limit: the
+    rider keeps pedalling at v_max while the motor regenerates; v_limit_band_mps: how close to
+    v_max the speed-limit rule takes over."""
+
+    power_fraction: float = 1.0
+    p_assist_w: float | None = None
+    regen_at_limit: bool = True
+    v_limit_band_mps: float = 0.05
+
+
+class EvenPacingStrategy:
+    """Constant sustainable rider power, constant motor assist; no terrain preview."""
+
+    sees_route = False
+
+    def __init__(self, config: EvenConfig | None = None) -> None:
+        self.config = config or EvenConfig()
+        self.name = "even" if self.config.regen_at_limit else "even-no-regen"
+
+    def reset(self, ctx: StrategyContext) -> None:
+        p = ctx.params
+        self.params = p
+        omega = p.drivetrain.preferred_cadence_radps
+        p_sus = float(crank_power_w(sustainable_pedal_force_n(omega, p), omega, p))
+        self.p_rider = min(self.config.power_fraction * p_sus, p.rider.p_max_w)
+        self.p_assist = min(self.config.p_assist_w or 0.0, p.motor.p_motoring_max_w)
+
+    def control(self, obs: Observation) -> Command:
+        p, cfg = self.params, self.config
+        v_max = p.limits.v_max_mps
+        if obs.v_mps < v_max - cfg.v_limit_band_mps:
+            return Command(p_rider_w=self.p_rider, p_em_w=self.p_assist, mode="even")
+        # at the speed limit: the wheel power that holds v_max
+        hold = float(resistance_force_n(v_max, obs.grade, obs.headwind_mps, p)) * v_max
+        eta = p.bike.drivetrain_efficiency
+        rider_at_wheel = eta * self.p_rider
+        if cfg.regen_at_limit:
+            p_em = min(max(hold - rider_at_wheel, -p.motor.p_regen_max_w), self.p_assist)
+            return Command(p_rider_w=self.p_rider, p_em_w=p_em, mode="limit-regen")
+        p_em = min(max(hold - rider_at_wheel, 0.0), self.p_assist)
+        p_r = min(max((hold - p_em) / eta, 0.0), self.p_rider)
+        return Command(p_rider_w=p_r, p_em_w=p_em, mode="limit")
+
+
+def calibrate_even_assist(
+    route: Route,
+    params: Params,
+    config: EvenConfig | None = None,
+    settings: SimSettings | None = None,
+    *,
+    soc_tol: float = 0.005,
+    max_iter: int = 12,
+) -> tuple[EvenConfig, SimResult]:
+    """The constant assist that leaves the battery just empty (SOC <= soc_tol) at the finish.
+
+    Bisection on [0, P_mot_max] for the smallest assist whose ride ends with SOC <= soc_tol (a
+    larger one empties the battery before the finish and rides the end unassisted). Returns the
+    config and the ride with it.
+    """
+    base = config or EvenConfig()
+    p_top = params.motor.p_motoring_max_w
+
+    def ride(pa: float) -> SimResult:
+        cfg = dataclasses.replace(base, p_assist_w=pa)
+        return simulate(route, params, EvenPacingStrategy(cfg), settings)
+
+    best = ride(p_top)
+    if best.plan.summary["final_soc"] > soc_tol:  # even full assist leaves energy over
+        return dataclasses.replace(base, p_assist_w=p_top), best
+    lo, hi = 0.0, p_top
+    for _ in range(max_iter):
+        mid = 0.5 * (lo + hi)
+        res = ride(mid)
+        if res.plan.summary["final_soc"] > soc_tol:
+            lo = mid
+        else:
+            hi, best = mid, res
+        if hi - lo < 1.0:
+            break
+    return dataclasses.replace(base, p_assist_w=hi), best

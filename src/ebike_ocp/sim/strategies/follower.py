@@ -1,0 +1,81 @@
+"""Ride a plan (from ``optimize`` or ``dp``): feed-forward powers plus speed tracking.
+
+At each step the plan's controls of the segment the bicycle is on are applied as they stand
+(rider power, motor power, brake), and a proportional correction pulls the speed towards the
+plan's speed at this position: the force m (v_plan - v) / tau goes to the motor first, and
+what the motor cannot take to the rider (more power, or less, then the brake).
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass
+
+import numpy as np
+
+from ebike_ocp.errors import InputError
+from ebike_ocp.plan import Plan
+from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
+
+
+@dataclass(frozen=True)
+class FollowerConfig:
+    """tau_s: time constant of the speed correction (0 disables it); correct_rider: let the
+    correction move the rider's power when the motor is saturated."""
+
+    tau_s: float = 5.0
+    correct_rider: bool = True
+
+
+class PlanFollower:
+    """Follows a :class:`Plan`; sees the route (the plan is a preview of it)."""
+
+    sees_route = True
+
+    def __init__(self, plan: Plan, config: FollowerConfig | None = None,
+                 name: str | None = None) -> None:
+        self.plan = plan
+        self.config = config or FollowerConfig()
+        method = str(plan.summary.get("method", "plan"))
+        self.name = name or f"follow:{method}"
+        t = plan.table
+        self.x = [float(v) for v in t["distance_m"]]
+        self.v = [float(v) for v in t["v_mps"]]
+        self.pr = [float(v) for v in t["p_rider_w"]]
+        self.pem = [float(v) for v in t["p_em_w"]]
+        self.fb = [float(v) for v in t["brake_n"]]
+        if len(self.x) < 2 or np.any(np.diff(self.x) <= 0):
+            raise InputError("the plan to follow needs increasing distances on two or more rows")
+
+    def reset(self, ctx: StrategyContext) -> None:
+        self.params = ctx.params
+        length = ctx.total_distance_m
+        if abs(self.x[-1] - length) > max(1.0, 1e-3 * length):
+            raise InputError(
+                f"the plan covers {self.x[-1] / 1000:.2f} km but the route is "
+                f"{length / 1000:.2f} km: ride it on the route it was made for"
+            )
+
+    def control(self, obs: Observation) -> Command:
+        p, cfg = self.params, self.config
+        i = min(max(bisect.bisect_right(self.x, obs.x_m) - 1, 0), len(self.x) - 2)
+        f = (obs.x_m - self.x[i]) / (self.x[i + 1] - self.x[i])
+        v_ref = self.v[i] + min(max(f, 0.0), 1.0) * (self.v[i + 1] - self.v[i])
+        p_r, p_em, brake = self.pr[i], self.pem[i], self.fb[i]
+        if cfg.tau_s <= 0.0:
+            return Command(p_rider_w=p_r, p_em_w=p_em, brake_n=brake, mode="feed-forward")
+        v_eff = max(obs.v_mps, p.limits.v_min_mps)
+        d_p = p.total_mass_kg * (v_ref - obs.v_mps) / cfg.tau_s * v_eff
+        motor = p.motor
+        p_em_new = min(max(p_em + d_p, -motor.p_regen_max_w), motor.p_motoring_max_w)
+        if obs.soc <= 0.0:
+            p_em_new = min(p_em_new, 0.0)
+        rest = d_p - (p_em_new - p_em)
+        if cfg.correct_rider and rest != 0.0:
+            eta = p.bike.drivetrain_efficiency
+            p_r_new = p_r + rest / eta
+            if p_r_new < 0.0:
+                brake += -p_r_new * eta / v_eff
+                p_r_new = 0.0
+            p_r = min(p_r_new, p.rider.p_max_w)
+        return Command(p_rider_w=p_r, p_em_w=p_em_new, brake_n=brake, mode="follow")
