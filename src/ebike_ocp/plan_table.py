@@ -32,12 +32,14 @@ def make_plan_table(
     brake_n: np.ndarray,
     cadence_radps: np.ndarray,
     params: Params,
+    headwind_mps: np.ndarray | None = None,
 ) -> pd.DataFrame:
     """The plan table of :data:`ebike_ocp.plan.PLAN_COLUMNS`.
 
     Node arrays have N+1 entries; ``grade``, the controls and ``cadence_radps`` have N (one
     per segment) or N+1. Pedal force and the force limit are evaluated at the segment's start
-    state and cadence.
+    state and cadence. With wind, ``headwind_mps`` (per segment) adds a ``headwind_mps``
+    column, so the plan can be re-checked without its route.
     """
     n = len(distance_m)
 
@@ -64,4 +66,7 @@ def make_plan_table(
             "brake_n": node(brake_n),
         }
     )
-    return table[list(PLAN_COLUMNS)]
+    table = table[list(PLAN_COLUMNS)]
+    if headwind_mps is not None and np.any(np.asarray(headwind_mps) != 0.0):
+        table["headwind_mps"] = node(headwind_mps)
+    return table

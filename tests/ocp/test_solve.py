@@ -112,3 +112,15 @@ def test_failed_solve_is_never_labelled_optimal(climb_route, paper_params) -> No
 def test_bad_settings_are_input_errors(kwargs: dict, fragment: str) -> None:
     with pytest.raises(InputError, match=fragment):
         OcpSettings(**kwargs)
+
+
+def test_wind_slows_a_ride_into_it_and_the_plan_carries_it(climb_route, paper_params) -> None:  # type: ignore[no-untyped-def]
+    calm = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0)).plan
+    heading = float(np.mean(climb_route.heading_rad))
+    wind_from = float(np.degrees(heading))  # blowing from where the route goes, on average
+    windy = paper_params.replace(environment={"wind_speed_mps": 5.0, "wind_from_deg": wind_from})
+    res = solve_route(climb_route, windy, OcpSettings(dx_m=125.0))
+    assert "headwind_mps" in res.plan.table.columns
+    assert res.plan.travel_time_s > calm.travel_time_s
+    check = integrate_plan(res.plan, windy, road=res.mesh.road())
+    assert check.travel_time_rel_error < 0.005

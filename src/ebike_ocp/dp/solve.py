@@ -415,9 +415,8 @@ def solve_mesh_dp(
         brake_n=brake,
         cadence_radps=cadence(v[:-1], params),
         params=params,
+        headwind_mps=mesh.headwind_mps,
     )
-    if params.environment.wind_speed_mps != 0.0:
-        plan_table["headwind_mps"] = np.append(mesh.headwind_mps, mesh.headwind_mps[-1])
     summary: dict[str, Any] = {
         "method": "dp",
         "status": "optimal",

@@ -218,6 +218,7 @@ def _make_plan(
         brake_n=brake,
         cadence_radps=smooth_cadence_radps(v[:-1], p),
         params=p,
+        headwind_mps=mesh.headwind_mps,
     )
     stats = raw["stats"]
     return_status = str(stats.get("return_status", "unknown"))
