@@ -97,3 +97,12 @@ def test_docs_list_every_parameter_with_its_source() -> None:
         for f in dataclasses.fields(getattr(p, section.name)):
             name = f"{section.name}.{f.name}"
             assert f"`{name}`" in doc, f"docs/model.md lacks {name}"
+
+
+@pytest.mark.parametrize("name", sorted(PARAMETER_SETS))
+def test_toml_template_round_trips(tmp_path: Path, name: str) -> None:
+    from ebike_ocp.params import params_to_toml
+
+    f = tmp_path / "p.toml"
+    f.write_text(params_to_toml(PARAMETER_SETS[name]))
+    assert load_params(f).to_dict() == PARAMETER_SETS[name].to_dict()

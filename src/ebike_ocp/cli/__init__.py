@@ -30,6 +30,7 @@ def _register() -> None:
         compare_cmd,  # noqa: F401
         dp_cmd,  # noqa: F401
         optimize_cmd,  # noqa: F401
+        params_cmd,  # noqa: F401
         route_cmd,  # noqa: F401
         simulate_cmd,  # noqa: F401
         validate_cmd,  # noqa: F401

@@ -18,6 +18,7 @@ from ebike_ocp.params.parameter_set import (
     load_params,
     validate,
 )
+from ebike_ocp.params.toml_export import params_to_toml
 
 __all__ = [
     "PARAMETER_SETS",
@@ -33,5 +34,6 @@ __all__ = [
     "Rider",
     "get_parameter_set",
     "load_params",
+    "params_to_toml",
     "validate",
 ]

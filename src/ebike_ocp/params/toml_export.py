@@ -1,0 +1,35 @@
+"""Write a parameter set as a TOML file that ``load_params`` reads back, with sources."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+from ebike_ocp.params.parameter_set import Params
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, tuple | list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    return json.dumps(value)
+
+
+def params_to_toml(p: Params) -> str:
+    """Every field of ``p`` as TOML, each with its source as a comment; round-trips."""
+    lines = [
+        f"# ebike-ocp parameter set {p.name!r}: SI units; edit what you need, delete the rest.",
+        "# Load with: ebike-ocp optimize --params THIS_FILE",
+        f"name = {json.dumps(p.name)}",
+    ]
+    for section in dataclasses.fields(p):
+        if section.name == "name":
+            continue
+        comp = getattr(p, section.name)
+        lines += ["", f"[{section.name}]"]
+        for f in dataclasses.fields(comp):
+            source = f.metadata.get("source", "")
+            lines.append(f"{f.name} = {_toml_value(getattr(comp, f.name))}  # {source}")
+    return "\n".join(lines) + "\n"
