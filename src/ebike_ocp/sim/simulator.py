@@ -21,6 +21,7 @@ returned plan is an exact instant of the simulation: its state, and the controls
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -185,8 +186,15 @@ def simulate(
     params: Params,
     strategy: Strategy,
     settings: SimSettings | None = None,
+    *,
+    headwind_offset_mps: Callable[[float, float], float] | None = None,
 ) -> SimResult:
-    """Ride ``route`` with ``strategy``; return the plan (plan.csv schema) and the step log."""
+    """Ride ``route`` with ``strategy``; return the plan (plan.csv schema) and the step log.
+
+    ``headwind_offset_mps(t_s, x_m)``, if given, adds a headwind along the heading (> 0 against
+    the rider) to the route's wind: a plant disturbance the strategy is not told about (used by
+    :mod:`ebike_ocp.mpc` scenarios). None (the default) changes nothing.
+    """
     s = settings or SimSettings()
     p = params
     rider, motor, lim, bat = p.rider, p.motor, p.limits, p.battery
@@ -258,6 +266,8 @@ def simulate(
         """Ask the strategy and clip its command; return the forces to hold and what was done."""
         i = look.index(x)
         grade, hw = look.grade[i], look.headwind[i]
+        if headwind_offset_mps is not None:
+            hw += float(headwind_offset_mps(t, x))
         omega = cad.cadence(v)
         g = cad.gear_ratio(v)
         f_max = float(dynamic_force_limit_n(sof, omega, rider))
@@ -458,9 +468,12 @@ def _make_plan(
     rider_rest_time: float,
 ) -> Plan:
     arr = np.array(rows, dtype=float)
-    if len(arr) < 2:  # did not reach the first node beyond the start: repeat the start row
+    if len(arr) < 2:
+        # Did not reach the first node beyond the start: close the table where the ride ended
+        # (time and distance must still increase from row to row).
         arr = np.vstack([arr, arr])
-        arr[-1, 0] = arr[0, 0] + 1e-6
+        arr[-1, 0] = max(x_end, arr[0, 0] + 1e-6)
+        arr[-1, 1] = max(t_end, arr[0, 1] + 1e-6)
     x_nodes = arr[:, 0]
     table = make_plan_table(
         distance_m=x_nodes,
