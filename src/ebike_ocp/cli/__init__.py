@@ -29,6 +29,7 @@ def _register() -> None:
     from ebike_ocp.cli import (
         compare_cmd,  # noqa: F401
         dp_cmd,  # noqa: F401
+        mpc_cmd,  # noqa: F401
         optimize_cmd,  # noqa: F401
         params_cmd,  # noqa: F401
         route_cmd,  # noqa: F401

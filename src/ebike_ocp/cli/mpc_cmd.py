@@ -1,0 +1,98 @@
+"""``ebike-ocp mpc``: ride a route with the shrinking-horizon MPC under a disturbance scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ebike_ocp.cli import app
+from ebike_ocp.cli.common import resolve_params, resolve_route
+from ebike_ocp.plan import format_duration
+
+
+@app.command()
+def mpc(
+    route: str = typer.Argument(
+        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
+    ),
+    scenario: str = typer.Option(
+        "none", "--scenario",
+        help="Disturbance: none, rider-weak, rider-strong, rider-mvc-low, power-bias, headwind, "
+             "tailwind, gusty, battery-aged, or a TOML file.",
+    ),
+    replan_every: float = typer.Option(1000.0, "--replan-every", help="Re-plan spacing, m."),
+    dx: float = typer.Option(125.0, "--dx", help="The MPC's mesh step, m."),
+    budget: float = typer.Option(1.0, "--budget", help="Time budget of one re-plan, s."),
+    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
+    drivetrain: str = typer.Option("gears", "--drivetrain", help="Plant drivetrain: gears|smooth."),
+    dt: float = typer.Option(0.5, "--dt", help="Simulation step, s."),
+    compare: bool = typer.Option(
+        False, "--compare",
+        help="Also ride the open-loop first plan, the DP table and the rule-based strategies.",
+    ),
+    no_dp: bool = typer.Option(False, "--no-dp", help="With --compare: leave the DP table out."),
+    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
+) -> None:
+    """Closed-loop MPC ride; write plan.csv (trace), summary.json, replans.csv and figures."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ebike_ocp.mpc import MpcConfig, compare_closed_loop, load_scenario, run_mpc
+    from ebike_ocp.mpc.report import write_comparison_outputs, write_mpc_outputs
+    from ebike_ocp.sim import SimSettings
+
+    params = resolve_params(params_file)
+    rte = resolve_route(route)
+    sc = load_scenario(scenario)
+    cfg = MpcConfig(dx_m=dx, replan_every_m=replan_every, max_wall_time_s=budget)
+    settings = SimSettings(dt_s=dt, drivetrain=drivetrain)
+    length_km = rte.total_distance_m / 1000.0
+    typer.echo(f"{rte.name}: {length_km:.1f} km, {rte.climbing_m:.0f} m climbing; "
+               f"scenario {sc.name}: {sc.description}")
+    with Progress(TextColumn("{task.description}"), BarColumn(),
+                  TextColumn("{task.completed:.1f}/{task.total:.1f} km"), TimeElapsedColumn(),
+                  transient=True) as bar:
+        task = bar.add_task("MPC ride", total=length_km)
+        last = [0.0]
+
+        def step(x_m: float) -> None:
+            if x_m - last[0] >= 200.0 or x_m >= rte.total_distance_m - 1.0:
+                last[0] = x_m
+                bar.update(task, completed=x_m / 1000.0)
+
+        if compare:
+            def stage(name: str) -> None:
+                bar.update(task, description=f"comparison: {name}")
+
+            comp = compare_closed_loop(rte, params, sc, cfg, settings, dp=not no_dp,
+                                       progress=stage, mpc_progress=step)
+            run = comp.mpc
+            paths = write_comparison_outputs(comp, out)
+        else:
+            run = run_mpc(rte, params, sc, cfg, settings, progress=step)
+            paths = write_mpc_outputs(run, out)
+    s = run.summary
+    typer.echo(
+        f"status {s['status']}  travel time {format_duration(s['travel_time_s'])}  "
+        f"(first plan {format_duration(s['first_plan_time_s'])})  final SOC {s['final_soc']:.3f}"
+    )
+    typer.echo(
+        f"replans {s['replans']} ({s['replans_on_drift']} on drift), fallbacks {s['fallbacks']}; "
+        f"replan time median {s['replan_time_median_s']:.3f} s, 95th "
+        f"{s['replan_time_p95_s']:.3f} s, max {s['replan_time_max_s']:.3f} s; "
+        f"closed loop {s['closed_loop_wall_time_s']:.1f} s"
+    )
+    b = s["breaches"]
+    typer.echo(f"rider over-asked {b['rider_overask_steps']} steps; battery empty "
+               f"{b['battery_empty_time_s']:.0f} s")
+    for msg in s["messages"]:
+        typer.echo(f"  {msg}")
+    if compare:
+        df = comp.table()
+        for _, r in df.iterrows():
+            typer.echo(f"  {r.strategy:<13} {r.status:<15} {format_duration(r.travel_time_s)}  "
+                       f"{r.vs_open_loop_pct:+6.1f} %  over-asked {int(r.rider_overask_steps):>5}"
+                       f"  battery empty {r.battery_empty_time_s:5.0f} s")
+        for n in comp.notes:
+            typer.echo(f"  note: {n}")
+    typer.echo(f"wrote {', '.join(str(p) for p in paths.values())}")

@@ -1,0 +1,342 @@
+"""Closed-loop rides under a disturbance scenario: the MPC, and the comparison of strategies.
+
+Every strategy rides the *plant* (the scenario's parameters, wind and rider execution, through
+:class:`~ebike_ocp.mpc.plant.PlantRider`) while it plans, if it plans, with the nominal ones.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ebike_ocp.mpc.controller import MpcConfig, MpcStrategy
+from ebike_ocp.mpc.estimator import SofEstimator
+from ebike_ocp.mpc.plant import PlantRider
+from ebike_ocp.mpc.scenarios import Scenario
+from ebike_ocp.ocp import OcpSettings, solve_route
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+from ebike_ocp.routes import Route
+from ebike_ocp.sim import (
+    AggressiveStrategy,
+    Command,
+    ConservativeStrategy,
+    Observation,
+    PlanFollower,
+    SimResult,
+    SimSettings,
+    Strategy,
+    StrategyContext,
+    simulate,
+)
+
+SOC_EMPTY = 1e-3
+Progress = Callable[[float], None]  # called with the position, m
+
+
+@dataclass
+class Ride:
+    """One closed-loop ride: the simulation, the plant wrapper's counters and the breaches."""
+
+    name: str
+    label: str
+    sim: SimResult
+    plant: PlantRider
+    wall_time_s: float
+    breaches: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def travel_time_s(self) -> float:
+        return float(self.sim.plan.summary["travel_time_s"])
+
+
+def breaches(sim: SimResult, plant: PlantRider, route: Route) -> dict[str, Any]:
+    """Constraint breaches of a ride: rider over-asked, battery empty, did not finish."""
+    lg = sim.log
+    empty = lg["soc"].to_numpy(float) <= SOC_EMPTY
+    first_empty = float(lg["distance_m"].to_numpy(float)[empty][0]) if empty.any() else None
+    return {
+        "finished": sim.finished,
+        "rider_overask_steps": int(plant.overask_steps),
+        "rider_overask_time_s": float(plant.overask_time_s),
+        "rider_overask_over_5pct_steps": int(plant.overask_big_steps),
+        "rider_overask_max_rel": float(plant.overask_max_rel),
+        "rider_clipped_steps": int(sim.counters.get("rider_clipped_steps", 0)),
+        "battery_empty_time_s": float(lg["dt_s"].to_numpy(float)[empty].sum()),
+        "battery_empty_at_km": None if first_empty is None else first_empty / 1000.0,
+        "battery_empty_before_finish_km": (
+            None if first_empty is None else (route.total_distance_m - first_empty) / 1000.0
+        ),
+        "forced_rests": int(sim.counters.get("forced_rests", 0)),
+        "stops": int(sim.counters.get("stops", 0)),
+    }
+
+
+def ride(
+    route: Route,
+    nominal: Params,
+    scenario: Scenario,
+    strategy: Strategy,
+    settings: SimSettings | None = None,
+    *,
+    label: str | None = None,
+    progress: Progress | None = None,
+) -> Ride:
+    """Ride ``strategy`` on the scenario's plant."""
+    s = settings or SimSettings()
+    plant = PlantRider(strategy, power_bias=scenario.power_bias,
+                       power_noise=scenario.power_noise, seed=scenario.seed, on_step=progress)
+    t0 = time.perf_counter()
+    sim = simulate(route, scenario.plant_params(nominal), plant, s,
+                   headwind_offset_mps=scenario.headwind_fn(s.max_time_s))
+    wall = time.perf_counter() - t0
+    return Ride(strategy.name, label or strategy.name, sim, plant, wall,
+                breaches(sim, plant, route))
+
+
+@dataclass
+class MpcRun:
+    """An MPC ride: the ride, the controller (its re-plans and plans), trace and summary."""
+
+    ride: Ride
+    mpc: MpcStrategy
+    trace: Plan
+    summary: dict[str, Any]
+
+
+def replan_stats(mpc: MpcStrategy) -> dict[str, Any]:
+    """Counts and times (wall clock, s) of the MPC's re-plans."""
+    rec = mpc.records
+    wall = np.array([r.wall_time_s for r in rec], dtype=float)
+    iters = np.array([r.iterations for r in rec], dtype=float)
+
+    def q(a: np.ndarray, f: Callable[[np.ndarray], Any]) -> float | None:
+        return float(f(a)) if len(a) else None
+
+    return {
+        "replans": len(rec),
+        "replans_scheduled": sum(r.reason == "schedule" for r in rec),
+        "replans_on_drift": sum(r.reason != "schedule" for r in rec),
+        "replan_failures": sum(r.fallback for r in rec),
+        "fallbacks": sum(r.fallback for r in rec),
+        "replan_time_median_s": q(wall, np.median),
+        "replan_time_p95_s": q(wall, lambda a: np.percentile(a, 95)),
+        "replan_time_max_s": q(wall, np.max),
+        "replan_time_total_s": float(wall.sum()),
+        "replan_iterations_median": q(iters, np.median),
+        "replan_iterations_max": q(iters, np.max),
+        "messages": list(mpc.messages),
+    }
+
+
+def mpc_trace(r: Ride, mpc: MpcStrategy) -> Plan:
+    """The ride's plan table plus the SOF estimate, the plan in force and the first plan."""
+    t = r.sim.plan.table.copy()
+    x = t["distance_m"].to_numpy(float)
+    t["sof_estimate"] = np.interp(x, mpc.trace_x, mpc.trace_sof)
+    idx = mpc.plan_in_force(x)
+    t["plan_id"] = idx
+    cols = ("v_mps", "sof", "soc", "p_rider_w", "p_em_w")
+    planned = {c: np.empty(len(x)) for c in cols}
+    for i, (_, plan) in enumerate(mpc.plans):
+        sel = np.asarray(idx) == i
+        if not sel.any():
+            continue
+        px = plan.table["distance_m"].to_numpy(float)
+        for c in cols:
+            # controls are per segment (step), states at nodes (linear)
+            vals = plan.table[c].to_numpy(float)
+            if c.startswith("p_"):
+                j = np.clip(np.searchsorted(px, x[sel], side="right") - 1, 0, len(px) - 1)
+                planned[c][sel] = vals[j]
+            else:
+                planned[c][sel] = np.interp(x[sel], px, vals)
+    for c in cols:
+        t[f"planned_{c}"] = planned[c]
+    fp = mpc.first_plan.table
+    fx = fp["distance_m"].to_numpy(float)
+    for c in ("time_s", "v_mps", "sof", "soc"):
+        t[f"first_plan_{c}"] = np.interp(x, fx, fp[c].to_numpy(float))
+    return Plan(table=t, summary=dict(r.sim.plan.summary))
+
+
+def run_mpc(
+    route: Route,
+    nominal: Params,
+    scenario: Scenario,
+    config: MpcConfig | None = None,
+    settings: SimSettings | None = None,
+    *,
+    progress: Progress | None = None,
+) -> MpcRun:
+    """Build the MPC (its first plan included in the wall time) and ride the scenario."""
+    t0 = time.perf_counter()
+    mpc = MpcStrategy(route, nominal, config)
+    r = ride(route, nominal, scenario, mpc, settings, label="MPC", progress=progress)
+    total = time.perf_counter() - t0
+    trace = mpc_trace(r, mpc)
+    s = trace.summary
+    s.update({
+        "method": "mpc",
+        "scenario": scenario.to_dict(),
+        "mpc_config": {k: v for k, v in _config_dict(mpc.config).items()},
+        "first_plan_time_s": mpc.first_plan.travel_time_s,
+        "first_plan_dx_m": mpc.config.dx_m,
+        "setup_time_s": mpc.setup_time_s,
+        "closed_loop_wall_time_s": total,
+        "sof_estimator_corrections": mpc.estimator.corrections,
+        "breaches": r.breaches,
+        **replan_stats(mpc),
+    })
+    s.pop("strategy_settings", None)
+    return MpcRun(r, mpc, trace, s)
+
+
+def _config_dict(cfg: MpcConfig) -> dict[str, Any]:
+    import dataclasses
+
+    out = {}
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        out[f.name] = dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
+    return out
+
+
+class DPTableStrategy:
+    """The DP feedback table as the paper proposes it: at each mesh node, look up the control
+    for the segment from the measured speed and SOC and the *estimated* SOF, and hold it."""
+
+    sees_route = True
+    hides_true_sof = True
+
+    def __init__(self, table: Any, nominal: Params, name: str = "dp-table",
+                 redecide_s: float = 5.0) -> None:
+        self.redecide_s = redecide_s
+        self.table = table
+        self.nominal = nominal
+        self.name = name
+
+    def reset(self, ctx: StrategyContext) -> None:
+        self.estimator = SofEstimator(self.nominal.rider, sof=self.nominal.initial.sof)
+        self._segment = -1
+        self._t_decided = -math.inf
+        self._cmd = Command(p_rider_w=0.0)
+        self.failed_lookups = 0
+
+    def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
+        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps)
+
+    def control(self, obs: Observation) -> Command:
+        sof = self.estimator.advance(obs.t_s)
+        seg = self.table.segment_of(obs.x_m)
+        # look up at every new segment, and again every few seconds within one (a bicycle that
+        # has slowed or stopped inside a segment needs a new decision, not the held one)
+        if seg != self._segment or obs.t_s - self._t_decided >= self.redecide_s:
+            self._segment = seg
+            self._t_decided = obs.t_s
+            try:  # the table's SOF axis ends at 1; the estimate may go past it
+                dec = self.table(obs.x_m, max(obs.v_mps, self.nominal.limits.v_min_mps),
+                                 min(sof, 1.0), obs.soc)
+            except (IndexError, ValueError):
+                dec = None
+            if dec is None:
+                self.failed_lookups += 1
+                self._cmd = Command(p_rider_w=self.nominal.rider.p_max_w * 0.6, p_em_w=0.0,
+                                    mode="dp: no feasible decision")
+            else:
+                self._cmd = Command(p_rider_w=dec.p_rider_w, p_em_w=dec.p_em_w,
+                                    brake_n=dec.brake_n, mode="dp")
+        return self._cmd
+
+
+@dataclass
+class ClosedLoopComparison:
+    route: Route
+    scenario: Scenario
+    rides: dict[str, Ride]
+    mpc: MpcRun
+    open_loop_plan: Plan
+    notes: list[str] = field(default_factory=list)
+
+    def table(self) -> pd.DataFrame:
+        rows = []
+        ref = self.rides["open-loop"].travel_time_s
+        for name, r in self.rides.items():
+            b = r.breaches
+            rows.append({
+                "strategy": name,
+                "label": r.label,
+                "status": r.sim.plan.summary["status"],
+                "travel_time_s": r.travel_time_s,
+                "vs_open_loop_pct": 100.0 * (r.travel_time_s / ref - 1.0),
+                "final_soc": float(r.sim.plan.summary["final_soc"]),
+                "rider_overask_steps": b["rider_overask_steps"],
+                "rider_overask_time_s": b["rider_overask_time_s"],
+                "rider_overask_over_5pct_steps": b["rider_overask_over_5pct_steps"],
+                "rider_overask_max_pct": 100.0 * b["rider_overask_max_rel"],
+                "battery_empty_time_s": b["battery_empty_time_s"],
+                "battery_empty_at_km": b["battery_empty_at_km"],
+                "forced_rests": b["forced_rests"],
+                "wall_time_s": r.wall_time_s,
+            })
+        return pd.DataFrame(rows)
+
+
+def compare_closed_loop(
+    route: Route,
+    nominal: Params,
+    scenario: Scenario,
+    config: MpcConfig | None = None,
+    settings: SimSettings | None = None,
+    *,
+    open_loop_dx_m: float = 125.0,
+    dp: bool = True,
+    progress: Callable[[str], None] | None = None,
+    mpc_progress: Progress | None = None,
+    cache: dict[str, Any] | None = None,
+) -> ClosedLoopComparison:
+    """Open-loop first plan (followed without re-planning), MPC, DP table, rule-based.
+
+    ``cache``: a dict kept between calls on the same route and nominal parameters, so the
+    open-loop plan and the DP table (both nominal) are computed once for several scenarios.
+    """
+    s = settings or SimSettings()
+    note = progress or (lambda name: None)
+    notes: list[str] = []
+    note("open-loop plan")
+    cache = {} if cache is None else cache
+    if "open_loop_plan" not in cache:
+        cache["open_loop_plan"] = solve_route(route, nominal, OcpSettings(dx_m=open_loop_dx_m)).plan
+    first = cache["open_loop_plan"]
+    rides: dict[str, Ride] = {}
+    rides["open-loop"] = ride(route, nominal, scenario,
+                              PlanFollower(first, name="open-loop"), s,
+                              label=f"first plan (dx {open_loop_dx_m:g} m) followed, no re-plan")
+    note("mpc")
+    mpc = run_mpc(route, nominal, scenario, config, s, progress=mpc_progress)
+    rides["mpc"] = mpc.ride
+    if dp:
+        note("dp-table")
+        try:
+            from ebike_ocp.dp import DPSettings, solve_route_dp
+
+            if "dp_table" not in cache:
+                cache["dp_table"] = solve_route_dp(route, nominal, DPSettings()).table
+            rides["dp-table"] = ride(route, nominal, scenario,
+                                     DPTableStrategy(cache["dp_table"], nominal), s,
+                                     label="DP feedback table (estimated SOF)")
+        except Exception as exc:  # the DP is optional here
+            notes.append(f"dp-table not run: {exc}")
+    note("aggressive")
+    rides["aggressive"] = ride(route, nominal, scenario, AggressiveStrategy(), s,
+                               label="aggressive rule-based")
+    note("conservative")
+    rides["conservative"] = ride(route, nominal, scenario, ConservativeStrategy(), s,
+                                 label="conservative rule-based")
+    return ClosedLoopComparison(route, scenario, rides, mpc, first, notes)

@@ -1,0 +1,277 @@
+"""The shrinking-horizon MPC as a strategy of the shared simulator.
+
+The controller plans with the *nominal* parameters on its own mesh (``MpcConfig.dx_m``, by
+default the reference plan's 125 m; 250 m halves the cost of a re-plan but its piecewise-constant
+controls ride about 1 % slower on the century), with NLPs built once before the ride
+(:class:`~ebike_ocp.ocp.receding.ShrinkingHorizonPlanner` and its ladder of tail NLPs, so
+re-plans get cheaper as the ride proceeds). Between re-plans
+it rides the plan in force with :class:`~ebike_ocp.sim.PlanFollower` (feed-forward powers plus
+speed tracking), capping the rider's force a margin below the limit its SOF *estimate* implies
+(:class:`~ebike_ocp.mpc.estimator.SofEstimator`: it never reads the plant's SOF).
+
+Re-plans happen when the bicycle crosses a mesh node and either ``replan_every_m`` metres have
+passed since the last one or the measured state (speed, SOC, estimated SOF) has drifted from the
+plan by more than a threshold. Each re-plan fixes the ridden intervals, sets the state at that
+node to the measurement and warm-starts IPOPT (primal and dual) from the last good solution; a
+re-plan that fails or exceeds its budget (``max_wall_time_s`` / ``max_iter``) is logged and the
+last good plan stays in force.
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ebike_ocp.errors import InfeasibleError, InputError
+from ebike_ocp.model import crank_power_w, pedal_force_n
+from ebike_ocp.mpc.estimator import SofEstimator
+from ebike_ocp.ocp import OcpSettings
+from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+from ebike_ocp.routes import Route
+from ebike_ocp.sim import Command, Observation, PlanFollower, StrategyContext
+from ebike_ocp.sim.strategies import FollowerConfig
+
+log = logging.getLogger("ebike_ocp.mpc")
+
+# Re-plans are superseded a kilometre later: a looser tolerance than the reference solve's.
+REPLAN_IPOPT_OPTIONS: dict[str, Any] = {
+    "tol": 1e-5,
+    "acceptable_tol": 1e-3,
+    "acceptable_constr_viol_tol": 1e-5,
+    "acceptable_iter": 1,
+}
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """Settings of the MPC.
+
+    dx_m: the MPC's own mesh; replan_every_m: re-plan spacing; drift_*: state drift from the
+    plan that triggers an early re-plan; max_wall_time_s / max_iter: budget of one re-plan
+    (beyond it the last good plan stays); rider_margin: the rider is asked at most this
+    fraction of the estimated F_max; soc_final_min: SOC bound at the finish; soc_reserve: SOC
+    floor along every plan (None: 0); shrink_ratio: ladder of tail NLPs (see
+    :class:`~ebike_ocp.ocp.receding.ShrinkingHorizonPlanner`; None: full-length re-plans);
+    rider_margin_weak: the margin once the SOF estimate has had to be corrected (the rider is
+    weaker than the model); min_drift_spacing_m: least distance between drift re-plans (and
+    after a failed re-plan, drift re-plans wait for the next scheduled one);
+    sof_plan_max: the SOF estimate handed to the planner is clipped to this;
+    compensate_execution: divide the rider's request by his measured execution ratio;
+    regen_lag_mps: no regeneration while the speed lags the plan's by more than this;
+    follower: tracking of the plan in force.
+    """
+
+    dx_m: float = 125.0
+    replan_every_m: float = 1000.0
+    drift_v_mps: float = 2.0
+    drift_soc: float = 0.03
+    drift_sof: float = 0.10
+    max_wall_time_s: float = 1.0
+    max_iter: int = 80
+    rider_margin: float = 0.999
+    rider_margin_weak: float = 0.96
+    min_drift_spacing_m: float = 500.0
+    soc_final_min: float | None = None
+    soc_reserve: float | None = 0.02
+    shrink_ratio: float | None = 0.8
+    regen_lag_mps: float = 1.0
+    sof_plan_max: float = 0.97
+    compensate_execution: bool = True
+    saturation_tol: float | None = 0.03
+    ipopt: dict[str, Any] = field(default_factory=lambda: dict(REPLAN_IPOPT_OPTIONS))
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.replan_every_m) and self.replan_every_m > 0):
+            raise InputError(f"--replan-every must be positive, got {self.replan_every_m:g}")
+        if not 0.0 < self.rider_margin <= 1.0:
+            raise InputError(f"rider_margin must lie in (0, 1], got {self.rider_margin:g}")
+        if not (self.max_wall_time_s > 0 and self.max_iter >= 1):
+            raise InputError("max_wall_time_s and max_iter must be positive")
+
+
+@dataclass(frozen=True)
+class ReplanRecord:
+    """One re-plan attempt."""
+
+    x_m: float
+    t_s: float
+    node: int
+    reason: str
+    converged: bool
+    solver_status: str
+    iterations: int
+    solve_time_s: float
+    wall_time_s: float
+    fallback: bool
+    planned_finish_s: float
+
+
+class MpcStrategy:
+    """Shrinking-horizon MPC (see the module docstring). ``params``: the nominal parameters."""
+
+    sees_route = True
+    hides_true_sof = True  # PlantRider passes NaN for the plant's SOF and F_max
+
+    def __init__(self, route: Route, params: Params, config: MpcConfig | None = None,
+                 *, name: str = "mpc") -> None:
+        self.name = name
+        self.route = route
+        self.nominal = params
+        self.config = config or MpcConfig()
+        cfg = self.config
+        t0 = time.perf_counter()
+        self.planner = ShrinkingHorizonPlanner(
+            route, params, OcpSettings(dx_m=cfg.dx_m, soc_final_min=cfg.soc_final_min),
+            max_wall_time_s=cfg.max_wall_time_s, max_iter=cfg.max_iter,
+            replan_options=cfg.ipopt, shrink_ratio=cfg.shrink_ratio, soc_min=cfg.soc_reserve,
+        )
+        first = self.planner.initial_plan()
+        if not first.plan.converged:
+            raise InfeasibleError(
+                f"the MPC's first plan did not converge ({first.plan.summary['solver_status']})"
+            )
+        self.first_plan: Plan = first.plan
+        self.setup_time_s = time.perf_counter() - t0
+        self.nodes = self.planner.nodes_m
+        self.n_intervals = len(self.nodes) - 1
+
+    # --- Strategy protocol
+    def reset(self, ctx: StrategyContext) -> None:
+        cfg = self.config
+        self._ctx = dataclasses.replace(ctx, params=self.nominal)  # never the plant's
+        self.cad_floor = float(ctx.cadence.cadence(self.nominal.limits.v_min_mps))
+        self.estimator = SofEstimator(self.nominal.rider, sof=self.nominal.initial.sof,
+                                      saturation_tol=cfg.saturation_tol)
+        self.records: list[ReplanRecord] = []
+        self.messages: list[str] = []
+        self.plans: list[tuple[float, Plan]] = [(0.0, self.first_plan)]
+        self._set_plan(self.first_plan)
+        self._node = 0
+        self._x_last_replan = 0.0
+        self.trace_x: list[float] = []
+        self.trace_sof: list[float] = []
+        self.trace_cap: list[float] = []
+
+    def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
+        """Power meter reading (delivered pedal force) of the step just commanded."""
+        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps)
+
+    def control(self, obs: Observation) -> Command:
+        sof = self.estimator.advance(obs.t_s)
+        self.trace_x.append(obs.x_m)
+        self.trace_sof.append(sof)
+        k = min(int(obs.x_m / self.planner.mesh.dx_m + 1e-9), self.n_intervals)
+        if k > self._node:
+            self._node = k
+            if k < self.n_intervals - 1:
+                reason = self._replan_reason(obs, sof)
+                if reason:
+                    self._replan(k, obs, sof, reason)
+        cmd = self.follower.control(obs)
+        p_em = cmd.p_em_w
+        if p_em < 0.0 and obs.v_mps < self.planned_state(obs.x_m)[0] - self.config.regen_lag_mps:
+            # a bicycle well behind the plan's speed (the plan expected a descent here that the
+            # road does not yet give) must not be braked further by regeneration
+            p_em = 0.0
+        reserve = self.config.soc_reserve
+        if reserve and p_em > 0.0 and obs.soc < reserve:
+            # below the plans' reserve (the plant used more than planned since the last
+            # re-plan): taper the assist so the battery never empties (zero at reserve / 4)
+            p_em *= min(max((obs.soc - 0.25 * reserve) / (0.75 * reserve), 0.0), 1.0)
+        omega = obs.cadence_radps
+        # once the power meter has shown the rider weaker than the model, keep a wider margin
+        margin = (self.config.rider_margin if self.estimator.corrections == 0
+                  else min(self.config.rider_margin, self.config.rider_margin_weak))
+        f_cap = margin * self.estimator.f_max_n(omega)
+        if omega > 1e-9:  # and never above the rider's power limit
+            f_cap = min(f_cap, float(pedal_force_n(self.nominal.rider.p_max_w, omega,
+                                                   self.nominal)))
+        p_r = cmd.p_rider_w or 0.0
+        f_req = (float(pedal_force_n(p_r, max(omega, self.cad_floor), self.nominal))
+                 if p_r > 0.0 else 0.0)
+        if self.config.compensate_execution and self.estimator.exec_samples >= 20:
+            # the power meter shows the rider delivering a fraction of what is asked: ask for
+            # the plan's force divided by it (never above the cap)
+            f_req /= min(max(self.estimator.exec_mean, 0.5), 1.5)
+        f_cmd = min(f_req, max(f_cap, 0.0))
+        self.trace_cap.append(float(crank_power_w(f_cmd, omega, self.nominal)))
+        return Command(f_rider_n=f_cmd, p_em_w=p_em, brake_n=cmd.brake_n,
+                       rest=f_cmd <= 0.0, mode="mpc")
+
+    # --- internals
+    def _set_plan(self, plan: Plan) -> None:
+        self.plan = plan
+        self.follower = PlanFollower(plan, self.config.follower, name=self.name)
+        self.follower.reset(self._ctx)
+        t = plan.table
+        self._px = t["distance_m"].to_numpy(float)
+        self._pv = t["v_mps"].to_numpy(float)
+        self._psof = t["sof"].to_numpy(float)
+        self._psoc = t["soc"].to_numpy(float)
+
+    def planned_state(self, x_m: float) -> tuple[float, float, float]:
+        """The plan in force at ``x_m``: speed, SOF, SOC."""
+        return (float(np.interp(x_m, self._px, self._pv)),
+                float(np.interp(x_m, self._px, self._psof)),
+                float(np.interp(x_m, self._px, self._psoc)))
+
+    def _replan_reason(self, obs: Observation, sof: float) -> str:
+        cfg = self.config
+        if obs.x_m - self._x_last_replan >= cfg.replan_every_m - 0.5 * self.planner.mesh.dx_m:
+            return "schedule"
+        if obs.x_m - self._x_last_replan < cfg.min_drift_spacing_m or (
+            self.records and self.records[-1].fallback
+        ):
+            return ""
+        v_p, sof_p, soc_p = self.planned_state(obs.x_m)
+        if abs(obs.soc - soc_p) > cfg.drift_soc:
+            return "drift: SOC"
+        if abs(min(sof, cfg.sof_plan_max) - sof_p) > cfg.drift_sof:
+            return "drift: SOF"
+        if abs(obs.v_mps - v_p) > cfg.drift_v_mps:
+            return "drift: speed"
+        return ""
+
+    def _replan(self, node: int, obs: Observation, sof: float, reason: str) -> None:
+        self._x_last_replan = obs.x_m
+        t0 = time.perf_counter()
+        try:
+            # the planner's SOF lies in [0, 1]; an estimate at (or past) 1 is planned a little
+            # below it, off the bound (the force cap keeps using the estimate itself)
+            sof_plan = min(sof, self.config.sof_plan_max)
+            rp = self.planner.replan(node, np.array([obs.v_mps, sof_plan, obs.soc]))
+            converged, status, iters, solve_s = (rp.converged, rp.solver_status, rp.iterations,
+                                                 rp.solve_time_s)
+        except Exception as exc:  # a solver crash must not stop the ride: keep the last plan
+            rp, converged, status, iters, solve_s = None, False, f"error: {exc}", -1, 0.0
+        wall = time.perf_counter() - t0
+        fallback = not converged
+        if fallback:
+            msg = (f"replan at {obs.x_m / 1000:.2f} km ({reason}) failed: {status}, "
+                   f"{iters} iterations, {wall:.2f} s; keeping the last good plan")
+            log.warning(msg)
+            self.messages.append(msg)
+        else:
+            assert rp is not None
+            self._set_plan(rp.plan)
+            self.plans.append((obs.x_m, rp.plan))
+        self.records.append(ReplanRecord(
+            x_m=obs.x_m, t_s=obs.t_s, node=node, reason=reason, converged=converged,
+            solver_status=status, iterations=iters, solve_time_s=solve_s, wall_time_s=wall,
+            fallback=fallback, planned_finish_s=float(self.plan.travel_time_s),
+        ))
+
+    def plan_in_force(self, x_m: np.ndarray) -> list[int]:
+        """Index into :attr:`plans` of the plan in force at each position."""
+        starts = [x for x, _ in self.plans]
+        return [max(bisect.bisect_right(starts, float(x)) - 1, 0) for x in np.atleast_1d(x_m)]

@@ -1,0 +1,169 @@
+"""Files of an MPC ride and of a closed-loop comparison: trace, summary, figures, Markdown."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ebike_ocp.io import write_json_atomic, write_text_atomic
+from ebike_ocp.mpc.closed_loop import ClosedLoopComparison, MpcRun
+from ebike_ocp.plan import format_duration
+from ebike_ocp.report import save_figure
+
+
+def actual_vs_plan_figure(run: MpcRun) -> Figure:
+    """The ride against the MPC's first plan: elevation, speed, SOF (true and estimated), SOC,
+    rider and motor power."""
+    t = run.trace.table
+    km = t["distance_m"] / 1000.0
+    fig, axes = plt.subplots(5, 1, figsize=(11, 11), sharex=True, constrained_layout=True)
+    ax_e, ax_v, ax_f, ax_s, ax_p = axes
+    ax_e.fill_between(km, t["elevation_m"], t["elevation_m"].min(), color="0.85")
+    ax_e.plot(km, t["elevation_m"], color="0.3", lw=0.8)
+    ax_e.set_ylabel("elevation (m)")
+    for rx in [r.x_m / 1000.0 for r in run.mpc.records if r.fallback]:
+        ax_e.axvline(rx, color="tab:red", lw=0.6)
+    w = max(1, round(2000.0 / max(float(np.median(np.diff(t["distance_m"]))), 1.0)))
+
+    def roll(s: pd.Series) -> pd.Series:
+        return s.rolling(w, center=True, min_periods=1).mean()
+
+    tt = format_duration(run.summary["travel_time_s"])
+    ft = format_duration(run.summary["first_plan_time_s"])
+    ax_v.plot(km, roll(t["v_mps"]) * 3.6, lw=1.0, label=f"MPC ride ({tt})")
+    ax_v.plot(km, roll(t["first_plan_v_mps"]) * 3.6, lw=1.0, ls="--", label=f"first plan ({ft})")
+    ax_v.set_ylabel("speed (km/h), 2 km means")
+    ax_v.legend(loc="lower right", fontsize=8)
+    ax_f.plot(km, t["sof"], lw=0.8, label="true (plant)")
+    ax_f.plot(km, t["sof_estimate"], lw=0.8, ls=":", label="estimated (controller)")
+    ax_f.plot(km, t["first_plan_sof"], lw=0.8, ls="--", label="first plan")
+    ax_f.set_ylabel("SOF (-)")
+    ax_f.legend(loc="lower right", fontsize=8)
+    ax_s.plot(km, t["soc"], lw=0.8, label="ride")
+    ax_s.plot(km, t["planned_soc"], lw=0.6, alpha=0.7, label="plan in force")
+    ax_s.plot(km, t["first_plan_soc"], lw=0.8, ls="--", label="first plan")
+    ax_s.set_ylabel("SOC (-)")
+    ax_s.legend(loc="upper right", fontsize=8)
+    ax_p.plot(km, roll(t["p_rider_w"]), lw=1.0, label="rider")
+    ax_p.plot(km, roll(t["p_em_w"]), lw=1.0, label="motor (> 0 assist)")
+    ax_p.set_ylabel("power (W), 2 km means")
+    ax_p.set_xlabel("distance (km)")
+    ax_p.legend(loc="lower right", fontsize=8)
+    sc = run.summary["scenario"]["name"]
+    fig.suptitle(f"{run.summary['route']}: MPC under scenario '{sc}' against its first plan")
+    return fig
+
+
+def replan_times_figure(run: MpcRun) -> Figure:
+    """Wall time of every re-plan along the route (failures in red), with its histogram."""
+    rec = run.mpc.records
+    fig, (ax, ah) = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True,
+                                 gridspec_kw={"width_ratios": [3, 1]})
+    x = np.array([r.x_m / 1000.0 for r in rec])
+    y = np.array([r.wall_time_s for r in rec])
+    bad = np.array([r.fallback for r in rec], dtype=bool)
+    if len(rec):
+        ax.plot(x[~bad], y[~bad], ".", ms=4, label="converged")
+        if bad.any():
+            ax.plot(x[bad], y[bad], "x", color="tab:red", label="fallback (last plan kept)")
+        s = run.summary
+        ax.axhline(s["replan_time_median_s"], color="0.4", ls="--", lw=0.8,
+                   label=f"median {s['replan_time_median_s']:.3f} s")
+        ax.axhline(s["replan_time_p95_s"], color="0.4", ls=":", lw=0.8,
+                   label=f"95th {s['replan_time_p95_s']:.3f} s")
+        ah.hist(y, bins=30, orientation="horizontal", color="tab:blue", alpha=0.7)
+    ax.set_xlabel("distance (km)")
+    ax.set_ylabel("re-plan wall time (s)")
+    ax.legend(fontsize=8)
+    ah.set_xlabel("re-plans")
+    return fig
+
+
+def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True) -> dict[str, Path]:
+    """trace: plan.csv (plan schema + planned/first-plan/estimate columns), summary.json,
+    replans.csv, mpc.png, replan_times.png."""
+    out = Path(out_dir)
+    figs = {}
+    if figures:
+        figs = {"figure": (actual_vs_plan_figure(run), out / "mpc.png"),
+                "replan_figure": (replan_times_figure(run), out / "replan_times.png")}
+    paths: dict[str, Path] = {"plan": out / "plan.csv", "summary": out / "summary.json",
+                              "replans": out / "replans.csv"}
+    write_text_atomic(paths["plan"], run.trace.table.to_csv(index=False, float_format="%.6g"))
+    write_json_atomic(paths["summary"], run.summary)
+    rec = pd.DataFrame([r.__dict__ for r in run.mpc.records])
+    write_text_atomic(paths["replans"], rec.to_csv(index=False, float_format="%.6g"))
+    for key, (fig, path) in figs.items():
+        paths[key] = save_figure(fig, path)
+        plt.close(fig)
+    return paths
+
+
+def comparison_markdown(comp: ClosedLoopComparison) -> str:
+    """A short report: scenario, table of travel times and breaches, the MPC's replan times."""
+    df = comp.table()
+    sc = comp.scenario
+    s = comp.mpc.summary
+    lines = [
+        f"## {comp.route.name}: scenario `{sc.name}`",
+        "",
+        f"{sc.description}.",
+        "",
+        "| strategy | status | travel time | vs open loop | final SOC "
+        "| rider over-asked: steps / s / steps > 5 % / max"
+        " | battery empty (s, from km) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for _, r in df.iterrows():
+        empty = (f"{r.battery_empty_time_s:.0f} s from {r.battery_empty_at_km:.1f} km"
+                 if r.battery_empty_time_s > 0 else "never")
+        lines.append(
+            f"| {r.label} | {r.status} | {format_duration(r.travel_time_s)} | "
+            f"{r.vs_open_loop_pct:+.1f} % | {r.final_soc:.3f} | "
+            f"{int(r.rider_overask_steps)} / {r.rider_overask_time_s:.0f} / "
+            f"{int(r.rider_overask_over_5pct_steps)} / {r.rider_overask_max_pct:.1f} % | {empty} |"
+        )
+    lines += [
+        "",
+        f"MPC: {s['replans']} re-plans ({s['replans_on_drift']} on drift), "
+        f"{s['fallbacks']} fallbacks; re-plan time median {s['replan_time_median_s']:.3f} s, "
+        f"95th {s['replan_time_p95_s']:.3f} s, max {s['replan_time_max_s']:.3f} s; "
+        f"closed loop {s['closed_loop_wall_time_s']:.0f} s wall time "
+        f"(setup {s['setup_time_s']:.1f} s); SOF-estimate corrections "
+        f"{s['sof_estimator_corrections']}.",
+    ]
+    for n in comp.notes:
+        lines.append(f"\nNote: {n}")
+    return "\n".join(lines) + "\n"
+
+
+def comparison_record(comp: ClosedLoopComparison) -> dict[str, Any]:
+    return {
+        "route": comp.route.name,
+        "scenario": comp.scenario.to_dict(),
+        "rows": comp.table().to_dict(orient="records"),
+        "mpc": {k: v for k, v in comp.mpc.summary.items() if k != "params"},
+        "notes": comp.notes,
+    }
+
+
+def write_comparison_outputs(comp: ClosedLoopComparison, out_dir: str | Path) -> dict[str, Path]:
+    """comparison.csv, comparison.json, comparison.md (plus the MPC ride's own files)."""
+    out = Path(out_dir)
+    paths = write_mpc_outputs(comp.mpc, out)
+    df = comp.table()
+    paths["comparison_csv"] = out / "comparison.csv"
+    paths["comparison_json"] = out / "comparison.json"
+    paths["comparison_md"] = out / "comparison.md"
+    write_text_atomic(paths["comparison_csv"], df.to_csv(index=False, float_format="%.6g"))
+    write_json_atomic(paths["comparison_json"], comparison_record(comp))
+    write_text_atomic(paths["comparison_md"], comparison_markdown(comp))
+    return paths

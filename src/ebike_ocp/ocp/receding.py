@@ -1,0 +1,300 @@
+"""Shrinking-horizon re-planning on NLPs built once.
+
+The NLP of the whole route is built once (and, with ``shrink_ratio``, a short ladder of NLPs
+over the route's tails: N, r N, r^2 N, ... intervals, all built before the ride). To re-plan
+from node k with a measured state, the smallest NLP that still covers nodes k .. N is used: the
+intervals of it that lie before k are frozen (their variables fixed at the last solution, their
+constraints switched off by infinite bounds; IPOPT removes fixed variables), the state at node k
+is fixed to the measurement, and IPOPT is warm-started from the last primal and dual solution
+(shifted into the smaller NLP) with a small barrier parameter. Bounds and the route inputs are
+solve-time arguments, so no expression is rebuilt between re-plans. As the ride proceeds the
+problems get smaller, and so does the cost of every IPOPT iteration (function evaluations and
+the KKT factorisation scale with the number of intervals).
+
+``soc_min``: a SOC floor along the whole plan (a reserve against a battery that holds less than
+its label), applied as a bound on every SOC variable after the start.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ebike_ocp.ocp.collocation import collocation_scheme
+from ebike_ocp.ocp.initial_guess import initial_guess
+from ebike_ocp.ocp.settings import OcpSettings
+from ebike_ocp.ocp.solve import IPOPT_CONVERGED, MeshInputs, OcpResult, mesh_inputs
+from ebike_ocp.ocp.solve import _make_plan as make_plan
+from ebike_ocp.ocp.transcription import (
+    N_CONTROLS,
+    N_STATES,
+    Transcription,
+    build_transcription,
+    constraint_bounds,
+    variable_bounds,
+)
+from ebike_ocp.params import Params
+from ebike_ocp.plan import Plan
+from ebike_ocp.routes import Route
+
+WARM_START_OPTIONS: dict[str, Any] = {
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-6,
+    "warm_start_bound_frac": 1e-6,
+    "warm_start_slack_bound_push": 1e-6,
+    "warm_start_slack_bound_frac": 1e-6,
+    "warm_start_mult_bound_push": 1e-6,
+    "mu_init": 1e-6,
+}
+MIN_TAIL_INTERVALS = 8  # the smallest NLP of the ladder
+# IPOPT stopped by a budget, not by trouble: the next re-plan resumes from where it stopped
+RESUMABLE = ("Maximum_WallTime_Exceeded", "Maximum_Iterations_Exceeded",
+             "Maximum_CpuTime_Exceeded")
+
+
+@dataclass
+class Replan:
+    """One re-plan: the new plan of the whole route (the ridden part frozen), and its cost."""
+
+    node: int
+    plan: Plan
+    converged: bool
+    solver_status: str
+    iterations: int
+    solve_time_s: float
+    w: np.ndarray = field(repr=False)
+    lam_x: np.ndarray = field(repr=False)
+    lam_g: np.ndarray = field(repr=False)
+    n_intervals_solved: int = 0
+
+
+@dataclass
+class _Tail:
+    """An NLP over the last ``n`` intervals of the route (offset ``N - n``) and its solver."""
+
+    n: int
+    offset: int
+    tr: Transcription
+    solver: ca.Function
+
+
+class ShrinkingHorizonPlanner:
+    """Plans a route once, then re-plans the rest of it from measured states.
+
+    ``max_wall_time_s`` bounds each re-plan (IPOPT's ``max_wall_time``) and ``max_iter`` its
+    iterations; a re-plan that does not converge within them is reported as such and the
+    caller keeps its last good plan (``last`` is only replaced by converged solutions; the next
+    re-plan is warm-started from the iterate such a re-plan stopped at, ``warm``).
+    ``replan_options``: IPOPT options of the re-plans only, over the warm-start ones.
+    ``shrink_ratio`` (e.g. 0.8): build the ladder of tail NLPs so that re-plans late in the
+    ride solve smaller problems; None: every re-plan solves the full-length NLP.
+    """
+
+    def __init__(
+        self,
+        route: Route,
+        params: Params,
+        settings: OcpSettings | None = None,
+        *,
+        max_wall_time_s: float = 1.0,
+        max_iter: int = 200,
+        replan_options: dict[str, Any] | None = None,
+        shrink_ratio: float | None = None,
+        soc_min: float | None = None,
+    ) -> None:
+        t0 = time.perf_counter()
+        self.route = route
+        self.params = params
+        self.settings = settings or OcpSettings()
+        self.soc_min = soc_min
+        scheme = collocation_scheme(self.settings.degree, self.settings.scheme)
+        self.mesh: MeshInputs = mesh_inputs(route, self.settings.dx_m, params, scheme)
+        self.transcription: Transcription = self._build(self.mesh.n_intervals)
+        self._warm_opts = {
+            **self.settings.ipopt_options(),
+            **WARM_START_OPTIONS,
+            "max_wall_time": max_wall_time_s,
+            "max_iter": max_iter,
+            **(replan_options or {}),
+        }
+        N = self.mesh.n_intervals
+        sizes = [N]
+        if shrink_ratio is not None:
+            if not 0.0 < shrink_ratio < 1.0:
+                raise ValueError(f"shrink_ratio must lie in (0, 1), got {shrink_ratio}")
+            while sizes[-1] > MIN_TAIL_INTERVALS:
+                nxt = max(math.floor(sizes[-1] * shrink_ratio), MIN_TAIL_INTERVALS)
+                if nxt >= sizes[-1]:
+                    break
+                sizes.append(nxt)
+        self.tails: list[_Tail] = []
+        for n in sizes:
+            tr = self.transcription if n == N else self._build(n)
+            self.tails.append(_Tail(n, N - n, tr, tr.make_solver(self._warm_opts)))
+        grades, winds = self.mesh.point_inputs(self.transcription.scheme.degree)
+        self._par_rows = np.hstack([grades, winds])
+        self.build_time_s = time.perf_counter() - t0
+        self.last: OcpResult | Replan | None = None
+        # warm start of the next re-plan: the last good solution, or the iterate a re-plan
+        # stopped at when it ran out of time or iterations (its progress is not thrown away)
+        self.warm: OcpResult | Replan | None = None
+
+    def _build(self, n: int) -> Transcription:
+        s = self.settings
+        return build_transcription(self.params, n, self.mesh.dx_m, degree=s.degree,
+                                   scheme=s.scheme, ipopt_options=s.ipopt_options())
+
+    @property
+    def nodes_m(self) -> np.ndarray:
+        return self.mesh.nodes_m
+
+    # --- bounds and the layout of a tail inside the full vector
+    def _bounds(self, tr: Transcription, x0: np.ndarray, soc_floor: float | None = None):
+        lbx, ubx = variable_bounds(tr, x0, self.settings.soc_final_min)
+        floor = self.soc_min if soc_floor is None else soc_floor
+        if floor is not None and floor > 0.0:
+            d = tr.scheme.degree
+            soc_idx = [N_CONTROLS + N_STATES * j + 2 for j in range(d)]
+            if not tr.radau:
+                soc_idx.append(N_CONTROLS + N_STATES * d + 2)
+            for i in soc_idx:
+                sl = slice(N_STATES + i, None, tr.n_w)
+                lbx[sl] = np.maximum(lbx[sl], floor / tr.scaling.state[2])
+        lbg, ubg = constraint_bounds(tr)
+        return lbx, ubx, lbg, ubg
+
+    def _to_tail(self, tail: _Tail, full: np.ndarray) -> np.ndarray:
+        tr = self.transcription
+        if tail.offset == 0:
+            return full.copy()
+        head = full[tr.node_state_slice(tail.offset)]
+        return np.concatenate([head, full[N_STATES + tr.n_w * tail.offset:]])
+
+    def _from_tail(self, tail: _Tail, base: np.ndarray, sub: np.ndarray) -> np.ndarray:
+        tr = self.transcription
+        out = base.copy()
+        if tail.offset == 0:
+            return sub.copy()
+        out[N_STATES + tr.n_w * tail.offset:] = sub[N_STATES:]
+        return out
+
+    def initial_plan(self) -> OcpResult:
+        """The open-loop plan from the parameters' initial state (cold start)."""
+        tr, mesh, p = self.transcription, self.mesh, self.params
+        init = p.initial
+        x0 = np.array([init.v_mps, init.sof, init.soc])
+        lbx, ubx, lbg, ubg = self._bounds(tr, x0)
+        t0 = time.perf_counter()
+        states, controls = initial_guess(mesh.nodes_m, mesh.grade, mesh.headwind_mps, p, x0)
+        tau = tr.scheme.tau[1:]
+        coll = states[:, :-1, None] + (states[:, 1:, None] - states[:, :-1, None]) * tau
+        w0 = np.clip(tr.pack(states, controls, coll.transpose(0, 2, 1)), lbx, ubx)
+        guess_time = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        sol = tr.solver(x0=w0, p=self._par_rows.ravel(), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        raw = self._raw(sol, tr.solver.stats(), lbx, ubx, lbg, ubg, time.perf_counter() - t1)
+        raw["guess_time_s"] = guess_time
+        plan = make_plan(tr, mesh, raw, self.route, self.settings)
+        result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
+        if plan.converged:
+            self.last = self.warm = result
+        return result
+
+    @staticmethod
+    def _raw(sol, stats, lbx, ubx, lbg, ubg, solve_time: float) -> dict[str, Any]:
+        return {
+            "w": np.asarray(sol["x"]).ravel(),
+            "g": np.asarray(sol["g"]).ravel(),
+            "lam_x": np.asarray(sol["lam_x"]).ravel(),
+            "lam_g": np.asarray(sol["lam_g"]).ravel(),
+            "lbg": lbg, "ubg": ubg, "lbx": lbx, "ubx": ubx,
+            "stats": stats, "solve_time_s": solve_time, "guess_time_s": 0.0,
+        }
+
+    def tail_for(self, node: int) -> _Tail:
+        """The smallest NLP of the ladder that covers nodes ``node`` .. N."""
+        remaining = self.mesh.n_intervals - node
+        fits = [t for t in self.tails if t.n >= remaining]
+        return min(fits, key=lambda t: t.n)
+
+    def replan(self, node: int, state: np.ndarray) -> Replan:
+        """Re-plan from ``node`` (0 .. N-1) with the measured ``state`` (v, SOF, SOC).
+
+        The state is clipped into the NLP's bounds (a stopped rider counts as riding at
+        ``limits.v_min_mps``). Warm-started from the last good solution.
+        """
+        if self.last is None:
+            raise RuntimeError("replan needs a converged initial plan first")
+        full = self.transcription
+        N = full.n_intervals
+        if not 0 <= node < N:
+            raise ValueError(f"node must lie in [0, {N - 1}], got {node}")
+        lim = self.params.limits
+        x = np.clip(np.array(state, dtype=float), [lim.v_min_mps, 0.0, 0.0],
+                    [lim.v_max_mps, 1.0, 1.0])
+        tail = self.tail_for(node)
+        tr, k = tail.tr, node - tail.offset  # k: the node within the tail
+        base = self.warm if self.warm is not None else self.last
+        w0 = self._to_tail(tail, base.w)
+        lam_x0 = self._to_tail(tail, base.lam_x)
+        lam_g0 = base.lam_g[full.n_g * tail.offset:]
+        # a measured SOC below the reserve: the reserve starts from it
+        floor = None if self.soc_min is None else min(self.soc_min, float(x[2]))
+        lbx, ubx, lbg, ubg = self._bounds(tr, w0[:N_STATES] * tr.scaling.state, floor)
+        if k > 0:
+            frozen = slice(N_STATES, tr.block_slice(k - 1).stop)
+            lbx[frozen] = w0[frozen]
+            ubx[frozen] = w0[frozen]
+            lbg[: tr.n_g * k] = -np.inf
+            ubg[: tr.n_g * k] = np.inf
+        sl = tr.node_state_slice(k)
+        xs = x / tr.scaling.state
+        lbx[sl] = xs
+        ubx[sl] = xs
+        w0[sl] = xs
+        par = self._par_rows[tail.offset:].ravel()
+        t0 = time.perf_counter()
+        sol = tail.solver(
+            x0=np.clip(w0, lbx, ubx), lam_x0=lam_x0, lam_g0=lam_g0,
+            p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+        )
+        solve_time = time.perf_counter() - t0
+        stats = tail.solver.stats()
+        sub = self._raw(sol, stats, lbx, ubx, lbg, ubg, solve_time)
+        # the whole route's vectors: the part before the tail from the last solution
+        w = self._from_tail(tail, base.w, sub["w"])
+        lam_x = self._from_tail(tail, base.lam_x, sub["lam_x"])
+        n_head = full.n_g * tail.offset
+        lam_g = np.concatenate([base.lam_g[:n_head], sub["lam_g"]])
+        flbx, fubx, flbg, fubg = self._bounds(full, self.last.w[:N_STATES] * full.scaling.state)
+        flbg[: n_head + tr.n_g * k] = -np.inf
+        fubg[: n_head + tr.n_g * k] = np.inf
+        flbx[: N_STATES + full.n_w * node] = -np.inf
+        fubx[: N_STATES + full.n_w * node] = np.inf
+        g = np.concatenate([np.zeros(n_head), sub["g"]])
+        raw = {**sub, "w": w, "lam_x": lam_x, "lam_g": lam_g, "g": g,
+               "lbx": flbx, "ubx": fubx, "lbg": flbg, "ubg": fubg}
+        plan = make_plan(full, self.mesh, raw, self.route, self.settings)
+        status = str(stats.get("return_status", "unknown"))
+        result = Replan(
+            node=node,
+            plan=plan,
+            converged=status in IPOPT_CONVERGED,
+            solver_status=status,
+            iterations=int(stats.get("iter_count", -1)),
+            solve_time_s=solve_time,
+            w=w, lam_x=lam_x, lam_g=lam_g,
+            n_intervals_solved=tail.n,
+        )
+        if result.converged:
+            self.last = self.warm = result
+        elif status in RESUMABLE and all(np.isfinite(a).all() for a in (w, lam_x, lam_g)):
+            self.warm = result
+        else:
+            self.warm = self.last
+        return result

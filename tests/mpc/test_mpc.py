@@ -1,0 +1,249 @@
+"""MPC: warm-start re-use, the fallback path, the SOF estimator, scenarios and a short ride."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ebike_ocp.errors import InputError
+from ebike_ocp.mpc import (
+    SCENARIOS,
+    MpcConfig,
+    MpcStrategy,
+    PlantRider,
+    Scenario,
+    SofEstimator,
+    load_scenario,
+    ride,
+    run_mpc,
+    scenario_from_dict,
+)
+from ebike_ocp.ocp import OcpSettings
+from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
+from ebike_ocp.params import Params
+from ebike_ocp.routes import Route, load_route
+from ebike_ocp.sim import AggressiveStrategy, SimSettings, simulate
+
+
+@pytest.fixture(scope="module")
+def climb() -> Route:
+    return load_route("mt-tam-climb")
+
+
+@pytest.fixture(scope="module")
+def short_route() -> Route:
+    x = np.linspace(0.0, 6000.0, 121)
+    z = 40.0 * np.sin(x / 900.0) + 0.02 * x
+    return Route.from_profile(x, z, name="synthetic-6km")
+
+
+@pytest.fixture(scope="module")
+def params() -> Params:
+    return Params()
+
+
+# --- warm starts and the shrinking NLPs ------------------------------------------------------
+def test_unchanged_replan_reuses_warm_start(climb: Route, params: Params) -> None:
+    planner = ShrinkingHorizonPlanner(climb, params, OcpSettings(dx_m=250.0), max_wall_time_s=5.0)
+    first = planner.initial_plan()
+    assert first.plan.converged
+    cold_iters = first.plan.summary["iterations"]
+    node = 20
+    state = first.plan.table[["v_mps", "sof", "soc"]].to_numpy(float)[node]
+    rp = planner.replan(node, state)
+    assert rp.converged
+    assert rp.iterations <= 8 < cold_iters
+    assert rp.plan.travel_time_s == pytest.approx(first.plan.travel_time_s, rel=1e-4)
+    # the second solve of the same problem again: still a handful of iterations
+    rp2 = planner.replan(node, state)
+    assert rp2.converged and rp2.iterations <= 5
+
+
+def test_shrinking_ladder_solves_smaller_tails(climb: Route, params: Params) -> None:
+    planner = ShrinkingHorizonPlanner(climb, params, OcpSettings(dx_m=250.0),
+                                      max_wall_time_s=5.0, shrink_ratio=0.7)
+    full = ShrinkingHorizonPlanner(climb, params, OcpSettings(dx_m=250.0), max_wall_time_s=5.0)
+    first = planner.initial_plan()
+    full.initial_plan()
+    n = planner.mesh.n_intervals
+    node = int(0.6 * n)
+    state = first.plan.table[["v_mps", "sof", "soc"]].to_numpy(float)[node] * [0.9, 1.0, 0.97]
+    a, b = planner.replan(node, state), full.replan(node, state)
+    assert a.converged and b.converged
+    assert a.n_intervals_solved < n
+    assert a.n_intervals_solved >= n - node
+    # the same problem, solved on a smaller NLP: the same plan
+    assert a.plan.travel_time_s == pytest.approx(b.plan.travel_time_s, rel=1e-4)
+    np.testing.assert_allclose(a.plan.column("soc")[node:], b.plan.column("soc")[node:],
+                               atol=2e-3)
+    assert a.plan.column("v_mps")[node] == pytest.approx(state[0], rel=1e-6)
+
+
+def test_soc_reserve_is_kept(climb: Route, params: Params) -> None:
+    planner = ShrinkingHorizonPlanner(climb, params, OcpSettings(dx_m=250.0), soc_min=0.3,
+                                      max_wall_time_s=5.0)
+    first = planner.initial_plan()
+    assert first.plan.converged
+    assert first.plan.column("soc").min() >= 0.3 - 1e-6
+
+
+# --- fallback ----------------------------------------------------------------------------------
+def test_failed_replan_falls_back_to_last_good_plan(short_route: Route, params: Params,
+                                                    caplog: pytest.LogCaptureFixture) -> None:
+    cfg = MpcConfig(dx_m=250.0, replan_every_m=1000.0, max_iter=1)
+    mpc = MpcStrategy(short_route, params, cfg)
+    first = mpc.first_plan
+    with caplog.at_level("WARNING", logger="ebike_ocp.mpc"):
+        r = ride(short_route, params, SCENARIOS["power-bias"], mpc, SimSettings(dt_s=1.0))
+    assert r.sim.finished
+    assert mpc.records, "the ride should have tried to re-plan"
+    assert all(rec.fallback and not rec.converged for rec in mpc.records)
+    assert mpc.plan is first  # never replaced
+    assert len(mpc.messages) == len(mpc.records)
+    assert "keeping the last good plan" in caplog.text
+
+
+def test_solver_exception_is_a_fallback(short_route: Route, params: Params) -> None:
+    mpc = MpcStrategy(short_route, params, MpcConfig(dx_m=250.0))
+
+    def boom(node: int, state: np.ndarray) -> None:
+        raise RuntimeError("solver crashed")
+
+    mpc.planner.replan = boom  # type: ignore[method-assign]
+    r = ride(short_route, params, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
+    assert r.sim.finished
+    assert mpc.records and all(rec.fallback for rec in mpc.records)
+    assert "solver crashed" in mpc.messages[0]
+
+
+# --- SOF estimator -------------------------------------------------------------------------------
+def test_sof_estimator_matches_simulator_with_nominal_rider(climb: Route, params: Params) -> None:
+    """The estimator, fed the power meter, reproduces the simulator's true SOF."""
+
+    class Probe(AggressiveStrategy):
+        def reset(self, ctx):
+            super().reset(ctx)
+            self.est = SofEstimator(params.rider, sof=params.initial.sof, saturation_tol=None)
+            self.pairs: list[tuple[float, float]] = []
+
+        def measure(self, f_delivered_n: float, f_requested_n: float, cadence: float) -> None:
+            self.est.measure(f_delivered_n, f_requested_n, cadence)
+
+        def control(self, obs):
+            self.pairs.append((obs.sof, self.est.advance(obs.t_s)))
+            return super().control(obs)
+
+    probe = Probe()
+    simulate(climb, params, PlantRider(probe), SimSettings(dt_s=1.0))
+    true, est = np.array(probe.pairs).T
+    assert true.max() > 0.3  # the ride does fatigue the rider
+    assert np.max(np.abs(true - est)) < 1e-9
+
+
+def test_sof_estimator_with_mismatched_rider_drifts_and_saturation_corrects() -> None:
+    nominal = Params().rider
+    weak = Params().replace(rider={"mvc_n": 800.0}).rider
+    from ebike_ocp.model import dsof_dt_per_s, dynamic_force_limit_n
+
+    est = SofEstimator(nominal, sof=0.0)
+    sof_true, omega, dt = 0.0, 9.0, 0.5
+    for i in range(600):
+        est.advance(i * dt)
+        f_max_true = float(dynamic_force_limit_n(sof_true, omega, weak))
+        f_req = 0.999 * est.f_max_n(omega)
+        f_del = min(f_req, f_max_true)
+        est.measure(f_del, f_req, omega)
+        sof_true += dt * float(dsof_dt_per_s(sof_true, f_del, weak))
+    assert est.corrections > 0
+    # the corrected estimate's limit is near the true one (within a few %)
+    assert est.f_max_n(omega) == pytest.approx(
+        float(dynamic_force_limit_n(sof_true, omega, weak)), rel=0.08)
+
+
+def test_mpc_never_reads_the_true_sof(short_route: Route, params: Params) -> None:
+    mpc = MpcStrategy(short_route, params, MpcConfig(dx_m=250.0))
+    r = ride(short_route, params, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
+    assert r.sim.finished  # PlantRider hid obs.sof (NaN): a read would have poisoned the ride
+    assert all(math.isfinite(s) for s in mpc.trace_sof)
+
+
+# --- scenarios ----------------------------------------------------------------------------------
+def test_named_scenarios_build_plants(params: Params) -> None:
+    for name, sc in SCENARIOS.items():
+        assert load_scenario(name) is sc
+        plant = sc.plant_params(params)
+        assert plant.rider.mvc_n == pytest.approx(params.rider.mvc_n * sc.mvc_factor)
+    assert SCENARIOS["battery-aged"].plant_params(params).battery.capacity_ah == pytest.approx(
+        0.8 * params.battery.capacity_ah)
+    assert SCENARIOS["none"].is_nominal and SCENARIOS["none"].headwind_fn() is None
+
+
+def test_gusts_are_seeded_and_reproducible() -> None:
+    sc = SCENARIOS["gusty"]
+    a, b = sc.headwind_fn(3600.0), sc.headwind_fn(3600.0)
+    assert a is not None and b is not None
+    ts = np.arange(0.0, 3600.0, 7.0)
+    va = np.array([a(t, 0.0) for t in ts])
+    assert np.array_equal(va, [b(t, 0.0) for t in ts])
+    assert va.std() > 0.5 and abs(va.mean() - sc.headwind_mps) < 1.5
+    other = Scenario(name="g2", seed=99, headwind_mps=2.0, gust_std_mps=2.0).headwind_fn(3600.0)
+    assert other is not None and not np.array_equal(va, [other(t, 0.0) for t in ts])
+
+
+def test_scenario_toml_round_trip(tmp_path) -> None:
+    f = tmp_path / "weak-wind.toml"
+    f.write_text('seed = 3\n[rider]\nmvc_factor = 0.8\n[wind]\nheadwind_mps = 2.5\n'
+                 'gust_std_mps = 1.0\n[battery]\ncapacity_factor = 0.9\n')
+    sc = load_scenario(f)
+    assert sc.name == "weak-wind" and sc.seed == 3
+    assert (sc.mvc_factor, sc.headwind_mps, sc.gust_std_mps, sc.capacity_factor) == (
+        0.8, 2.5, 1.0, 0.9)
+
+
+@pytest.mark.parametrize(
+    ("data", "field"),
+    [
+        ({"rider": {"mvc_factor": 2.0}}, "rider.mvc_factor"),
+        ({"rider": {"fatigue_k_factor": "high"}}, "rider.fatigue_k_factor"),
+        ({"rider": {"stamina": 1.0}}, "rider.stamina"),
+        ({"execution": {"power_noise": -0.1}}, "execution.power_noise"),
+        ({"wind": {"headwind_mps": float("nan")}}, "wind.headwind_mps"),
+        ({"wind": {"gust_time_s": 0.0}}, "wind.gust_time_s"),
+        ({"battery": {"capacity_factor": 0.0}}, "battery.capacity_factor"),
+        ({"battery": 0.8}, "[battery]"),
+        ({"seed": -1}, "seed"),
+        ({"weather": {}}, "weather"),
+    ],
+)
+def test_scenario_validation_names_the_field(data: dict, field: str) -> None:
+    with pytest.raises(InputError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        scenario_from_dict(data, origin="test.toml")
+
+
+def test_bad_scenario_file_and_name(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[rider\nmvc_factor = 1")
+    with pytest.raises(InputError, match="cannot read scenario"):
+        load_scenario(bad)
+    with pytest.raises(InputError, match="unknown scenario"):
+        load_scenario("no-such-scenario")
+
+
+# --- a short closed loop --------------------------------------------------------------------------
+def test_closed_loop_on_climb_under_headwind(climb: Route, params: Params) -> None:
+    cfg = MpcConfig(dx_m=250.0, replan_every_m=1000.0)
+    run = run_mpc(climb, params, SCENARIOS["headwind"], cfg, SimSettings(dt_s=1.0))
+    s = run.summary
+    assert s["status"] == "finished"
+    assert s["replans"] >= 15 and s["fallbacks"] == 0
+    assert s["breaches"]["rider_overask_steps"] == 0
+    assert s["breaches"]["battery_empty_time_s"] == 0.0
+    json.dumps(s)  # JSON-ready
+    t = run.trace.table
+    for col in ("planned_v_mps", "planned_soc", "first_plan_time_s", "sof_estimate"):
+        assert col in t.columns and np.isfinite(t[col]).all()
+    # the headwind slows the plant: the ride is slower than the nominal first plan
+    assert s["travel_time_s"] > s["first_plan_time_s"]
