@@ -188,16 +188,17 @@ def solve_route(
     init = params.initial
     x_initial = np.array([init.v_mps, init.sof, init.soc])
     raw = solve_mesh(tr, mesh, x_initial, settings)
-    plan = _make_plan(tr, mesh, raw, route, settings)
+    plan = make_plan(tr, mesh, raw, route, settings)
     result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
     return result
 
 
-def _make_plan(
+def make_plan(
     tr: Transcription, mesh: MeshInputs, raw: dict[str, Any], route: Route, settings: OcpSettings
 ) -> Plan:
+    """The plan and summary of one IPOPT run (``raw`` as returned by :func:`solve_mesh`)."""
     p = tr.params
     parts = tr.unpack(raw["w"])
     v, sof, soc = parts["nodes"]
