@@ -1,0 +1,32 @@
+"""The README's examples run as written (on the short bundled route, to stay fast)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _blocks(lang: str) -> list[str]:
+    return re.findall(rf"```{lang}\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
+
+
+def test_quick_start_is_two_commands_install_and_test() -> None:
+    quick = _blocks("bash")[0].strip().splitlines()
+    assert len(quick) == 2
+    assert "pip install" in quick[0] and "ebike-ocp optimize" in quick[0]
+    assert "pytest" in quick[1]
+
+
+def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "my_bike.toml").write_text(_blocks("toml")[0], encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    code = _blocks("python")[0].replace('"mt-tam-century"', '"mt-tam-climb"')
+    namespace: dict[str, object] = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    plan = namespace["plan"]
+    assert plan.summary["status"] == "optimal"  # type: ignore[attr-defined]
+    assert plan.summary["final_soc"] >= 0.2 - 1e-6  # type: ignore[attr-defined]
