@@ -7,7 +7,6 @@ from ebike_ocp.model.battery import (
     capacity_c,
     dsoc_dt_per_s,
     energy_capacity_j,
-    max_battery_power_w,
 )
 from ebike_ocp.model.drivetrain import (
     cadence_in_gear_radps,
@@ -57,7 +56,6 @@ __all__ = [
     "force_limit_margin_n",
     "gear_ratios",
     "headwind_mps",
-    "max_battery_power_w",
     "pedal_force_n",
     "resistance_force_n",
     "road_force_n",

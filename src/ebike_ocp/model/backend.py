@@ -24,10 +24,6 @@ def sqrt(x: Any) -> Any:
     return ca.sqrt(x) if is_symbolic(x) else np.sqrt(x)
 
 
-def arctan(x: Any) -> Any:
-    return ca.atan(x) if is_symbolic(x) else np.arctan(x)
-
-
 def cos(x: Any) -> Any:
     return ca.cos(x) if is_symbolic(x) else np.cos(x)
 
@@ -45,8 +41,3 @@ def smooth_abs(x: Any, width: float) -> Any:
 def smooth_min(a: Any, b: Any, width: float) -> Any:
     """A differentiable min(a, b), within ``width`` of the true one (equal far from a = b)."""
     return 0.5 * (a + b - smooth_abs(a - b, width))
-
-
-def smooth_max(a: Any, b: Any, width: float) -> Any:
-    """A differentiable max(a, b)."""
-    return 0.5 * (a + b + smooth_abs(a - b, width))

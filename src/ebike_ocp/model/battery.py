@@ -48,9 +48,3 @@ def energy_capacity_j(p: Params) -> float:
 def dsoc_dt_per_s(p_batt_w: Any, p: Params) -> Any:
     """dSOC/dt, 1/s (Eq. 6): falls when discharging."""
     return -battery_current_a(p_batt_w, p) / capacity_c(p)
-
-
-def max_battery_power_w(p: Params) -> float:
-    """Largest terminal power Eq. 6 admits, W: V_oc^2 / (4 R)."""
-    b = p.battery
-    return b.open_circuit_voltage_v**2 / (4.0 * b.internal_resistance_ohm)

@@ -57,3 +57,9 @@ def step_bearings_rad(lat_deg: ArrayLike, lon_deg: ArrayLike) -> NDArray[np.floa
 def wrap_angle_rad(angle_rad: ArrayLike) -> NDArray[np.float64]:
     """Wrap angles into ``[0, 2π)``, rad."""
     return np.mod(np.asarray(angle_rad, dtype=np.float64), 2.0 * np.pi)
+
+
+def heading_from_components(east: ArrayLike, north: ArrayLike) -> NDArray[np.float64]:
+    """Heading, rad clockwise from north in ``[0, 2π)``, of the vector (east, north): how the
+    route averages and interpolates headings (through unit vectors, never raw angles)."""
+    return wrap_angle_rad(np.arctan2(east, north))

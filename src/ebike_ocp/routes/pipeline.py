@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.routes.geo import step_bearings_rad, step_distances_m, wrap_angle_rad
+from ebike_ocp.routes.geo import heading_from_components, step_bearings_rad, step_distances_m
 from ebike_ocp.routes.readers.raw import RawTrack
 from ebike_ocp.routes.route import Route
 from ebike_ocp.routes.smoothing import (
@@ -176,7 +176,7 @@ def build_route(
         window = max(smoothing_window_m, MIN_HEADING_WINDOW_M)
         east = moving_average(resample_linear(mid, np.sin(bearing), grid), h, window)
         north = moving_average(resample_linear(mid, np.cos(bearing), grid), h, window)
-        heading = wrap_angle_rad(np.arctan2(east, north))
+        heading = heading_from_components(east, north)
     else:
         heading = np.zeros_like(grid)
         notes.append("no positions: heading set to 0 (north)")

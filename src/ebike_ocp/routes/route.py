@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.routes.geo import wrap_angle_rad
+from ebike_ocp.routes.geo import heading_from_components, wrap_angle_rad
 from ebike_ocp.routes.smoothing import moving_average, positive_rise, uniform_grid
 
 #: Relative tolerance on the uniformity of the distance grid.
@@ -116,7 +116,7 @@ class Route:
         x = np.asarray(distance_m, dtype=np.float64)
         east = np.interp(x, self.distance_m, np.sin(self.heading_rad))
         north = np.interp(x, self.distance_m, np.cos(self.heading_rad))
-        return wrap_angle_rad(np.arctan2(east, north))
+        return heading_from_components(east, north)
 
     def _integral_at(self, values: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray:
         """Exact integral from 0 to ``x`` (m) of the piecewise-linear interpolant of ``values``."""
@@ -160,7 +160,7 @@ class Route:
         nodes = self._check_nodes(nodes_m)
         east = np.diff(self._integral_at(np.sin(self.heading_rad), nodes))
         north = np.diff(self._integral_at(np.cos(self.heading_rad), nodes))
-        return wrap_angle_rad(np.arctan2(east, north))
+        return heading_from_components(east, north)
 
     # ------------------------------------------------------------------ statistics
     def _window_rises(self, window_m: float) -> NDArray[np.float64]:
@@ -278,7 +278,7 @@ class Route:
         elev = moving_average(np.interp(grid, d, e), float(grid[1]), smoothing_window_m)
         east = np.interp(grid, d, np.sin(h))
         north = np.interp(grid, d, np.cos(h))
-        heading = wrap_angle_rad(np.arctan2(east, north))
+        heading = heading_from_components(east, north)
         return cls(
             name=name,
             distance_m=grid,
