@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.model import pedal_force_n
 from ebike_ocp.mpc import (
     SCENARIOS,
     MpcConfig,
@@ -21,9 +22,10 @@ from ebike_ocp.mpc import (
     run_mpc,
     scenario_from_dict,
 )
-from ebike_ocp.ocp import OcpSettings
+from ebike_ocp.mpc.estimator import DEFAULT_FACTOR_LEVELS
+from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
-from ebike_ocp.params import Params
+from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, scaled_rider
 from ebike_ocp.routes import Route, load_route
 from ebike_ocp.sim import AggressiveStrategy, SimSettings, simulate
 
@@ -109,7 +111,7 @@ def test_failed_replan_falls_back_to_last_good_plan(short_route: Route, params: 
 def test_solver_exception_is_a_fallback(short_route: Route, params: Params) -> None:
     mpc = MpcStrategy(short_route, params, MpcConfig(dx_m=250.0))
 
-    def boom(node: int, state: np.ndarray) -> None:
+    def boom(node: int, state: np.ndarray, *args: object) -> None:
         raise RuntimeError("solver crashed")
 
     mpc.planner.replan = boom  # type: ignore[method-assign]
@@ -120,47 +122,112 @@ def test_solver_exception_is_a_fallback(short_route: Route, params: Params) -> N
 
 
 # --- SOF estimator -------------------------------------------------------------------------------
-def test_sof_estimator_matches_simulator_with_nominal_rider(climb: Route, params: Params) -> None:
-    """The estimator, fed the power meter, reproduces the simulator's true SOF."""
+@pytest.mark.parametrize("bank", [False, True], ids=["nominal-only", "bank"])
+def test_sof_estimator_matches_simulator_with_nominal_rider(climb: Route, params: Params,
+                                                            bank: bool) -> None:
+    """The estimator, fed the power meter, reproduces the simulator's true SOF; with the bank
+    of candidate riders the most probable one stays the nominal rider (the aggressive
+    strategy over-asks him thousands of times: every clip is his true limit)."""
 
     class Probe(AggressiveStrategy):
         def reset(self, ctx):
             super().reset(ctx)
-            self.est = SofEstimator(params.rider, sof=params.initial.sof, saturation_tol=None)
+            self.est = SofEstimator(params.rider, sof0=params.initial.sof,
+                                    factor_levels=DEFAULT_FACTOR_LEVELS if bank else None)
             self.pairs: list[tuple[float, float]] = []
 
         def measure(self, f_delivered_n: float, f_requested_n: float, cadence: float) -> None:
-            self.est.measure(f_delivered_n, f_requested_n, cadence)
+            f_pow = pedal_force_n(params.rider.p_max_w, cadence, params) if cadence > 0 else 1e9
+            self.est.measure(f_delivered_n, f_requested_n, cadence, float(f_pow))
 
         def control(self, obs):
             self.pairs.append((obs.sof, self.est.advance(obs.t_s)))
             return super().control(obs)
 
     probe = Probe()
-    simulate(climb, params, PlantRider(probe), SimSettings(dt_s=1.0))
+    plant = PlantRider(probe)
+    simulate(climb, params, plant, SimSettings(dt_s=1.0))
     true, est = np.array(probe.pairs).T
     assert true.max() > 0.3  # the ride does fatigue the rider
+    assert plant.overask_steps > 100  # and clips him at his limit
     assert np.max(np.abs(true - est)) < 1e-9
+    np.testing.assert_array_equal(probe.est.factor_estimate, [1.0, 1.0, 1.0])
 
 
-def test_sof_estimator_with_mismatched_rider_drifts_and_saturation_corrects() -> None:
-    nominal = Params().rider
-    weak = Params().replace(rider={"mvc_n": 800.0}).rider
+def _ride_at_the_limit(est: SofEstimator, true_rider, *, execution=None, steps: int = 1500,
+                       omega: float = 9.0, dt: float = 0.5) -> list[float]:
+    """Ask the rider for his estimated limit (as the MPC's force cap does: 0.99, or 0.97
+    after a clip) after two minutes of easy riding; the relative over-asks, step by step."""
     from ebike_ocp.model import dsof_dt_per_s, dynamic_force_limit_n
 
-    est = SofEstimator(nominal, sof=0.0)
-    sof_true, omega, dt = 0.0, 9.0, 0.5
-    for i in range(600):
-        est.advance(i * dt)
-        f_max_true = float(dynamic_force_limit_n(sof_true, omega, weak))
-        f_req = 0.999 * est.f_max_n(omega)
-        f_del = min(f_req, f_max_true)
+    execution = execution or (lambda: 1.0)
+    sof = 0.0
+    over = []
+    for i in range(steps):
+        t = i * dt
+        est.advance(t)
+        f_true = float(dynamic_force_limit_n(sof, omega, true_rider))
+        margin = 0.97 if est.recently_clipped(t) else 0.99
+        f_req = 150.0 if t < 120.0 else margin * est.f_max_n(omega)
+        f_del = min(f_req * execution(), f_true)
         est.measure(f_del, f_req, omega)
-        sof_true += dt * float(dsof_dt_per_s(sof_true, f_del, weak))
+        over.append(f_req / f_true - 1.0)
+        mid = sof + 0.5 * dt * float(dsof_dt_per_s(sof, f_del, true_rider))
+        sof += dt * float(dsof_dt_per_s(mid, f_del, true_rider))
+    return over
+
+
+def test_estimator_identifies_a_weaker_rider_and_stops_over_asking(params: Params) -> None:
+    """A rider with k +20 %, R -20 %, MVC -20 % (between the bank's grid points): the first
+    clips reveal him, after which he is no longer asked for more than he has."""
+    weak = scaled_rider(params.rider, [1.2, 0.8, 0.8])
+    est = SofEstimator(params.rider)
+    over = np.array(_ride_at_the_limit(est, weak))
     assert est.corrections > 0
-    # the corrected estimate's limit is near the true one (within a few %)
-    assert est.f_max_n(omega) == pytest.approx(
-        float(dynamic_force_limit_n(sof_true, omega, weak)), rel=0.08)
+    assert max(over) > 0.2  # at first the nominal model over-asks him, by a lot
+    # the first clip gives him away: from then on he is over-asked only by the clip
+    # detector's resolution (a few 0.01 %, on under 3 % of the steps)
+    assert np.sum(over > 0.001) <= 2
+    assert np.mean(over > 0.0) < 0.03
+    assert est.factor_estimate[2] < 0.9  # a weak MVC found
+
+
+def test_estimator_keeps_a_nominal_rider_nominal(params: Params) -> None:
+    est = SofEstimator(params.rider)
+    over = _ride_at_the_limit(est, params.rider)
+    assert max(over) <= 0.0 and est.corrections == 0
+    np.testing.assert_array_equal(est.factor_estimate, [1.0, 1.0, 1.0])
+
+
+def test_estimator_does_not_take_a_noisy_biased_rider_for_a_weak_one(params: Params) -> None:
+    """A nominal rider who delivers 8 % less than asked with 5 % noise: short deliveries are
+    his execution, not his limit."""
+    rng = np.random.default_rng(1)
+    est = SofEstimator(params.rider)
+    _ride_at_the_limit(est, params.rider, execution=lambda: 0.92 + 0.05 * rng.standard_normal())
+    assert est.exec_mean == pytest.approx(0.92, abs=0.02)
+    assert est.factor_estimate[2] >= 0.925  # never taken for the weak-MVC riders
+    assert est.corrections <= 2
+
+
+def test_replan_for_an_identified_rider_is_the_plan_made_for_him(climb: Route,
+                                                                  params: Params) -> None:
+    """k, R, MVC are NLP parameters of the re-planner: re-planning the whole route for a
+    weaker rider gives the plan of an NLP built with his values."""
+    weak = scaled_rider(params.rider, [1.2, 0.8, 0.8])
+    settings = OcpSettings(dx_m=250.0)
+    planner = ShrinkingHorizonPlanner(climb, params, settings, max_wall_time_s=20.0,
+                                      max_iter=500)
+    first = planner.initial_plan()
+    x0 = np.array([params.initial.v_mps, params.initial.sof, params.initial.soc])
+    rp = planner.replan(0, x0, rider=weak)
+    weak_params = params.replace(rider={f: getattr(weak, f) for f in RIDER_FATIGUE_FIELDS})
+    ref = solve_route(climb, weak_params, settings)
+    assert rp.converged and ref.plan.converged
+    assert rp.plan.travel_time_s == pytest.approx(ref.plan.travel_time_s, rel=1e-4)
+    assert rp.plan.travel_time_s > 1.02 * first.plan.travel_time_s
+    # the plan's force limit column is the weak rider's
+    assert np.all(rp.plan.column("f_rider_n")[:-1] <= rp.plan.column("f_max_n")[:-1] + 1.0)
 
 
 def test_mpc_never_reads_the_true_sof(short_route: Route, params: Params) -> None:

@@ -16,18 +16,27 @@ from ebike_ocp.routes import load_route
 pytestmark = pytest.mark.slow
 
 
-@pytest.mark.parametrize("name", ["none", "headwind"])
+@pytest.mark.parametrize("name", ["none", "headwind", "rider-weak"])
 def test_century_closed_loop_must_show(name: str) -> None:
     comp = compare_closed_loop(
         load_route("mt-tam-century"), Params(), SCENARIOS[name],
         MpcConfig(max_wall_time_s=30.0), dp=False,
     )
     s = comp.mpc.summary
+    b = s["breaches"]
     assert s["status"] == "finished"
-    assert s["breaches"]["battery_empty_time_s"] == 0.0
-    assert s["breaches"]["rider_overask_steps"] == 0
+    assert b["battery_empty_time_s"] == 0.0
     mpc_t = comp.rides["mpc"].travel_time_s
     blind_t = comp.rides["open-loop"].travel_time_s
+    if name == "rider-weak":
+        # a rider weaker than the model is found out by the first deliveries clipped at his
+        # limit, then planned for: over-asked only on a few steps, never by 5 %
+        assert s["rider_factor_estimate"]["MVC"] < 0.9
+        assert b["rider_overask_time_s"] < 0.005 * mpc_t
+        assert b["rider_overask_over_5pct_steps"] == 0
+        assert not comp.rides["open-loop"].sim.finished or mpc_t < blind_t
+    else:
+        assert b["rider_overask_steps"] == 0
     if name == "none":
         assert abs(mpc_t / blind_t - 1.0) <= 0.005
     else:

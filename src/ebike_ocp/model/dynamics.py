@@ -12,7 +12,7 @@ from typing import Any, NamedTuple
 from ebike_ocp.model.battery import battery_power_w, dsoc_dt_per_s
 from ebike_ocp.model.fatigue import dsof_dt_per_s, dynamic_force_limit_n
 from ebike_ocp.model.forces import resistance_force_n
-from ebike_ocp.params import Params
+from ebike_ocp.params import Params, Rider
 
 
 class Rates(NamedTuple):
@@ -48,11 +48,13 @@ def time_rates(
     headwind_mps: Any,
     p: Params,
     p_batt_w: Any = None,
+    rider: Rider | None = None,
 ) -> Rates:
     """Time derivatives of (v, SOF, SOC) for v > 0. ``f_pedal_n`` is the pedal force, which
     the caller derives from P_rider and the cadence of its drivetrain model; ``soc`` is
     carried for symmetry (Eq. 6 does not depend on it). ``p_batt_w`` defaults to
-    ``battery_power_w(p_em_w)``; the NLP passes the power of its motor/generator split."""
+    ``battery_power_w(p_em_w)``; the NLP passes the power of its motor/generator split.
+    ``rider`` defaults to ``p.rider`` (the NLP passes one whose k, R, MVC are parameters)."""
     del soc
     if p_batt_w is None:
         p_batt_w = battery_power_w(p_em_w, p)
@@ -61,7 +63,7 @@ def time_rates(
     )
     return Rates(
         dv_dt=dv,
-        dsof_dt=dsof_dt_per_s(sof, f_pedal_n, p.rider),
+        dsof_dt=dsof_dt_per_s(sof, f_pedal_n, p.rider if rider is None else rider),
         dsoc_dt=dsoc_dt_per_s(p_batt_w, p),
     )
 

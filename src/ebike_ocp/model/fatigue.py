@@ -10,14 +10,16 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ebike_ocp.model.backend import sqrt
 from ebike_ocp.params import Params, Rider
 
 
-def threshold_force_n(rider: Rider) -> float:
+def threshold_force_n(rider: Rider) -> Any:
     """F_th_iso, N (Eq. 3): the force at which fatigue and recovery balance when it is the
-    whole available force; about 468 N with the paper's values."""
+    whole available force; about 468 N with the paper's values. (The rider's k, R and MVC may
+    be CasADi symbols: the MPC's NLP takes them as parameters.)"""
     k, r = rider.fatigue_k_per_s, rider.recovery_r_per_s
-    return rider.mvc_n * (r / (2.0 * k)) * (-1.0 + math.sqrt(1.0 + 4.0 * k / r))
+    return rider.mvc_n * (r / (2.0 * k)) * (-1.0 + sqrt(1.0 + 4.0 * k / r))
 
 
 def f_max_iso_n(sof: Any, rider: Rider) -> Any:

@@ -15,11 +15,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ebike_ocp.model import pedal_force_n
 from ebike_ocp.mpc.controller import MpcConfig, MpcStrategy
 from ebike_ocp.mpc.estimator import SofEstimator
 from ebike_ocp.mpc.plant import PlantRider
 from ebike_ocp.mpc.scenarios import Scenario
-from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
 from ebike_ocp.routes import Route
@@ -65,6 +65,7 @@ def breaches(sim: SimResult, plant: PlantRider, route: Route) -> dict[str, Any]:
         "finished": sim.finished,
         "rider_overask_steps": int(plant.overask_steps),
         "rider_overask_time_s": float(plant.overask_time_s),
+        "rider_overask_over_1pct_steps": int(plant.overask_notable_steps),
         "rider_overask_over_5pct_steps": int(plant.overask_big_steps),
         "rider_overask_max_rel": float(plant.overask_max_rel),
         "rider_clipped_steps": int(sim.counters.get("rider_clipped_steps", 0)),
@@ -191,6 +192,10 @@ def run_mpc(
         "setup_time_s": mpc.setup_time_s,
         "closed_loop_wall_time_s": total,
         "sof_estimator_corrections": mpc.estimator.corrections,
+        # the rider the estimator found most probable at the finish (factors of k, R, MVC)
+        "rider_factor_estimate": dict(zip(("k", "R", "MVC"),
+                                          map(float, mpc.estimator.factor_estimate),
+                                          strict=True)),
         "breaches": r.breaches,
         **replan_stats(mpc),
     })
@@ -209,28 +214,44 @@ def _config_dict(cfg: MpcConfig) -> dict[str, Any]:
 
 
 class DPTableStrategy:
-    """The DP feedback table as the paper proposes it: at each mesh node, look up the control
-    for the segment from the measured speed and SOC and the *estimated* SOF, and hold it."""
+    """The DP feedback table as the paper proposes it: look up the control for the segment
+    from the measured speed and SOC and the *estimated* SOF (the paper's estimator: the nominal
+    rider's fatigue model on the measured force), and hold it until the next look-up.
+
+    Look-ups happen at each new segment and every ``redecide_s`` within one. As for the MPC,
+    the rider is never asked for more than ``rider_margin`` of the F_max the estimate implies,
+    and where the table has no feasible decision (a state the nominal model says cannot finish,
+    e.g. a rider slower than the table assumed on a climb) the motor gives full assist while
+    the battery lasts and the rider rides at that cap: the table's best guess of survival.
+    """
 
     sees_route = True
     hides_true_sof = True
 
     def __init__(self, table: Any, nominal: Params, name: str = "dp-table",
-                 redecide_s: float = 5.0) -> None:
+                 redecide_s: float = 2.0, rider_margin: float = 0.99) -> None:
         self.redecide_s = redecide_s
+        self.rider_margin = rider_margin
         self.table = table
         self.nominal = nominal
         self.name = name
 
     def reset(self, ctx: StrategyContext) -> None:
-        self.estimator = SofEstimator(self.nominal.rider, sof=self.nominal.initial.sof)
+        self.estimator = SofEstimator(self.nominal.rider, sof0=self.nominal.initial.sof,
+                                      factor_levels=None)
+        self.cad_floor = float(ctx.cadence.cadence(self.nominal.limits.v_min_mps))
         self._segment = -1
         self._t_decided = -math.inf
-        self._cmd = Command(p_rider_w=0.0)
+        self._dec: Any = None
         self.failed_lookups = 0
 
     def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
-        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps)
+        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps,
+                               self._f_power_limit(cadence_radps))
+
+    def _f_power_limit(self, omega: float) -> float:
+        p = self.nominal
+        return float(pedal_force_n(p.rider.p_max_w, omega, p)) if omega > 1e-9 else math.inf
 
     def control(self, obs: Observation) -> Command:
         sof = self.estimator.advance(obs.t_s)
@@ -240,19 +261,24 @@ class DPTableStrategy:
         if seg != self._segment or obs.t_s - self._t_decided >= self.redecide_s:
             self._segment = seg
             self._t_decided = obs.t_s
-            try:  # the table's SOF axis ends at 1; the estimate may go past it
-                dec = self.table(obs.x_m, max(obs.v_mps, self.nominal.limits.v_min_mps),
-                                 min(sof, 1.0), obs.soc)
+            try:  # the table's SOF axis ends at 1
+                self._dec = self.table(obs.x_m, max(obs.v_mps, self.nominal.limits.v_min_mps),
+                                       min(sof, 1.0), obs.soc)
             except (IndexError, ValueError):
-                dec = None
-            if dec is None:
-                self.failed_lookups += 1
-                self._cmd = Command(p_rider_w=self.nominal.rider.p_max_w * 0.6, p_em_w=0.0,
-                                    mode="dp: no feasible decision")
-            else:
-                self._cmd = Command(p_rider_w=dec.p_rider_w, p_em_w=dec.p_em_w,
-                                    brake_n=dec.brake_n, mode="dp")
-        return self._cmd
+                self._dec = None
+            self.failed_lookups += self._dec is None
+        omega = max(obs.cadence_radps, self.cad_floor)
+        f_cap = min(self.rider_margin * self.estimator.f_max_n(omega),
+                    self._f_power_limit(omega))
+        dec = self._dec
+        if dec is None:
+            p_em = self.nominal.motor.p_motoring_max_w if obs.soc > 0.0 else 0.0
+            return Command(f_rider_n=max(f_cap, 0.0), p_em_w=p_em,
+                           mode="dp: no feasible decision")
+        f_req = (float(pedal_force_n(dec.p_rider_w, omega, self.nominal))
+                 if dec.p_rider_w > 0 else 0.0)
+        return Command(f_rider_n=min(f_req, max(f_cap, 0.0)), p_em_w=dec.p_em_w,
+                       brake_n=dec.brake_n, mode="dp")
 
 
 @dataclass
@@ -278,6 +304,7 @@ class ClosedLoopComparison:
                 "final_soc": float(r.sim.plan.summary["final_soc"]),
                 "rider_overask_steps": b["rider_overask_steps"],
                 "rider_overask_time_s": b["rider_overask_time_s"],
+                "rider_overask_over_1pct_steps": b["rider_overask_over_1pct_steps"],
                 "rider_overask_over_5pct_steps": b["rider_overask_over_5pct_steps"],
                 "rider_overask_max_pct": 100.0 * b["rider_overask_max_rel"],
                 "battery_empty_time_s": b["battery_empty_time_s"],
@@ -295,7 +322,6 @@ def compare_closed_loop(
     config: MpcConfig | None = None,
     settings: SimSettings | None = None,
     *,
-    open_loop_dx_m: float = 125.0,
     dp: bool = True,
     progress: Callable[[str], None] | None = None,
     mpc_progress: Progress | None = None,
@@ -303,23 +329,24 @@ def compare_closed_loop(
 ) -> ClosedLoopComparison:
     """Open-loop first plan (followed without re-planning), MPC, DP table, rule-based.
 
-    ``cache``: a dict kept between calls on the same route and nominal parameters, so the
-    open-loop plan and the DP table (both nominal) are computed once for several scenarios.
+    The open-loop ride follows the MPC's own first plan (the same NLP, solved once), so the
+    comparison shows what re-planning adds to it. ``cache``: a dict kept between calls on the
+    same route and nominal parameters, so the DP table (nominal) is computed once for several
+    scenarios.
     """
     s = settings or SimSettings()
     note = progress or (lambda name: None)
     notes: list[str] = []
-    note("open-loop plan")
     cache = {} if cache is None else cache
-    if "open_loop_plan" not in cache:
-        cache["open_loop_plan"] = solve_route(route, nominal, OcpSettings(dx_m=open_loop_dx_m)).plan
-    first = cache["open_loop_plan"]
+    note("mpc")
+    mpc = run_mpc(route, nominal, scenario, config, s, progress=mpc_progress)
+    first = mpc.mpc.first_plan
+    note("open-loop plan")
     rides: dict[str, Ride] = {}
     rides["open-loop"] = ride(route, nominal, scenario,
                               PlanFollower(first, name="open-loop"), s,
-                              label=f"first plan (dx {open_loop_dx_m:g} m) followed, no re-plan")
-    note("mpc")
-    mpc = run_mpc(route, nominal, scenario, config, s, progress=mpc_progress)
+                              label=f"first plan (dx {mpc.mpc.config.dx_m:g} m) followed, "
+                                    "no re-plan")
     rides["mpc"] = mpc.ride
     if dp:
         note("dp-table")

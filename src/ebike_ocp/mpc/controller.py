@@ -31,7 +31,7 @@ import numpy as np
 
 from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.model import crank_power_w, pedal_force_n
-from ebike_ocp.mpc.estimator import SofEstimator
+from ebike_ocp.mpc.estimator import DEFAULT_FACTOR_LEVELS, SofEstimator
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
 from ebike_ocp.params import Params
@@ -43,7 +43,12 @@ from ebike_ocp.sim.strategies import FollowerConfig
 log = logging.getLogger("ebike_ocp.mpc")
 
 # Re-plans are superseded a kilometre later: a looser tolerance than the reference solve's.
+# From a warm start near the solution a fixed small barrier parameter (monotone) takes fewer
+# iterations than the adaptive rule of the reference solve: on the century under `power-bias`
+# the median re-plan needs 4 iterations instead of 6 and the 95th percentile 13 instead of 23.
 REPLAN_IPOPT_OPTIONS: dict[str, Any] = {
+    "mu_strategy": "monotone",
+    "mu_init": 1e-5,
     "tol": 1e-5,
     "acceptable_tol": 1e-3,
     "acceptable_constr_viol_tol": 1e-5,
@@ -58,12 +63,15 @@ class MpcConfig:
     dx_m: the MPC's own mesh; replan_every_m: re-plan spacing; drift_*: state drift from the
     plan that triggers an early re-plan; max_wall_time_s / max_iter: budget of one re-plan
     (beyond it the last good plan stays); rider_margin: the rider is asked at most this
-    fraction of the estimated F_max; soc_final_min: SOC bound at the finish; soc_reserve: SOC
+    fraction of the estimated F_max (``rider_margin_clipped`` within the estimator's memory of
+    a delivery clipped at the rider's true limit: the model then runs behind the rider);
+    soc_final_min: SOC bound at the finish; soc_reserve: SOC
     floor along every plan (None: 0); shrink_ratio: ladder of tail NLPs (see
     :class:`~ebike_ocp.ocp.receding.ShrinkingHorizonPlanner`; None: full-length re-plans);
-    rider_margin_weak: the margin once the SOF estimate has had to be corrected (the rider is
-    weaker than the model); min_drift_spacing_m: least distance between drift re-plans (and
-    after a failed re-plan, drift re-plans wait for the next scheduled one);
+    identify_rider: run the bank of candidate riders (see
+    :class:`~ebike_ocp.mpc.estimator.SofEstimator`) and plan for the most probable one (False:
+    the paper's estimator, the nominal rider only); min_drift_spacing_m: least distance between
+    drift re-plans (and after a failed re-plan, drift re-plans wait for the next scheduled one);
     sof_plan_max: the SOF estimate handed to the planner is clipped to this;
     compensate_execution: divide the rider's request by his measured execution ratio;
     regen_lag_mps: no regeneration while the speed lags the plan's by more than this;
@@ -77,8 +85,9 @@ class MpcConfig:
     drift_sof: float = 0.10
     max_wall_time_s: float = 1.0
     max_iter: int = 80
-    rider_margin: float = 0.999
-    rider_margin_weak: float = 0.96
+    rider_margin: float = 0.998
+    rider_margin_clipped: float = 0.97
+    identify_rider: bool = True
     min_drift_spacing_m: float = 500.0
     soc_final_min: float | None = None
     soc_reserve: float | None = 0.02
@@ -86,7 +95,7 @@ class MpcConfig:
     regen_lag_mps: float = 1.0
     sof_plan_max: float = 0.97
     compensate_execution: bool = True
-    saturation_tol: float | None = 0.03
+    exec_std_min: float | None = 0.0001
     ipopt: dict[str, Any] = field(default_factory=lambda: dict(REPLAN_IPOPT_OPTIONS))
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
@@ -150,8 +159,12 @@ class MpcStrategy:
         cfg = self.config
         self._ctx = dataclasses.replace(ctx, params=self.nominal)  # never the plant's
         self.cad_floor = float(ctx.cadence.cadence(self.nominal.limits.v_min_mps))
-        self.estimator = SofEstimator(self.nominal.rider, sof=self.nominal.initial.sof,
-                                      saturation_tol=cfg.saturation_tol)
+        self.estimator = SofEstimator(
+            self.nominal.rider, sof0=self.nominal.initial.sof,
+            exec_std_min=cfg.exec_std_min,
+            factor_levels=DEFAULT_FACTOR_LEVELS if cfg.identify_rider else None,
+        )
+        self._plan_factors = np.ones(3)  # the rider the plan in force was made for
         self.records: list[ReplanRecord] = []
         self.messages: list[str] = []
         self.plans: list[tuple[float, Plan]] = [(0.0, self.first_plan)]
@@ -164,7 +177,9 @@ class MpcStrategy:
 
     def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
         """Power meter reading (delivered pedal force) of the step just commanded."""
-        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps)
+        f_pow = (float(pedal_force_n(self.nominal.rider.p_max_w, cadence_radps, self.nominal))
+                 if cadence_radps > 1e-9 else math.inf)
+        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps, f_pow)
 
     def control(self, obs: Observation) -> Command:
         sof = self.estimator.advance(obs.t_s)
@@ -189,26 +204,34 @@ class MpcStrategy:
             # re-plan): taper the assist so the battery never empties (zero at reserve / 4)
             p_em *= min(max((obs.soc - 0.25 * reserve) / (0.75 * reserve), 0.0), 1.0)
         omega = obs.cadence_radps
-        # once the power meter has shown the rider weaker than the model, keep a wider margin
-        margin = (self.config.rider_margin if self.estimator.corrections == 0
-                  else min(self.config.rider_margin, self.config.rider_margin_weak))
-        f_cap = margin * self.estimator.f_max_n(omega)
+        f_cap = self._margin(obs.t_s) * self.estimator.f_max_n(omega)
         if omega > 1e-9:  # and never above the rider's power limit
             f_cap = min(f_cap, float(pedal_force_n(self.nominal.rider.p_max_w, omega,
                                                    self.nominal)))
         p_r = cmd.p_rider_w or 0.0
         f_req = (float(pedal_force_n(p_r, max(omega, self.cad_floor), self.nominal))
                  if p_r > 0.0 else 0.0)
-        if self.config.compensate_execution and self.estimator.exec_samples >= 20:
-            # the power meter shows the rider delivering a fraction of what is asked: ask for
-            # the plan's force divided by it (never above the cap)
-            f_req /= min(max(self.estimator.exec_mean, 0.5), 1.5)
+        f_req /= self._execution()
         f_cmd = min(f_req, max(f_cap, 0.0))
         self.trace_cap.append(float(crank_power_w(f_cmd, omega, self.nominal)))
         return Command(f_rider_n=f_cmd, p_em_w=p_em, brake_n=cmd.brake_n,
                        rest=f_cmd <= 0.0, mode="mpc")
 
     # --- internals
+    def _margin(self, t_s: float) -> float:
+        """The fraction of the estimated F_max the rider is asked for at most."""
+        cfg = self.config
+        if self.estimator.recently_clipped(t_s):
+            return min(cfg.rider_margin_clipped, cfg.rider_margin)
+        return cfg.rider_margin
+
+    def _execution(self) -> float:
+        """What the rider delivers of a request, as the power meter has shown it (1 until it
+        has seen enough, or without ``compensate_execution``): requests are divided by it."""
+        if self.config.compensate_execution and self.estimator.exec_samples >= 20:
+            return min(max(self.estimator.exec_mean, 0.5), 1.5)
+        return 1.0
+
     def _set_plan(self, plan: Plan) -> None:
         self.plan = plan
         self.follower = PlanFollower(plan, self.config.follower, name=self.name)
@@ -233,6 +256,8 @@ class MpcStrategy:
             self.records and self.records[-1].fallback
         ):
             return ""
+        if not np.array_equal(self.estimator.factor_estimate, self._plan_factors):
+            return "rider estimate"
         v_p, sof_p, soc_p = self.planned_state(obs.x_m)
         if abs(obs.soc - soc_p) > cfg.drift_soc:
             return "drift: SOC"
@@ -249,7 +274,13 @@ class MpcStrategy:
             # the planner's SOF lies in [0, 1]; an estimate at (or past) 1 is planned a little
             # below it, off the bound (the force cap keeps using the estimate itself)
             sof_plan = min(sof, self.config.sof_plan_max)
-            rp = self.planner.replan(node, np.array([obs.v_mps, sof_plan, obs.soc]))
+            factors = self.estimator.factor_estimate
+            rider = self.estimator.rider_estimate() if self.config.identify_rider else None
+            # at the limit he gets the margin, and of it only what he delivers of a request:
+            # the plan is made for that, so the ride does not fall behind it on every climb
+            usable = self._margin(obs.t_s) * min(self._execution(), 1.0)
+            rp = self.planner.replan(node, np.array([obs.v_mps, sof_plan, obs.soc]), rider,
+                                     usable)
             converged, status, iters, solve_s = (rp.converged, rp.solver_status, rp.iterations,
                                                  rp.solve_time_s)
         except Exception as exc:  # a solver crash must not stop the ride: keep the last plan
@@ -264,6 +295,7 @@ class MpcStrategy:
         else:
             assert rp is not None
             self._set_plan(rp.plan)
+            self._plan_factors = factors
             self.plans.append((obs.x_m, rp.plan))
         self.records.append(ReplanRecord(
             x_m=obs.x_m, t_s=obs.t_s, node=node, reason=reason, converged=converged,

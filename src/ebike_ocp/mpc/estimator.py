@@ -1,106 +1,219 @@
-"""SOF estimation (the paper's Fig. 2): SOF is not measured, it is the fatigue model run on
-the measured pedal force (power meter and cadence) with the nominal rider parameters.
+"""SOF estimation (the paper's Fig. 2) and online identification of the rider.
 
-The prediction is :func:`ebike_ocp.model.dsof_dt_per_s`, integrated over each interval between
-two measurements with the explicit midpoint rule, the force held (as the simulator holds it),
-so with the nominal rider the estimate equals the simulator's SOF. One correction uses what a
-power meter does reveal: a rider asked for a large force who delivers clearly less than he
-usually delivers of a request is at his true limit, so the delivered force *is* F_max;
-the estimate is then raised to the SOF at which the nominal model gives that F_max (never
-lowered), which keeps a weaker-than-nominal rider from being over-asked for long. "Clearly
-less" is relative to the rider's usual execution (the mean and spread of delivered / requested
-on requests well below the limit, tracked online), so a rider who always under-delivers by a
-bias, or with noise, is not mistaken for a tired one.
+SOF is not measured. The paper's estimator runs the fatigue model on the measured pedal force
+(power meter and cadence) with the nominal rider parameters; :class:`SofEstimator` with
+``factor_levels=None`` is exactly that, integrated like the simulator integrates it (explicit
+midpoint, the force held over a step), so with the nominal rider it reproduces the simulator's
+SOF.
+
+A nominal model cannot describe a rider weaker than it: no SOF of the nominal model gives a
+sustainable force below the nominal F_th. So by default the estimator runs a bank of candidate
+riders at once, the nominal k, R and MVC scaled by a grid of factors (9 levels from 0.7 to 1.3
+for each, 729 riders), every one the shared fatigue model on the same measured force, and
+weighs them by what the power meter shows:
+
+- the rider delivered ``f``: a candidate whose F_max is below ``f`` cannot be him
+  (``lower_sigma`` is the tolerance);
+- asked for ``r`` near his limit, the rider delivers ``r e`` (his execution e, whose mean and
+  spread are learned online on requests far from the limit) unless the simulator clips him at
+  F_max, so a delivered force below what he usually delivers of a request is evidence that
+  F_max is right there; the likelihood of both cases is worked out for every candidate (see
+  :meth:`SofEstimator.measure`), so a rider who always under-delivers by a bias, or with
+  noise, is not mistaken for a tired one;
+- a prior favours the nominal rider (log-normal, ``prior_sigma``), which is the estimate until
+  the power meter says otherwise.
+
+Planners and the force cap get the most probable candidate (:meth:`rider_estimate`,
+:attr:`sof` on that candidate's scale, :meth:`f_max_n`). A delivery clipped at the rider's
+limit is detected at once (the execution is known), the candidate's states are corrected to it
+and the controller keeps a wider margin for a while (:meth:`recently_clipped`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ebike_ocp.model import (
-    dsof_dt_per_s,
-    dynamic_force_limit_n,
-    sof_from_f_max_iso,
-    threshold_force_n,
-)
-from ebike_ocp.params import Rider
+import numpy as np
+
+from ebike_ocp.model import dsof_dt_per_s, dynamic_force_limit_n, sof_from_f_max_iso
+from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Rider, scaled_rider
+
+DEFAULT_FACTOR_LEVELS: tuple[float, ...] = tuple(np.linspace(0.7, 1.3, 9))
+SOF_CEILING = 1.5  # a candidate driven past its F_max: it is ruled out, keep its SOF finite
 
 
 @dataclass
 class SofEstimator:
-    """Fatigue model on measured force, nominal ``rider``.
+    """Fatigue model(s) on measured force; see the module docstring.
 
-    ``saturation_tol``: the smallest relative shortfall (below the usual execution) that counts
-    as saturation, widened to three standard deviations of the execution noise; None: no
-    correction. ``learn_below``: requests below this fraction of the estimated F_max (where no
-    rider is at his limit) teach the execution statistics; those above it are checked, and
-    ``persistence`` short steps in a row count as saturation (noise is not persistent).
+    ``rider``: the nominal rider. ``factor_levels``: the factors of k, R and MVC the bank spans
+    (None: the nominal rider alone, the paper's estimator). ``exec_std_min``: the least spread
+    of the rider's execution assumed (None: requests near the limit are not used, only the
+    delivered forces). ``learn_below``: requests below this fraction of the estimated F_max
+    teach the execution statistics. ``cap_quantile``: a posterior quantile of F_max for
+    :meth:`f_max_n` (None: the most probable candidate's; a low quantile is safer but, with a
+    prior that admits weaker riders, holds a nominal rider below his limit for good).
+    ``clip_z``: a delivery this many standard deviations of the execution below the usual one
+    is a clip at F_max, to which every candidate's state is corrected after it has been judged
+    (``clip_sigma``: relative tolerance of a candidate's prediction).
+    ``memory_s``: time constant over which evidence fades (None: never). With few execution
+    samples the clip threshold is raised, and with a noisy execution a clip needs two short
+    steps in a row.
     """
 
     rider: Rider
-    sof: float = 0.0
-    saturation_tol: float | None = 0.03
+    sof0: float = 0.0
+    factor_levels: Sequence[float] | None = DEFAULT_FACTOR_LEVELS
+    exec_std_min: float | None = 0.0001
     learn_below: float = 0.6
+    prior_sigma: float = 0.1
+    lower_sigma: float = 0.005
+    cap_quantile: float | None = None
+    clip_z: float = 4.0
+    clip_sigma: float = 0.01
+    memory_s: float | None = 900.0
     t_s: float | None = None
     f_applied_n: float = 0.0
     corrections: int = 0
     exec_mean: float = 1.0
     exec_var: float = 0.0
     exec_samples: int = 0
-    persistence: int = 3
-    _short_streak: int = 0
+    t_last_clip_s: float | None = None
+    _short_steps: int = 0
     EXEC_EMA = 0.01
 
+    def __post_init__(self) -> None:
+        levels = [1.0] if self.factor_levels is None else list(self.factor_levels)
+        grids = np.meshgrid(*([np.asarray(levels, dtype=float)] * len(RIDER_FATIGUE_FIELDS)),
+                            indexing="ij")
+        self.factors = np.vstack([g.ravel() for g in grids])  # (3, M)
+        self.bank: Rider = scaled_rider(self.rider, self.factors)  # array-valued fields
+        self.sofs = np.full(self.factors.shape[1], float(self.sof0))
+        self.log_prior = -0.5 * np.sum((np.log(self.factors) / self.prior_sigma) ** 2, axis=0)
+        self.log_lik = np.zeros_like(self.sofs)
+        self._best = int(np.argmax(self.log_prior))
+
+    # --- the model, on every candidate at once
     def advance(self, t_s: float) -> float:
         """Integrate up to ``t_s`` with the force applied since the last call; the estimate."""
         if self.t_s is not None:
             dt = t_s - self.t_s
             if dt > 0.0:
+                if self.memory_s is not None:
+                    # evidence fades (time constant memory_s): the candidates are models, none
+                    # is exactly the rider, and the best one may change over a ride
+                    self.log_lik *= math.exp(-dt / self.memory_s)
                 f = self.f_applied_n
-                mid = self.sof + 0.5 * dt * float(dsof_dt_per_s(self.sof, f, self.rider))
-                self.sof = self.sof + dt * float(dsof_dt_per_s(mid, f, self.rider))
-                self.sof = min(max(self.sof, 0.0), self.sof_max)
+                mid = self.sofs + 0.5 * dt * dsof_dt_per_s(self.sofs, f, self.bank)
+                self.sofs = np.clip(self.sofs + dt * dsof_dt_per_s(mid, f, self.bank),
+                                    0.0, SOF_CEILING)
         self.t_s = t_s
         return self.sof
 
-    def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
-        """The force the rider delivers from now on (power meter), and what was asked of him."""
-        self.f_applied_n = max(float(f_delivered_n), 0.0)
-        tol = self.saturation_tol
-        if tol is None or f_requested_n <= 1e-6:
-            return
-        f_lim = self.f_max_n(cadence_radps)
-        ratio = f_delivered_n / f_requested_n
-        if f_requested_n < self.learn_below * f_lim:
-            a = max(self.EXEC_EMA, 1.0 / (self.exec_samples + 1))
-            dev = ratio - self.exec_mean
-            self.exec_mean += a * dev
-            self.exec_var = (1.0 - a) * (self.exec_var + a * dev * dev)
-            self.exec_samples += 1
-            return
-        tol_eff = max(tol, 3.0 * math.sqrt(self.exec_var))
-        short = ratio < (1.0 - tol_eff) * self.exec_mean
-        # saturation persists, noise does not: act on the third short step in a row
-        self._short_streak = self._short_streak + 1 if short else 0
-        if self._short_streak >= self.persistence:
-            shape = 1.0 - cadence_radps / self.rider.omega_max_radps
-            if shape <= 1e-3:
-                return
-            f_iso = f_delivered_n / shape
-            sof_meas = float(sof_from_f_max_iso(f_iso, self.rider))
-            if math.isfinite(sof_meas) and sof_meas > self.sof:
-                self.sof = min(sof_meas, self.sof_max)
-                self.corrections += 1
+    def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float,
+                f_power_limit_n: float = math.inf) -> None:
+        """The force the rider delivers from now on (power meter), and what was asked of him;
+        ``f_power_limit_n``: the force of the rider's power limit at this cadence (a delivery
+        clipped there says nothing about his fatigue).
+
+        Two facts weigh the candidates. He delivered f, so a candidate whose F_max is below f
+        (beyond ``lower_sigma``) cannot be him. And asked for r near his limit, he delivers
+        r e (his execution e, whose mean and spread are learned online on requests far below
+        the limit) unless the simulator clips him at F_max: a delivery more than ``clip_z``
+        standard deviations short of the usual one is a clip, f is his F_max, each candidate
+        is judged by its miss (``clip_sigma``) and all candidates' states are corrected to it.
+        """
+        f = max(float(f_delivered_n), 0.0)
+        self.f_applied_n = f
+        f_max = self._bank_f_max(cadence_radps)
+        r = float(f_requested_n)
+        if r > 1e-6 and f > 0.0 and self.exec_std_min is not None:
+            ratio = f / r
+            if r < self.learn_below * f_max[self._best]:
+                # far below the limit: the rider's execution, nothing about his strength
+                a = max(self.EXEC_EMA, 1.0 / (self.exec_samples + 1))
+                dev = ratio - self.exec_mean
+                self.exec_mean += a * dev
+                self.exec_var = (1.0 - a) * (self.exec_var + a * dev * dev)
+                self.exec_samples += 1
+            else:
+                std = max(math.sqrt(self.exec_var), self.exec_std_min)
+                mean = self.exec_mean
+                z = (ratio - mean) / std
+                shape = 1.0 - cadence_radps / self.rider.omega_max_radps
+                # few samples give a poor spread: demand more (like Student's t would)
+                z_clip = self.clip_z * (1.0 + 10.0 / max(self.exec_samples, 1))
+                at_power_limit = f >= (1.0 - 1e-6) * f_power_limit_n
+                short = z < -z_clip and not at_power_limit
+                # a noisy rider's short step may still be noise; a clip at his limit persists
+                noisy = std > 10.0 * self.exec_std_min
+                self._short_steps = self._short_steps + 1 if short else 0
+                if short and (self._short_steps >= 2 or not noisy) and shape > 1e-3:
+                    # clearly short of his usual execution: he is at his limit, f is his F_max.
+                    # Each candidate is judged by how far off its prediction was, then every
+                    # candidate's state is corrected to the measurement, so between two clips
+                    # they are judged on their dynamics (k, R), not on an old offset.
+                    miss = (f_max - f) / (self.clip_sigma * f + 1.0)
+                    self.log_lik -= 0.5 * miss * miss
+                    target = sof_from_f_max_iso(f / shape, self.bank)
+                    self.sofs = np.clip(np.asarray(target, float), 0.0, SOF_CEILING)
+                    self.corrections += 1
+                    self.t_last_clip_s = self.t_s
+        if f > 0.0:
+            self.log_lik += np.log(self._below_factor(f, f_max) + 1e-300)
+        self.log_lik -= self.log_lik.max()  # keep the numbers small; only differences count
+        self._best = int(np.argmax(self.log_prior + self.log_lik))
+
+    def _below_factor(self, f: float, f_max: np.ndarray) -> np.ndarray:
+        """How possible it is that a rider with limit ``f_max`` delivered ``f``: one up to a
+        tolerance (``lower_sigma``: the candidates are models, and a per-step penalty on a
+        candidate just at the limit would add up over a climb ridden at it), then falling
+        off like a Gaussian."""
+        tol = self.lower_sigma * f + 1.0
+        deficit = np.maximum(f - f_max - tol, 0.0) / tol
+        return np.exp(-0.5 * deficit * deficit)
+
+    def _bank_f_max(self, cadence_radps: float) -> np.ndarray:
+        return np.asarray(dynamic_force_limit_n(self.sofs, cadence_radps, self.bank), float)
+
+    # --- what the controller reads
+    def recently_clipped(self, t_s: float) -> bool:
+        """A delivery was clipped at the rider's limit within the last ``memory_s``."""
+        if self.t_last_clip_s is None:
+            return False
+        return self.memory_s is None or t_s - self.t_last_clip_s < self.memory_s
 
     @property
-    def sof_max(self) -> float:
-        """The estimate may exceed 1 (F_max_iso below the nominal F_th_iso: a rider weaker than
-        the nominal model can describe); it stops where F_max_iso reaches zero. Planners clip
-        it to [0, 1]."""
-        r = self.rider
-        return r.mvc_n / (r.mvc_n - threshold_force_n(r))
+    def sof(self) -> float:
+        """The most probable candidate's SOF (on that rider's scale)."""
+        return float(self.sofs[self._best])
+
+    def rider_estimate(self) -> Rider:
+        """The most probable rider: the nominal one with k, R, MVC scaled by
+        :attr:`factor_estimate`."""
+        return scaled_rider(self.rider, [float(x) for x in self.factor_estimate])
+
+    @property
+    def factor_estimate(self) -> np.ndarray:
+        """The most probable candidate's factors of (k, R, MVC)."""
+        return self.factors[:, self._best].copy()
+
+    def posterior(self) -> np.ndarray:
+        """Normalised weights of the candidates."""
+        lp = self.log_prior + self.log_lik
+        w = np.exp(lp - lp.max())
+        return w / w.sum()
 
     def f_max_n(self, cadence_radps: float) -> float:
-        """The dynamic force limit the estimate implies at ``cadence_radps``."""
-        return float(dynamic_force_limit_n(self.sof, cadence_radps, self.rider))
+        """F_max at ``cadence_radps``, N: the most probable candidate's, or with
+        ``cap_quantile`` set, that quantile of the candidates' F_max under the posterior."""
+        f_max = self._bank_f_max(cadence_radps)
+        if f_max.size == 1 or self.cap_quantile is None:
+            return float(f_max[self._best])
+        w = self.posterior()
+        order = np.argsort(f_max)
+        cum = np.cumsum(w[order])
+        i = min(int(np.searchsorted(cum, self.cap_quantile)), f_max.size - 1)
+        return float(f_max[order[i]])

@@ -25,6 +25,7 @@ from ebike_ocp.sim import Command, Observation, Strategy, StrategyContext
 
 OVERASK_TOL = 1e-6  # relative; the simulator clips at 1e-9 N
 OVERASK_BIG = 0.05  # an over-ask by more than 5 % of the deliverable force
+OVERASK_NOTABLE = 0.01  # by more than 1 % (what a rider could notice; power meters are ~1 %)
 
 
 class PlantRider:
@@ -49,6 +50,7 @@ class PlantRider:
         self.overask_steps = 0
         self.overask_time_s = 0.0
         self.overask_big_steps = 0  # by more than OVERASK_BIG of what could be delivered
+        self.overask_notable_steps = 0  # by more than OVERASK_NOTABLE
         self.overask_max_rel = 0.0
         self.steps = 0
         self._last_t: float | None = None
@@ -85,6 +87,7 @@ class PlantRider:
             rel = f_req / limit - 1.0
             self.overask_max_rel = max(self.overask_max_rel, rel)
             self.overask_big_steps += int(rel > OVERASK_BIG)
+            self.overask_notable_steps += int(rel > OVERASK_NOTABLE)
         factor = 1.0 + self.power_bias
         if self.power_noise > 0.0:
             factor += self.power_noise * float(self.rng.standard_normal())

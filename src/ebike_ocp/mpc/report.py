@@ -112,13 +112,14 @@ def comparison_markdown(comp: ClosedLoopComparison) -> str:
     df = comp.table()
     sc = comp.scenario
     s = comp.mpc.summary
+    fac = s["rider_factor_estimate"]
     lines = [
         f"## {comp.route.name}: scenario `{sc.name}`",
         "",
         f"{sc.description}.",
         "",
         "| strategy | status | travel time | vs open loop | final SOC "
-        "| rider over-asked: steps / s / steps > 5 % / max"
+        "| rider over-asked: steps / s / steps > 1 % / > 5 % / max"
         " | battery empty (s, from km) |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -129,7 +130,8 @@ def comparison_markdown(comp: ClosedLoopComparison) -> str:
             f"| {r.label} | {r.status} | {format_duration(r.travel_time_s)} | "
             f"{r.vs_open_loop_pct:+.1f} % | {r.final_soc:.3f} | "
             f"{int(r.rider_overask_steps)} / {r.rider_overask_time_s:.0f} / "
-            f"{int(r.rider_overask_over_5pct_steps)} / {r.rider_overask_max_pct:.1f} % | {empty} |"
+            f"{int(r.rider_overask_over_1pct_steps)} / {int(r.rider_overask_over_5pct_steps)} / "
+            f"{r.rider_overask_max_pct:.1f} % | {empty} |"
         )
     lines += [
         "",
@@ -137,8 +139,9 @@ def comparison_markdown(comp: ClosedLoopComparison) -> str:
         f"{s['fallbacks']} fallbacks; re-plan time median {s['replan_time_median_s']:.3f} s, "
         f"95th {s['replan_time_p95_s']:.3f} s, max {s['replan_time_max_s']:.3f} s; "
         f"closed loop {s['closed_loop_wall_time_s']:.0f} s wall time "
-        f"(setup {s['setup_time_s']:.1f} s); SOF-estimate corrections "
-        f"{s['sof_estimator_corrections']}.",
+        f"(setup {s['setup_time_s']:.1f} s); clipped deliveries seen by the estimator "
+        f"{s['sof_estimator_corrections']}; rider identified as k x {fac['k']:.3f}, "
+        f"R x {fac['R']:.3f}, MVC x {fac['MVC']:.3f} of the nominal rider.",
     ]
     for n in comp.notes:
         lines.append(f"\nNote: {n}")

@@ -17,6 +17,7 @@ its label), applied as a bound on every SOC variable after the start.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -37,7 +38,7 @@ from ebike_ocp.ocp.transcription import (
     constraint_bounds,
     variable_bounds,
 )
-from ebike_ocp.params import Params
+from ebike_ocp.params import Params, Rider
 from ebike_ocp.plan import Plan
 from ebike_ocp.routes import Route
 
@@ -136,7 +137,7 @@ class ShrinkingHorizonPlanner:
             tr = self.transcription if n == N else self._build(n)
             self.tails.append(_Tail(n, N - n, tr, tr.make_solver(self._warm_opts)))
         grades, winds = self.mesh.point_inputs(self.transcription.scheme.degree)
-        self._par_rows = np.hstack([grades, winds])
+        self._grades, self._winds = grades, winds
         self.build_time_s = time.perf_counter() - t0
         self.last: OcpResult | Replan | None = None
         # warm start of the next re-plan: the last good solution, or the iterate a re-plan
@@ -146,7 +147,8 @@ class ShrinkingHorizonPlanner:
     def _build(self, n: int) -> Transcription:
         s = self.settings
         return build_transcription(self.params, n, self.mesh.dx_m, degree=s.degree,
-                                   scheme=s.scheme, ipopt_options=s.ipopt_options())
+                                   scheme=s.scheme, ipopt_options=s.ipopt_options(),
+                                   rider_parameters=True)
 
     @property
     def nodes_m(self) -> np.ndarray:
@@ -195,7 +197,8 @@ class ShrinkingHorizonPlanner:
         w0 = np.clip(tr.pack(states, controls, coll.transpose(0, 2, 1)), lbx, ubx)
         guess_time = time.perf_counter() - t0
         t1 = time.perf_counter()
-        sol = tr.solver(x0=w0, p=self._par_rows.ravel(), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        par = tr.parameter_vector(self._grades, self._winds)
+        sol = tr.solver(x0=w0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         raw = self._raw(sol, tr.solver.stats(), lbx, ubx, lbg, ubg, time.perf_counter() - t1)
         raw["guess_time_s"] = guess_time
         plan = make_plan(tr, mesh, raw, self.route, self.settings)
@@ -221,11 +224,15 @@ class ShrinkingHorizonPlanner:
         fits = [t for t in self.tails if t.n >= remaining]
         return min(fits, key=lambda t: t.n)
 
-    def replan(self, node: int, state: np.ndarray) -> Replan:
+    def replan(self, node: int, state: np.ndarray, rider: Rider | None = None,
+               force_limit_factor: float = 1.0) -> Replan:
         """Re-plan from ``node`` (0 .. N-1) with the measured ``state`` (v, SOF, SOC).
 
         The state is clipped into the NLP's bounds (a stopped rider counts as riding at
-        ``limits.v_min_mps``). Warm-started from the last good solution.
+        ``limits.v_min_mps``). Warm-started from the last good solution. ``rider``: the rider
+        to plan for (his k, R and MVC are NLP parameters; None: the nominal rider), with
+        ``state``'s SOF on his scale; ``force_limit_factor``: the fraction of his F_max the
+        plan may use.
         """
         if self.last is None:
             raise RuntimeError("replan needs a converged initial plan first")
@@ -256,7 +263,8 @@ class ShrinkingHorizonPlanner:
         lbx[sl] = xs
         ubx[sl] = xs
         w0[sl] = xs
-        par = self._par_rows[tail.offset:].ravel()
+        par = tr.parameter_vector(self._grades[tail.offset:], self._winds[tail.offset:], rider,
+                                  force_limit_factor)
         t0 = time.perf_counter()
         sol = tail.solver(
             x0=np.clip(w0, lbx, ubx), lam_x0=lam_x0, lam_g0=lam_g0,
@@ -278,7 +286,9 @@ class ShrinkingHorizonPlanner:
         g = np.concatenate([np.zeros(n_head), sub["g"]])
         raw = {**sub, "w": w, "lam_x": lam_x, "lam_g": lam_g, "g": g,
                "lbx": flbx, "ubx": fubx, "lbg": flbg, "ubg": fubg}
-        plan = make_plan(full, self.mesh, raw, self.route, self.settings)
+        params = (self.params if rider is None
+                  else dataclasses.replace(self.params, rider=rider))
+        plan = make_plan(full, self.mesh, raw, self.route, self.settings, params=params)
         status = str(stats.get("return_status", "unknown"))
         result = Replan(
             node=node,

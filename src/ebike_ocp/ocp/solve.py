@@ -128,7 +128,7 @@ def solve_mesh(
     p = tr.params
     t0 = time.perf_counter()
     grades, winds = mesh.point_inputs(tr.scheme.degree)
-    par = np.hstack([grades, winds]).ravel()
+    par = tr.parameter_vector(grades, winds)
     lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min)
     lbg, ubg = constraint_bounds(tr)
     args: dict[str, Any] = {"p": par, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
@@ -196,10 +196,13 @@ def solve_route(
 
 
 def make_plan(
-    tr: Transcription, mesh: MeshInputs, raw: dict[str, Any], route: Route, settings: OcpSettings
+    tr: Transcription, mesh: MeshInputs, raw: dict[str, Any], route: Route, settings: OcpSettings,
+    *, params: Params | None = None,
 ) -> Plan:
-    """The plan and summary of one IPOPT run (``raw`` as returned by :func:`solve_mesh`)."""
-    p = tr.params
+    """The plan and summary of one IPOPT run (``raw`` as returned by :func:`solve_mesh`).
+    ``params``: the parameters the NLP was solved for, if not ``tr.params`` (a re-plan for an
+    identified rider)."""
+    p = tr.params if params is None else params
     parts = tr.unpack(raw["w"])
     v, sof, soc = parts["nodes"]
     p_rider, p_mot, p_gen, brake = parts["controls"]

@@ -5,9 +5,11 @@ Independent variable: distance x. States (v, SOF, SOC) with
     dv/dx = (dv/dt) / v,   dSOF/dx = (dSOF/dt) / v,   dSOC/dx = (dSOC/dt) / v,   dt/dx = 1 / v,
 
 controls (P_rider, P_EM, F_b) piecewise constant on each mesh interval, grade and headwind
-given at each collocation point (NLP parameters, so one build serves any route with the same
-number of intervals). The physics comes from :mod:`ebike_ocp.model`, evaluated on CasADi
-symbols with the smooth drivetrain.
+given at each collocation point and, optionally, the rider's fatigue parameters (k, R, MVC as
+factors of the nominal ones): NLP parameters, so one build serves any route with the same
+number of intervals, and any rider (the MPC re-plans for the rider it identifies on the road).
+The physics comes from :mod:`ebike_ocp.model`, evaluated on CasADi symbols with the smooth
+drivetrain.
 
 Decision variables are scaled to order one and stored interval by interval
 ([x_i, u_i, x_i^1 .. x_i^d] for each interval i, then x_N) so the KKT matrix is banded.
@@ -29,7 +31,7 @@ from ebike_ocp.model import (
     time_rates,
 )
 from ebike_ocp.ocp.collocation import CollocationScheme, collocation_scheme
-from ebike_ocp.params import Params
+from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider, scaled_rider
 
 N_STATES = 3  # v, SOF, SOC
 OBJECTIVE_UNIT_S = 10.0  # travel time in units of 10 s keeps IPOPT's multipliers near one
@@ -38,6 +40,18 @@ N_CONTROLS = 4  # P_rider, P_motoring, P_generating, F_brake (P_EM = P_mot - P_g
 # (A product penalty P_mot P_gen instead made the Hessian indefinite and IPOPT slow.)
 MOTOR_USE_PENALTY = 1e-4
 STATE_NAMES = ("speed", "SOF", "SOC")
+# The rider's fatigue parameters that are NLP parameters, as factors of the nominal values.
+RIDER_PARAMETERS = RIDER_FATIGUE_FIELDS
+
+
+N_RIDER_PARAMETERS = len(RIDER_PARAMETERS) + 1  # and the usable fraction of F_max
+
+
+def rider_factors(rider: Rider | None, nominal: Rider) -> np.ndarray:
+    """The NLP's rider parameters: ``rider``'s k, R and MVC over ``nominal``'s (None: ones)."""
+    if rider is None:
+        return np.ones(len(RIDER_PARAMETERS))
+    return np.array([getattr(rider, f) / getattr(nominal, f) for f in RIDER_PARAMETERS])
 
 
 @dataclass(frozen=True)
@@ -78,12 +92,30 @@ class Transcription:
     build_time_s: float
     params: Params
     nlp: dict[str, ca.MX]
+    rider_parameters: bool = False  # the rider's k, R, MVC are NLP parameters
 
     def make_solver(self, ipopt_options: dict[str, Any]) -> ca.Function:
         """Another IPOPT instance on the same NLP (e.g. with warm-start options); no rebuild
         of the expressions, only of the solver's derivative functions."""
         opts = {"ipopt": ipopt_options, "print_time": False}
         return ca.nlpsol("ebike_ocp", "ipopt", self.nlp, opts)
+
+    def parameter_vector(self, grades: np.ndarray, winds: np.ndarray,
+                         rider: Rider | None = None, force_limit_factor: float = 1.0
+                         ) -> np.ndarray:
+        """The NLP's parameter vector: grade and headwind at each collocation point (N x d
+        each), the rider's k, R, MVC (``rider``; None: the nominal rider ``params.rider``) and
+        the fraction of F_max the plan may use (``force_limit_factor``: the MPC asks for at
+        most a margin below the limit, and a rider who delivers less than asked gets no more
+        than that margin at the limit)."""
+        fixed = (rider is not None and rider != self.params.rider) or force_limit_factor != 1.0
+        if fixed and not self.rider_parameters:
+            raise ValueError("this NLP was built with its rider fixed (rider_parameters=False)")
+        if not 0.0 < force_limit_factor <= 1.0:
+            raise ValueError(f"force_limit_factor must lie in (0, 1], got {force_limit_factor}")
+        route = np.hstack([grades, winds]).ravel()
+        return np.concatenate([route, rider_factors(rider, self.params.rider),
+                               [force_limit_factor]])
 
     def block_slice(self, interval: int) -> slice:
         """The scaled decision variables of one interval's block."""
@@ -145,9 +177,11 @@ class Transcription:
 
 
 def _interval_function(
-    p: Params, scheme: CollocationScheme, scaling: Scaling, h: float
+    p: Params, scheme: CollocationScheme, scaling: Scaling, h: float, rider_parameters: bool
 ) -> ca.Function:
-    """The residuals, end state, time and path constraints of one interval (SX)."""
+    """The residuals, end state, time and path constraints of one interval (SX). With
+    ``rider_parameters`` False the ``rider`` input is ignored and ``p.rider`` is built in (its
+    constants fold, which makes the derivatives about 20 % cheaper)."""
     d = scheme.degree
     xs = ca.DM(scaling.state)
     us = ca.DM(scaling.control)
@@ -155,6 +189,10 @@ def _interval_function(
     u = ca.SX.sym("u", N_CONTROLS)
     xc = ca.SX.sym("xc", N_STATES * d)
     par = ca.SX.sym("par", 2 * d)  # grade at each collocation point, then headwind
+    # k, R, MVC over the nominal ones, and the usable fraction of F_max
+    rf = ca.SX.sym("rider", N_RIDER_PARAMETERS)
+    rider = scaled_rider(p.rider, rf) if rider_parameters else p.rider
+    usable = rf[-1] if rider_parameters else 1.0
     up = u * us
     p_rider, p_mot, p_gen, brake = up[0], up[1], up[2], up[3]
     p_em = p_mot - p_gen
@@ -171,7 +209,7 @@ def _interval_function(
         f_pedal = pedal_force_n(p_rider, cadence, p)
         # P_rider <= l_c omega F_max, written without division so it holds for P_rider = 0.
         margin = (
-            p.bike.crank_length_m * cadence * dynamic_force_limit_n(sof, cadence, p.rider)
+            usable * p.bike.crank_length_m * cadence * dynamic_force_limit_n(sof, cadence, rider)
             - p_rider
         )
         force_margin.append(margin / us[0])
@@ -179,17 +217,22 @@ def _interval_function(
             continue
         grade, headwind = par[j - 1], par[d + j - 1]
         rates = time_rates(
-            v, sof, soc, p_rider, p_em, brake, f_pedal, grade, headwind, p, p_batt_w=p_batt
+            v, sof, soc, p_rider, p_em, brake, f_pedal, grade, headwind, p, p_batt_w=p_batt,
+            rider=rider,
         )
         f_x = ca.vertcat(rates.dv_dt, rates.dsof_dt, rates.dsoc_dt) / v  # d/dx, physical
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
         coll_res.append(h * f_x / xs - xp)
     x_end = sum(scheme.D[r] * points[r] for r in range(d + 1))
+    # The model's functions recompute the rider's derived constants (F_th_iso, ...) at every
+    # use; with k, R, MVC symbolic that would be done at every point and in every derivative,
+    # so common subexpressions are merged once here.
+    outputs = ca.cse([ca.vertcat(*coll_res), x_end, ca.vertcat(*force_margin)])
     return ca.Function(
         "interval",
-        [x0, u, xc, par],
-        [ca.vertcat(*coll_res), x_end, ca.vertcat(*force_margin)],
-        ["x0", "u", "xc", "par"],
+        [x0, u, xc, par, rf],
+        outputs,
+        ["x0", "u", "xc", "par", "rider"],
         ["coll", "x_end", "force_margin"],
     )
 
@@ -215,30 +258,36 @@ def build_transcription(
     degree: int = 3,
     scheme: str = "radau",
     ipopt_options: dict | None = None,
+    rider_parameters: bool = False,
 ) -> Transcription:
-    """Build the collocation NLP for ``n_intervals`` intervals of ``dx_m`` metres."""
+    """Build the collocation NLP for ``n_intervals`` intervals of ``dx_m`` metres.
+
+    ``rider_parameters``: the rider's k, R and MVC are NLP parameters (set per solve through
+    :meth:`Transcription.parameter_vector`); otherwise ``p.rider``'s values are built in."""
     import time
 
     t0 = time.perf_counter()
     sch = collocation_scheme(degree, scheme)
     scaling = Scaling.for_params(p)
     N, d = n_intervals, degree
-    interval = _interval_function(p, sch, scaling, dx_m)
+    interval = _interval_function(p, sch, scaling, dx_m, rider_parameters)
     radau = sch.scheme == "radau"
     n_w = N_CONTROLS + N_STATES * d + (0 if radau else N_STATES)
 
     w = ca.MX.sym("w", N_STATES + n_w * N)
-    par = ca.MX.sym("par", 2 * d * N)
+    n_rider = N_RIDER_PARAMETERS
+    par = ca.MX.sym("par", 2 * d * N + n_rider)
     x_start = w[:N_STATES]
     W = ca.reshape(w[N_STATES:], n_w, N)
     U = W[0:N_CONTROLS, :]
     XC = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :]
     ends = XC[N_STATES * (d - 1) :, :] if radau else W[N_CONTROLS + N_STATES * d :, :]
     X0 = ca.horzcat(x_start, ends[:, : N - 1])
-    PAR = ca.reshape(par, 2 * d, N)
+    PAR = ca.reshape(par[: 2 * d * N], 2 * d, N)
+    RIDER = ca.repmat(par[2 * d * N :], 1, N)
 
     mapped = interval.map(N, "serial")
-    coll, x_end, margin = mapped(X0, U, XC, PAR)
+    coll, x_end, margin = mapped(X0, U, XC, PAR, RIDER)
     n_coll, n_margin = N_STATES * d, d + 1
     n_cont = 0 if radau else N_STATES
     G = ca.vertcat(coll, margin) if radau else ca.vertcat(coll, margin, ends - x_end)
@@ -272,6 +321,7 @@ def build_transcription(
         build_time_s=time.perf_counter() - t0,
         params=p,
         nlp=nlp,
+        rider_parameters=rider_parameters,
     )
 
 

@@ -1,6 +1,7 @@
 """Parameter sets: the paper's values with their sources, documented assumptions, TOML loading."""
 
 from ebike_ocp.params.components import (
+    RIDER_FATIGUE_FIELDS,
     RPM_TO_RADPS,
     Battery,
     Bike,
@@ -10,6 +11,7 @@ from ebike_ocp.params.components import (
     Limits,
     Motor,
     Rider,
+    scaled_rider,
 )
 from ebike_ocp.params.parameter_set import (
     PARAMETER_SETS,
@@ -22,6 +24,7 @@ from ebike_ocp.params.toml_export import params_to_toml
 
 __all__ = [
     "PARAMETER_SETS",
+    "RIDER_FATIGUE_FIELDS",
     "RPM_TO_RADPS",
     "Battery",
     "Bike",
@@ -35,5 +38,6 @@ __all__ = [
     "get_parameter_set",
     "load_params",
     "params_to_toml",
+    "scaled_rider",
     "validate",
 ]

@@ -7,6 +7,7 @@ in its metadata, where the value comes from: ``"paper, Table I"`` for the paper'
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -60,6 +61,19 @@ class Rider:
         doc="cadence at which the available dynamic force vanishes (Eq. 5)",
     )
     p_max_w: float = param(500.0, "paper, Table II", lo=0.0, lo_open=True)
+
+
+# The fatigue parameters that vary from rider to rider (and that the MPC identifies on the road).
+RIDER_FATIGUE_FIELDS = ("fatigue_k_per_s", "recovery_r_per_s", "mvc_n")
+
+
+def scaled_rider(nominal: Rider, factors: Any) -> Rider:
+    """``nominal`` with k, R and MVC (:data:`RIDER_FATIGUE_FIELDS`) multiplied by
+    ``factors[0..2]``: numbers, numpy arrays (a bank of riders evaluated at once) or CasADi
+    symbols (the NLP's rider parameters). Not validated: the caller owns the values."""
+    return dataclasses.replace(
+        nominal, **{f: getattr(nominal, f) * factors[i] for i, f in enumerate(RIDER_FATIGUE_FIELDS)}
+    )
 
 
 @dataclass(frozen=True)
