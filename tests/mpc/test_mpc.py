@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.model import pedal_force_n
@@ -314,3 +316,35 @@ def test_closed_loop_on_climb_under_headwind(climb: Route, params: Params) -> No
         assert col in t.columns and np.isfinite(t[col]).all()
     # the headwind slows the plant: the ride is slower than the nominal first plan
     assert s["travel_time_s"] > s["first_plan_time_s"]
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    factors=st.tuples(*[st.floats(0.75, 1.25)] * 3),
+    bias=st.floats(-0.1, 0.1),
+    noise=st.sampled_from([0.0, 0.01, 0.02, 0.05]),
+    omega=st.floats(6.0, 12.0),
+    seed=st.integers(0, 2**16),
+)
+def test_estimator_property_riders_of_any_strength(factors, bias, noise, omega, seed) -> None:
+    """Any rider within +-25 %, any execution bias and noise: the estimates stay finite and in
+    range, the posterior is a distribution, and once a clip has shown the rider's limit the
+    cap does not stay above it (no more than a handful of notable over-asks)."""
+    p = Params()
+    true = scaled_rider(p.rider, list(factors))
+    rng = np.random.default_rng(seed)
+    est = SofEstimator(p.rider)
+    over = np.array(_ride_at_the_limit(
+        est, true, steps=700, omega=omega,
+        execution=lambda: 1.0 + bias + noise * rng.standard_normal()))
+    assert np.all(np.isfinite(est.sofs)) and 0.0 <= est.sof <= 1.5
+    w = est.posterior()
+    assert np.all(w >= 0.0) and w.sum() == pytest.approx(1.0)
+    assert math.isfinite(est.f_max_n(omega)) and est.f_max_n(omega) > 0.0
+    if noise <= 0.02 and abs(bias) <= 0.03:
+        # over-asks by more than 5 % are the reveal of a weaker rider (a noisy one takes a
+        # few steps to show it), not a habit. (A rider who habitually delivers less than asked
+        # by about as much as he is over-asked rarely reaches his limit, so it hardly shows;
+        # with 5 % noise a weak rider's clips hide in the noise for a minute or so: both
+        # documented in docs/mpc.md.)
+        assert np.sum(over > 0.05) <= 10

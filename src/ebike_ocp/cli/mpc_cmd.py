@@ -32,6 +32,11 @@ def mpc(
         help="Also ride the open-loop first plan, the DP table and the rule-based strategies.",
     ),
     no_dp: bool = typer.Option(False, "--no-dp", help="With --compare: leave the DP table out."),
+    identify: bool = typer.Option(
+        True, "--identify/--no-identify",
+        help="Identify the rider's k, R, MVC on the road and plan for him (--no-identify: the "
+             "paper's SOF estimator with the nominal rider only).",
+    ),
     out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
 ) -> None:
     """Closed-loop MPC ride; write plan.csv (trace), summary.json, replans.csv and figures."""
@@ -44,7 +49,8 @@ def mpc(
     params = resolve_params(params_file)
     rte = resolve_route(route)
     sc = load_scenario(scenario)
-    cfg = MpcConfig(dx_m=dx, replan_every_m=replan_every, max_wall_time_s=budget)
+    cfg = MpcConfig(dx_m=dx, replan_every_m=replan_every, max_wall_time_s=budget,
+                    identify_rider=identify)
     settings = SimSettings(dt_s=dt, drivetrain=drivetrain)
     length_km = rte.total_distance_m / 1000.0
     typer.echo(f"{rte.name}: {length_km:.1f} km, {rte.climbing_m:.0f} m climbing; "
@@ -83,8 +89,11 @@ def mpc(
         f"closed loop {s['closed_loop_wall_time_s']:.1f} s"
     )
     b = s["breaches"]
-    typer.echo(f"rider over-asked {b['rider_overask_steps']} steps; battery empty "
-               f"{b['battery_empty_time_s']:.0f} s")
+    fac = s["rider_factor_estimate"]
+    typer.echo(f"rider over-asked {b['rider_overask_steps']} steps "
+               f"({b['rider_overask_over_1pct_steps']} by more than 1 %); battery empty "
+               f"{b['battery_empty_time_s']:.0f} s; rider identified as k x {fac['k']:.3f}, "
+               f"R x {fac['R']:.3f}, MVC x {fac['MVC']:.3f}")
     for msg in s["messages"]:
         typer.echo(f"  {msg}")
     if compare:

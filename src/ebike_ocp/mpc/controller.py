@@ -70,8 +70,10 @@ class MpcConfig:
     :class:`~ebike_ocp.ocp.receding.ShrinkingHorizonPlanner`; None: full-length re-plans);
     identify_rider: run the bank of candidate riders (see
     :class:`~ebike_ocp.mpc.estimator.SofEstimator`) and plan for the most probable one (False:
-    the paper's estimator, the nominal rider only); min_drift_spacing_m: least distance between
-    drift re-plans (and after a failed re-plan, drift re-plans wait for the next scheduled one);
+    the paper's estimator, the nominal rider only); rider_switch_nats: the planned-for rider
+    changes when another candidate is this much more probable (log posterior);
+    min_drift_spacing_m: least distance between drift re-plans (and after a failed re-plan,
+    drift re-plans wait for the next scheduled one);
     sof_plan_max: the SOF estimate handed to the planner is clipped to this;
     compensate_execution: divide the rider's request by his measured execution ratio;
     regen_lag_mps: no regeneration while the speed lags the plan's by more than this;
@@ -88,6 +90,7 @@ class MpcConfig:
     rider_margin: float = 0.998
     rider_margin_clipped: float = 0.97
     identify_rider: bool = True
+    rider_switch_nats: float = 2.0
     min_drift_spacing_m: float = 500.0
     soc_final_min: float | None = None
     soc_reserve: float | None = 0.02
@@ -123,6 +126,7 @@ class ReplanRecord:
     wall_time_s: float
     fallback: bool
     planned_finish_s: float
+    recovery: bool = False  # IPOPT's adaptive barrier rule (the warm start was a poor one)
 
 
 class MpcStrategy:
@@ -164,7 +168,8 @@ class MpcStrategy:
             exec_std_min=cfg.exec_std_min,
             factor_levels=DEFAULT_FACTOR_LEVELS if cfg.identify_rider else None,
         )
-        self._plan_factors = np.ones(3)  # the rider the plan in force was made for
+        # the candidate rider the plan in force was made for (the nominal one to begin with)
+        self._plan_index = self.estimator.best_index
         self.records: list[ReplanRecord] = []
         self.messages: list[str] = []
         self.plans: list[tuple[float, Plan]] = [(0.0, self.first_plan)]
@@ -218,6 +223,17 @@ class MpcStrategy:
                        rest=f_cmd <= 0.0, mode="mpc")
 
     # --- internals
+    def _planning_candidate(self) -> int:
+        """The candidate rider to plan for: the most probable one, but the plan's rider is
+        kept until another is clearly (``rider_switch_nats``) more probable, so that a
+        posterior wavering between grid neighbours does not re-plan for a new rider each time."""
+        est = self.estimator
+        best, cur = est.best_index, self._plan_index
+        if best == cur:
+            return cur
+        lp = est.log_posterior()
+        return best if lp[best] - lp[cur] > self.config.rider_switch_nats else cur
+
     def _margin(self, t_s: float) -> float:
         """The fraction of the estimated F_max the rider is asked for at most."""
         cfg = self.config
@@ -256,12 +272,14 @@ class MpcStrategy:
             self.records and self.records[-1].fallback
         ):
             return ""
-        if not np.array_equal(self.estimator.factor_estimate, self._plan_factors):
+        if self._planning_candidate() != self._plan_index:
             return "rider estimate"
         v_p, sof_p, soc_p = self.planned_state(obs.x_m)
         if abs(obs.soc - soc_p) > cfg.drift_soc:
             return "drift: SOC"
-        if abs(min(sof, cfg.sof_plan_max) - sof_p) > cfg.drift_sof:
+        # the plan's SOF is on the scale of the rider it was made for
+        sof_planned_rider = float(self.estimator.sofs[self._plan_index])
+        if abs(min(sof_planned_rider, cfg.sof_plan_max) - sof_p) > cfg.drift_sof:
             return "drift: SOF"
         if abs(obs.v_mps - v_p) > cfg.drift_v_mps:
             return "drift: speed"
@@ -273,9 +291,9 @@ class MpcStrategy:
         try:
             # the planner's SOF lies in [0, 1]; an estimate at (or past) 1 is planned a little
             # below it, off the bound (the force cap keeps using the estimate itself)
-            sof_plan = min(sof, self.config.sof_plan_max)
-            factors = self.estimator.factor_estimate
-            rider = self.estimator.rider_estimate() if self.config.identify_rider else None
+            cand = self._planning_candidate()
+            sof_plan = min(float(self.estimator.sofs[cand]), self.config.sof_plan_max)
+            rider = self.estimator.candidate_rider(cand) if self.config.identify_rider else None
             # at the limit he gets the margin, and of it only what he delivers of a request:
             # the plan is made for that, so the ride does not fall behind it on every climb
             usable = self._margin(obs.t_s) * min(self._execution(), 1.0)
@@ -283,8 +301,10 @@ class MpcStrategy:
                                      usable)
             converged, status, iters, solve_s = (rp.converged, rp.solver_status, rp.iterations,
                                                  rp.solve_time_s)
+            recovery = rp.recovery
         except Exception as exc:  # a solver crash must not stop the ride: keep the last plan
             rp, converged, status, iters, solve_s = None, False, f"error: {exc}", -1, 0.0
+            recovery = False
         wall = time.perf_counter() - t0
         fallback = not converged
         if fallback:
@@ -295,12 +315,13 @@ class MpcStrategy:
         else:
             assert rp is not None
             self._set_plan(rp.plan)
-            self._plan_factors = factors
+            self._plan_index = cand
             self.plans.append((obs.x_m, rp.plan))
         self.records.append(ReplanRecord(
             x_m=obs.x_m, t_s=obs.t_s, node=node, reason=reason, converged=converged,
             solver_status=status, iterations=iters, solve_time_s=solve_s, wall_time_s=wall,
             fallback=fallback, planned_finish_s=float(self.plan.travel_time_s),
+            recovery=recovery,
         ))
 
     def plan_in_force(self, x_m: np.ndarray) -> list[int]:

@@ -59,8 +59,9 @@ class SofEstimator:
     is a clip at F_max, to which every candidate's state is corrected after it has been judged
     (``clip_sigma``: relative tolerance of a candidate's prediction).
     ``memory_s``: time constant over which evidence fades (None: never). With few execution
-    samples the clip threshold is raised, and with a noisy execution a clip needs two short
-    steps in a row.
+    samples the clip threshold is raised; a run of moderately short steps is a clip too
+    (a CUSUM with allowance ``cusum_k`` and threshold ``cusum_h``, in standard deviations),
+    and so are ``smooth_steps`` short steps in a row without the rider's execution noise.
     """
 
     rider: Rider
@@ -81,7 +82,12 @@ class SofEstimator:
     exec_var: float = 0.0
     exec_samples: int = 0
     t_last_clip_s: float | None = None
-    _short_steps: int = 0
+    cusum_k: float = 1.0
+    cusum_h: float = 8.0
+    smooth_steps: int = 5
+    _cusum: float = 0.0
+    _smooth_run: int = 0
+    _prev_ratio: float = math.nan
     EXEC_EMA = 0.01
 
     def __post_init__(self) -> None:
@@ -131,6 +137,7 @@ class SofEstimator:
         r = float(f_requested_n)
         if r > 1e-6 and f > 0.0 and self.exec_std_min is not None:
             ratio = f / r
+            prev, self._prev_ratio = self._prev_ratio, ratio
             if r < self.learn_below * f_max[self._best]:
                 # far below the limit: the rider's execution, nothing about his strength
                 a = max(self.EXEC_EMA, 1.0 / (self.exec_samples + 1))
@@ -146,11 +153,23 @@ class SofEstimator:
                 # few samples give a poor spread: demand more (like Student's t would)
                 z_clip = self.clip_z * (1.0 + 10.0 / max(self.exec_samples, 1))
                 at_power_limit = f >= (1.0 - 1e-6) * f_power_limit_n
-                short = z < -z_clip and not at_power_limit
-                # a noisy rider's short step may still be noise; a clip at his limit persists
-                noisy = std > 10.0 * self.exec_std_min
-                self._short_steps = self._short_steps + 1 if short else 0
-                if short and (self._short_steps >= 2 or not noisy) and shape > 1e-3:
+                # A clip is one step far short of the usual execution, or a run of steps
+                # each somewhat short (a clipped delivery has none of the execution's noise,
+                # so a noisy rider held at his limit stays short step after step): a CUSUM
+                # of the shortfall in standard deviations, beyond ``cusum_k`` per step.
+                self._cusum = 0.0 if at_power_limit else max(0.0, self._cusum - z - self.cusum_k)
+                # A noisy rider held at his limit is also given away by a delivery with none of
+                # his noise: ``smooth_steps`` steps in a row whose ratio moves by under a tenth
+                # of the execution's spread (the power meter is taken as exact; by noise alone
+                # that has a chance of about 6e-7).
+                smooth = abs(ratio - prev) < 0.1 * std and std > 10.0 * self.exec_std_min
+                self._smooth_run = self._smooth_run + 1 if smooth else 0
+                clipped = not at_power_limit and (
+                    z < -z_clip or self._cusum > self.cusum_h
+                    or self._smooth_run >= self.smooth_steps)
+                if clipped and shape > 1e-3:
+                    self._cusum = 0.0
+                    self._smooth_run = 0
                     # clearly short of his usual execution: he is at his limit, f is his F_max.
                     # Each candidate is judged by how far off its prediction was, then every
                     # candidate's state is corrected to the measurement, so between two clips
@@ -189,6 +208,19 @@ class SofEstimator:
     def sof(self) -> float:
         """The most probable candidate's SOF (on that rider's scale)."""
         return float(self.sofs[self._best])
+
+    @property
+    def best_index(self) -> int:
+        """Index of the most probable candidate."""
+        return self._best
+
+    def log_posterior(self) -> np.ndarray:
+        """Unnormalised log posterior of every candidate."""
+        return self.log_prior + self.log_lik
+
+    def candidate_rider(self, i: int) -> Rider:
+        """Candidate ``i``: the nominal rider with k, R, MVC scaled by its factors."""
+        return scaled_rider(self.rider, [float(x) for x in self.factors[:, i]])
 
     def rider_estimate(self) -> Rider:
         """The most probable rider: the nominal one with k, R, MVC scaled by

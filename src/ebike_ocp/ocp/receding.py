@@ -32,6 +32,7 @@ from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.solve import IPOPT_CONVERGED, MeshInputs, OcpResult, make_plan, mesh_inputs
 from ebike_ocp.ocp.transcription import (
     N_CONTROLS,
+    N_RIDER_PARAMETERS,
     N_STATES,
     Transcription,
     build_transcription,
@@ -71,6 +72,7 @@ class Replan:
     lam_x: np.ndarray = field(repr=False)
     lam_g: np.ndarray = field(repr=False)
     n_intervals_solved: int = 0
+    recovery: bool = False  # solved with the adaptive barrier rule (a poor warm start)
 
 
 @dataclass
@@ -81,6 +83,7 @@ class _Tail:
     offset: int
     tr: Transcription
     solver: ca.Function
+    recovery: ca.Function  # the same NLP with the adaptive barrier rule, for a poor warm start
 
 
 class ShrinkingHorizonPlanner:
@@ -122,6 +125,14 @@ class ShrinkingHorizonPlanner:
             "max_iter": max_iter,
             **(replan_options or {}),
         }
+        # A warm start that is far from the new solution (the rider's parameters have changed,
+        # or the last re-plan stopped short) needs the adaptive barrier rule: a fixed small
+        # barrier parameter crawls from there.
+        self._recovery_opts = {
+            **self._warm_opts,
+            "mu_strategy": self.settings.ipopt_options().get("mu_strategy", "adaptive"),
+            "mu_init": WARM_START_OPTIONS["mu_init"],
+        }
         N = self.mesh.n_intervals
         sizes = [N]
         if shrink_ratio is not None:
@@ -135,7 +146,8 @@ class ShrinkingHorizonPlanner:
         self.tails: list[_Tail] = []
         for n in sizes:
             tr = self.transcription if n == N else self._build(n)
-            self.tails.append(_Tail(n, N - n, tr, tr.make_solver(self._warm_opts)))
+            self.tails.append(_Tail(n, N - n, tr, tr.make_solver(self._warm_opts),
+                                    tr.make_solver(self._recovery_opts)))
         grades, winds = self.mesh.point_inputs(self.transcription.scheme.degree)
         self._grades, self._winds = grades, winds
         self.build_time_s = time.perf_counter() - t0
@@ -143,6 +155,8 @@ class ShrinkingHorizonPlanner:
         # warm start of the next re-plan: the last good solution, or the iterate a re-plan
         # stopped at when it ran out of time or iterations (its progress is not thrown away)
         self.warm: OcpResult | Replan | None = None
+        # the rider parameters (k, R, MVC factors, usable force) of `last` and of `warm`
+        self._last_rider = self._warm_rider = np.ones(N_RIDER_PARAMETERS)
 
     def _build(self, n: int) -> Transcription:
         s = self.settings
@@ -205,6 +219,7 @@ class ShrinkingHorizonPlanner:
         result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
         if plan.converged:
             self.last = self.warm = result
+            self._last_rider = self._warm_rider = par[-N_RIDER_PARAMETERS:]
         return result
 
     @staticmethod
@@ -265,13 +280,15 @@ class ShrinkingHorizonPlanner:
         w0[sl] = xs
         par = tr.parameter_vector(self._grades[tail.offset:], self._winds[tail.offset:], rider,
                                   force_limit_factor)
+        rider_par = par[-N_RIDER_PARAMETERS:]
+        solver = tail.recovery if self._far_from_warm(rider_par) else tail.solver
         t0 = time.perf_counter()
-        sol = tail.solver(
+        sol = solver(
             x0=np.clip(w0, lbx, ubx), lam_x0=lam_x0, lam_g0=lam_g0,
             p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
         )
         solve_time = time.perf_counter() - t0
-        stats = tail.solver.stats()
+        stats = solver.stats()
         sub = self._raw(sol, stats, lbx, ubx, lbg, ubg, solve_time)
         # the whole route's vectors: the part before the tail from the last solution
         w = self._from_tail(tail, base.w, sub["w"])
@@ -302,8 +319,20 @@ class ShrinkingHorizonPlanner:
         )
         if result.converged:
             self.last = self.warm = result
+            self._last_rider = self._warm_rider = rider_par
         elif status in RESUMABLE and all(np.isfinite(a).all() for a in (w, lam_x, lam_g)):
             self.warm = result
+            self._warm_rider = rider_par
         else:
             self.warm = self.last
+            self._warm_rider = self._last_rider
+        result.recovery = solver is tail.recovery
         return result
+
+    def _far_from_warm(self, rider_par: np.ndarray) -> bool:
+        """Is the warm start a poor one: the last re-plan stopped short, or the rider's
+        parameters have changed since (k, R, MVC at all, the usable force by over 1 %)?"""
+        if self.warm is not self.last:
+            return True
+        prev = self._warm_rider
+        return bool(np.any(rider_par[:-1] != prev[:-1]) or abs(rider_par[-1] - prev[-1]) > 0.01)
