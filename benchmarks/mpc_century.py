@@ -3,7 +3,8 @@
     /work/venv/bin/python benchmarks/mpc_century.py [--out docs/mpc] [--scenarios a,b] [--no-dp]
 
 Writes, per scenario, ``OUT/<scenario>/`` (the MPC trace, summary, figures, comparison files)
-and ``OUT/results.json`` / ``OUT/results.md`` (all scenarios). Run on an otherwise idle machine:
+and ``OUT/results.json`` / ``OUT/results.md`` / ``OUT/summary.md`` (all scenarios, the last one
+row per scenario). Run on an otherwise idle machine:
 the replan times are wall-clock times.
 """
 
@@ -16,7 +17,12 @@ from pathlib import Path
 
 from ebike_ocp.io import write_json_atomic, write_text_atomic
 from ebike_ocp.mpc import SCENARIOS, compare_closed_loop, load_scenario
-from ebike_ocp.mpc.report import comparison_markdown, comparison_record, write_comparison_outputs
+from ebike_ocp.mpc.report import (
+    comparison_markdown,
+    comparison_record,
+    results_summary_markdown,
+    write_comparison_outputs,
+)
 from ebike_ocp.params import Params
 from ebike_ocp.routes import load_route
 
@@ -49,6 +55,7 @@ def main() -> None:
                      if r["scenario"]["name"] in order else len(order))
         write_json_atomic(out / "results.json", records)
         write_text_atomic(out / "results.md", "\n".join(r["markdown"] for r in records))
+        write_text_atomic(out / "summary.md", results_summary_markdown(records))
         print(f"{name}: {rec['wall_time_s']:.0f} s", flush=True)
 
 

@@ -223,14 +223,17 @@ class DPTableStrategy:
     and where the table has no feasible decision (a state the nominal model says cannot finish,
     e.g. a rider slower than the table assumed on a climb) the motor gives full assist while
     the battery lasts and the rider rides at that cap: the table's best guess of survival.
+    No regeneration below ``min_regen_speed_mps``.
     """
 
     sees_route = True
     hides_true_sof = True
 
     def __init__(self, table: Any, nominal: Params, name: str = "dp-table",
-                 redecide_s: float = 2.0, rider_margin: float = 0.99) -> None:
+                 redecide_s: float = 2.0, rider_margin: float = 0.99,
+                 min_regen_speed_mps: float = 4.0) -> None:
         self.redecide_s = redecide_s
+        self.min_regen_speed_mps = min_regen_speed_mps
         self.rider_margin = rider_margin
         self.table = table
         self.nominal = nominal
@@ -277,7 +280,12 @@ class DPTableStrategy:
                            mode="dp: no feasible decision")
         f_req = (float(pedal_force_n(dec.p_rider_w, omega, self.nominal))
                  if dec.p_rider_w > 0 else 0.0)
-        return Command(f_rider_n=min(f_req, max(f_cap, 0.0)), p_em_w=dec.p_em_w,
+        p_em = dec.p_em_w
+        if p_em < 0.0 and obs.v_mps < self.min_regen_speed_mps:
+            # a held decision to regenerate (the table expected the segment to run downhill
+            # faster) must not brake a slow bicycle to a standstill on the real road
+            p_em = 0.0
+        return Command(f_rider_n=min(f_req, max(f_cap, 0.0)), p_em_w=p_em,
                        brake_n=dec.brake_n, mode="dp")
 
 

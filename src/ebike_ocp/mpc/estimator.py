@@ -85,6 +85,8 @@ class SofEstimator:
     cusum_k: float = 1.0
     cusum_h: float = 8.0
     smooth_steps: int = 5
+    prior_exec_std: float = 0.05
+    prior_exec_samples: int = 50
     _cusum: float = 0.0
     _smooth_run: int = 0
     _prev_ratio: float = math.nan
@@ -146,7 +148,18 @@ class SofEstimator:
                 self.exec_var = (1.0 - a) * (self.exec_var + a * dev * dev)
                 self.exec_samples += 1
             else:
-                std = max(math.sqrt(self.exec_var), self.exec_std_min)
+                std_learned = math.sqrt(self.exec_var)
+                noisy = std_learned > 10.0 * self.exec_std_min
+                # A spread learned from few samples is shrunk towards a prior one (``prior_exec
+                # _std`` worth ``prior_exec_samples`` samples), so that early in a ride a noisy
+                # rider's short steps are not read as clips. A rider whose every delivery so far
+                # has matched his request exactly is taken as noise-free at once.
+                n = self.exec_samples
+                if noisy:
+                    n0 = self.prior_exec_samples
+                    std = math.sqrt((n0 * self.prior_exec_std**2 + n * self.exec_var) / (n0 + n))
+                else:
+                    std = max(std_learned, self.exec_std_min)
                 mean = self.exec_mean
                 z = (ratio - mean) / std
                 shape = 1.0 - cadence_radps / self.rider.omega_max_radps
@@ -162,10 +175,13 @@ class SofEstimator:
                 # his noise: ``smooth_steps`` steps in a row whose ratio moves by under a tenth
                 # of the execution's spread (the power meter is taken as exact; by noise alone
                 # that has a chance of about 6e-7).
-                smooth = abs(ratio - prev) < 0.1 * std and std > 10.0 * self.exec_std_min
+                smooth = noisy and abs(ratio - prev) < 0.1 * std
                 self._smooth_run = self._smooth_run + 1 if smooth else 0
+                # (a single short step gives a noisy rider away only through the CUSUM: with
+                # a spread learned from a few hundred samples a 4-sigma test alone would see
+                # several false clips a ride)
                 clipped = not at_power_limit and (
-                    z < -z_clip or self._cusum > self.cusum_h
+                    (z < -z_clip and not noisy) or self._cusum > self.cusum_h
                     or self._smooth_run >= self.smooth_steps)
                 if clipped and shape > 1e-3:
                     self._cusum = 0.0

@@ -170,3 +170,36 @@ def write_comparison_outputs(comp: ClosedLoopComparison, out_dir: str | Path) ->
     write_json_atomic(paths["comparison_json"], comparison_record(comp))
     write_text_atomic(paths["comparison_md"], comparison_markdown(comp))
     return paths
+
+
+def results_summary_markdown(records: list[dict[str, Any]]) -> str:
+    """One row per scenario from the records of :func:`comparison_record`: every strategy's
+    travel time, and the MPC's re-plan times, fallbacks, over-asks and identified rider."""
+
+    def cell(row: dict[str, Any]) -> str:
+        t = format_duration(row["travel_time_s"])
+        return t if row["status"] == "finished" else f"{t} (DNF)"
+
+    head = ("| scenario | open loop | MPC | MPC vs open loop | DP table | aggressive | "
+            "conservative | re-plans (drift) | fallbacks | re-plan median / 95th / max (s) | "
+            "closed loop (s) | MPC over-asked: steps / s (> 1 %, > 5 %, max) | "
+            "MPC battery empty | rider identified (k, R, MVC) |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for rec in records:
+        rows = {r["strategy"]: r for r in rec["rows"]}
+        m = rec["mpc"]
+        b = m["breaches"]
+        f = m["rider_factor_estimate"]
+        dp = cell(rows["dp-table"]) if "dp-table" in rows else "-"
+        lines.append(
+            f"| `{rec['scenario']['name']}` | {cell(rows['open-loop'])} | {cell(rows['mpc'])} | "
+            f"{rows['mpc']['vs_open_loop_pct']:+.1f} % | {dp} | {cell(rows['aggressive'])} | "
+            f"{cell(rows['conservative'])} | {m['replans']} ({m['replans_on_drift']}) | "
+            f"{m['fallbacks']} | {m['replan_time_median_s']:.3f} / {m['replan_time_p95_s']:.3f} "
+            f"/ {m['replan_time_max_s']:.3f} | {m['closed_loop_wall_time_s']:.0f} | "
+            f"{b['rider_overask_steps']} / {b['rider_overask_time_s']:.0f} "
+            f"({b['rider_overask_over_1pct_steps']}, {b['rider_overask_over_5pct_steps']}, "
+            f"{100 * b['rider_overask_max_rel']:.1f} %) | {b['battery_empty_time_s']:.0f} s | "
+            f"{f['k']:.3f}, {f['R']:.3f}, {f['MVC']:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
