@@ -348,3 +348,16 @@ def test_estimator_property_riders_of_any_strength(factors, bias, noise, omega, 
         # with 5 % noise a weak rider's clips hide in the noise for a minute or so: both
         # documented in docs/mpc.md.)
         assert np.sum(over > 0.05) <= 10
+
+
+# --- wind estimate -------------------------------------------------------------------------------
+def test_headwind_estimator_finds_a_constant_headwind(climb: Route, params: Params) -> None:
+    """The power balance over each step gives the wind the route's model does not know: a
+    3 m/s headwind is found to within 0.1 m/s, and no wind is found where there is none."""
+    for wind in (3.0, 0.0):
+        sc = Scenario(name="w", headwind_mps=wind)
+        mpc = MpcStrategy(climb, params, MpcConfig(dx_m=250.0, estimate_wind=True))
+        r = ride(climb, params, sc, mpc, SimSettings(dt_s=0.5))
+        assert r.sim.finished
+        assert mpc.wind.samples > 1000
+        assert mpc.wind.estimate_mps == pytest.approx(wind, abs=0.1)

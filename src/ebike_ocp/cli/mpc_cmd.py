@@ -32,6 +32,11 @@ def mpc(
         help="Also ride the open-loop first plan, the DP table and the rule-based strategies.",
     ),
     no_dp: bool = typer.Option(False, "--no-dp", help="With --compare: leave the DP table out."),
+    estimate_wind: bool = typer.Option(
+        False, "--estimate-wind/--no-estimate-wind",
+        help="Estimate the headwind from the power balance and plan with it (experimental: "
+             "faster rides in wind, slower re-plans under a tailwind).",
+    ),
     identify: bool = typer.Option(
         True, "--identify/--no-identify",
         help="Identify the rider's k, R, MVC on the road and plan for him (--no-identify: the "
@@ -50,7 +55,7 @@ def mpc(
     rte = resolve_route(route)
     sc = load_scenario(scenario)
     cfg = MpcConfig(dx_m=dx, replan_every_m=replan_every, max_wall_time_s=budget,
-                    identify_rider=identify)
+                    identify_rider=identify, estimate_wind=estimate_wind)
     settings = SimSettings(dt_s=dt, drivetrain=drivetrain)
     length_km = rte.total_distance_m / 1000.0
     typer.echo(f"{rte.name}: {length_km:.1f} km, {rte.climbing_m:.0f} m climbing; "

@@ -196,6 +196,8 @@ def run_mpc(
         "rider_factor_estimate": dict(zip(("k", "R", "MVC"),
                                           map(float, mpc.estimator.factor_estimate),
                                           strict=True)),
+        # the headwind beyond the route's wind model the MPC had estimated by the finish, m/s
+        "headwind_estimate_mps": float(mpc.wind.estimate_mps),
         "breaches": r.breaches,
         **replan_stats(mpc),
     })

@@ -32,6 +32,7 @@ import numpy as np
 from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.model import crank_power_w, pedal_force_n
 from ebike_ocp.mpc.estimator import DEFAULT_FACTOR_LEVELS, SofEstimator
+from ebike_ocp.mpc.wind import HeadwindEstimator
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
 from ebike_ocp.params import Params
@@ -41,6 +42,8 @@ from ebike_ocp.sim import Command, Observation, PlanFollower, StrategyContext
 from ebike_ocp.sim.strategies import FollowerConfig
 
 log = logging.getLogger("ebike_ocp.mpc")
+WIND_MIN_SAMPLES = 120  # a minute of riding before the wind estimate is planned with
+WIND_STEP_MPS = 0.5  # the wind is planned with in steps of this
 
 # Re-plans are superseded a kilometre later: a looser tolerance than the reference solve's.
 # From a warm start near the solution a fixed small barrier parameter (monotone) takes fewer
@@ -70,8 +73,13 @@ class MpcConfig:
     :class:`~ebike_ocp.ocp.receding.ShrinkingHorizonPlanner`; None: full-length re-plans);
     identify_rider: run the bank of candidate riders (see
     :class:`~ebike_ocp.mpc.estimator.SofEstimator`) and plan for the most probable one (False:
-    the paper's estimator, the nominal rider only); rider_switch_nats: the planned-for rider
-    changes when another candidate is this much more probable (log posterior);
+    the paper's estimator, the nominal rider only); estimate_wind: estimate the headwind the
+    route's wind model does not explain from the power balance
+    (:class:`~ebike_ocp.mpc.wind.HeadwindEstimator`) and plan with it (re-plan early when it
+    has moved by ``drift_wind_mps``; off by default: under a tailwind the wind-aware re-plans
+    need about 18 iterations instead of 3, see docs/mpc.md); rider_switch_nats: the
+    planned-for rider changes when another candidate is this much more probable (log
+    posterior);
     min_drift_spacing_m: least distance between drift re-plans (and after a failed re-plan,
     drift re-plans wait for the next scheduled one);
     sof_plan_max: the SOF estimate handed to the planner is clipped to this;
@@ -90,6 +98,8 @@ class MpcConfig:
     rider_margin: float = 0.998
     rider_margin_clipped: float = 0.97
     identify_rider: bool = True
+    estimate_wind: bool = False
+    drift_wind_mps: float = 0.75
     rider_switch_nats: float = 2.0
     min_drift_spacing_m: float = 500.0
     soc_final_min: float | None = None
@@ -168,6 +178,8 @@ class MpcStrategy:
             exec_std_min=cfg.exec_std_min,
             factor_levels=DEFAULT_FACTOR_LEVELS if cfg.identify_rider else None,
         )
+        self.wind = HeadwindEstimator(self.nominal)
+        self._plan_wind = 0.0  # the headwind offset the plan in force was made for
         # the candidate rider the plan in force was made for (the nominal one to begin with)
         self._plan_index = self.estimator.best_index
         self.records: list[ReplanRecord] = []
@@ -185,9 +197,11 @@ class MpcStrategy:
         f_pow = (float(pedal_force_n(self.nominal.rider.p_max_w, cadence_radps, self.nominal))
                  if cadence_radps > 1e-9 else math.inf)
         self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps, f_pow)
+        self.wind.delivered(f_delivered_n)
 
     def control(self, obs: Observation) -> Command:
         sof = self.estimator.advance(obs.t_s)
+        self.wind.observe(obs.t_s, obs.v_mps)
         self.trace_x.append(obs.x_m)
         self.trace_sof.append(sof)
         k = min(int(obs.x_m / self.planner.mesh.dx_m + 1e-9), self.n_intervals)
@@ -219,6 +233,10 @@ class MpcStrategy:
         f_req /= self._execution()
         f_cmd = min(f_req, max(f_cap, 0.0))
         self.trace_cap.append(float(crank_power_w(f_cmd, omega, self.nominal)))
+        k_int = min(int(obs.x_m / self.planner.mesh.dx_m), self.n_intervals - 1)
+        self.wind.hold(obs.t_s, obs.v_mps, obs.grade,
+                       float(self.planner.mesh.headwind_mps[k_int]), obs.gear_ratio, p_em,
+                       cmd.brake_n, obs.soc)
         return Command(f_rider_n=f_cmd, p_em_w=p_em, brake_n=cmd.brake_n,
                        rest=f_cmd <= 0.0, mode="mpc")
 
@@ -233,6 +251,18 @@ class MpcStrategy:
             return cur
         lp = est.log_posterior()
         return best if lp[best] - lp[cur] > self.config.rider_switch_nats else cur
+
+    def _wind_for_plan(self) -> float:
+        """The headwind offset to plan with, m/s: the estimate in steps of ``WIND_STEP_MPS``,
+        changed only when the estimate has left the plan's value by ``drift_wind_mps`` (gusts
+        would otherwise move the NLP's inputs at every re-plan and spoil its warm starts);
+        0 until the estimator has some samples."""
+        if not self.config.estimate_wind or self.wind.samples < WIND_MIN_SAMPLES:
+            return 0.0
+        est = self.wind.estimate_mps
+        if abs(est - self._plan_wind) <= self.config.drift_wind_mps:
+            return self._plan_wind
+        return WIND_STEP_MPS * round(est / WIND_STEP_MPS)
 
     def _margin(self, t_s: float) -> float:
         """The fraction of the estimated F_max the rider is asked for at most."""
@@ -274,6 +304,8 @@ class MpcStrategy:
             return ""
         if self._planning_candidate() != self._plan_index:
             return "rider estimate"
+        if self._wind_for_plan() != self._plan_wind:
+            return "wind estimate"
         v_p, sof_p, soc_p = self.planned_state(obs.x_m)
         if abs(obs.soc - soc_p) > cfg.drift_soc:
             return "drift: SOC"
@@ -297,8 +329,9 @@ class MpcStrategy:
             # at the limit he gets the margin, and of it only what he delivers of a request:
             # the plan is made for that, so the ride does not fall behind it on every climb
             usable = self._margin(obs.t_s) * min(self._execution(), 1.0)
+            wind = self._wind_for_plan()
             rp = self.planner.replan(node, np.array([obs.v_mps, sof_plan, obs.soc]), rider,
-                                     usable)
+                                     usable, wind)
             converged, status, iters, solve_s = (rp.converged, rp.solver_status, rp.iterations,
                                                  rp.solve_time_s)
             recovery = rp.recovery
@@ -316,6 +349,7 @@ class MpcStrategy:
             assert rp is not None
             self._set_plan(rp.plan)
             self._plan_index = cand
+            self._plan_wind = wind
             self.plans.append((obs.x_m, rp.plan))
         self.records.append(ReplanRecord(
             x_m=obs.x_m, t_s=obs.t_s, node=node, reason=reason, converged=converged,

@@ -155,8 +155,8 @@ class ShrinkingHorizonPlanner:
         # warm start of the next re-plan: the last good solution, or the iterate a re-plan
         # stopped at when it ran out of time or iterations (its progress is not thrown away)
         self.warm: OcpResult | Replan | None = None
-        # the rider parameters (k, R, MVC factors, usable force) of `last` and of `warm`
-        self._last_rider = self._warm_rider = np.ones(N_RIDER_PARAMETERS)
+        # the inputs (k, R, MVC factors, usable force, headwind offset) of `last` and `warm`
+        self._last_rider = self._warm_rider = np.append(np.ones(N_RIDER_PARAMETERS), 0.0)
 
     def _build(self, n: int) -> Transcription:
         s = self.settings
@@ -219,7 +219,7 @@ class ShrinkingHorizonPlanner:
         result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
         if plan.converged:
             self.last = self.warm = result
-            self._last_rider = self._warm_rider = par[-N_RIDER_PARAMETERS:]
+            self._last_rider = self._warm_rider = np.append(par[-N_RIDER_PARAMETERS:], 0.0)
         return result
 
     @staticmethod
@@ -240,14 +240,15 @@ class ShrinkingHorizonPlanner:
         return min(fits, key=lambda t: t.n)
 
     def replan(self, node: int, state: np.ndarray, rider: Rider | None = None,
-               force_limit_factor: float = 1.0) -> Replan:
+               force_limit_factor: float = 1.0, headwind_offset_mps: float = 0.0) -> Replan:
         """Re-plan from ``node`` (0 .. N-1) with the measured ``state`` (v, SOF, SOC).
 
         The state is clipped into the NLP's bounds (a stopped rider counts as riding at
         ``limits.v_min_mps``). Warm-started from the last good solution. ``rider``: the rider
         to plan for (his k, R and MVC are NLP parameters; None: the nominal rider), with
         ``state``'s SOF on his scale; ``force_limit_factor``: the fraction of his F_max the
-        plan may use.
+        plan may use; ``headwind_offset_mps``: a headwind along the heading added to the
+        route's own over the rest of the route (an estimate of the wind met so far).
         """
         if self.last is None:
             raise RuntimeError("replan needs a converged initial plan first")
@@ -278,9 +279,9 @@ class ShrinkingHorizonPlanner:
         lbx[sl] = xs
         ubx[sl] = xs
         w0[sl] = xs
-        par = tr.parameter_vector(self._grades[tail.offset:], self._winds[tail.offset:], rider,
-                                  force_limit_factor)
-        rider_par = par[-N_RIDER_PARAMETERS:]
+        winds = self._winds[tail.offset:] + headwind_offset_mps
+        par = tr.parameter_vector(self._grades[tail.offset:], winds, rider, force_limit_factor)
+        rider_par = np.append(par[-N_RIDER_PARAMETERS:], headwind_offset_mps)
         solver = tail.recovery if self._far_from_warm(rider_par) else tail.solver
         t0 = time.perf_counter()
         sol = solver(
@@ -305,7 +306,13 @@ class ShrinkingHorizonPlanner:
                "lbx": flbx, "ubx": fubx, "lbg": flbg, "ubg": fubg}
         params = (self.params if rider is None
                   else dataclasses.replace(self.params, rider=rider))
-        plan = make_plan(full, self.mesh, raw, self.route, self.settings, params=params)
+        mesh = self.mesh
+        if headwind_offset_mps != 0.0:  # the plan's table shows the wind it was made for
+            mesh = dataclasses.replace(
+                mesh, headwind_mps=mesh.headwind_mps + headwind_offset_mps,
+                headwind_points=(None if mesh.headwind_points is None
+                                 else mesh.headwind_points + headwind_offset_mps))
+        plan = make_plan(full, mesh, raw, self.route, self.settings, params=params)
         status = str(stats.get("return_status", "unknown"))
         result = Replan(
             node=node,
@@ -329,10 +336,14 @@ class ShrinkingHorizonPlanner:
         result.recovery = solver is tail.recovery
         return result
 
-    def _far_from_warm(self, rider_par: np.ndarray) -> bool:
+    def _far_from_warm(self, inputs: np.ndarray) -> bool:
         """Is the warm start a poor one: the last re-plan stopped short, or the rider's
-        parameters have changed since (k, R, MVC at all, the usable force by over 1 %)?"""
+        parameters or the wind have changed since (``inputs``: k, R, MVC factors, which count
+        at any change, the usable force, by over 1 %, the headwind offset, by over 1 m/s)?"""
         if self.warm is not self.last:
             return True
         prev = self._warm_rider
-        return bool(np.any(rider_par[:-1] != prev[:-1]) or abs(rider_par[-1] - prev[-1]) > 0.01)
+        n = N_RIDER_PARAMETERS
+        return bool(np.any(inputs[: n - 1] != prev[: n - 1])
+                    or abs(inputs[n - 1] - prev[n - 1]) > 0.01
+                    or abs(inputs[n] - prev[n]) > 1.0)
