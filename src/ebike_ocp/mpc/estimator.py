@@ -52,9 +52,9 @@ class SofEstimator:
     (None: the nominal rider alone, the paper's estimator). ``exec_std_min``: the least spread
     of the rider's execution assumed (None: requests near the limit are not used, only the
     delivered forces). ``learn_below``: requests below this fraction of the estimated F_max
-    teach the execution statistics. ``cap_quantile``: a posterior quantile of F_max for
-    :meth:`f_max_n` (None: the most probable candidate's; a low quantile is safer but, with a
-    prior that admits weaker riders, holds a nominal rider below his limit for good).
+    teach the execution statistics. (The force cap uses the most probable candidate: a low
+    posterior quantile of F_max, tried, is safer but, with a prior that admits weaker riders,
+    holds a nominal rider below his limit for good.)
     ``clip_z``: a delivery this many standard deviations of the execution below the usual one
     is a clip at F_max, to which every candidate's state is corrected after it has been judged
     (``clip_sigma``: relative tolerance of a candidate's prediction).
@@ -71,22 +71,22 @@ class SofEstimator:
     learn_below: float = 0.6
     prior_sigma: float = 0.1
     lower_sigma: float = 0.005
-    cap_quantile: float | None = None
     clip_z: float = 4.0
     clip_sigma: float = 0.01
-    memory_s: float | None = 900.0
-    t_s: float | None = None
-    f_applied_n: float = 0.0
-    corrections: int = 0
-    exec_mean: float = 1.0
-    exec_var: float = 0.0
-    exec_samples: int = 0
-    t_last_clip_s: float | None = None
     cusum_k: float = 1.0
     cusum_h: float = 8.0
     smooth_steps: int = 5
     prior_exec_std: float = 0.05
     prior_exec_samples: int = 50
+    memory_s: float | None = 900.0
+    # state, kept by advance() and measure()
+    t_s: float | None = None
+    f_applied_n: float = 0.0
+    corrections: int = 0  # deliveries read as clipped at the rider's limit
+    t_last_clip_s: float | None = None
+    exec_mean: float = 1.0  # delivered / requested, far below the limit
+    exec_var: float = 0.0
+    exec_samples: int = 0
     _cusum: float = 0.0
     _smooth_run: int = 0
     _prev_ratio: float = math.nan
@@ -255,13 +255,5 @@ class SofEstimator:
         return w / w.sum()
 
     def f_max_n(self, cadence_radps: float) -> float:
-        """F_max at ``cadence_radps``, N: the most probable candidate's, or with
-        ``cap_quantile`` set, that quantile of the candidates' F_max under the posterior."""
-        f_max = self._bank_f_max(cadence_radps)
-        if f_max.size == 1 or self.cap_quantile is None:
-            return float(f_max[self._best])
-        w = self.posterior()
-        order = np.argsort(f_max)
-        cum = np.cumsum(w[order])
-        i = min(int(np.searchsorted(cum, self.cap_quantile)), f_max.size - 1)
-        return float(f_max[order[i]])
+        """The most probable candidate's F_max at ``cadence_radps``, N."""
+        return float(self._bank_f_max(cadence_radps)[self._best])
