@@ -197,7 +197,7 @@ def run_mpc(
                                           map(float, mpc.estimator.factor_estimate),
                                           strict=True)),
         # the headwind beyond the route's wind model the MPC had estimated by the finish, m/s
-        "headwind_estimate_mps": float(mpc.wind.estimate_mps),
+        "headwind_estimate_mps": None if mpc.wind is None else float(mpc.wind.estimate_mps),
         "breaches": r.breaches,
         **replan_stats(mpc),
     })

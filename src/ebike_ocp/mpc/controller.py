@@ -178,7 +178,7 @@ class MpcStrategy:
             exec_std_min=cfg.exec_std_min,
             factor_levels=DEFAULT_FACTOR_LEVELS if cfg.identify_rider else None,
         )
-        self.wind = HeadwindEstimator(self.nominal)
+        self.wind = HeadwindEstimator(self.nominal) if cfg.estimate_wind else None
         self._plan_wind = 0.0  # the headwind offset the plan in force was made for
         # the candidate rider the plan in force was made for (the nominal one to begin with)
         self._plan_index = self.estimator.best_index
@@ -197,20 +197,22 @@ class MpcStrategy:
         f_pow = (float(pedal_force_n(self.nominal.rider.p_max_w, cadence_radps, self.nominal))
                  if cadence_radps > 1e-9 else math.inf)
         self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps, f_pow)
-        self.wind.delivered(f_delivered_n)
+        if self.wind is not None:
+            self.wind.delivered(f_delivered_n)
 
     def control(self, obs: Observation) -> Command:
         sof = self.estimator.advance(obs.t_s)
-        self.wind.observe(obs.t_s, obs.v_mps)
+        if self.wind is not None:
+            self.wind.observe(obs.t_s, obs.v_mps)
         self.trace_x.append(obs.x_m)
         self.trace_sof.append(sof)
         k = min(int(obs.x_m / self.planner.mesh.dx_m + 1e-9), self.n_intervals)
         if k > self._node:
             self._node = k
             if k < self.n_intervals - 1:
-                reason = self._replan_reason(obs, sof)
+                reason = self._replan_reason(obs)
                 if reason:
-                    self._replan(k, obs, sof, reason)
+                    self._replan(k, obs, reason)
         cmd = self.follower.control(obs)
         p_em = cmd.p_em_w
         if p_em < 0.0 and obs.v_mps < self.planned_state(obs.x_m)[0] - self.config.regen_lag_mps:
@@ -233,10 +235,11 @@ class MpcStrategy:
         f_req /= self._execution()
         f_cmd = min(f_req, max(f_cap, 0.0))
         self.trace_cap.append(float(crank_power_w(f_cmd, omega, self.nominal)))
-        k_int = min(int(obs.x_m / self.planner.mesh.dx_m), self.n_intervals - 1)
-        self.wind.hold(obs.t_s, obs.v_mps, obs.grade,
-                       float(self.planner.mesh.headwind_mps[k_int]), obs.gear_ratio, p_em,
-                       cmd.brake_n, obs.soc)
+        if self.wind is not None:
+            k_int = min(int(obs.x_m / self.planner.mesh.dx_m), self.n_intervals - 1)
+            self.wind.hold(obs.t_s, obs.v_mps, obs.grade,
+                           float(self.planner.mesh.headwind_mps[k_int]), obs.gear_ratio, p_em,
+                           cmd.brake_n, obs.soc)
         return Command(f_rider_n=f_cmd, p_em_w=p_em, brake_n=cmd.brake_n,
                        rest=f_cmd <= 0.0, mode="mpc")
 
@@ -257,7 +260,7 @@ class MpcStrategy:
         changed only when the estimate has left the plan's value by ``drift_wind_mps`` (gusts
         would otherwise move the NLP's inputs at every re-plan and spoil its warm starts);
         0 until the estimator has some samples."""
-        if not self.config.estimate_wind or self.wind.samples < WIND_MIN_SAMPLES:
+        if self.wind is None or self.wind.samples < WIND_MIN_SAMPLES:
             return 0.0
         est = self.wind.estimate_mps
         if abs(est - self._plan_wind) <= self.config.drift_wind_mps:
@@ -294,7 +297,7 @@ class MpcStrategy:
                 float(np.interp(x_m, self._px, self._psof)),
                 float(np.interp(x_m, self._px, self._psoc)))
 
-    def _replan_reason(self, obs: Observation, sof: float) -> str:
+    def _replan_reason(self, obs: Observation) -> str:
         cfg = self.config
         if obs.x_m - self._x_last_replan >= cfg.replan_every_m - 0.5 * self.planner.mesh.dx_m:
             return "schedule"
@@ -317,7 +320,7 @@ class MpcStrategy:
             return "drift: speed"
         return ""
 
-    def _replan(self, node: int, obs: Observation, sof: float, reason: str) -> None:
+    def _replan(self, node: int, obs: Observation, reason: str) -> None:
         self._x_last_replan = obs.x_m
         t0 = time.perf_counter()
         try:
