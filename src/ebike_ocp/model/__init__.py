@@ -14,6 +14,7 @@ from ebike_ocp.model.drivetrain import (
     crank_power_w,
     gear_ratios,
     pedal_force_n,
+    power_limit_force_n,
     select_gear,
     smooth_cadence_radps,
 )
@@ -57,6 +58,7 @@ __all__ = [
     "gear_ratios",
     "headwind_mps",
     "pedal_force_n",
+    "power_limit_force_n",
     "resistance_force_n",
     "road_force_n",
     "select_gear",

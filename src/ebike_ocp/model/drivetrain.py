@@ -13,6 +13,7 @@ cassette, which keeps the NLP differentiable. Both share :func:`gear_ratios`.
 from __future__ import annotations
 
 import functools
+import math
 from typing import Any
 
 import numpy as np
@@ -70,6 +71,14 @@ def smooth_cadence_radps(v_mps: Any, p: Params) -> Any:
 def pedal_force_n(p_rider_w: Any, cadence: Any, p: Params) -> Any:
     """Pedal force, N, that delivers crank power ``p_rider_w`` at ``cadence`` rad/s."""
     return p_rider_w / (p.bike.crank_length_m * cadence)
+
+
+def power_limit_force_n(cadence_radps: float, p: Params) -> float:
+    """The pedal force of the rider's power limit ``rider.p_max_w`` at this cadence, N
+    (infinite at zero cadence, where the power limit does not bind the force)."""
+    if cadence_radps <= 1e-9:
+        return math.inf
+    return float(pedal_force_n(p.rider.p_max_w, cadence_radps, p))
 
 
 def crank_power_w(f_pedal_n: Any, cadence: Any, p: Params) -> Any:

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ebike_ocp.model import pedal_force_n
+from ebike_ocp.model import pedal_force_n, power_limit_force_n
 from ebike_ocp.mpc.controller import MpcConfig, MpcStrategy
 from ebike_ocp.mpc.estimator import SofEstimator
 from ebike_ocp.mpc.plant import PlantRider
@@ -252,11 +252,7 @@ class DPTableStrategy:
 
     def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
         self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps,
-                               self._f_power_limit(cadence_radps))
-
-    def _f_power_limit(self, omega: float) -> float:
-        p = self.nominal
-        return float(pedal_force_n(p.rider.p_max_w, omega, p)) if omega > 1e-9 else math.inf
+                               power_limit_force_n(cadence_radps, self.nominal))
 
     def control(self, obs: Observation) -> Command:
         sof = self.estimator.advance(obs.t_s)
@@ -274,7 +270,7 @@ class DPTableStrategy:
             self.failed_lookups += self._dec is None
         omega = max(obs.cadence_radps, self.cad_floor)
         f_cap = min(self.rider_margin * self.estimator.f_max_n(omega),
-                    self._f_power_limit(omega))
+                    power_limit_force_n(omega, self.nominal))
         dec = self._dec
         if dec is None:
             p_em = self.nominal.motor.p_motoring_max_w if obs.soc > 0.0 else 0.0

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.errors import InfeasibleError, InputError
-from ebike_ocp.model import crank_power_w, pedal_force_n
+from ebike_ocp.model import crank_power_w, pedal_force_n, power_limit_force_n
 from ebike_ocp.mpc.estimator import DEFAULT_FACTOR_LEVELS, SofEstimator
 from ebike_ocp.mpc.wind import HeadwindEstimator
 from ebike_ocp.ocp import OcpSettings
@@ -194,9 +194,8 @@ class MpcStrategy:
 
     def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
         """Power meter reading (delivered pedal force) of the step just commanded."""
-        f_pow = (float(pedal_force_n(self.nominal.rider.p_max_w, cadence_radps, self.nominal))
-                 if cadence_radps > 1e-9 else math.inf)
-        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps, f_pow)
+        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps,
+                               power_limit_force_n(cadence_radps, self.nominal))
         if self.wind is not None:
             self.wind.delivered(f_delivered_n)
 
@@ -225,10 +224,9 @@ class MpcStrategy:
             # re-plan): taper the assist so the battery never empties (zero at reserve / 4)
             p_em *= min(max((obs.soc - 0.25 * reserve) / (0.75 * reserve), 0.0), 1.0)
         omega = obs.cadence_radps
-        f_cap = self._margin(obs.t_s) * self.estimator.f_max_n(omega)
-        if omega > 1e-9:  # and never above the rider's power limit
-            f_cap = min(f_cap, float(pedal_force_n(self.nominal.rider.p_max_w, omega,
-                                                   self.nominal)))
+        # below the estimated F_max, and never above the rider's power limit
+        f_cap = min(self._margin(obs.t_s) * self.estimator.f_max_n(omega),
+                    power_limit_force_n(omega, self.nominal))
         p_r = cmd.p_rider_w or 0.0
         f_req = (float(pedal_force_n(p_r, max(omega, self.cad_floor), self.nominal))
                  if p_r > 0.0 else 0.0)

@@ -39,6 +39,7 @@ from ebike_ocp.model import (
     dynamic_force_limit_n,
     headwind_mps,
     pedal_force_n,
+    power_limit_force_n,
     resistance_force_n,
 )
 from ebike_ocp.params import Params
@@ -282,7 +283,7 @@ def simulate(
         else:
             f_req = 0.0
         f_req = max(f_req, 0.0)
-        f_pow = float(pedal_force_n(rider.p_max_w, omega, p)) if omega > 1e-9 else math.inf
+        f_pow = power_limit_force_n(omega, p)
         if t < forced_rest_until:
             f_req, cmd = 0.0, Command(p_em_w=0.0, rest=True, mode="forced rest")
         f_rider = min(f_req, f_max, f_pow)
