@@ -23,7 +23,7 @@ weighs them by what the power meter shows:
 - a prior favours the nominal rider (log-normal, ``prior_sigma``), which is the estimate until
   the power meter says otherwise.
 
-Planners and the force cap get the most probable candidate (:meth:`rider_estimate`,
+Planners and the force cap get the most probable candidate (:meth:`candidate_rider`,
 :attr:`sof` on that candidate's scale, :meth:`f_max_n`). A delivery clipped at the rider's
 limit is detected at once (the execution is known), the candidate's states are corrected to it
 and the controller keeps a wider margin for a while (:meth:`recently_clipped`).
@@ -237,11 +237,6 @@ class SofEstimator:
     def candidate_rider(self, i: int) -> Rider:
         """Candidate ``i``: the nominal rider with k, R, MVC scaled by its factors."""
         return scaled_rider(self.rider, [float(x) for x in self.factors[:, i]])
-
-    def rider_estimate(self) -> Rider:
-        """The most probable rider: the nominal one with k, R, MVC scaled by
-        :attr:`factor_estimate`."""
-        return scaled_rider(self.rider, [float(x) for x in self.factor_estimate])
 
     @property
     def factor_estimate(self) -> np.ndarray:

@@ -156,7 +156,7 @@ class ShrinkingHorizonPlanner:
         # stopped at when it ran out of time or iterations (its progress is not thrown away)
         self.warm: OcpResult | Replan | None = None
         # the inputs (k, R, MVC factors, usable force, headwind offset) of `last` and `warm`
-        self._last_rider = self._warm_rider = np.append(np.ones(N_RIDER_PARAMETERS), 0.0)
+        self._last_inputs = self._warm_inputs = np.append(np.ones(N_RIDER_PARAMETERS), 0.0)
 
     def _build(self, n: int) -> Transcription:
         s = self.settings
@@ -219,7 +219,7 @@ class ShrinkingHorizonPlanner:
         result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
         if plan.converged:
             self.last = self.warm = result
-            self._last_rider = self._warm_rider = np.append(par[-N_RIDER_PARAMETERS:], 0.0)
+            self._last_inputs = self._warm_inputs = np.append(par[-N_RIDER_PARAMETERS:], 0.0)
         return result
 
     @staticmethod
@@ -281,8 +281,8 @@ class ShrinkingHorizonPlanner:
         w0[sl] = xs
         winds = self._winds[tail.offset:] + headwind_offset_mps
         par = tr.parameter_vector(self._grades[tail.offset:], winds, rider, force_limit_factor)
-        rider_par = np.append(par[-N_RIDER_PARAMETERS:], headwind_offset_mps)
-        solver = tail.recovery if self._far_from_warm(rider_par) else tail.solver
+        inputs = np.append(par[-N_RIDER_PARAMETERS:], headwind_offset_mps)
+        solver = tail.recovery if self._far_from_warm(inputs) else tail.solver
         t0 = time.perf_counter()
         sol = solver(
             x0=np.clip(w0, lbx, ubx), lam_x0=lam_x0, lam_g0=lam_g0,
@@ -326,13 +326,13 @@ class ShrinkingHorizonPlanner:
         )
         if result.converged:
             self.last = self.warm = result
-            self._last_rider = self._warm_rider = rider_par
+            self._last_inputs = self._warm_inputs = inputs
         elif status in RESUMABLE and all(np.isfinite(a).all() for a in (w, lam_x, lam_g)):
             self.warm = result
-            self._warm_rider = rider_par
+            self._warm_inputs = inputs
         else:
             self.warm = self.last
-            self._warm_rider = self._last_rider
+            self._warm_inputs = self._last_inputs
         result.recovery = solver is tail.recovery
         return result
 
@@ -342,7 +342,7 @@ class ShrinkingHorizonPlanner:
         at any change, the usable force, by over 1 %, the headwind offset, by over 1 m/s)?"""
         if self.warm is not self.last:
             return True
-        prev = self._warm_rider
+        prev = self._warm_inputs
         n = N_RIDER_PARAMETERS
         return bool(np.any(inputs[: n - 1] != prev[: n - 1])
                     or abs(inputs[n - 1] - prev[n - 1]) > 0.01
