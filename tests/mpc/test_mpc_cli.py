@@ -47,3 +47,12 @@ def test_mpc_command_rejects_bad_scenario(tmp_path, capsys) -> None:
     assert main(["mpc", "mt-tam-climb", "--scenario", str(bad), "--out", str(tmp_path)]) == 2
     assert "battery.capacity_factor" in capsys.readouterr().err
     assert main(["mpc", "mt-tam-climb", "--scenario", "nope", "--out", str(tmp_path)]) == 2
+
+
+
+def test_mpc_bad_budget_names_the_option(tmp_path, capsys) -> None:
+    out = tmp_path / "o"
+    assert main(["mpc", "mt-tam-climb", "--budget", "-1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--budget" in err[0] and "-1" in err[0]
+    assert not out.exists()

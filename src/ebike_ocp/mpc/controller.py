@@ -117,8 +117,11 @@ class MpcConfig:
             raise InputError(f"--replan-every must be positive, got {self.replan_every_m:g}")
         if not 0.0 < self.rider_margin <= 1.0:
             raise InputError(f"rider_margin must lie in (0, 1], got {self.rider_margin:g}")
-        if not (self.max_wall_time_s > 0 and self.max_iter >= 1):
-            raise InputError("max_wall_time_s and max_iter must be positive")
+        if not (math.isfinite(self.max_wall_time_s) and self.max_wall_time_s > 0):
+            raise InputError(f"--budget (max_wall_time_s) must be positive, "
+                             f"got {self.max_wall_time_s:g}")
+        if self.max_iter < 1:
+            raise InputError(f"max_iter must be at least 1, got {self.max_iter}")
 
 
 @dataclass(frozen=True)
