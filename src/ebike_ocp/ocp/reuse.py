@@ -11,7 +11,13 @@ constant, which keeps the derivatives cheap).
 
 A solve may start from the last converged solution of the same NLP (a neighbouring case of a
 sweep); if that warm solve does not converge the case is solved again from the cold initial
-guess, so a warm start can only save time, not lose a solution.
+guess, so a warm start can only save time, not lose a solution. A rider whose sustainable
+power declines over a long ride is solved as :func:`~ebike_ocp.ocp.solve.solve_route` solves
+him (the elapsed-time fixed point), from the neighbour's solution as the first guess.
+
+:meth:`ReusableNlp.solve_refined` is what ``optimize`` computes: the uniform mesh solved on the
+reused NLP, then the adaptive refinement of :func:`~ebike_ocp.ocp.solve.solve_route` (its
+refined meshes are the case's own, built for it).
 """
 
 from __future__ import annotations
@@ -26,10 +32,17 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.mesh import MeshInputs, collocation_scheme, mesh_inputs
-from ebike_ocp.model import motor_model
+from ebike_ocp.model import motor_model, rider_model
 from ebike_ocp.ocp.receding import WARM_START_OPTIONS
 from ebike_ocp.ocp.settings import OcpSettings
-from ebike_ocp.ocp.solve import IPOPT_CONVERGED, make_plan, solve_mesh
+from ebike_ocp.ocp.solve import (
+    IPOPT_CONVERGED,
+    OcpResult,
+    make_plan,
+    solve_mesh,
+    solve_route,
+    solve_with_time_reference,
+)
 from ebike_ocp.ocp.transcription import Transcription, build_transcription, variable_bounds
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
@@ -110,10 +123,34 @@ class ReuseSolve:
     warm_failed: bool  # a warm start did not converge; the plan is from the cold retry
     solve_time_s: float  # all IPOPT runs of this solve, s
     iterations: int  # all IPOPT iterations of this solve
+    transcription: Transcription | None = dataclasses.field(repr=False, default=None)
+    raw: dict[str, Any] = dataclasses.field(repr=False, default_factory=dict)
+    time_reference: dict[str, Any] | None = None  # the elapsed-time fixed point's report
 
     @property
     def converged(self) -> bool:
         return self.plan.converged
+
+
+@dataclass
+class RefinedSolve:
+    """A reused NLP's uniform solve refined as ``optimize`` refines it: the final result, and
+    the uniform solve it started from."""
+
+    result: OcpResult
+    uniform: ReuseSolve
+
+    @property
+    def plan(self) -> Plan:
+        return self.result.plan
+
+    @property
+    def iterations(self) -> int:
+        """Every IPOPT iteration of the case: the uniform solve's (a failed warm start's
+        included) and the refined rounds'."""
+        s = self.plan.summary
+        total = int(s.get("iterations_total", s.get("iterations", 0)))
+        return total + self.uniform.iterations - int(self.uniform.plan.summary["iterations"])
 
 
 class ReusableNlp:
@@ -158,28 +195,61 @@ class ReusableNlp:
         warm_failed = False
         road = _road_key(mesh)
         last = self._last.get(road)
+        uses_time = rider_model(params).uses_elapsed_time
         if warm_start and last is not None:
-            lbx, ubx = variable_bounds(tr, x0, self.settings.soc_final_min)
+            lbx, ubx = variable_bounds(tr, x0, self.settings.soc_final_min,
+                                       self.settings.sof_max)
             start = _Solution(np.clip(last.w, lbx, ubx), last.lam_x, last.lam_g)
-            raw = solve_mesh(dataclasses.replace(tr, solver=self.warm_solver), mesh, x0,
-                             self.settings, warm_start=start)  # type: ignore[arg-type]
+            if uses_time:  # the fixed point, from the neighbour's solution
+                raw, ref = solve_with_time_reference(tr, mesh, x0, self.settings, start.w)
+            else:
+                raw = solve_mesh(dataclasses.replace(tr, solver=self.warm_solver), mesh, x0,
+                                 self.settings, warm_start=start)  # type: ignore[arg-type]
+                ref = None
             total_time += raw["solve_time_s"]
-            total_iter += int(raw["stats"].get("iter_count", 0))
+            total_iter += _iterations(raw, ref)
             if str(raw["stats"].get("return_status")) in IPOPT_CONVERGED:
-                return self._finish(tr, mesh, raw, route, params, True, False, total_time,
-                                    total_iter)
+                return self._finish(tr, mesh, raw, ref, route, params, True, False,
+                                    total_time, total_iter)
             warm_failed = True
-        raw = solve_mesh(tr, mesh, x0, self.settings)
+        if uses_time:
+            raw, ref = solve_with_time_reference(tr, mesh, x0, self.settings)
+        else:
+            raw, ref = solve_mesh(tr, mesh, x0, self.settings), None
         total_time += raw["solve_time_s"]
-        total_iter += int(raw["stats"].get("iter_count", 0))
-        return self._finish(tr, mesh, raw, route, params, False, warm_failed, total_time,
+        total_iter += _iterations(raw, ref)
+        return self._finish(tr, mesh, raw, ref, route, params, False, warm_failed, total_time,
                             total_iter)
 
-    def _finish(self, tr: Transcription, mesh: MeshInputs, raw: dict[str, Any], route: Route,
-                params: Params, warm: bool, warm_failed: bool, total_time: float,
-                total_iter: int) -> ReuseSolve:
+    def solve_refined(self, route: Route, params: Params, *,
+                      warm_start: bool = True) -> RefinedSolve:
+        """What :func:`~ebike_ocp.ocp.solve.solve_route` computes with this NLP's settings:
+        the uniform mesh solved here (reused, warm-started as :meth:`solve`), then refined
+        where the ride shows a defect (``settings.refine_rounds``; 0: the uniform solve)."""
+        first: list[ReuseSolve] = []
+
+        def first_solve(mesh: MeshInputs, x_initial: np.ndarray
+                        ) -> tuple[Transcription, dict[str, Any], dict[str, Any] | None]:
+            res = self.solve(route, params, mesh, warm_start=warm_start)
+            first.append(res)
+            return res.transcription, res.raw, res.time_reference
+
+        result = solve_route(route, params, self.settings, raise_on_failure=False,
+                             first_solve=first_solve)
+        uniform = first[0]
+        s = result.plan.summary
+        s["nlp_reused"] = uniform.plan.summary["nlp_reused"]
+        s["warm_started"] = uniform.warm_started
+        s["uniform_build_time_s"] = uniform.plan.summary["build_time_s"]  # 0: reused
+        return RefinedSolve(result, uniform)
+
+    def _finish(self, tr: Transcription, mesh: MeshInputs, raw: dict[str, Any],
+                ref: dict[str, Any] | None, route: Route, params: Params, warm: bool,
+                warm_failed: bool, total_time: float, total_iter: int) -> ReuseSolve:
         self.n_solves += 1
         plan = make_plan(tr, mesh, raw, route, self.settings, params=params)
+        if ref is not None:
+            plan.summary["elapsed_time_reference"] = ref
         plan.summary["build_time_s"] = self.build_time_s if self.n_solves == 1 else 0.0
         plan.summary["nlp_reused"] = self.n_solves > 1
         plan.summary["warm_started"] = warm
@@ -189,7 +259,14 @@ class ReusableNlp:
             self._last.move_to_end(road)
             while len(self._last) > WARM_STARTS_KEPT:
                 self._last.popitem(last=False)
-        return ReuseSolve(plan, warm, warm_failed, total_time, total_iter)
+        return ReuseSolve(plan, warm, warm_failed, total_time, total_iter, tr, raw, ref)
+
+
+def _iterations(raw: dict[str, Any], ref: dict[str, Any] | None) -> int:
+    """IPOPT iterations of one solve (every pass of the elapsed-time fixed point)."""
+    if ref is not None:
+        return int(ref["ipopt_iterations_all_passes"])
+    return int(raw["stats"].get("iter_count", 0))
 
 
 def _road_key(mesh: MeshInputs) -> str:
@@ -207,6 +284,6 @@ def reusable_mesh(route: Route, params: Params, settings: OcpSettings) -> MeshIn
     return mesh_inputs(route, settings.dx_m, params, scheme)
 
 
-__all__ = ["SOLVE_TIME_FIELDS", "ReusableNlp", "ReuseSolve", "built_in_fields", "nlp_key",
-           "reusable_mesh", "solve_time_fields"]
+__all__ = ["SOLVE_TIME_FIELDS", "RefinedSolve", "ReusableNlp", "ReuseSolve", "built_in_fields",
+           "nlp_key", "reusable_mesh", "solve_time_fields"]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +44,12 @@ from ebike_ocp.routes import Route
 
 IPOPT_CONVERGED = {"Solve_Succeeded": Status.OPTIMAL.value,
                    "Solved_To_Acceptable_Level": Status.ACCEPTABLE.value}
+
+
+FirstSolve = Callable[[MeshInputs, np.ndarray],
+                      tuple[Transcription, dict[str, Any], dict[str, Any] | None]]
+"""``first_solve(mesh, x_initial) -> (transcription, raw, time_reference)``: the uniform mesh's
+solve, as :func:`solve_with_time_reference` returns it, on a transcription of its own."""
 
 
 @dataclass
@@ -141,11 +148,14 @@ def solve_route(
     settings: OcpSettings | None = None,
     *,
     raise_on_failure: bool = True,
+    first_solve: FirstSolve | None = None,
 ) -> OcpResult:
     """The minimum-time plan over ``route``.
 
     Raises InfeasibleError (naming the most violated constraint) when IPOPT does not converge,
     unless ``raise_on_failure`` is False, in which case the plan's summary says so.
+    ``first_solve``: solves the uniform mesh in place of a fresh build (a sweep's reused,
+    warm-started NLP, :mod:`ebike_ocp.ocp.reuse`); the refinement then goes on as usual.
     """
     settings = settings or OcpSettings()
     scheme = collocation_scheme(settings.degree, settings.scheme)
@@ -156,7 +166,7 @@ def solve_route(
                                    scheme=settings.scheme,
                                    ipopt_options=settings.ipopt_options())
 
-    tr = build(mesh.n_intervals)
+    tr = build(mesh.n_intervals) if first_solve is None else None
     init = params.initial
     x_initial = np.array([init.v_mps, init.sof, init.soc])
     # The adaptive mesh (docs/model.md, "Constraints along the road"): ride every interval
@@ -166,7 +176,10 @@ def solve_route(
     guess: np.ndarray | None = None
     total_iter = 0
     while True:
-        raw, reference = solve_with_time_reference(tr, mesh, x_initial, settings, guess)
+        if tr is None:
+            tr, raw, reference = first_solve(mesh, x_initial)  # type: ignore[misc]
+        else:
+            raw, reference = solve_with_time_reference(tr, mesh, x_initial, settings, guess)
         plan = make_plan(tr, mesh, raw, route, settings)
         if reference is not None:
             plan.summary["elapsed_time_reference"] = reference

@@ -47,21 +47,36 @@ def _save(fig: plt.Figure, path: Path) -> None:
     plt.close(fig)
 
 
-def tradeoff_figure(table: pd.DataFrame, x_key: str, series_key: str | None) -> plt.Figure:
+def _shown(value: object) -> str:
+    return f"{value:g}" if isinstance(value, int | float) else str(value)
+
+
+def _varying_keys(table: pd.DataFrame, keys: list[str]) -> list[str]:
+    """The override keys with more than one value in ``table``."""
+    return [k for k in keys if table[k].astype(str).nunique() > 1]
+
+
+def tradeoff_figure(table: pd.DataFrame, x_key: str,
+                    series_keys: str | list[str] | None) -> plt.Figure:
     """Travel time against ``x_key``, one panel per route, one line per method (and per value
-    of ``series_key``); failed cases are left out of the lines and marked at the bottom."""
+    of the ``series_keys``: numbers or preset names); failed cases are left out of the lines
+    and marked at the bottom."""
+    if isinstance(series_keys, str):
+        series_keys = [series_keys]
+    series_keys = list(series_keys or [])
     routes = list(dict.fromkeys(table["route"]))
     fig, axes = plt.subplots(1, len(routes), figsize=(4.2 * len(routes) + 1.5, 3.6),
                              squeeze=False, sharey=False)
     for ax, route in zip(axes[0], routes, strict=True):
         sub = table[table["route"] == route]
-        groups = ["method"] + ([series_key] if series_key else [])
-        parts = list(sub.groupby(groups, sort=True))
+        groups = ["method", *series_keys]
+        parts = list(sub.groupby(groups, sort=True, dropna=False))
         step = max(1, -(-len(parts) // MAX_SERIES))
         for gk, sel in parts[::step]:
             sel = sel.assign(_x=pd.to_numeric(sel[x_key])).sort_values("_x")
             ok = sel[sel["ok"]]
-            label = " ".join([str(gk[0])] + ([f"{series_key}={gk[1]:g}"] if series_key else []))
+            label = " ".join([str(gk[0])] + [f"{k}={_shown(v)}"
+                                             for k, v in zip(series_keys, gk[1:], strict=True)])
             ax.plot(ok["_x"], ok["travel_time_s"] / 60.0, marker="o", ms=3, label=label)
             bad = sel[~sel["ok"]]
             if len(bad):
@@ -78,15 +93,17 @@ def tradeoff_figure(table: pd.DataFrame, x_key: str, series_key: str | None) -> 
 def write_tradeoff_figures(table: pd.DataFrame, override_keys: list[str], out: Path
                            ) -> dict[str, Path]:
     """``tradeoff_<key>.png`` for each numeric override key with more than one value (lines
-    per value of the next such key), and ``time_vs_energy.png``; returns their paths."""
+    per value of the next numeric key and of every preset axis that varies), and
+    ``time_vs_energy.png``; returns their paths."""
     paths: dict[str, Path] = {}
     ok = table[table["ok"]]
     if ok.empty:
         return paths
     numeric = _numeric_keys(table, override_keys)
+    named = [k for k in _varying_keys(table, override_keys) if k not in numeric]
     for i, key in enumerate(numeric):
         others = [k for k in numeric if k != key]
-        series = others[0] if others else None
+        series = named + others[:1]
         path = out / f"tradeoff_{_slug(key)}.png"
         _save(tradeoff_figure(table, key, series), path)
         paths[f"tradeoff_{i}"] = path

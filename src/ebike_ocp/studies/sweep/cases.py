@@ -20,8 +20,12 @@ from typing import Any
 from ebike_ocp.errors import InputError
 from ebike_ocp.params import PARAMETER_SETS, Params, load_params
 from ebike_ocp.routes.loader import resolve_route_path
-from ebike_ocp.studies.sweep.presets import PRESET_AXES
+from ebike_ocp.studies.sweep.presets import AFTER_FILE, BEFORE_FILE, PRESET_AXES
 from ebike_ocp.studies.sweep.spec import MethodSpec, Override, RouteRef, SweepSpec
+
+#: What a case computes beyond its inputs, versioned: 2 since the NLP refines its mesh as
+#: ``optimize`` does (a store of uniform-mesh results is not read back as refined ones).
+KEY_VERSION = 2
 
 
 def package_version() -> str:
@@ -32,13 +36,14 @@ def package_version() -> str:
 
 
 def case_params(spec: SweepSpec, override: Override) -> Params:
-    """The parameters of one combination: base set, parameter file, presets, field overrides.
-    InputError naming the override key and value if one is out of range."""
+    """The parameters of one combination, made as the riding commands make them: the base set,
+    the presets applied before the parameter file (``ebike``, as ``--ebike``), the file, the
+    presets applied after it (``rider``, as ``--rider``), the field overrides. InputError
+    naming the override key and value if one is out of range or a preset's file is bad."""
     base = override.get("base", spec.base)
-    params = load_params(spec.params_file, base=PARAMETER_SETS[base])
-    for key, axis in PRESET_AXES.items():
-        if key != "base" and key in override:
-            params = axis.apply(params, override[key])
+    params = _apply_presets(spec, override, PARAMETER_SETS[base], BEFORE_FILE)
+    params = load_params(spec.params_file, base=params)
+    params = _apply_presets(spec, override, params, AFTER_FILE)
     sections: dict[str, dict[str, Any]] = {}
     for path, value in override.items():
         if "." in path:
@@ -51,6 +56,18 @@ def case_params(spec: SweepSpec, override: Override) -> Params:
     except InputError as exc:
         shown = ", ".join(f"{k} = {v!r}" for k, v in override.items())
         raise InputError(f"sweep spec case ({shown}): {exc}") from None
+
+
+def _apply_presets(spec: SweepSpec, override: Override, params: Params, stage: str) -> Params:
+    for key, axis in PRESET_AXES.items():
+        if key == "base" or key not in override or axis.stage != stage:
+            continue
+        value = override[key]
+        try:
+            params = axis.apply(params, axis.resolve(value, spec.root))
+        except InputError as exc:
+            raise InputError(f"sweep spec {key} = {value!r}: {exc}") from None
+    return params
 
 
 @dataclass(frozen=True)
@@ -103,6 +120,7 @@ def content_key(route: RouteSource, spec: SweepSpec, params: Params, method: Met
             "settings": method.settings,
             "warm_start": spec.warm_start and method.name == "nlp",
             "version": package_version(),
+            "key_version": KEY_VERSION,
         },
         sort_keys=True, default=str,
     )

@@ -2,8 +2,9 @@
 
 Each returns a :class:`Plan`; the worker turns it into a row. The NLP reuses a built NLP per
 mesh and parameter set's built-in fields (:mod:`ebike_ocp.ocp.reuse`) and warm-starts from the
-last case solved on it; the DP's numba kernels are compiled once per worker process (and kept
-on disk by numba's cache), so only the first DP case of a worker pays for compilation.
+last case solved on it, then refines the mesh as ``optimize`` does; the DP's numba kernels
+are compiled once per worker process (and kept on disk by numba's cache), so only the first
+DP case of a worker pays for compilation.
 """
 
 from __future__ import annotations
@@ -51,6 +52,10 @@ def make_settings(method: str, settings: dict[str, Any]) -> Any:
     values = dict(settings)
     if kind == "dp":
         values.setdefault("threads", SWEEP_DP_THREADS)
+    if kind == "nlp":
+        # the time the secondary criterion costs is a diagnostic of one plan (one more solve
+        # per case; the plan is the same): a sweep measures it only when asked
+        values.setdefault("measure_secondary_cost", False)
     fields = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - fields)
     if unknown:
@@ -94,17 +99,29 @@ class NlpCache:
 
 def run_nlp(route: Route, params: Params, settings: dict[str, Any], *, cache: NlpCache,
             warm_start: bool, time_limit_s: float) -> tuple[Plan, dict[str, Any]]:
-    """The NLP's plan; IPOPT stops itself at the time limit (``max_wall_time``)."""
+    """The NLP's plan as ``optimize`` computes it: the uniform mesh on the worker's reused NLP
+    (warm-started), then the adaptive refinement of the settings (``refine_rounds``; 0: the
+    uniform mesh only). Every IPOPT run stops itself at the time limit (``max_wall_time``)."""
     from ebike_ocp.ocp.reuse import reusable_mesh
 
     s = make_settings("nlp", settings)
+    s = dataclasses.replace(s, ipopt={**s.ipopt, "max_wall_time": float(time_limit_s)})
     mesh = reusable_mesh(route, params, s)
-    nlp = cache.get(params, mesh, s, {"max_wall_time": float(time_limit_s)})
-    res = nlp.solve(route, params, mesh, warm_start=warm_start)
-    extra = {"warm_started": res.warm_started, "warm_start_failed": res.warm_failed,
-             "nlp_reused": bool(res.plan.summary.get("nlp_reused")),
-             "ipopt_time_s": res.solve_time_s, "iterations_total": res.iterations}
-    return res.plan, extra
+    nlp = cache.get(params, mesh, s, {})
+    res = nlp.solve_refined(route, params, warm_start=warm_start)
+    plan = res.plan
+    rounds = plan.summary.get("mesh_refinement", [])
+    uniform = res.uniform.plan
+    extra = {"warm_started": res.uniform.warm_started,
+             "warm_start_failed": res.uniform.warm_failed,
+             "nlp_reused": bool(uniform.summary.get("nlp_reused")),
+             # the reused NLP's build (0 when reused); refined meshes are built per case
+             "build_time_s": float(uniform.summary.get("build_time_s", 0.0)),
+             "iterations_total": res.iterations,
+             "n_intervals": plan.summary.get("n_intervals"),
+             "refine_rounds": max(0, len(rounds) - 1),
+             "uniform_travel_time_s": uniform.travel_time_s if uniform.converged else None}
+    return plan, extra
 
 
 def run_dp(route: Route, params: Params, settings: dict[str, Any],

@@ -26,7 +26,8 @@ if TYPE_CHECKING:
 RESULT_COLUMNS = (
     "status", "ok", "reason", "travel_time_s", "final_soc", "max_sof", "battery_capacity_wh",
     "battery_energy_wh", "battery_loss_wh", "rider_work_wh", "motor_work_wh", "distance_m",
-    "climbing_m", "solver_status", "iterations", "constraint_violation", "build_time_s",
+    "climbing_m", "solver_status", "iterations", "iterations_total", "constraint_violation",
+    "n_intervals", "refine_rounds", "uniform_travel_time_s", "build_time_s",
     "solve_time_s", "case_time_s", "cpu_time_s", "warm_started", "warm_start_failed",
     "nlp_reused", "worker", "pid", "from_store", "key",
 )

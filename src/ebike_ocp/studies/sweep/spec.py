@@ -33,9 +33,9 @@ A spec (see docs/sweep.md for the full reference)::
     warm_start = true              # NLP cases start from a neighbouring case's solution
 
 An override key is a parameter path ``section.field`` or a preset axis (:mod:`.presets`):
-``base`` picks the named parameter set per case, and the rider and e-bike presets register
-themselves there as ``rider`` and ``ebike``, so ``grid.rider = ["paper", "strong"]`` is an
-ordinary override key.
+``base`` picks the named parameter set per case, ``ebike`` the e-bike class and ``rider`` the
+rider preset (each also a TOML file relative to the spec), so
+``grid.rider = ["recreational", "elite"]`` is an ordinary override key.
 """
 
 from __future__ import annotations
@@ -96,6 +96,7 @@ class SweepSpec:
     time_limit_s: float = DEFAULT_TIME_LIMIT_S
     warm_start: bool = True
     source: str = field(default="<spec>", compare=False)
+    root: Path = field(default=Path("."), compare=False)  # the folder files are relative to
 
     @property
     def n_cases(self) -> int:
@@ -119,26 +120,43 @@ def _flatten(table: Mapping[str, Any], where: str, prefix: str = "") -> dict[str
     return out
 
 
-def check_override_key(key: str, value: Any, where: str) -> None:
+def _section_fields(section: str) -> tuple[str, ...]:
+    """The fields a ``section.field`` key may name: those of the section's parameters, and for
+    a section chosen by a model name (the rider, the motor) those of every registered model
+    (a critical-power rider's ``rider.cp_w``); whether the case's own model has the field is
+    checked when its parameters are made."""
+    from ebike_ocp.params import Params
+    from ebike_ocp.params.parameter_set import MODEL_SECTIONS
+
+    classes = [type(getattr(Params(), section))]
+    classes += list(MODEL_SECTIONS.get(section, {}).values())
+    return tuple(dict.fromkeys(f for c in classes for f in c.__dataclass_fields__))
+
+
+def check_override_key(key: str, value: Any, where: str, root: Path | None = None) -> None:
     """A key must be a preset axis or ``section.field`` of the parameters, with a value of the
-    right kind (the value's range is checked when the case's parameters are made)."""
+    right kind (the value's range is checked when the case's parameters are made); a preset
+    axis's file is relative to ``root``."""
     from ebike_ocp.params import Params
 
     if key in PRESET_AXES:
         if not isinstance(value, str):
             raise _fail(where, f"{key} must be the name of a preset, got {value!r}")
-        PRESET_AXES[key].check(value)
+        try:
+            PRESET_AXES[key].check(value, root)
+        except InputError as exc:
+            raise _fail(where, str(exc)) from None
         return
     parts = key.split(".")
-    sections = {f.name: f for f in Params.__dataclass_fields__.values() if f.name != "name"}
+    sections = [k for k, v in Params().to_dict().items() if isinstance(v, dict)]
     if len(parts) != 2 or parts[0] not in sections:
         raise _fail(where, f"unknown override key {key!r} (a preset axis: "
                     f"{', '.join(PRESET_AXES)}; or section.field with section one of "
                     f"{', '.join(sections)})")
-    comp = getattr(Params(), parts[0])
-    if parts[1] not in comp.__dataclass_fields__:
+    known = _section_fields(parts[0])
+    if parts[1] not in known:
         raise _fail(where, f"unknown parameter {key!r} (known in [{parts[0]}]: "
-                    f"{', '.join(comp.__dataclass_fields__)})")
+                    f"{', '.join(known)})")
     if isinstance(value, bool) or not isinstance(value, int | float | list):
         raise _fail(where, f"{key} must be a number, got {value!r}")
 
@@ -198,7 +216,7 @@ def _positive(v: Any, where: str) -> float:
     return float(v)
 
 
-def _overrides(grid: Any, cases: Any) -> tuple[list[Override], list[str]]:
+def _overrides(grid: Any, cases: Any, root: Path) -> tuple[list[Override], list[str]]:
     if not isinstance(grid, Mapping):
         raise _fail("[grid]", f"must be a table of lists, got {grid!r}")
     flat = _flatten(grid, "[grid]")
@@ -207,7 +225,7 @@ def _overrides(grid: Any, cases: Any) -> tuple[list[Override], list[str]]:
         if not isinstance(values, list) or not values:
             raise _fail(f"grid.{key}", f"must be a non-empty list of values, got {values!r}")
         for v in values:
-            check_override_key(key, v, f"grid.{key}")
+            check_override_key(key, v, f"grid.{key}", root)
         axes.append((key, values))
     if not isinstance(cases, list) or not all(isinstance(c, Mapping) for c in cases):
         raise _fail("[[cases]]", "must be an array of tables")
@@ -215,7 +233,7 @@ def _overrides(grid: Any, cases: Any) -> tuple[list[Override], list[str]]:
     for i, c in enumerate(cases):
         fc = _flatten(c, f"cases[{i}]")
         for key, v in fc.items():
-            check_override_key(key, v, f"cases[{i}].{key}")
+            check_override_key(key, v, f"cases[{i}].{key}", root)
             if key in flat:
                 raise _fail(f"cases[{i}].{key}", "is also a grid axis; set it in one place")
         listed.append(fc)
@@ -286,7 +304,7 @@ def parse_spec(data: Mapping[str, Any], root: Path, source: str = "<spec>") -> S
     if "routes" not in data:
         raise _fail(source, "has no [routes] table")
     routes, step, smooth = _routes(data["routes"], root)
-    overrides, keys = _overrides(data.get("grid", {}), data.get("cases", []))
+    overrides, keys = _overrides(data.get("grid", {}), data.get("cases", []), root)
     if "methods" not in data:
         raise _fail(source, "has no [methods] table")
     methods = _methods(data["methods"])
@@ -304,6 +322,7 @@ def parse_spec(data: Mapping[str, Any], root: Path, source: str = "<spec>") -> S
         name=name, base=base, params_file=pf, routes=tuple(routes), overrides=tuple(overrides),
         override_keys=tuple(keys), methods=tuple(methods), route_step_m=step,
         route_smoothing_m=smooth, time_limit_s=limit, warm_start=warm, source=source,
+        root=root,
     )
     # Every combination must give valid parameters: a range error is the spec's, found now.
     from ebike_ocp.studies.sweep.cases import case_params
