@@ -10,6 +10,7 @@ finished case is stored under its key; a sweep skips every case whose key it alr
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from dataclasses import dataclass
@@ -80,6 +81,10 @@ class RouteSource:
     data: bytes = b""
     sha256: str = ""
     error: str = ""
+
+    def without_data(self) -> RouteSource:
+        """The same source without its bytes (a task whose route travels separately)."""
+        return dataclasses.replace(self, data=b"")
 
 
 def read_route_source(ref: RouteRef) -> RouteSource:

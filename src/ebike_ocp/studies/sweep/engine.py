@@ -13,6 +13,7 @@ in this process, without Dask (the serial baseline of the benchmark).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
@@ -35,6 +36,7 @@ from ebike_ocp.studies.sweep.worker import (
     STATUS_WORKER_LOST,
     TRANSIENT_STATUSES,
     CaseTask,
+    route_source,
     run_case,
 )
 
@@ -182,12 +184,25 @@ def _run_dask(client: Any, tasks: list[CaseTask], groups: list[str],
 
     workers = sorted(client.scheduler_info()["workers"])
     where = _assign(groups, workers) if workers else {}
+    # Each route file goes to the cluster once, as a task of its own that returns it: a
+    # worker fetches it with its first case of that route and keeps it, and the case tasks
+    # carry only its hash, not its bytes (the century's GPX is 1.2 MB: 300 cases would push
+    # 350 MB through the scheduler). A task, not scattered data: if every worker holding it
+    # dies, Dask runs it again from the bytes the scheduler holds.
+    routes: dict[str, Any] = {}
+    for t in tasks:
+        if t.route.sha256 and t.route.sha256 not in routes:
+            routes[t.route.sha256] = client.submit(
+                route_source, t.route, key=f"ebike-route-{t.route.sha256}",
+                pure=False, priority=len(tasks) + 1)
     futures = {}
     for t, g in zip(tasks, groups, strict=True):
         # A group's cases go to one worker, in case order (neighbours in turn: it builds their
         # NLP once and warm-starts each from the last); only a preference, so a dead or busy
         # worker's cases run elsewhere. Earlier cases first.
-        f = client.submit(run_case, t, key=f"ebike-sweep-{t.key}", pure=False,
+        route = routes.get(t.route.sha256)
+        light = dataclasses.replace(t, route=t.route.without_data()) if route else t
+        f = client.submit(run_case, light, route, key=f"ebike-sweep-{t.key}", pure=False,
                           priority=len(tasks) - t.index,
                           workers=[where[g]] if g in where else None,
                           allow_other_workers=True)

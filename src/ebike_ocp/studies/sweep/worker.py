@@ -13,6 +13,7 @@ anything else written in Python.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import os
 import tempfile
 import threading
@@ -204,8 +205,17 @@ def _run_method(task: CaseTask, route: Route, deadline: float) -> tuple[Plan, di
     return run_strategy(route, task.params, m.name.removeprefix("sim:"), m.settings)
 
 
-def run_case(task: CaseTask) -> dict[str, Any]:
-    """Run one case; always returns its row (the solver's figures, or the failure's reason)."""
+def route_source(route: RouteSource) -> RouteSource:
+    """A route source as a task's result (how a Dask sweep hands a route file to its cases)."""
+    return route
+
+
+def run_case(task: CaseTask, route: RouteSource | None = None) -> dict[str, Any]:
+    """Run one case; always returns its row (the solver's figures, or the failure's reason).
+    ``route``: the case's route source, if the task carries only its hash (a Dask sweep sends
+    each route file to the cluster once)."""
+    if route is not None:
+        task = dataclasses.replace(task, route=route)
     t0 = time.perf_counter()
     cpu0 = time.thread_time()
     row: dict[str, Any] = {"key": task.key, "index": task.index, "worker": worker_name(),
