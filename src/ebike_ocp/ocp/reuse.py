@@ -126,6 +126,7 @@ class ReuseSolve:
     transcription: Transcription | None = dataclasses.field(repr=False, default=None)
     raw: dict[str, Any] = dataclasses.field(repr=False, default_factory=dict)
     time_reference: dict[str, Any] | None = None  # the elapsed-time fixed point's report
+    failed_iterations: int = 0  # IPOPT iterations of a warm start that did not converge
 
     @property
     def converged(self) -> bool:
@@ -146,11 +147,11 @@ class RefinedSolve:
 
     @property
     def iterations(self) -> int:
-        """Every IPOPT iteration of the case: the uniform solve's (a failed warm start's
-        included) and the refined rounds'."""
+        """Every IPOPT iteration of the case as solve_route counts them, and a failed warm
+        start's on the uniform mesh."""
         s = self.plan.summary
         total = int(s.get("iterations_total", s.get("iterations", 0)))
-        return total + self.uniform.iterations - int(self.uniform.plan.summary["iterations"])
+        return total + self.uniform.failed_iterations
 
 
 class ReusableNlp:
@@ -193,6 +194,7 @@ class ReusableNlp:
         tr = dataclasses.replace(self.transcription, params=params)
         total_time, total_iter = 0.0, 0
         warm_failed = False
+        failed_iter = 0
         road = _road_key(mesh)
         last = self._last.get(road)
         uses_time = rider_model(params).uses_elapsed_time
@@ -212,6 +214,7 @@ class ReusableNlp:
                 return self._finish(tr, mesh, raw, ref, route, params, True, False,
                                     total_time, total_iter)
             warm_failed = True
+            failed_iter = total_iter
         if uses_time:
             raw, ref = solve_with_time_reference(tr, mesh, x0, self.settings)
         else:
@@ -219,7 +222,7 @@ class ReusableNlp:
         total_time += raw["solve_time_s"]
         total_iter += _iterations(raw, ref)
         return self._finish(tr, mesh, raw, ref, route, params, False, warm_failed, total_time,
-                            total_iter)
+                            total_iter, failed_iter)
 
     def solve_refined(self, route: Route, params: Params, *,
                       warm_start: bool = True) -> RefinedSolve:
@@ -245,7 +248,8 @@ class ReusableNlp:
 
     def _finish(self, tr: Transcription, mesh: MeshInputs, raw: dict[str, Any],
                 ref: dict[str, Any] | None, route: Route, params: Params, warm: bool,
-                warm_failed: bool, total_time: float, total_iter: int) -> ReuseSolve:
+                warm_failed: bool, total_time: float, total_iter: int,
+                failed_iter: int = 0) -> ReuseSolve:
         self.n_solves += 1
         plan = make_plan(tr, mesh, raw, route, self.settings, params=params)
         if ref is not None:
@@ -259,7 +263,8 @@ class ReusableNlp:
             self._last.move_to_end(road)
             while len(self._last) > WARM_STARTS_KEPT:
                 self._last.popitem(last=False)
-        return ReuseSolve(plan, warm, warm_failed, total_time, total_iter, tr, raw, ref)
+        return ReuseSolve(plan, warm, warm_failed, total_time, total_iter, tr, raw, ref,
+                          failed_iter)
 
 
 def _iterations(raw: dict[str, Any], ref: dict[str, Any] | None) -> int:
