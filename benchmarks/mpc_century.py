@@ -16,15 +16,16 @@ import time
 from pathlib import Path
 
 from ebike_ocp.io import write_json_atomic, write_text_atomic
-from ebike_ocp.mpc import SCENARIOS, compare_closed_loop, load_scenario
-from ebike_ocp.mpc.report import (
+from ebike_ocp.mpc import SCENARIOS, load_scenario
+from ebike_ocp.params import Params
+from ebike_ocp.report.mpc import (
     comparison_markdown,
     comparison_record,
     results_summary_markdown,
     write_comparison_outputs,
 )
-from ebike_ocp.params import Params
 from ebike_ocp.routes import load_route
+from ebike_ocp.studies.closed_loop import compare_closed_loop
 
 
 def main() -> None:

@@ -28,5 +28,5 @@ def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     namespace: dict[str, object] = {}
     exec(compile(code, "README.md", "exec"), namespace)
     plan = namespace["plan"]
-    assert plan.summary["status"] == "optimal"  # type: ignore[attr-defined]
+    assert plan.summary["status"] == "locally_optimal"  # type: ignore[attr-defined]
     assert plan.summary["final_soc"] >= 0.2 - 1e-6  # type: ignore[attr-defined]

@@ -41,7 +41,7 @@ PLAN_COLUMNS: tuple[str, ...] = (
 #: Optional columns: the position of each row (degrees WGS84), when the route has positions.
 POSITION_COLUMNS: tuple[str, ...] = ("lat_deg", "lon_deg")
 
-CONVERGED_STATUSES = ("optimal", "acceptable")
+CONVERGED_STATUSES = tuple(s.value for s in Status if s.converged)
 """Summary ``status`` values of a solve that may be used as a plan."""
 
 

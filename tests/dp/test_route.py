@@ -18,7 +18,8 @@ def test_plan_schema_and_summary(climb_dp):
     for key in ("method", "status", "travel_time_s", "grid", "solve_time_s", "peak_memory_mb",
                 "drivetrain_model", "params", "final_soc", "max_sof", "distance_m"):
         assert key in s
-    assert s["method"] == "dp" and s["status"] == "optimal" and s["drivetrain_model"] == "smooth"
+    assert s["method"] == "dp" and s["drivetrain_model"] == "smooth"
+    assert s["status"] == "optimal_on_grid" and s["optimality"] == "optimal on its grid"
     assert s["grid"]["n_v"] == 31 and s["grid"]["n_sof"] == 25 and s["grid"]["n_soc"] == 43
 
 

@@ -178,13 +178,14 @@ def test_checker_rejects_forged_plans(nlp_eu, column, change, rule) -> None:
 
 def test_mpc_rides_the_pedelec_within_its_rules(climb_route) -> None:
     """The MPC's re-plans (the NLP) and its plant (the simulated drive) keep the class's rules."""
-    from ebike_ocp.mpc import MpcConfig, load_scenario, run_mpc
+    from ebike_ocp.mpc import MpcConfig, load_scenario
+    from ebike_ocp.studies.closed_loop import run_mpc
 
     run = run_mpc(climb_route, EU, load_scenario("none"), MpcConfig())
     plan = run.trace
     assert plan.summary["status"] == "finished"
     assert assist_above_cutoff_rows(plan, EU) > 10
     assert max_violation_w(assist_report(plan, EU)) <= TOL_W
-    assert len(run.mpc.plans) > 3  # the re-plans, each a whole-route plan
-    for _, replan in run.mpc.plans:
+    assert len(run.plans) > 3  # the re-plans, each a whole-route plan
+    for _, replan in run.plans:
         assert max_violation_w(assist_report(replan, EU)) <= TOL_W

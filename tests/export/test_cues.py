@@ -170,3 +170,15 @@ def test_sections_shorter_than_a_row_are_never_empty(min_m, max_m, every_m) -> N
     secs = plan_sections(plan, min_length_m=min_m, max_length_m=max_m, every_m=every_m)
     assert all(s.length_m > 0 and s.split_s > 0 for s in secs)
     assert sum(s.length_m for s in secs) == pytest.approx(2000.0)
+
+
+def test_a_tiny_negative_grade_prints_as_zero_not_minus_zero() -> None:
+    """-0.03 % rounds to 0.0 %: the cue sheet says +0.0 (flat), never -0.0, in every file."""
+    sheet = CueSheet.from_plan(synthetic_plan([(3000, -0.0003), (3000, 0.05)]))
+    first = sheet.rows()[0]
+    assert first["kind"] != "climb" and first["grade_pct"] == 0.0
+    assert str(first["grade_pct"]) == "0.0"  # not "-0.0"
+    for text in (sheet.to_csv(), sheet.to_markdown(), sheet.describe(sheet.sections[0])):
+        assert "-0.0" not in text, text
+    assert "+0.0 %" in sheet.describe(sheet.sections[0])
+    assert sheet.rows()[1]["grade_pct"] == 5.0  # real grades are untouched

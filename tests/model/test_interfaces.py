@@ -142,7 +142,7 @@ def test_a_second_rider_model_rides_in_every_method() -> None:
 
     route = Route.from_profile([0.0, 1000.0, 2000.0], [0.0, 40.0, 40.0], name="toy", step_m=10.0)
     nlp = solve_route(route, TOY, OcpSettings(dx_m=100.0))
-    assert nlp.plan.summary["status"] == "optimal"
+    assert nlp.plan.summary["status"] == "locally_optimal"
     assert constraint_report(nlp.plan, TOY) == dict.fromkeys(constraint_report(nlp.plan, TOY), 0.0)
     t = nlp.plan.table
     # the toy rider's own limit binds somewhere, and he never goes above P_max

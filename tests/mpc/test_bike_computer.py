@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ebike_ocp.mpc import SCENARIOS, MpcConfig, MpcStrategy, ride
+from ebike_ocp.mpc import SCENARIOS, MpcConfig, MpcStrategy
 from ebike_ocp.mpc.bike_computer import BikeComputer
 from ebike_ocp.params import Params, scaled_rider
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import AggressiveStrategy, FollowerConfig, SimSettings, simulate
+from ebike_ocp.studies.closed_loop import ride
 
 
 class Spy:
@@ -64,5 +65,5 @@ def test_head_unit_baseline_follows_power_targets_without_replanning() -> None:
     mpc = MpcStrategy(route, p, cfg, name="open-loop")
     weak = p.replace(rider={"mvc_n": scaled_rider(p.rider, [1.0, 1.0, 0.9]).mvc_n})
     r = ride(route, weak, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
-    assert r.sim.finished and not mpc.records  # never re-planned
-    assert r.sim.plan.column("soc").min() >= 0.0
+    assert r.finished and not mpc.records  # never re-planned
+    assert r.plan.column("soc").min() >= 0.0

@@ -20,8 +20,6 @@ from ebike_ocp.mpc import (
     Scenario,
     SofEstimator,
     load_scenario,
-    ride,
-    run_mpc,
     scenario_from_dict,
 )
 from ebike_ocp.mpc.estimator import DEFAULT_FACTOR_LEVELS
@@ -30,6 +28,7 @@ from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
 from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, scaled_rider
 from ebike_ocp.routes import Route, load_route
 from ebike_ocp.sim import AggressiveStrategy, SimSettings, simulate
+from ebike_ocp.studies.closed_loop import ride, run_mpc
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +111,7 @@ def test_failed_replan_falls_back_to_last_good_plan(short_route: Route, params: 
     first = mpc.first_plan
     with caplog.at_level("WARNING", logger="ebike_ocp.mpc"):
         r = ride(short_route, params, SCENARIOS["power-bias"], mpc, SimSettings(dt_s=1.0))
-    assert r.sim.finished
+    assert r.finished
     assert mpc.records, "the ride should have tried to re-plan"
     assert all(rec.fallback and not rec.converged for rec in mpc.records)
     assert mpc.plan is first  # never replaced
@@ -128,7 +127,7 @@ def test_solver_exception_is_a_fallback(short_route: Route, params: Params) -> N
 
     mpc.planner.replan = boom  # type: ignore[method-assign]
     r = ride(short_route, params, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
-    assert r.sim.finished
+    assert r.finished
     assert mpc.records and all(rec.fallback for rec in mpc.records)
     assert "solver crashed" in mpc.messages[0]
 
@@ -246,7 +245,7 @@ def test_replan_for_an_identified_rider_is_the_plan_made_for_him(climb: Route,
 def test_mpc_never_reads_the_true_sof(short_route: Route, params: Params) -> None:
     mpc = MpcStrategy(short_route, params, MpcConfig(dx_m=250.0))
     r = ride(short_route, params, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
-    assert r.sim.finished  # PlantRider hid obs.sof (NaN): a read would have poisoned the ride
+    assert r.finished  # PlantRider hid obs.sof (NaN): a read would have poisoned the ride
     assert all(math.isfinite(s) for s in mpc.trace_sof)
 
 
@@ -370,6 +369,6 @@ def test_headwind_estimator_finds_a_constant_headwind(climb: Route, params: Para
         sc = Scenario(name="w", headwind_mps=wind)
         mpc = MpcStrategy(climb, params, MpcConfig(dx_m=250.0, estimate_wind=True))
         r = ride(climb, params, sc, mpc, SimSettings(dt_s=0.5))
-        assert r.sim.finished
+        assert r.finished
         assert mpc.wind.samples > 1000
         assert mpc.wind.estimate_mps == pytest.approx(wind, abs=0.1)

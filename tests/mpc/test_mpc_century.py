@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import pytest
 
-from ebike_ocp.mpc import SCENARIOS, MpcConfig, compare_closed_loop
+from ebike_ocp.mpc import SCENARIOS, MpcConfig
 from ebike_ocp.params import Params
 from ebike_ocp.routes import load_route
+from ebike_ocp.studies.closed_loop import compare_closed_loop
 
 pytestmark = pytest.mark.slow
 
@@ -36,7 +37,7 @@ def test_century_closed_loop_must_show(name: str) -> None:
         assert b["rider_overask_time_s"] < 0.01 * mpc_t
         assert b["rider_overask_over_1pct_steps"] <= 3
         assert b["rider_overask_over_5pct_steps"] <= 2
-        assert not comp.rides["open-loop"].sim.finished or mpc_t < blind_t
+        assert not comp.rides["open-loop"].finished or mpc_t < blind_t
     else:
         assert b["rider_overask_steps"] == 0
     if name == "none":

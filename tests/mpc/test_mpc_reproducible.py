@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.mpc import SCENARIOS, MpcConfig, MpcStrategy, ride
+from ebike_ocp.mpc import SCENARIOS, MpcConfig, MpcStrategy
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import SimSettings
+from ebike_ocp.studies.closed_loop import ride
 
 
 def _burn(stop: mp.synchronize.Event) -> None:  # type: ignore[name-defined]
@@ -28,7 +29,7 @@ def _ride(route: Route) -> tuple[float, list[tuple[int, bool]]]:
     cfg = MpcConfig(dx_m=250.0, replan_every_m=1000.0, max_iter=4)
     mpc = MpcStrategy(route, Params(), cfg)
     r = ride(route, Params(), SCENARIOS["gusty"], mpc, SimSettings(dt_s=1.0))
-    assert r.sim.finished
+    assert r.finished
     return r.travel_time_s, [(rec.iterations, rec.fallback) for rec in mpc.records]
 
 

@@ -20,7 +20,7 @@ def century():  # type: ignore[no-untyped-def]
 def test_century_plan_is_physically_honest(century) -> None:  # type: ignore[no-untyped-def]
     p = Params()
     res = solve_route(century, p, OcpSettings(dx_m=125.0))
-    assert res.plan.summary["status"] == "optimal"
+    assert res.plan.summary["status"] == "locally_optimal"
     check = integrate_plan(res.plan, p, road=res.mesh.road(), step_m=2.0)
     assert check.travel_time_rel_error < 0.005
     assert check.max_abs_soc_error < 0.02 and check.max_abs_sof_error < 0.02

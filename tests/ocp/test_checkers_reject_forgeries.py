@@ -94,7 +94,7 @@ def test_flat_road_steady_speed_is_the_power_balance() -> None:
         rider={"p_max_w": 300.0}, battery={"capacity_ah": 0.001})
     route = Route.from_profile([0.0, 10_000.0], [50.0, 50.0], name="flat-10k", step_m=25.0)
     res = solve_route(route, p, OcpSettings(dx_m=125.0))
-    assert res.plan.summary["status"] == "optimal"
+    assert res.plan.summary["status"] == "locally_optimal"
     # eta_g P = (0.5 rho Cd A v^2 + m g mu) v
     k = 0.5 * 1.2 * 0.9 * 0.4
     m_g_mu = (81.6 + 19.0) * 9.81 * 0.0032

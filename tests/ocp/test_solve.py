@@ -20,7 +20,7 @@ def climb_result(climb_route: Route, paper_params: Params):  # type: ignore[no-u
 
 def test_converges_and_reports_solver_figures(climb_result) -> None:  # type: ignore[no-untyped-def]
     s = climb_result.plan.summary
-    assert s["status"] == "optimal"
+    assert s["status"] == "locally_optimal"
     assert s["solver_status"] == "Solve_Succeeded"
     assert s["iterations"] > 0
     assert s["constraint_violation"] < 1e-6

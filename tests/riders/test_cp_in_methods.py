@@ -38,7 +38,7 @@ def plan_mmp_ratio(plan, rider) -> tuple[np.ndarray, np.ndarray]:
 
 def test_nlp_plan_stays_under_the_power_duration_curve_and_touches_it(climb_plan) -> None:
     s = climb_plan.summary
-    assert s["status"] == "optimal" and s["elapsed_time_reference"]["converged"]
+    assert s["status"] == "locally_optimal" and s["elapsed_time_reference"]["converged"]
     _, ratio = plan_mmp_ratio(climb_plan, SPEC.cp)
     assert ratio.max() <= 1.02
     assert ratio.max() >= 0.97  # a minimum-time plan spends W' where it pays

@@ -64,11 +64,6 @@ EBIKE_HELP = (
 )
 
 
-def ebike_option() -> object:
-    """The ``--ebike`` option every command that rides takes."""
-    return typer.Option(None, "--ebike", help=EBIKE_HELP)
-
-
 def echo_bike_and_goal(params: Params, goal: RideGoal | None = None) -> None:
     """The first lines of a command's output: which bike, and which goal."""
     typer.echo(describe_ebike(params))

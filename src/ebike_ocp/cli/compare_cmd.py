@@ -10,13 +10,19 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    RIDER_HELP,
     attach_rider,
     check_speed_floor,
-    ebike_option,
     echo_bike_and_goal,
     resolve_rider_params,
     resolve_route,
+)
+from ebike_ocp.cli.options import (
+    DtOption,
+    EbikeOption,
+    OutOption,
+    ParamsOption,
+    RiderOption,
+    RouteArgument,
 )
 from ebike_ocp.errors import InputError
 from ebike_ocp.goals import RideGoal
@@ -58,15 +64,13 @@ def run_progress(runs: list[NamedRun]) -> Iterator[list[NamedRun]]:
 
 @app.command()
 def compare(
-    route: str = typer.Argument(
-        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
-    ),
-    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
-    ebike: str = ebike_option(),
-    rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
+    route: RouteArgument = None,
+    params_file: ParamsOption = None,
+    ebike: EbikeOption = None,
+    rider: RiderOption = None,
     dx: float = typer.Option(125.0, "--dx", help="Mesh step of the NLP, metres."),
-    dt: float = typer.Option(0.5, "--dt", help="Simulation step, s."),
-    out: Path = typer.Option(Path("out/comparison"), "--out", help="Output folder."),
+    dt: DtOption = 0.5,
+    out: OutOption = Path("out/comparison"),
 ) -> None:
     """Run every strategy; write comparison.csv, comparison.md and the figures into OUT."""
     if not 1.0 <= dx <= 5000.0:

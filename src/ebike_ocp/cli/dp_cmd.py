@@ -10,10 +10,8 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    RIDER_HELP,
     attach_rider,
     check_speed_floor,
-    ebike_option,
     echo_bike_and_goal,
     echo_written,
     resolve_rider_params,
@@ -21,11 +19,23 @@ from ebike_ocp.cli.common import (
 )
 from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
 from ebike_ocp.cli.guards import check_output_folder
+from ebike_ocp.cli.options import (
+    EbikeOption,
+    ExportOption,
+    ForceOption,
+    OutOption,
+    ParamsOption,
+    RiderOption,
+    RouteArgument,
+    SocFinalOption,
+    StartOption,
+)
 from ebike_ocp.dp import STAGES, DPSettings, solve_route_dp
 from ebike_ocp.goals import RideGoal
 from ebike_ocp.io import result_set
 from ebike_ocp.output import write_plan_outputs
 from ebike_ocp.plan import format_duration
+from ebike_ocp.results import status_label
 
 STAGE_LABELS = {
     "prepare": "transition tables",
@@ -89,12 +99,10 @@ def stage_progress(prefix: str = "") -> Iterator:
 
 @app.command()
 def dp(
-    route: str = typer.Argument(
-        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
-    ),
-    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
-    ebike: str = ebike_option(),
-    rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
+    route: RouteArgument = None,
+    params_file: ParamsOption = None,
+    ebike: EbikeOption = None,
+    rider: RiderOption = None,
     dx: float = typer.Option(125.0, "--dx", help="Position step (the NLP's mesh), metres."),
     dv: float = typer.Option(0.44, "--dv", help="Speed grid spacing, m/s (at most)."),
     dsof: float = typer.Option(0.042, "--dsof", help="SOF grid spacing (at most)."),
@@ -105,8 +113,8 @@ def dp(
     drivetrain: str = typer.Option(
         "smooth", "--drivetrain", help="Cadence model: smooth (as the NLP) or gears."
     ),
-    soc_final: float = typer.Option(None, "--soc-final", help="Lower bound on the final SOC."),
-    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
+    soc_final: SocFinalOption = None,
+    out: OutOption = Path("out"),
     save_table: Path = typer.Option(
         None, "--save-table", help="Also write the value function (npz) for feedback use."
     ),
@@ -115,12 +123,9 @@ def dp(
         help="Refuse a grid whose memory estimate exceeds this, MB (default: 80 % of the "
              "memory available).",
     ),
-    export: str = typer.Option(
-        None, "--export", help="Also export the plan: fit-course, fit-workout, gpx, zwo, page, "
-                               "comma-separated, or all (see `ebike-ocp export`)."),
-    start: str = typer.Option(None, "--start", help="With --export: start time HH:MM."),
-    force: bool = typer.Option(
-        False, "--force", help="Replace a different kind of result in OUT."),
+    export: ExportOption = None,
+    start: StartOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Solve by dynamic programming; write plan.csv, summary.json and plan.png into OUT."""
     check_export_options(export, start)
@@ -159,6 +164,8 @@ def dp(
         f"dSOF {g['dsof']:.4f}, dSOC {g['dsoc']:.4f}), rider powers {g['n_p_rider']} + "
         f"fatigue limit, drivetrain {s['drivetrain_model']}"
     )
+    typer.echo(f"status {status_label(s['status'])} (a global search over the grid above; "
+               "within its grid error of the continuous problem)")
     typer.echo(
         f"travel time {format_duration(s['travel_time_s'])}  "
         f"final SOC {100 * s['final_soc']:.1f} %  max SOF {100 * s['max_sof']:.1f} %  "

@@ -8,16 +8,23 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    RIDER_HELP,
     attach_rider,
     check_speed_floor,
-    ebike_option,
     echo_bike_and_goal,
     echo_written,
     resolve_rider_params,
     resolve_route,
 )
 from ebike_ocp.cli.guards import check_output_folder
+from ebike_ocp.cli.options import (
+    DtOption,
+    EbikeOption,
+    ForceOption,
+    OutOption,
+    ParamsOption,
+    RiderOption,
+    RouteArgument,
+)
 from ebike_ocp.errors import InputError
 from ebike_ocp.goals import RideGoal
 from ebike_ocp.io import result_set
@@ -28,9 +35,7 @@ from ebike_ocp.provenance import provenance
 
 @app.command()
 def mpc(
-    route: str = typer.Argument(
-        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
-    ),
+    route: RouteArgument = None,
     scenario: str = typer.Option(
         "none", "--scenario",
         help="Disturbance: none, rider-weak, rider-strong, rider-mvc-low, power-bias, headwind, "
@@ -43,11 +48,11 @@ def mpc(
         help="Budget of one re-plan in IPOPT iterations (not seconds: the same scenario gives "
              "the same ride on any machine).",
     ),
-    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
-    ebike: str = ebike_option(),
-    rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
+    params_file: ParamsOption = None,
+    ebike: EbikeOption = None,
+    rider: RiderOption = None,
     drivetrain: str = typer.Option("gears", "--drivetrain", help="Plant drivetrain: gears|smooth."),
-    dt: float = typer.Option(0.5, "--dt", help="Simulation step, s."),
+    dt: DtOption = 0.5,
     compare: bool = typer.Option(
         False, "--compare",
         help="Also ride the open-loop first plan, the DP table and the rule-based strategies.",
@@ -63,16 +68,16 @@ def mpc(
         help="Identify the rider's k, R, MVC on the road and plan for him (--no-identify: the "
              "paper's SOF estimator with the nominal rider only).",
     ),
-    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
-    force: bool = typer.Option(
-        False, "--force", help="Replace a different kind of result in OUT."),
+    out: OutOption = Path("out"),
+    force: ForceOption = False,
 ) -> None:
     """Closed-loop MPC ride; write plan.csv (trace), summary.json, replans.csv and figures."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from ebike_ocp.mpc import MpcConfig, compare_closed_loop, load_scenario, run_mpc
-    from ebike_ocp.mpc.report import write_comparison_outputs, write_mpc_outputs
+    from ebike_ocp.mpc import MpcConfig, load_scenario
+    from ebike_ocp.report.mpc import write_comparison_outputs, write_mpc_outputs
     from ebike_ocp.sim import SimSettings
+    from ebike_ocp.studies.closed_loop import compare_closed_loop, run_mpc
 
     check_output_folder(out, "mpc", force=force)
     cfg = MpcConfig(dx_m=dx, replan_every_m=replan_every, max_iter=budget,

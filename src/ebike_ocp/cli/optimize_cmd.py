@@ -8,10 +8,8 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    RIDER_HELP,
     attach_rider,
     check_speed_floor,
-    ebike_option,
     echo_bike_and_goal,
     echo_written,
     resolve_rider_params,
@@ -20,6 +18,17 @@ from ebike_ocp.cli.common import (
 from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
 from ebike_ocp.cli.feedback import working
 from ebike_ocp.cli.guards import check_output_folder
+from ebike_ocp.cli.options import (
+    EbikeOption,
+    ExportOption,
+    ForceOption,
+    OutOption,
+    ParamsOption,
+    RiderOption,
+    RouteArgument,
+    SocFinalOption,
+    StartOption,
+)
 from ebike_ocp.goals import RideGoal
 from ebike_ocp.io import result_set
 from ebike_ocp.ocp import OcpSettings
@@ -27,15 +36,14 @@ from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.output import write_plan_outputs
 from ebike_ocp.plan import format_duration
+from ebike_ocp.results import status_label
 
 
 @app.command()
 def optimize(
-    route: str = typer.Argument(
-        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
-    ),
-    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
-    ebike: str = ebike_option(),
+    route: RouteArgument = None,
+    params_file: ParamsOption = None,
+    ebike: EbikeOption = None,
     target_time: str = typer.Option(
         None, "--target-time", help="Goal: the least rider effort (work) finishing within "
         "H:MM:SS (exit 3 with the fastest time if it cannot be made)."),
@@ -45,22 +53,19 @@ def optimize(
     assist_mode: str = typer.Option(
         None, "--assist-mode", help="For a bike with assist modes: a mode name for the whole "
         "ride, or auto (a mode per section)."),
-    rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
+    rider: RiderOption = None,
     dx: float = typer.Option(125.0, "--dx", help="Mesh step, metres."),
-    soc_final: float = typer.Option(None, "--soc-final", help="Lower bound on the final SOC."),
+    soc_final: SocFinalOption = None,
     degree: int = typer.Option(2, "--degree", help="Collocation points per interval."),
     scheme: str = typer.Option("radau", "--scheme", help="radau or legendre."),
-    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
+    out: OutOption = Path("out"),
     max_memory_mb: float = typer.Option(
         DEFAULT_MAX_MEMORY_MB, "--max-memory-mb",
         help="Refuse an NLP whose memory estimate exceeds this, MB.",
     ),
-    export: str = typer.Option(
-        None, "--export", help="Also export the plan: fit-course, fit-workout, gpx, zwo, page, "
-                               "comma-separated, or all (see `ebike-ocp export`)."),
-    start: str = typer.Option(None, "--start", help="With --export: start time HH:MM."),
-    force: bool = typer.Option(
-        False, "--force", help="Replace a different kind of result in OUT."),
+    export: ExportOption = None,
+    start: StartOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Solve for the ride goal (default the fastest ride); write plan.csv, summary.json and
     plan.png into OUT."""
@@ -96,7 +101,7 @@ def optimize(
         f"{s['route']}: {s['distance_m'] / 1000:.1f} km, {s['climbing_m']:.0f} m climbing, {mesh}"
     )
     typer.echo(
-        f"status {s.get('optimality', s['status'])} (IPOPT {s['solver_status']}, "
+        f"status {s.get('optimality') or status_label(s['status'])} (IPOPT {s['solver_status']}, "
         f"{s.get('iterations_total', s['iterations'])} iterations, "
         f"constraint violation {s['constraint_violation']:.1e})"
     )

@@ -8,8 +8,10 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    ebike_option,
     resolve_params,
+)
+from ebike_ocp.cli.options import (
+    EbikeOption,
 )
 from ebike_ocp.io import check_output_file, write_text_atomic
 from ebike_ocp.params import PARAMETER_SETS, params_to_toml
@@ -21,7 +23,7 @@ def params_command(
         "paper", "--set", help=f"Named parameter set: {', '.join(PARAMETER_SETS)}."
     ),
     params_file: Path = typer.Option(None, "--params", help="TOML overrides to apply first."),
-    ebike: str = ebike_option(),
+    ebike: EbikeOption = None,
     out: Path = typer.Option(None, "--out", help="Write to this file instead of printing."),
 ) -> None:
     """Print (or write) every parameter with its value and source, as a TOML file to edit."""

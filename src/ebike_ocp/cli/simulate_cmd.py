@@ -8,9 +8,7 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    RIDER_HELP,
     attach_rider,
-    ebike_option,
     echo_bike_and_goal,
     echo_written,
     resolve_rider_params,
@@ -19,6 +17,17 @@ from ebike_ocp.cli.common import (
 from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
 from ebike_ocp.cli.feedback import working
 from ebike_ocp.cli.guards import check_output_folder
+from ebike_ocp.cli.options import (
+    DtOption,
+    EbikeOption,
+    ExportOption,
+    ForceOption,
+    OutOption,
+    ParamsOption,
+    RiderOption,
+    RouteArgument,
+    StartOption,
+)
 from ebike_ocp.io import result_set
 from ebike_ocp.output import write_plan_outputs
 from ebike_ocp.plan import format_duration
@@ -27,28 +36,23 @@ from ebike_ocp.sim import STRATEGY_NAMES, SimSettings, simulate_strategy
 
 @app.command()
 def simulate(
-    route: str = typer.Argument(
-        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
-    ),
+    route: RouteArgument = None,
     strategy: str = typer.Option(
         "aggressive", "--strategy", help=f"One of {', '.join(STRATEGY_NAMES)}."
     ),
     plan: Path = typer.Option(
         None, "--plan", help="Plan folder or plan.csv to ride (with --strategy plan)."
     ),
-    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
-    ebike: str = ebike_option(),
-    rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
+    params_file: ParamsOption = None,
+    ebike: EbikeOption = None,
+    rider: RiderOption = None,
     drivetrain: str = typer.Option("gears", "--drivetrain", help="gears or smooth."),
-    dt: float = typer.Option(0.5, "--dt", help="Simulation step, s."),
+    dt: DtOption = 0.5,
     sample: float = typer.Option(50.0, "--sample", help="Spacing of the plan.csv rows, m."),
-    out: Path = typer.Option(Path("out"), "--out", help="Output folder."),
-    export: str = typer.Option(
-        None, "--export", help="Also export the plan: fit-course, fit-workout, gpx, zwo, page, "
-                               "comma-separated, or all (see `ebike-ocp export`)."),
-    start: str = typer.Option(None, "--start", help="With --export: start time HH:MM."),
-    force: bool = typer.Option(
-        False, "--force", help="Replace a different kind of result in OUT."),
+    out: OutOption = Path("out"),
+    export: ExportOption = None,
+    start: StartOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Simulate one strategy; write plan.csv, summary.json and plan.png into OUT."""
     check_export_options(export, start)

@@ -9,15 +9,20 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    RIDER_HELP,
     check_speed_floor,
-    ebike_option,
     echo_bike_and_goal,
     echo_written,
     resolve_rider_params,
     resolve_route,
 )
 from ebike_ocp.cli.dp_cmd import announce_kernel_compilation, stage_progress
+from ebike_ocp.cli.options import (
+    EbikeOption,
+    OutOption,
+    ParamsOption,
+    RiderOption,
+    RouteArgument,
+)
 from ebike_ocp.errors import InputError
 from ebike_ocp.goals import RideGoal
 from ebike_ocp.io import result_set
@@ -28,13 +33,11 @@ from ebike_ocp.studies.validation import run_validation
 
 @app.command()
 def validate(
-    route: str = typer.Argument(
-        None, help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century."
-    ),
-    params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
-    ebike: str = ebike_option(),
-    rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
-    out: Path = typer.Option(Path("out/validation"), "--out", help="Output folder."),
+    route: RouteArgument = None,
+    params_file: ParamsOption = None,
+    ebike: EbikeOption = None,
+    rider: RiderOption = None,
+    out: OutOption = Path("out/validation"),
     fig_dir: str = typer.Option("", "--fig-dir", help="Sub-folder of OUT for the figures."),
     name: str = typer.Option("report", "--name", help="Base name of the .md and .html."),
 ) -> None:

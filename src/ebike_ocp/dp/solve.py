@@ -532,7 +532,9 @@ def solve_mesh_dp(
     )
     summary: dict[str, Any] = {
         "method": "dp",
-        "status": Status.OPTIMAL.value,
+        # a global search over the grid: optimal for the discretised problem only
+        "status": Status.OPTIMAL_ON_GRID.value,
+        "optimality": Status.OPTIMAL_ON_GRID.label,
         **dp_stats.as_dict(),
         "travel_time_s": float(t[-1]),
         "final_soc": float(soc[-1]),

@@ -67,6 +67,12 @@ def threshold_power(summary: dict[str, Any]) -> tuple[float, str] | None:
     return None
 
 
+def grade_pct(grade: float) -> float:
+    """A grade (rise over run) in percent to 0.1, as the cue sheet prints it; a grade that
+    rounds to zero is 0.0, never -0.0 (a flat section must not read as a descent)."""
+    return round(100.0 * grade, 1) + 0.0  # -0.0 + 0.0 == +0.0
+
+
 @dataclass
 class CueSheet:
     """The sections of a plan with everything printed about them.
@@ -132,7 +138,7 @@ class CueSheet:
         motor = (f"motor +{s.p_em_w:.0f} W" if s.p_em_w >= 0.5
                  else f"motor regenerates {-s.p_em_w:.0f} W" if s.p_em_w <= -0.5 else "no motor")
         mode = f" ({s.assist_mode})" if s.assist_mode is not None else ""
-        return (f"{s.kind} {s.length_m / 1000:.1f} km at {100 * s.grade:+.1f} %: ride "
+        return (f"{s.kind} {s.length_m / 1000:.1f} km at {grade_pct(s.grade):+.1f} %: ride "
                 f"{target_w(s.p_rider_w)} W, {motor}{mode}, about {3.6 * s.v_mps:.0f} km/h")
 
     def rows(self) -> list[dict[str, Any]]:
@@ -144,7 +150,7 @@ class CueSheet:
                 "kind": s.kind,
                 "start_km": round(s.start_m / 1000.0, 2),
                 "length_km": round(s.length_m / 1000.0, 2),
-                "grade_pct": round(100.0 * s.grade, 1),
+                "grade_pct": grade_pct(s.grade),
                 "rider_w": target_w(s.p_rider_w),
             }
             if self.threshold is not None:

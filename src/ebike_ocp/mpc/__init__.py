@@ -1,37 +1,24 @@
-"""Shrinking-horizon MPC: re-plan from the measured state, SOF estimation, disturbance
-scenarios and closed-loop comparison (issue 5)."""
+"""Shrinking-horizon MPC: the controller that re-plans from the measured state, its SOF
+estimator, the DP-table and bike-computer controllers, the plant's rider and the disturbance
+scenarios (issue 5). The closed-loop rides themselves (a plant and a controller over a
+scenario) are a study: :mod:`ebike_ocp.studies.closed_loop`."""
 
-from ebike_ocp.mpc.closed_loop import (
-    ClosedLoopComparison,
-    DPTableStrategy,
-    MpcRun,
-    Ride,
-    compare_closed_loop,
-    replan_stats,
-    ride,
-    run_mpc,
-)
-from ebike_ocp.mpc.controller import MpcConfig, MpcStrategy, ReplanRecord
+from ebike_ocp.mpc.controller import MpcConfig, MpcStrategy
+from ebike_ocp.mpc.dp_table import DPTableStrategy
 from ebike_ocp.mpc.estimator import SofEstimator
 from ebike_ocp.mpc.plant import PlantRider
 from ebike_ocp.mpc.scenarios import SCENARIOS, Scenario, load_scenario, scenario_from_dict
+from ebike_ocp.results import ReplanRecord
 
 __all__ = [
     "SCENARIOS",
-    "ClosedLoopComparison",
     "DPTableStrategy",
     "MpcConfig",
-    "MpcRun",
     "MpcStrategy",
     "PlantRider",
     "ReplanRecord",
-    "Ride",
     "Scenario",
     "SofEstimator",
-    "compare_closed_loop",
     "load_scenario",
-    "replan_stats",
-    "ride",
-    "run_mpc",
     "scenario_from_dict",
 ]

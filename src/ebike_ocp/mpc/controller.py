@@ -44,6 +44,7 @@ from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
+from ebike_ocp.results import ReplanRecord
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import Command, Observation, PlanFollower, StrategyContext
 from ebike_ocp.sim.strategies import FollowerConfig
@@ -137,24 +138,6 @@ class MpcConfig:
         if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
             raise InputError(f"--budget (IPOPT iterations per re-plan) must be a positive "
                              f"whole number, got {self.max_iter!r}")
-
-
-@dataclass(frozen=True)
-class ReplanRecord:
-    """One re-plan attempt."""
-
-    x_m: float
-    t_s: float
-    node: int
-    reason: str
-    converged: bool
-    solver_status: str
-    iterations: int
-    solve_time_s: float
-    wall_time_s: float
-    fallback: bool
-    planned_finish_s: float
-    recovery: bool = False  # IPOPT's adaptive barrier rule (the warm start was a poor one)
 
 
 class MpcStrategy:

@@ -41,7 +41,7 @@ from ebike_ocp.plan_table import make_plan_table
 from ebike_ocp.results import NlpStats, Status
 from ebike_ocp.routes import Route
 
-IPOPT_CONVERGED = {"Solve_Succeeded": Status.OPTIMAL.value,
+IPOPT_CONVERGED = {"Solve_Succeeded": Status.LOCALLY_OPTIMAL.value,
                    "Solved_To_Acceptable_Level": Status.ACCEPTABLE.value}
 
 
@@ -361,9 +361,9 @@ def make_plan(
     summary: dict[str, Any] = {
         "method": "nlp",
         "status": status,
-        # IPOPT is a local method: "optimal" is a local optimum; only a global method (the
+        # IPOPT is a local method: its success is a local optimum; only a global method (the
         # DP on its grid, `ebike-ocp validate`) can say more.
-        "optimality": ("locally optimal" if status == Status.OPTIMAL.value else
+        "optimality": ("locally optimal" if status == Status.LOCALLY_OPTIMAL.value else
                        "locally optimal (to IPOPT's acceptable tolerance)"
                        if status == Status.ACCEPTABLE.value else status),
         **nlp_stats.as_dict(),

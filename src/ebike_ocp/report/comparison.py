@@ -13,6 +13,7 @@ import pandas as pd
 from ebike_ocp.io import write_text_atomic
 from ebike_ocp.plan import Plan
 from ebike_ocp.report.figures import plot_plan, plot_plans, save_figure
+from ebike_ocp.results import status_label
 from ebike_ocp.studies.results import hmm
 
 
@@ -46,7 +47,7 @@ def comparison_markdown(df: pd.DataFrame, *, reference: str = "nlp-follow",
             f"{saving(est_t, r, estimate)} | {r['avg_speed_kmh']:.1f} | "
             f"{r['battery_energy_wh']:.0f} | {r['rider_work_wh']:.0f} | {r['stops']} | "
             f"{r['rest_time_s'] / 60:.0f} | {r['final_soc']:.2f} | {r['clipped_steps']} | "
-            f"{r['status']} |"
+            f"{status_label(r['status'])} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -68,7 +69,7 @@ def write_comparison(
     for name, plan in plans.items():
         s = plan.summary
         fig = plot_plan(plan, title=f"{s.get('route', '')}: {labels.get(name, name)}, "
-                                    f"{hmm(plan.travel_time_s)} ({s.get('status', '')})")
+                                    f"{hmm(plan.travel_time_s)} ({status_label(s.get('status'))})")
         figures[name] = fig
     overlay = plot_plans(list(plans.values()), [labels.get(n, n) for n in plans],
                          title=title or "all strategies")

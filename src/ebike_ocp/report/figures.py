@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from ebike_ocp.io import atomic_path
 from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.results import status_label
 
 MPS_TO_KMH = 3.6
 
@@ -92,7 +93,7 @@ def plot_plan(plan: Plan, *, title: str = "") -> Figure:
     bike = s.get("ebike", {}).get("name", "")
     goal = s.get("goal", {}).get("description", "")
     title = title or (
-        f"{s.get('route', '')}: {s.get('method', '')} plan, {s.get('status', '')}, "
+        f"{s.get('route', '')}: {s.get('method', '')} plan, {status_label(s.get('status'))}, "
         f"travel time {format_duration(plan.travel_time_s)}"
         + (f"\nbike {bike}" if bike else "") + (f"; {goal}" if goal else "")
     )

@@ -15,6 +15,7 @@ from typing import Any
 from ebike_ocp.io import write_text_atomic
 from ebike_ocp.plan import Plan, format_duration
 from ebike_ocp.report.figures import MPS_TO_KMH, plt, save_figure
+from ebike_ocp.results import status_label
 from ebike_ocp.studies.results import Validation
 
 # --------------------------------------------------------------------------------------------
@@ -105,7 +106,7 @@ def _tables(v: Validation) -> list[tuple[str, list[str], list[list[str]]]]:
         for r in v.dp_rows
     ]
     nlp_rows = [
-        [_fmt(r["dx_m"], ".1f"), str(r["n_intervals"]), r["status"],
+        [_fmt(r["dx_m"], ".1f"), str(r["n_intervals"]), status_label(r["status"]),
          format_duration(r["travel_time_s"]), _fmt(r["travel_time_s"]),
          f"{100 * (r['travel_time_s'] / v.nlp.travel_time_s - 1):+.3f} %",
          str(r["iterations"]), _fmt(r["time_s"], ".1f")]

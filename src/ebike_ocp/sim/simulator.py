@@ -47,7 +47,7 @@ from ebike_ocp.model.actuators import clip_actuators
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan import Plan
 from ebike_ocp.plan_table import make_plan_table
-from ebike_ocp.results import Status
+from ebike_ocp.results import SimStats, Status
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.drivetrain import DRIVETRAIN_MODELS, CadenceTable
 from ebike_ocp.sim.step import Action, BikePlant, RideState, StepOutcome
@@ -160,6 +160,7 @@ class SimResult:
     plan: Plan
     log: pd.DataFrame
     counters: dict[str, int] = field(default_factory=dict)
+    stats: SimStats | None = None  # also serialised into plan.summary
 
     @property
     def finished(self) -> bool:
@@ -316,16 +317,31 @@ def simulate(
         v, sof, soc = v_new, out.state.sof, out.state.soc
         decision = decide(t, x, v, sof, soc)
 
-    plan = _make_plan(rows, route, p, s, strategy, status, t, x, counters, energy,
-                      rest_time, rider_rest_time)
-    plan.summary["final_soc"] = float(soc)  # the end state (a rider who gave up: where they are)
-    plan.summary["final_sof"] = float(sof)
     log_df = pd.DataFrame(log)
     from ebike_ocp.sim.energy import energy_account
 
     acct = energy_account(log_df, p, soc_final=soc)
-    plan.summary["energy_residual_rel"] = acct.battery_residual_rel
-    return SimResult(plan=plan, log=log_df, counters=counters)
+    wh = {k.replace("_j", "_wh"): v / J_PER_WH for k, v in energy.items()}
+    stats = SimStats(
+        strategy=strategy.name,
+        dt_s=s.dt_s,
+        sample_m=s.sample_m,
+        drivetrain_model=s.drivetrain,
+        stops=counters["stops"],
+        rest_time_s=float(rest_time),
+        rider_rest_time_s=float(rider_rest_time),
+        clipped_steps=counters["rider_clipped_steps"] + counters["motor_clipped_steps"],
+        counters=dict(counters),
+        energy_wh=wh,
+        battery_energy_wh=wh["battery_terminal_wh"],
+        rider_work_wh=wh["rider_work_wh"],
+        energy_residual_rel=acct.battery_residual_rel,
+        route_distance_m=route.total_distance_m,
+    )
+    plan = _make_plan(rows, route, p, strategy, status, t, x, stats)
+    plan.summary["final_soc"] = float(soc)  # the end state (a rider who gave up: where they are)
+    plan.summary["final_sof"] = float(sof)
+    return SimResult(plan=plan, log=log_df, counters=counters, stats=stats)
 
 
 @dataclass(frozen=True)
@@ -392,15 +408,11 @@ def _make_plan(
     rows: list[tuple[float, ...]],
     route: Route,
     p: Params,
-    s: SimSettings,
     strategy: Strategy,
     status: str,
     t_end: float,
     x_end: float,
-    counters: dict[str, int],
-    energy: dict[str, float],
-    rest_time: float,
-    rider_rest_time: float,
+    stats: SimStats,
 ) -> Plan:
     arr = np.array(rows, dtype=float)
     if len(arr) < 2:
@@ -424,29 +436,16 @@ def _make_plan(
         cadence_radps=arr[:, 8],
         params=p,
     )
-    wh = {k.replace("_j", "_wh"): v / J_PER_WH for k, v in energy.items()}
     summary: dict[str, Any] = {
         "method": f"sim:{strategy.name}",
-        "strategy": strategy.name,
         "status": status,
         "travel_time_s": float(t_end),
         "final_soc": float(table["soc"].iloc[-1]),
         "max_sof": float(table["sof"].max()),
         "distance_m": float(x_end),
-        "route_distance_m": route.total_distance_m,
         "climbing_m": float(route.climbing_m),
         "route": route.name,
-        "stops": counters["stops"],
-        "rest_time_s": float(rest_time),
-        "rider_rest_time_s": float(rider_rest_time),
-        "clipped_steps": counters["rider_clipped_steps"] + counters["motor_clipped_steps"],
-        "counters": dict(counters),
-        "energy_wh": wh,
-        "battery_energy_wh": wh["battery_terminal_wh"],
-        "rider_work_wh": wh["rider_work_wh"],
-        "dt_s": s.dt_s,
-        "sample_m": s.sample_m,
-        "drivetrain_model": s.drivetrain,
+        **stats.as_dict(),
         "strategy_settings": _describe(strategy),
         "ebike": ebike_summary(p),
         "params": p.to_dict(),

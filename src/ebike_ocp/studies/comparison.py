@@ -28,6 +28,7 @@ from ebike_ocp.mpc.bike_computer import BikeComputer
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
+from ebike_ocp.results import SimStats, Status
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.energy import energy_account
 from ebike_ocp.sim.simulator import SimSettings, simulate
@@ -143,13 +144,13 @@ def run_comparison(route: Route, params: Params, runs: Sequence[NamedRun]) -> Co
 # --------------------------------------------------------------------------------------------
 # The table
 
-FINISHED_STATUSES = ("finished", "optimal", "acceptable")
+FINISHED_STATUSES = tuple(s.value for s in Status if s.success)
 
 
 def _metrics(name: str, label: str, plan: Plan, params: Params) -> dict[str, Any]:
     s = plan.summary
     acct = energy_account(plan, params)
-    energy = s.get("energy_wh", {})
+    ride = SimStats.from_summary(s)  # None for a plan that was not ridden (the NLP's estimate)
     t = plan.travel_time_s
     dist = float(s.get("distance_m", plan.table["distance_m"].iloc[-1]))
     violations = constraint_report(plan, params)
@@ -162,18 +163,19 @@ def _metrics(name: str, label: str, plan: Plan, params: Params) -> dict[str, Any
         "travel_time_s": t,
         "travel_time_hmm": hmm(t),
         "avg_speed_kmh": 3.6 * dist / t if t > 0 else float("nan"),
-        "battery_energy_wh": float(energy.get("battery_terminal_wh", acct.battery_terminal_wh)),
-        "battery_discharged_wh": float(energy.get("battery_discharged_wh", float("nan"))),
-        "rider_work_wh": float(energy.get("rider_work_wh", acct.rider_work_wh)),
-        "stops": int(s.get("stops", 0)),
-        "rest_time_s": float(s.get("rest_time_s", 0.0)),
+        "battery_energy_wh": ride.battery_energy_wh if ride else acct.battery_terminal_wh,
+        "battery_discharged_wh": (ride.energy_wh["battery_discharged_wh"] if ride
+                                  else float("nan")),
+        "rider_work_wh": ride.rider_work_wh if ride else acct.rider_work_wh,
+        "stops": ride.stops if ride else 0,
+        "rest_time_s": ride.rest_time_s if ride else 0.0,
         "final_soc": float(s.get("final_soc", plan.table["soc"].iloc[-1])),
         "max_sof": float(s.get("max_sof", plan.table["sof"].max())),
-        "clipped_steps": int(s.get("clipped_steps", 0)),
-        "drivetrain": s.get("drivetrain_model", ""),
+        "clipped_steps": ride.clipped_steps if ride else 0,
+        "drivetrain": ride.drivetrain_model if ride else s.get("drivetrain_model", ""),
         "worst_constraint_violation": max(violations.values()),
         # the simulator's exact step account if there is one, else the plan table's
-        "energy_residual_rel": float(s.get("energy_residual_rel", acct.battery_residual_rel)),
+        "energy_residual_rel": ride.energy_residual_rel if ride else acct.battery_residual_rel,
     }
 
 

@@ -20,7 +20,7 @@ def test_serial_sweep_writes_one_row_per_case_and_more_battery_is_never_slower(
     t = run.table
     assert len(t) == 12 and t["ok"].all() and t["key"].is_unique
     assert run.n_computed == 12 and run.n_stored == 0
-    assert set(t["status"]) <= {"optimal", "acceptable"}
+    assert set(t["status"]) <= {"locally_optimal", "optimal_on_grid", "acceptable"}
     for (route, pm), g in t.groupby(["route", "motor.p_motoring_max_w"]):
         g = g.sort_values("battery.capacity_ah")
         assert g["travel_time_s"].is_monotonic_decreasing, (route, pm)

@@ -1,7 +1,11 @@
-"""Files of an MPC ride and of a closed-loop comparison: trace, summary, figures, Markdown."""
+"""Files of an MPC ride and of a closed-loop comparison: trace, summary, figures, Markdown.
+
+Renders what :mod:`ebike_ocp.studies.closed_loop` returns (the types of
+:mod:`ebike_ocp.studies.results`); runs nothing."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -14,9 +18,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ebike_ocp.io import write_json_atomic, write_text_atomic
-from ebike_ocp.mpc.closed_loop import ClosedLoopComparison, MpcRun
 from ebike_ocp.plan import format_duration
-from ebike_ocp.report import save_figure
+from ebike_ocp.report.figures import save_figure
+from ebike_ocp.results import status_label
+from ebike_ocp.studies.results import ClosedLoopComparison, MpcRun
 
 
 def actual_vs_plan_figure(run: MpcRun) -> Figure:
@@ -29,7 +34,7 @@ def actual_vs_plan_figure(run: MpcRun) -> Figure:
     ax_e.fill_between(km, t["elevation_m"], t["elevation_m"].min(), color="0.85")
     ax_e.plot(km, t["elevation_m"], color="0.3", lw=0.8)
     ax_e.set_ylabel("elevation (m)")
-    for rx in [r.x_m / 1000.0 for r in run.mpc.records if r.fallback]:
+    for rx in [r.x_m / 1000.0 for r in run.records if r.fallback]:
         ax_e.axvline(rx, color="tab:red", lw=0.6)
     w = max(1, round(2000.0 / max(float(np.median(np.diff(t["distance_m"]))), 1.0)))
 
@@ -64,7 +69,7 @@ def actual_vs_plan_figure(run: MpcRun) -> Figure:
 
 def replan_times_figure(run: MpcRun) -> Figure:
     """Wall time of every re-plan along the route (failures in red), with its histogram."""
-    rec = run.mpc.records
+    rec = run.records
     fig, (ax, ah) = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True,
                                  gridspec_kw={"width_ratios": [3, 1]})
     x = np.array([r.x_m / 1000.0 for r in rec])
@@ -99,7 +104,7 @@ def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True)
                               "replans": out / "replans.csv"}
     write_text_atomic(paths["plan"], run.trace.table.to_csv(index=False, float_format="%.6g"))
     write_json_atomic(paths["summary"], run.summary)
-    rec = pd.DataFrame([r.__dict__ for r in run.mpc.records])
+    rec = pd.DataFrame([dataclasses.asdict(r) for r in run.records])
     write_text_atomic(paths["replans"], rec.to_csv(index=False, float_format="%.6g"))
     for key, (fig, path) in figs.items():
         paths[key] = save_figure(fig, path)
@@ -114,9 +119,9 @@ def comparison_markdown(comp: ClosedLoopComparison) -> str:
     s = comp.mpc.summary
     fac = s["rider_factor_estimate"]
     lines = [
-        f"## {comp.route.name}: scenario `{sc.name}`",
+        f"## {comp.route.name}: scenario `{sc['name']}`",
         "",
-        f"{sc.description}.",
+        f"{sc['description']}.",
         "",
         "| strategy | status | travel time | vs open loop | final SOC "
         "| rider over-asked: steps / s / steps > 1 % / > 5 % / max"
@@ -127,7 +132,7 @@ def comparison_markdown(comp: ClosedLoopComparison) -> str:
         empty = (f"{r.battery_empty_time_s:.0f} s from {r.battery_empty_at_km:.1f} km"
                  if r.battery_empty_time_s > 0 else "never")
         lines.append(
-            f"| {r.label} | {r.status} | {format_duration(r.travel_time_s)} | "
+            f"| {r.label} | {status_label(r.status)} | {format_duration(r.travel_time_s)} | "
             f"{r.vs_open_loop_pct:+.1f} % | {r.final_soc:.3f} | "
             f"{int(r.rider_overask_steps)} / {r.rider_overask_time_s:.0f} / "
             f"{int(r.rider_overask_over_1pct_steps)} / {int(r.rider_overask_over_5pct_steps)} / "
@@ -151,7 +156,7 @@ def comparison_markdown(comp: ClosedLoopComparison) -> str:
 def comparison_record(comp: ClosedLoopComparison) -> dict[str, Any]:
     return {
         "route": comp.route.name,
-        "scenario": comp.scenario.to_dict(),
+        "scenario": comp.scenario,
         "rows": comp.table().to_dict(orient="records"),
         "mpc": {k: v for k, v in comp.mpc.summary.items() if k != "params"},
         "notes": comp.notes,

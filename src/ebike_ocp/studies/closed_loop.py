@@ -7,19 +7,15 @@ Every strategy rides the *plant* (the scenario's parameters, wind and rider exec
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
-from ebike_ocp.model import pedal_force_n, power_limit_force_n, rider_force_limit_n
 from ebike_ocp.mpc.bike_computer import BikeComputer
 from ebike_ocp.mpc.controller import MpcConfig, MpcStrategy
-from ebike_ocp.mpc.estimator import SofEstimator
+from ebike_ocp.mpc.dp_table import DPTableStrategy
 from ebike_ocp.mpc.plant import PlantRider
 from ebike_ocp.mpc.scenarios import Scenario
 from ebike_ocp.params import Params
@@ -27,39 +23,23 @@ from ebike_ocp.plan import Plan
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import (
     AggressiveStrategy,
-    Command,
     ConservativeStrategy,
     FollowerConfig,
-    Observation,
     SimResult,
     SimSettings,
     Strategy,
-    StrategyContext,
     simulate,
 )
+from ebike_ocp.studies.results import ClosedLoopComparison, MpcRun, Ride
 
 SOC_EMPTY = 1e-3
 Progress = Callable[[float], None]  # called with the position, m
 
 
-@dataclass
-class Ride:
-    """One closed-loop ride: the simulation, the plant wrapper's counters and the breaches."""
-
-    name: str
-    label: str
-    sim: SimResult
-    plant: PlantRider
-    wall_time_s: float
-    breaches: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def travel_time_s(self) -> float:
-        return float(self.sim.plan.summary["travel_time_s"])
-
-
 def breaches(sim: SimResult, plant: PlantRider, route: Route) -> dict[str, Any]:
     """Constraint breaches of a ride: rider over-asked, battery empty, did not finish."""
+    assert sim.stats is not None  # every ride of the simulator has its statistics
+    counters = sim.stats.counters
     lg = sim.log
     empty = lg["soc"].to_numpy(float) <= SOC_EMPTY
     first_empty = float(lg["distance_m"].to_numpy(float)[empty][0]) if empty.any() else None
@@ -70,14 +50,14 @@ def breaches(sim: SimResult, plant: PlantRider, route: Route) -> dict[str, Any]:
         "rider_overask_over_1pct_steps": int(plant.overask_notable_steps),
         "rider_overask_over_5pct_steps": int(plant.overask_big_steps),
         "rider_overask_max_rel": float(plant.overask_max_rel),
-        "rider_clipped_steps": int(sim.counters.get("rider_clipped_steps", 0)),
+        "rider_clipped_steps": counters["rider_clipped_steps"],
         "battery_empty_time_s": float(lg["dt_s"].to_numpy(float)[empty].sum()),
         "battery_empty_at_km": None if first_empty is None else first_empty / 1000.0,
         "battery_empty_before_finish_km": (
             None if first_empty is None else (route.total_distance_m - first_empty) / 1000.0
         ),
-        "forced_rests": int(sim.counters.get("forced_rests", 0)),
-        "stops": int(sim.counters.get("stops", 0)),
+        "forced_rests": counters["forced_rests"],
+        "stops": sim.stats.stops,
     }
 
 
@@ -99,18 +79,8 @@ def ride(
     sim = simulate(route, scenario.plant_params(nominal), plant, s,
                    headwind_offset_mps=scenario.headwind_fn(s.max_time_s))
     wall = time.perf_counter() - t0
-    return Ride(strategy.name, label or strategy.name, sim, plant, wall,
-                breaches(sim, plant, route))
-
-
-@dataclass
-class MpcRun:
-    """An MPC ride: the ride, the controller (its re-plans and plans), trace and summary."""
-
-    ride: Ride
-    mpc: MpcStrategy
-    trace: Plan
-    summary: dict[str, Any]
+    return Ride(strategy.name, label or strategy.name, sim.plan, sim.log, dict(sim.counters),
+                sim.finished, wall, breaches(sim, plant, route))
 
 
 def replan_stats(mpc: MpcStrategy) -> dict[str, Any]:
@@ -140,7 +110,7 @@ def replan_stats(mpc: MpcStrategy) -> dict[str, Any]:
 
 def mpc_trace(r: Ride, mpc: MpcStrategy) -> Plan:
     """The ride's plan table plus the SOF estimate, the plan in force and the first plan."""
-    t = r.sim.plan.table.copy()
+    t = r.plan.table.copy()
     x = t["distance_m"].to_numpy(float)
     t["sof_estimate"] = np.interp(x, mpc.trace_x, mpc.trace_sof)
     idx = mpc.plan_in_force(x)
@@ -166,7 +136,7 @@ def mpc_trace(r: Ride, mpc: MpcStrategy) -> Plan:
     fx = fp["distance_m"].to_numpy(float)
     for c in ("time_s", "v_mps", "sof", "soc"):
         t[f"first_plan_{c}"] = np.interp(x, fx, fp[c].to_numpy(float))
-    return Plan(table=t, summary=dict(r.sim.plan.summary))
+    return Plan(table=t, summary=dict(r.plan.summary))
 
 
 def run_mpc(
@@ -179,6 +149,19 @@ def run_mpc(
     progress: Progress | None = None,
 ) -> MpcRun:
     """Build the MPC (its first plan included in the wall time) and ride the scenario."""
+    return _run_mpc(route, nominal, scenario, config, settings, progress=progress)[0]
+
+
+def _run_mpc(
+    route: Route,
+    nominal: Params,
+    scenario: Scenario,
+    config: MpcConfig | None,
+    settings: SimSettings | None,
+    *,
+    progress: Progress | None,
+) -> tuple[MpcRun, MpcStrategy]:
+    """:func:`run_mpc`, and the controller (for the comparison's open loop on its first plan)."""
     t0 = time.perf_counter()
     mpc = MpcStrategy(route, nominal, config)
     r = ride(route, nominal, scenario, mpc, settings, label="MPC", progress=progress)
@@ -205,123 +188,15 @@ def run_mpc(
         **replan_stats(mpc),
     })
     s.pop("strategy_settings", None)
-    return MpcRun(r, mpc, trace, s)
+    return MpcRun(r, trace, s, list(mpc.records), list(mpc.plans), mpc.first_plan), mpc
 
 
 def _config_dict(cfg: MpcConfig) -> dict[str, Any]:
-    import dataclasses
-
     out = {}
     for f in dataclasses.fields(cfg):
         v = getattr(cfg, f.name)
         out[f.name] = dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
     return out
-
-
-class DPTableStrategy:
-    """The DP feedback table as the paper proposes it: look up the control for the segment
-    from the measured speed and SOC and the *estimated* SOF (the paper's estimator: the nominal
-    rider's fatigue model on the measured force), and hold it until the next look-up.
-
-    Look-ups happen at each new segment and every ``redecide_s`` within one. As for the MPC,
-    the rider is never asked for more than ``rider_margin`` of the F_max the estimate implies,
-    and where the table has no feasible decision (a state the nominal model says cannot finish,
-    e.g. a rider slower than the table assumed on a climb) the motor gives full assist while
-    the battery lasts and the rider rides at that cap: the table's best guess of survival.
-    No regeneration below ``min_regen_speed_mps``.
-    """
-
-    sees_route = True
-    hides_true_sof = True
-
-    def __init__(self, table: Any, nominal: Params, name: str = "dp-table",
-                 redecide_s: float = 2.0, rider_margin: float = 0.99,
-                 min_regen_speed_mps: float = 4.0) -> None:
-        self.redecide_s = redecide_s
-        self.min_regen_speed_mps = min_regen_speed_mps
-        self.rider_margin = rider_margin
-        self.table = table
-        self.nominal = nominal
-        self.name = name
-
-    def reset(self, ctx: StrategyContext) -> None:
-        self.estimator = SofEstimator(self.nominal.rider, sof0=self.nominal.initial.sof,
-                                      factor_levels=None, params=self.nominal)
-        self.cad_floor = float(ctx.cadence.cadence(self.nominal.limits.v_min_mps))
-        self._segment = -1
-        self._t_decided = -math.inf
-        self._dec: Any = None
-        self.failed_lookups = 0
-
-    def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
-        self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps,
-                               power_limit_force_n(cadence_radps, self.nominal))
-
-    def control(self, obs: Observation) -> Command:
-        sof = self.estimator.advance(obs.t_s)
-        seg = self.table.segment_of(obs.x_m)
-        # look up at every new segment, and again every few seconds within one (a bicycle that
-        # has slowed or stopped inside a segment needs a new decision, not the held one)
-        if seg != self._segment or obs.t_s - self._t_decided >= self.redecide_s:
-            self._segment = seg
-            self._t_decided = obs.t_s
-            try:  # the table's SOF axis ends at 1
-                self._dec = self.table(obs.x_m, max(obs.v_mps, self.nominal.limits.v_min_mps),
-                                       min(sof, 1.0), obs.soc)
-            except (IndexError, ValueError):
-                self._dec = None
-            self.failed_lookups += self._dec is None
-        omega = max(obs.cadence_radps, self.cad_floor)
-        f_cap = rider_force_limit_n(self.rider_margin * self.estimator.f_max_n(omega), omega,
-                                    self.nominal)
-        dec = self._dec
-        if dec is None:
-            p_em = self.nominal.motor.p_motoring_max_w if obs.soc > 0.0 else 0.0
-            return Command(f_rider_n=max(f_cap, 0.0), p_em_w=p_em,
-                           mode="dp: no feasible decision")
-        f_req = (float(pedal_force_n(dec.p_rider_w, omega, self.nominal))
-                 if dec.p_rider_w > 0 else 0.0)
-        p_em = dec.p_em_w
-        if p_em < 0.0 and obs.v_mps < self.min_regen_speed_mps:
-            # a held decision to regenerate (the table expected the segment to run downhill
-            # faster) must not brake a slow bicycle to a standstill on the real road
-            p_em = 0.0
-        return Command(f_rider_n=min(f_req, max(f_cap, 0.0)), p_em_w=p_em,
-                       brake_n=dec.brake_n, mode="dp")
-
-
-@dataclass
-class ClosedLoopComparison:
-    route: Route
-    scenario: Scenario
-    rides: dict[str, Ride]
-    mpc: MpcRun
-    open_loop_plan: Plan
-    notes: list[str] = field(default_factory=list)
-
-    def table(self) -> pd.DataFrame:
-        rows = []
-        ref = self.rides["open-loop"].travel_time_s
-        for name, r in self.rides.items():
-            b = r.breaches
-            rows.append({
-                "strategy": name,
-                "label": r.label,
-                "status": r.sim.plan.summary["status"],
-                "travel_time_s": r.travel_time_s,
-                "vs_open_loop_pct": 100.0 * (r.travel_time_s / ref - 1.0),
-                "final_soc": float(r.sim.plan.summary["final_soc"]),
-                "rider_overask_steps": b["rider_overask_steps"],
-                "rider_overask_time_s": b["rider_overask_time_s"],
-                "rider_overask_over_1pct_steps": b["rider_overask_over_1pct_steps"],
-                "rider_overask_over_5pct_steps": b["rider_overask_over_5pct_steps"],
-                "rider_overask_max_pct": 100.0 * b["rider_overask_max_rel"],
-                "battery_empty_time_s": b["battery_empty_time_s"],
-                "battery_empty_at_km": b["battery_empty_at_km"],
-                "forced_rests": b["forced_rests"],
-                "wall_time_s": r.wall_time_s,
-            })
-        return pd.DataFrame(rows)
 
 
 def compare_closed_loop(
@@ -348,17 +223,17 @@ def compare_closed_loop(
     notes: list[str] = []
     cache = {} if cache is None else cache
     note("mpc")
-    mpc = run_mpc(route, nominal, scenario, config, s, progress=mpc_progress)
-    first = mpc.mpc.first_plan
+    mpc, controller = _run_mpc(route, nominal, scenario, config, s, progress=mpc_progress)
+    first = mpc.first_plan
     note("open-loop plan")
     rides: dict[str, Ride] = {}
     # A rider with a head unit: the first plan's power targets (no speed chasing), with the
     # MPC's own force cap on the estimated F_max and its battery guards, and no re-plan.
-    head_unit = dataclasses.replace(mpc.mpc.config, replan=False,
+    head_unit = dataclasses.replace(controller.config, replan=False,
                                     follower=FollowerConfig(tau_s=0.0))
     rides["open-loop"] = ride(route, nominal, scenario,
                               MpcStrategy(route, nominal, head_unit, name="open-loop"), s,
-                              label=f"first plan (dx {mpc.mpc.config.dx_m:g} m): its power "
+                              label=f"first plan (dx {controller.config.dx_m:g} m): its power "
                                     "targets followed, the MPC's guards, no re-plan")
     rides["mpc"] = mpc.ride
     if dp:
@@ -382,7 +257,7 @@ def compare_closed_loop(
     rides["conservative"] = ride(route, nominal, scenario,
                                  BikeComputer(ConservativeStrategy(), nominal), s,
                                  label="conservative rule-based (bike computer)")
-    return ClosedLoopComparison(route, scenario, rides, mpc, first, notes)
+    return ClosedLoopComparison(route, scenario.to_dict(), rides, mpc, first, notes)
 
 
 _SHORT_NAMES = {"fatigue_k_per_s": "k", "recovery_r_per_s": "R", "mvc_n": "MVC", "cp_w": "CP",
