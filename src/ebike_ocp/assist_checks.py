@@ -20,7 +20,13 @@ import math
 
 import numpy as np
 
-from ebike_ocp.model import cutoff_speed_mps, has_speed_cutoff, mode_ratio, ratio_bound
+from ebike_ocp.model import (
+    cutoff_speed_mps,
+    has_speed_cutoff,
+    mode_ratio,
+    ratio_bound,
+    ratio_power_limit_w,
+)
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
 
@@ -35,7 +41,6 @@ def assist_report(plan: Plan, p: Params, *, speed_tol: float = CUTOFF_SPEED_TOL,
     v = t["v_mps"].to_numpy(float)
     pem = t["p_em_w"].to_numpy(float)
     pr = t["p_rider_w"].to_numpy(float)
-    eta = p.bike.drivetrain_efficiency
 
     def worst(excess: np.ndarray) -> float:
         return max(float(np.max(excess, initial=0.0)), 0.0)
@@ -55,7 +60,7 @@ def assist_report(plan: Plan, p: Params, *, speed_tol: float = CUTOFF_SPEED_TOL,
     else:
         ratio = np.full(len(t), ratio_bound(m))
     if np.all(np.isfinite(ratio)):
-        out["assist above the ratio (W)"] = worst(pem - ratio * eta * pr)
+        out["assist above the ratio (W)"] = worst(pem - ratio_power_limit_w(pr, ratio, p))
     if m.pedal_required:
         out["assist without pedalling (W)"] = worst(np.where(pr <= pedal_tol_w, pem, 0.0))
     return out

@@ -17,7 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from ebike_ocp.model import OFF_MODE, has_speed_cutoff, mode_ratio, smallest_mode
+from ebike_ocp.model import (
+    OFF_MODE,
+    has_speed_cutoff,
+    mode_ratio,
+    ratio_power_limit_w,
+    smallest_mode,
+)
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
 
@@ -44,9 +50,10 @@ def row_modes(table: Any, p: Params, section_m: float = MODE_SECTION_M,
     pr = np.asarray(table["p_rider_w"], dtype=float)
     if len(pem) == n - 1:  # per segment: the last row repeats the last segment's
         pem = np.append(pem, pem[-1])
-    eta = p.bike.drivetrain_efficiency
     with np.errstate(divide="ignore", invalid="ignore"):
-        need = np.where(pem > ASSIST_THRESHOLD_W, pem / (eta * np.maximum(pr, 0.0)), 0.0)
+        # the ratio each row's assist needs: P_mot over what a ratio of 1 allows (eta_g P_rider)
+        per_ratio = ratio_power_limit_w(np.maximum(pr, 0.0), 1.0, p)
+        need = np.where(pem > ASSIST_THRESHOLD_W, pem / per_ratio, 0.0)
     need = np.where(np.isnan(need), math.inf, need)
     x = np.asarray(table["distance_m"], dtype=float)
     section = np.floor((x - x[0]) / section_m).astype(int)

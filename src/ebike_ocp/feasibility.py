@@ -23,7 +23,12 @@ import dataclasses
 
 import numpy as np
 
-from ebike_ocp.model import headwind_mps, resistance_force_n
+from ebike_ocp.model import (
+    drive_force_n,
+    headwind_mps,
+    kinetic_energy_change_j,
+    resistance_force_n,
+)
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 
@@ -68,10 +73,11 @@ def speed_floor_shortfall(route: Route, params: Params, dx_m: float = 10.0
     force = np.asarray(resistance_force_n(v, grade, wind, params), dtype=float)
     available = (params.bike.drivetrain_efficiency * params.rider.p_max_w
                  + params.motor.p_motoring_max_w)
-    kinetic = 0.5 * params.total_mass_kg * (lim.v_max_mps**2 - v**2)
+    kinetic = float(kinetic_energy_change_j(v, lim.v_max_mps, params))
     # g(k): work needed minus energy available up to node k; a stretch [i, j] is impossible
     # when g(j) - g(i) exceeds the kinetic energy.
-    g = np.concatenate(([0.0], np.cumsum((force - available / v) * np.diff(nodes))))
+    push = drive_force_n(v, params.rider.p_max_w, params.motor.p_motoring_max_w, params)
+    g = np.concatenate(([0.0], np.cumsum((force - push) * np.diff(nodes))))
     run_min = np.minimum.accumulate(g)
     arg_min = np.zeros(g.size, dtype=int)
     for k in range(1, g.size):  # index of the running minimum (vectorised below if needed)

@@ -24,6 +24,9 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.model.battery import energy_capacity_j
+
+J_PER_WH = 3600.0
 
 GOALS = ("fastest", "target-time", "effort")
 
@@ -108,7 +111,7 @@ def battery_used_wh(table: Any, p: Any) -> float:
     """Battery energy used over a plan, Wh: the SOC drop times the nominal energy V_oc Q
     (chemical energy, internal losses included; what the SOC gauge shows)."""
     soc = np.asarray(table["soc"], dtype=float)
-    return float(soc[0] - soc[-1]) * p.battery.open_circuit_voltage_v * p.battery.capacity_ah
+    return float(soc[0] - soc[-1]) * energy_capacity_j(p) / J_PER_WH  # V_oc Q
 
 
 _DURATION = re.compile(r"^(\d+):([0-5]\d):([0-5]\d)$")

@@ -50,6 +50,13 @@ def motor_force_n(p_em_w: Any, v_mps: Any, p: Params) -> Any:
     return p_em_w / max(v_mps, p.limits.v_min_mps)
 
 
+def motor_power_delivered_w(p_em_w: float, v_mps: float, p: Params) -> float:
+    """The motor's power at the wheel, W, at speed v >= 0: :func:`motor_force_n` times v, so
+    P_EM at or above ``limits.v_min_mps`` and less below it (the force is capped there: a
+    stalled motor delivers no power). What the simulator books and the battery supplies."""
+    return p_em_w * v_mps / max(v_mps, p.limits.v_min_mps)
+
+
 def wheel_force_n(f_rider_n: float, gear_ratio: float, p_em_w: float, v_mps: float,
                   p: Params) -> float:
     """Eq. 1's propulsive force in force form, N: the rider's pedal force through the gear

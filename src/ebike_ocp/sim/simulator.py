@@ -39,6 +39,7 @@ from ebike_ocp.model import (
     crank_power_w,
     mode_ratio,
     motor_model,
+    motor_power_delivered_w,
     pedal_force_n,
     resistance_force_n,
     rider_model,
@@ -281,7 +282,7 @@ def simulate(
         f_rider, pem, brake = action.f_rider_n, action.p_em_w, action.brake_n
         if next_node <= n_rows and x >= nodes[next_node] - 1e-3:
             rows.append((nodes[next_node], t, v, sof, soc, crank_power_w(f_rider, omega, p),
-                         pem * v / max(v, v_floor), brake, omega))
+                         motor_power_delivered_w(pem, v, p), brake, omega))
             next_node += 1
         if x >= length - 1e-3:
             break

@@ -21,6 +21,7 @@ from ebike_ocp.model import (
     acceleration_mps2,
     crank_power_w,
     motor_model,
+    motor_power_delivered_w,
     rider_model,
     wheel_force_n,
 )
@@ -144,7 +145,7 @@ class BikePlant:
         # fatigue (the held pedal force) and battery (motor power at the midpoint speed)
         omega = self.cad.cadence(v)
         sof_new = float(self.rider.sof_step_force(sof, f_rider, omega, dt, state.t_s))
-        pem_mid = pem * v_mid / max(v_mid, self.v_floor)
+        pem_mid = motor_power_delivered_w(pem, v_mid, self.p)
         dsoc, pb = self.soc_rate(pem_mid)
         soc_new = min(max(soc + dt * dsoc, 0.0), 1.0)
         sof_new = min(max(sof_new, 0.0), 1.0)
