@@ -1,5 +1,6 @@
 """Studies: the work that runs several methods and returns data (validation of the NLP against
-the DP, comparison of strategies, sensitivity). ``ebike_ocp.report`` renders what they return
+the DP, comparison of strategies, closed-loop MPC rides of a plant and a controller over a
+disturbance scenario, sensitivity, the sweep). ``ebike_ocp.report`` renders what they return
 and runs nothing; the CLI calls them.
 
 Import the modules themselves (``ebike_ocp.studies.validation`` ...): this package imports
