@@ -107,3 +107,28 @@ def test_stops_and_rests_two_minutes_on_a_wall():
     assert rest_rows["dt_s"].sum() == pytest.approx(120.0 * round(rest_rows["dt_s"].sum() / 120),
                                                     abs=1.0)
     assert res.log["v_mps"].min() == 0.0
+
+
+def test_cp_rider_on_a_wall_from_standstill_finite_force_and_finishes():
+    """The critical-power rider stopped on a 25 % wall with an empty battery: its pedal force at
+    zero cadence is the torque-cadence peak (finite), and the ride goes on (before, an infinite
+    force made the strategy's command NaN and the simulator crashed)."""
+    from ebike_ocp.model import rider_model
+    from ebike_ocp.params.riders import get_rider_preset
+
+    p = get_rider_preset("trained-amateur").apply(Params()).replace(
+        initial={"soc": 0.0, "v_mps": 3.0})
+    model = rider_model(p)
+    f0 = model.max_pedal_force_n(0.0, 0.0)
+    r = p.rider
+    assert f0 == pytest.approx(4 * r.p_max_w / (p.bike.crank_length_m * r.max_cadence_radps))
+    assert np.isfinite(model.max_pedal_force_n(np.array([0.0, 0.5]), np.array([0.0, 0.0]))).all()
+    # At a riding cadence the power limit, not the peak force, binds.
+    cad = p.drivetrain.preferred_cadence_radps
+    assert model.max_pedal_force_n(0.0, cad) == pytest.approx(
+        model.max_crank_power_w(0.0, cad) / (p.bike.crank_length_m * cad))
+    route = Route.from_profile([0.0, 300.0, 400.0, 1500.0], [0.0, 0.0, 25.0, 25.0],
+                               name="wall", step_m=5.0)
+    res = simulate(route, p, ConservativeStrategy(), SimSettings())
+    assert res.plan.summary["status"] == "finished"
+    assert np.isfinite(res.log["f_rider_n"]).all()

@@ -173,6 +173,21 @@ class CriticalPowerRider(RiderModel):
     def max_crank_power_w(self, sof: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         return available_power_w(sof, self._t(elapsed_s), self.rider)
 
+    def max_pedal_force_n(self, sof: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
+        """The pedal force available, N (numpy): the available power at this cadence, capped
+        by the peak force of the linear torque-cadence relation, F0 = 4 P_max / (l omega_0).
+        Without the cap the force of a power limit is infinite at zero cadence (a standstill
+        on a steep ramp); the cap binds only below ~1/4 of omega_0 at full power."""
+        cad = np.asarray(cadence_radps, dtype=float)
+        f_peak = 4.0 * self.rider.p_max_w / (self.p.bike.crank_length_m
+                                             * self.rider.max_cadence_radps)
+        p_avail = np.asarray(self.max_crank_power_w(sof, cadence_radps, elapsed_s), dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f_power = np.where(cad > 1e-9, p_avail / (self.p.bike.crank_length_m
+                                                      * np.where(cad > 1e-9, cad, 1.0)), np.inf)
+        out = np.minimum(f_power, f_peak)
+        return out if out.ndim else float(out)
+
     def sustainable_power_w(self, cadence_radps: float) -> float:
         return float(self.rider.cp_w)
 

@@ -59,6 +59,15 @@ class CpRider(RiderParameters):
         "Puchowicz, Baker & Clarke 2020 (OmPD): TCPmax = 30 min",
         lo=60.0, hi=36000.0,
     )
+    max_cadence_radps: float = param(
+        25.0,
+        "assumption: the cadence of zero torque of the linear torque-cadence relation of "
+        "maximal cycling, ~240 rpm (Dorel et al. 2005, Eur J Appl Physiol 94:403-410: 230-250 "
+        "rpm in trained cyclists)",
+        lo=5.0, hi=40.0,
+        doc="omega_0: with P_max at omega_0 / 2 it sets the largest pedal force, "
+            "4 P_max / (crank length omega_0), the force limit near standstill, rad/s",
+    )
     power_smoothing_w: float = param(
         10.0,
         "numerical: width of the smooth max(P - CP, 0) in the W' balance (IPOPT needs "
