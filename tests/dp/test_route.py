@@ -23,16 +23,21 @@ def test_plan_schema_and_summary(climb_dp):
 
 
 def test_dp_plan_passes_integration_check(climb, climb_dp, params):
-    """The DP's plan is its ride on the route at 10 m with the rider braking at v_max inside
-    a segment: re-integrated that way it is the same ride; held controls alone overshoot."""
+    """The DP's plan is its ride on the route at 10 m: its rows are the road's cells, each
+    with the controls the forward pass rode it with (dp/ride.py), so its controls held
+    row by row re-integrate to the same ride, within v_max without a limiter."""
     road = Road.from_route(climb, params, 10.0)
     chk = integrate_plan(climb_dp.plan, params, road=road, limiter=True)
-    assert chk.travel_time_rel_error < 0.005
+    assert chk.travel_time_rel_error < 0.001
     assert chk.max_v_mps <= params.limits.v_max_mps
     held = integrate_plan(climb_dp.plan, params, road=road)
-    assert held.max_v_mps > params.limits.v_max_mps * 1.01
-    assert chk.max_abs_soc_error < 0.02 and chk.max_abs_sof_error < 0.02
+    assert held.max_v_mps <= params.limits.v_max_mps * (1 + 1e-4)
+    assert held.travel_time_rel_error < 0.001
+    assert chk.max_abs_soc_error < 0.005 and chk.max_abs_sof_error < 0.005
     assert not any(constraint_report(climb_dp.plan, params).values())
+    s = climb_dp.plan.summary
+    assert s["forward_law"] == "track" and s["n_rows"] == len(climb_dp.plan.table)
+    assert s["limiter_brake_energy_wh"] < 0.1  # the cells brake where the road needs it
 
 
 def test_dp_close_to_nlp_on_the_climb(climb, climb_dp, params):

@@ -9,6 +9,10 @@ from typing import Any
 from ebike_ocp.errors import InputError
 
 DRIVETRAIN_MODELS = ("smooth", "gears")
+#: How the forward pass rides a stage's decision on the road: "track" cell by cell as a
+#: feedback law (:mod:`ebike_ocp.dp.ride`), "held" with the stage's controls held, "best"
+#: both, keeping the one whose time plus the value function's time to go is the smaller.
+FORWARD_LAWS = ("best", "track", "held")
 
 
 @dataclass(frozen=True)
@@ -26,7 +30,13 @@ class DPSettings:
     soc_final_min: lower bound on the SOC at the finish (None: SOC >= 0 only);
     max_memory_mb: refuse grids whose memory estimate exceeds this (None: 80 % of the
     memory available when the solve starts);
-    forward_substeps: RK4 steps per segment of the forward pass;
+    forward_substeps: RK4 steps per segment of the forward pass (at least: a step never
+    crosses an edge of the road's cells);
+    forward_law: ``"best"`` (default: each stage ridden both ways below, keeping the one with
+    the smaller time plus time to go from the state it reaches), ``"track"`` (each road cell
+    of a stage ridden by the stage's transition model from the actual state,
+    :mod:`ebike_ocp.dp.ride`) or ``"held"`` (the stage's controls held over it, the speed
+    limiter braking inside); docs/model.md compares them;
     forward_v_refine: the forward pass (and the feedback law) chooses the next speed on a grid
     this many times finer than the state grid, the value function being interpolated in speed
     too (1: on the state grid, as the backward pass does);
@@ -43,6 +53,7 @@ class DPSettings:
     soc_final_min: float | None = None
     max_memory_mb: float | None = None
     forward_substeps: int = 6
+    forward_law: str = "best"
     forward_v_refine: int = 4
     threads: int | None = None
 
@@ -70,6 +81,9 @@ class DPSettings:
         if not 1 <= self.forward_substeps <= 1000:
             raise InputError(f"forward_substeps must lie in 1..1000, got {self.forward_substeps}")
 
+        if self.forward_law not in FORWARD_LAWS:
+            raise InputError(f"forward law must be one of {', '.join(FORWARD_LAWS)}, "
+                             f"got {self.forward_law!r}")
         if self.threads is not None and not 1 <= self.threads <= 256:
             raise InputError(f"threads must lie in 1..256, got {self.threads}")
         if not 1 <= self.forward_v_refine <= 64:

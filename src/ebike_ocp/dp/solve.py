@@ -16,6 +16,7 @@ import numpy as np
 from ebike_ocp.assist_modes import add_assist_modes
 from ebike_ocp.dp.grid import StateGrid, check_memory
 from ebike_ocp.dp.kernel import NO_SOC_SHIFT, backward_stage
+from ebike_ocp.dp.ride import CellRows, ride_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.table import Decision, DPTable, _cells
 from ebike_ocp.dp.transitions import (
@@ -33,7 +34,7 @@ from ebike_ocp.dp.transitions import (
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.goals import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.mesh import MeshInputs, Road, default_scheme, mesh_inputs
-from ebike_ocp.model import kinetic_energy_change_j, mean_assist_factor, motor_model, rider_model
+from ebike_ocp.model import mean_assist_factor, motor_model, rider_model
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan import Plan
 from ebike_ocp.plan_table import make_plan_table
@@ -369,6 +370,8 @@ def forward(
     controls = np.zeros((n, 3))
     limiter_j = 0.0  # braked away inside segments to hold v_max, J
     every = max(1, n // 200)
+    cells = CellRows()  # the ride's rows: road cells of tracked stages, held stages whole
+    n_tracked = 0
     for i in range(n):
         _t, v, sof, soc = states[i]
         dec = table.decide(i, v, min(max(sof, 0.0), 1.0), min(max(soc, 0.0), 1.0))
@@ -377,49 +380,108 @@ def forward(
                 f"DP forward pass: no feasible control at {mesh.nodes_m[i] / 1000:.2f} km "
                 f"(v {v:.2f} m/s, SOF {sof:.3f}, SOC {soc:.3f}); the grid may be too coarse"
             )
-        steps, grade, wind = _substeps(road, mesh.nodes_m[i], mesh.nodes_m[i + 1],
-                                       settings.forward_substeps)
-        p_em, brake, y1 = _shoot(states[i], dec, grade, wind, steps, cadence, p)
-        for _ in range(3):  # the decision's SOC was predicted on the segment's mean grade
-            if not (y1[3] < 0.0 and p_em > 0.0):
-                break
-            drop = states[i, 3] - y1[3]
-            p_em *= max(0.0, states[i, 3] - 1e-7) / drop if drop > 0 else 0.0
-            y1 = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake, grade,
-                                   wind, steps, cadence, p)[:, 0]
-        for _ in range(3):  # likewise a regeneration that would overfill the battery:
-            if not (y1[3] > 1.0 and p_em < 0.0):  # less regeneration, more brake
-                break
-            rise = y1[3] - states[i, 3]
-            new = p_em * (max(0.0, 1.0 - 1e-7 - states[i, 3]) / rise if rise > 0 else 0.0)
-            brake += (new - p_em) / (0.5 * (states[i, 1] + y1[1]))
-            p_em = new
-            y1 = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake, grade,
-                                   wind, steps, cadence, p)[:, 0]
-        v_top = p.limits.v_max_mps
-        for _ in range(4):  # a correction above may have left the speed over v_max: brake
-            if not y1[1] > v_top:
-                break
-            dx_i = float(np.sum(steps))
-            # the brake force that takes the excess kinetic energy over the segment, + 2 %
-            brake += 1.02 * kinetic_energy_change_j(v_top, y1[1], p) / dx_i + 1e-6
-            y1 = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake, grade,
-                                   wind, steps, cadence, p)[:, 0]
-        # The cap holds along the segment, not only at its end: where a steeper stretch
-        # inside it would carry the speed over v_max the rider brakes there, as in the
-        # simulator (the held controls of a 125 m segment cannot do it without braking the
-        # whole segment). The plan's brake column is the held brake; the extra braking is
-        # the rider's rule "never above v_max", reported as limiter_brake_energy_wh.
-        y_end, extra_j = integrate_segment(states[i], dec.p_rider_w, np.array([p_em]), brake,
-                                           grade, wind, steps, cadence, p, v_cap_mps=v_top)
-        y1 = y_end[:, 0]
-        limiter_j += float(extra_j[0])
-        controls[i] = (dec.p_rider_w, p_em, brake)
+        held = None
+        if settings.forward_law in ("held", "best"):
+            try:
+                held = _ride_held(states[i], dec, mesh.nodes_m[i], mesh.nodes_m[i + 1], road,
+                                  settings, cadence, p)
+            except FloatingPointError:
+                held = None
+        tracked = None
+        if settings.forward_law in ("track", "best"):
+            edges = _cell_edges(road, mesh.nodes_m[i], mesh.nodes_m[i + 1])
+            grade, wind = road.at(0.5 * (edges[:-1] + edges[1:]))
+            max_step = (mesh.nodes_m[i + 1] - mesh.nodes_m[i]) / settings.forward_substeps
+            substeps = max(1, int(np.ceil(np.max(np.diff(edges)) / max_step - 1e-9)))
+            stage_rows = CellRows()
+            y_t, extra_t = ride_stage(states[i], dec, edges, grade, wind, substeps, cadence,
+                                      p, stage_rows)
+            tracked = (y_t, stage_rows, extra_t, np.diff(edges))
+        if held is not None and tracked is not None:
+            # one-step lookahead on the road ridden: the stage's time plus the value function's
+            # time to go from the state each way reaches
+            if _lookahead_s(table, i + 1, held[0]) < _lookahead_s(table, i + 1, tracked[0]):
+                tracked = None
+            else:
+                held = None
+        if tracked is not None:
+            y1, stage_rows, extra, w = tracked
+            cells.extend(stage_rows)
+            controls[i] = np.array(stage_rows.controls).T @ w / np.sum(w)  # the stage's mean
+            n_tracked += 1
+        else:
+            assert held is not None
+            y1, controls[i], extra = held
+            cells.append(float(mesh.nodes_m[i + 1]), y1, tuple(controls[i]),
+                         float(mesh.grade[i]), float(mesh.headwind_mps[i]))
+        limiter_j += extra
+        if not (np.all(np.isfinite(y1)) and y1[1] >= 0.5 * p.limits.v_min_mps):
+            raise InfeasibleError(
+                f"DP forward pass: the ride stalls between {mesh.nodes_m[i] / 1000:.2f} and "
+                f"{mesh.nodes_m[i + 1] / 1000:.2f} km (the stage's decision cannot be ridden "
+                "on the road); a smaller --dx may help"
+            )
         states[i + 1] = y1
         if i % every == 0:
             progress("forward", i + 1, n)
     progress("forward", n, n)
-    return {"states": states, "controls": controls, "limiter_brake_j": limiter_j}
+    out: dict[str, Any] = {"states": states, "controls": controls, "limiter_brake_j": limiter_j}
+    out["cells"] = cells
+    out["stages_tracked"] = n_tracked
+    return out
+
+
+def _lookahead_s(table: DPTable, node: int, y: np.ndarray) -> float:
+    """Time at ``node`` plus the value function's time to go from the state ``y`` there, s
+    (inf for a ride that failed)."""
+    if not (np.all(np.isfinite(y)) and y[1] > 0.0):
+        return np.inf
+    return float(y[0] + table.value_at(node, y[1], min(max(y[2], 0.0), 1.0),
+                                       min(max(y[3], 0.0), 1.0)))
+
+
+def _cell_edges(road: Road, x0: float, x1: float) -> np.ndarray:
+    """The road's cell edges over [x0, x1], both ends included (slivers under 1 um merged)."""
+    inner = road.edges_m[(road.edges_m > x0 + 1e-6) & (road.edges_m < x1 - 1e-6)]
+    return np.concatenate([[x0], inner, [x1]])
+
+
+def _ride_held(y0: np.ndarray, dec: Decision, x0: float, x1: float, road: Road,
+               settings: DPSettings, cadence: CadenceFn, p: Params
+               ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The stage ridden with its decision's controls held (``forward_law="held"``): the end
+    state, the controls (rider W, motor command W, brake N) and the limiter's energy, J."""
+    steps, grade, wind = _substeps(road, x0, x1, settings.forward_substeps)
+    y = y0
+    p_em, brake, y1 = _shoot(y, dec, grade, wind, steps, cadence, p)
+    for _ in range(3):  # the decision's SOC was predicted on the segment's mean grade
+        if not (y1[3] < 0.0 and p_em > 0.0):
+            break
+        drop = y[3] - y1[3]
+        p_em *= max(0.0, y[3] - 1e-7) / drop if drop > 0 else 0.0
+        y1 = integrate_segment(y, dec.p_rider_w, np.array([p_em]), brake, grade,
+                               wind, steps, cadence, p)[:, 0]
+    for _ in range(3):  # likewise a regeneration that would overfill the battery:
+        if not (y1[3] > 1.0 and p_em < 0.0):  # less regeneration, more brake
+            break
+        rise = y1[3] - y[3]
+        new = p_em * (max(0.0, 1.0 - 1e-7 - y[3]) / rise if rise > 0 else 0.0)
+        brake += (new - p_em) / (0.5 * (y[1] + y1[1]))
+        p_em = new
+        y1 = integrate_segment(y, dec.p_rider_w, np.array([p_em]), brake, grade,
+                               wind, steps, cadence, p)[:, 0]
+    v_top = p.limits.v_max_mps
+    # A speed over v_max (the decision's power balance is on the segment's mean grade) is
+    # taken by the limiter below, where it arises: a held brake sized for the segment's
+    # excess kinetic energy stops the bike on the steeper climbs of a long segment.
+    # The cap holds along the segment, not only at its end: where a steeper stretch
+    # inside it would carry the speed over v_max the rider brakes there, as in the
+    # simulator. The plan's brake column is the held brake; the extra braking is the
+    # rider's rule "never above v_max", reported as limiter_brake_energy_wh.
+    y_end, extra_j = integrate_segment(y, dec.p_rider_w, np.array([p_em]), brake,
+                                       grade, wind, steps, cadence, p, v_cap_mps=v_top)
+    return y_end[:, 0], np.array([dec.p_rider_w, p_em, float(np.asarray(brake).ravel()[0])]), \
+        float(extra_j[0])
 
 
 # --------------------------------------------------------------------------------------------
@@ -495,6 +557,17 @@ def solve_mesh_dp(
     t2 = time.perf_counter()
 
     states, controls = ride["states"], ride["controls"]
+    x_rows, elevation, grade, headwind = (mesh.nodes_m, mesh.elevation_m, mesh.grade,
+                                          mesh.headwind_mps)
+    if "cells" in ride:  # the plan's rows are the road's cells, each with its own controls
+        cells = ride["cells"]
+        x_rows = np.concatenate([[mesh.nodes_m[0]], cells.x_m])
+        states = np.vstack([states[:1], np.array(cells.states)])
+        controls = np.array(cells.controls)
+        grade, headwind = np.array(cells.grade), np.array(cells.headwind_mps)
+        # the road's elevation at the cell edges: its grades (rise over run) summed
+        rise = np.cumsum(grade * np.diff(x_rows))
+        elevation = mesh.elevation_m[0] + np.concatenate([[0.0], rise])
     t, v, sof, soc = states.T
     p_rider, p_em, brake = controls.T
     p_command = np.maximum(p_em, 0.0)
@@ -502,9 +575,9 @@ def solve_mesh_dp(
     p_em = np.where(p_em > 0.0, p_em * motor_model(params).command_fade(v[:-1]), p_em)
     cadence = CADENCE_MODELS[settings.drivetrain]
     plan_table = make_plan_table(
-        distance_m=mesh.nodes_m,
-        elevation_m=mesh.elevation_m,
-        grade=mesh.grade,
+        distance_m=x_rows,
+        elevation_m=elevation,
+        grade=grade,
         time_s=t,
         v_mps=v,
         sof=sof,
@@ -514,7 +587,7 @@ def solve_mesh_dp(
         brake_n=brake,
         cadence_radps=cadence(v[:-1], params),
         params=params,
-        headwind_mps=mesh.headwind_mps,
+        headwind_mps=headwind,
     )
     dp_stats = DpStats(
         solver="grid dynamic programming (numba)",
@@ -542,10 +615,14 @@ def solve_mesh_dp(
         "route": route_name,
         "dx_m": mesh.dx_m,
         "n_intervals": n,
+        "n_rows": len(x_rows),
+        "forward_law": settings.forward_law,
+        "stages_tracked": ride["stages_tracked"],
         "soc_final_min": settings.soc_final_min,
         "drivetrain_model": settings.drivetrain,
         "limiter_brake_energy_wh": ride["limiter_brake_j"] / 3600.0,
-        # inside a segment the rider brakes at v_max (checks.along_road_check rides it so)
+        # inside a segment (a row) the rider brakes at v_max (checks.along_road_check rides
+        # it so)
         "in_segment_cap": "limiter",
         "forward_road": ("route" if road is not None else
                          "collocation cells" if mesh.cell_edges_m is not None else "segments"),

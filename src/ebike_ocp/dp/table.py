@@ -166,10 +166,13 @@ class DPTable:
         if not np.isfinite(cost).any():
             # The state sits next to an infeasible grid point: fall back to the nearest one.
             iv1 = np.clip(np.round((c.v1 - g.v[0]) / (g.v[1] - g.v[0])), 0, len(g.v) - 1)
-            js = np.clip(np.round((c.sof1 - g.sof[0]) / (g.sof[1] - g.sof[0])), 0, len(g.sof) - 1)
+            js = np.round((c.sof1 - g.sof[0]) / (g.sof[1] - g.sof[0]))
             ks = np.round((c.soc1 - g.soc[0]) / (g.soc[1] - g.soc[0]))
-            ks = np.where(np.isfinite(ks), ks, -1.0)  # NaN beyond the motor's limit: outside
-            inside = (ks >= 0) & (ks <= len(g.soc) - 1)
+            # NaN (beyond the motor's limit, or a rider step past exhaustion): outside, not an
+            # index (NaN cast to int is the most negative integer)
+            inside = np.isfinite(js) & np.isfinite(ks) & (ks >= 0) & (ks <= len(g.soc) - 1)
+            js = np.clip(np.where(np.isfinite(js), js, 0.0), 0, len(g.sof) - 1)
+            ks = np.where(np.isfinite(ks), ks, -1.0)
             ks = np.clip(ks, 0, len(g.soc) - 1)
             near = nxt[iv1.astype(int), js.astype(int), ks.astype(int)]
             cost = np.where(c.feasible & inside, c.dt_s + near, np.inf)
