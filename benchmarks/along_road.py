@@ -5,10 +5,12 @@ fastest speed of the plan's held controls ridden on the route at 10 m (``checks.
 and its excess over v_max, the plan's reported time against that ride, intervals assisting
 while braking, assist/regeneration sign changes per 10 km, brake and battery energy, and the
 time cost of the secondary criterion. With ``--dp`` also the DP, both plans ridden in the
-simulator (the same rider, gears, road and cap) and on the 10 m road.
+simulator (the same rider, gears, road and cap) and on the 10 m road; the DP on its own
+stage length (``--dp-dx``, default 50 m) and forward law (``--dp-law``, default best).
 
 Run: ``python benchmarks/along_road.py [--routes mt-tam-climb mt-tam-century FILE ...]
-[--eu] [--dp]``. ``--eu``: also a 25 km/h, 250 W bike (parameter overrides).
+[--eu] [--dp] [--dp-dx M] [--dp-law best|track|held]``. ``--eu``: also a 25 km/h, 250 W
+bike (parameter overrides).
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ def main() -> None:
     ap.add_argument("--dx", type=float, default=125.0)
     ap.add_argument("--eu", action="store_true")
     ap.add_argument("--dp", action="store_true")
+    ap.add_argument("--dp-dx", type=float, default=None,
+                    help="the DP's stage length, m (default: its own, DPSettings().dx_m)")
+    ap.add_argument("--dp-law", default=None, help="the DP's forward law (best, track, held)")
     args = ap.parse_args()
     bikes = [("paper", Params())] + ([("25 km/h 250 W", Params().replace(**EU_BIKE))]
                                      if args.eu else [])
@@ -64,15 +69,22 @@ def main() -> None:
             print(f"  secondary criterion costs {sec.get('time_cost_s', float('nan')):.3f} s "
                   f"({100 * sec.get('time_cost_rel', float('nan')):.4f} %)")
             if args.dp and bike == "paper":
-                _dp(route, p, plan, args.dx)
+                _dp(route, p, plan, args.dp_dx, args.dp_law)
 
 
-def _dp(route, p: Params, nlp_plan, dx: float) -> None:
+def _dp(route, p: Params, nlp_plan, dx: float | None, law: str | None) -> None:
     from ebike_ocp.dp import DPSettings, solve_route_dp
     from ebike_ocp.sim import SimSettings, simulate
     from ebike_ocp.sim.strategies import PlanFollower
 
-    dp_plan = solve_route_dp(route, p, DPSettings(dx_m=dx)).plan
+    kw = {k: v for k, v in (("dx_m", dx), ("forward_law", law)) if v is not None}
+    dp_res = solve_route_dp(route, p, DPSettings(**kw))
+    dp_plan = dp_res.plan
+    ds = dp_plan.summary
+    print(f"  DP: stages of {ds['dx_m']:.1f} m, forward law {ds['forward_law']} "
+          f"({ds['forward_stages_by_way']}), solve {ds['solve_time_s']:.1f} s (backward "
+          f"{ds['backward_time_s']:.1f}, forward {ds['forward_time_s']:.1f}), peak "
+          f"{ds['peak_memory_mb']:.0f} MB")
     rides = {}
     for name, pl in (("NLP", nlp_plan), ("DP", dp_plan)):
         sim = simulate(route, p, PlanFollower(pl), SimSettings()).plan.travel_time_s

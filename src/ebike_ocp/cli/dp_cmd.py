@@ -95,7 +95,9 @@ def dp(
     params_file: Path = typer.Option(None, "--params", help="TOML file of parameter overrides."),
     ebike: str = ebike_option(),
     rider: str = typer.Option(None, "--rider", help=RIDER_HELP),
-    dx: float = typer.Option(125.0, "--dx", help="Position step (the NLP's mesh), metres."),
+    dx: float = typer.Option(
+        DPSettings().dx_m, "--dx",
+        help="Stage length, metres (the DP's own; finer than the NLP's 125 m mesh)."),
     dv: float = typer.Option(0.44, "--dv", help="Speed grid spacing, m/s (at most)."),
     dsof: float = typer.Option(0.042, "--dsof", help="SOF grid spacing (at most)."),
     dsoc: float = typer.Option(0.024, "--dsoc", help="SOC grid spacing (at most)."),

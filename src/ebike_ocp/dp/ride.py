@@ -1,5 +1,5 @@
 """The DP's forward pass inside a stage: the stage's decision ridden on the true road as a
-feedback law, cell by cell.
+feedback law, cell by cell, several ways at once.
 
 The backward pass decides on each stage's mean grade: a target speed v1 at the stage's end
 and the rider's power, the transition taking the speed linearly in distance from v0 to v1
@@ -7,19 +7,24 @@ with the wheel power of the work-energy balance (:mod:`ebike_ocp.dp.transitions`
 the whole stage on the 10 m road, those controls cannot follow the road: where a steeper
 stretch needs more power the speed sags, where a flatter one needs less it overshoots v_max
 and the limiter brakes the surplus away; at a 500 m stage the held controls even stall on a
-13 % ramp. Here the same transition model is applied to each road cell of the stage in turn,
-from the actual state: the cell's target speed is on the straight line from the actual speed
-to v1 at the stage's end (capped at v_max), its wheel power the work-energy balance on the
-cell's own grade and wind, the motor's share the rest of the rider's decided power (inside
-the motor's limits: its peak, an e-bike's assist ratio and cut-off), the brake what full
-regeneration cannot take; where a cell needs braking the rider first stops pedalling (he
-never pedals into the brake). The model is then integrated over the cell (RK4,
-:func:`~ebike_ocp.dp.transitions.integrate_segment`) with the speed limit held along it, and
-the next cell starts from the state reached. Nothing here restates the model: each step is a
-call into :mod:`ebike_ocp.dp.transitions`, which evaluates :mod:`ebike_ocp.model`.
+13 % ramp. Here a decision is ridden over the stage's road cells in up to three ways, all
+integrated together (one batch of RK4 steps per cell):
 
-Measured on the bundled climb (docs/model.md): ridden with held controls the DP is 2.5 %
-slower than the NLP, ridden this way 1.9 %, both on the same 10 m road with the same cap.
+* ``track``: each cell's target speed is on the straight line from the actual speed to v1
+  at the stage's end (capped at v_max), its wheel power the work-energy balance on the
+  cell's own grade and wind, the motor's share the rest of the rider's decided power
+  (inside the motor's limits: its peak, an e-bike's assist ratio and cut-off), the brake
+  what full regeneration cannot take; where a cell needs braking the rider first stops
+  pedalling (he never pedals into the brake);
+* ``eager``: the same, each cell aiming at v1 itself: the speed reaches v1 as fast as the
+  motor's and the rider's limits allow, then holds it (a fast start, a surge out of a climb);
+* ``held``: the decision's rider power, motor command and brake held over the stage.
+
+The speed limit holds along every cell (the rider brakes at v_max where a step would pass
+it). The forward pass keeps the way whose time plus the value function's time to go from the
+state it reaches is the smallest (a one-step lookahead on the road actually ridden). Nothing
+here restates the model: each step is a call into :mod:`ebike_ocp.dp.transitions`, which
+evaluates :mod:`ebike_ocp.model`.
 """
 
 from __future__ import annotations
@@ -39,6 +44,8 @@ from ebike_ocp.dp.transitions import (
 )
 from ebike_ocp.model import mean_assist_factor, motor_model
 from ebike_ocp.params import Params
+
+WAYS = ("track", "eager", "held")
 
 
 @dataclass
@@ -65,70 +72,135 @@ class CellRows:
             getattr(self, name).extend(getattr(other, name))
 
 
-def _cell_controls(y: np.ndarray, dec: Decision, h_m: float, remaining_m: float, grade: float,
-                   wind: float, p: Params) -> tuple[float, float, float]:
-    """Rider power, motor command and brake force for one road cell (see the module's
-    docstring), from the state ``y`` at the cell's start."""
-    v0 = float(y[1])
-    v_top = p.limits.v_max_mps
-    v_t = min(v0 + (dec.v_target_mps - v0) * h_m / remaining_m, v_top)
-    v_t = max(v_t, p.limits.v_min_mps)
-    dt = float(segment_time_s(v0, v_t, h_m))
-    p_wheel = float(wheel_power_needed_w(v0, v_t, dt, grade, wind, h_m, p))
-    if dec.coast:  # rider and motor off: the brake takes what the cell must lose
-        return 0.0, 0.0, max(-p_wheel, 0.0) * dt / h_m
-    factor = float(mean_assist_factor(v0, v_t, p.motor))
-    p_rider = dec.p_rider_w
-    p_em, brake_w, _ = (float(a) for a in motor_split(p_wheel, p_rider, p,
-                                                       assist_factor=factor))
-    if brake_w > 0.0 and p_rider > 0.0:  # never pedal into the brake
-        p_rider = max(0.0, p_rider - brake_w / float(rider_wheel_power_w(1.0, p)))
-        p_em, brake_w, _ = (float(a) for a in motor_split(p_wheel, p_rider, p,
-                                                           assist_factor=factor))
-    top = float(motor_model(p).motoring_limit_w(0.0, p_rider)) * factor
-    p_em = min(p_em, top)
-    # the command the drive fades by the cut-off along the cell (as the backward pass's mean)
-    command = p_em / factor if p_em > 0.0 and factor > 0.0 else min(p_em, 0.0)
-    return p_rider, command, brake_w * dt / h_m
+@dataclass
+class StageRides:
+    """Every way a stage was ridden (batch axis B): the end states (4, B), the limiter's
+    energy (B, J), what each way is (``ways``, ``decision`` index) and the cells' rows."""
+
+    y_end: np.ndarray
+    limiter_j: np.ndarray
+    ways: list[str]
+    decision: list[int]
+    x_m: np.ndarray
+    states: np.ndarray  # (n_cells, 4, B)
+    controls: np.ndarray  # (n_cells, 3, B)
+    grade: np.ndarray
+    headwind_mps: np.ndarray
+
+    def rows(self, b: int) -> CellRows:
+        """The cells of way ``b`` as plan rows (a held way: one row, the stage, with its mean
+        grade and wind, unless a battery limit changed its controls inside)."""
+        same = bool(np.all(self.controls[:, :, b] == self.controls[:1, :, b]))
+        if self.ways[b] == "held" and same:
+            w = np.diff(np.concatenate([[self.x0_m], self.x_m]))
+            return CellRows([float(self.x_m[-1])], [self.y_end[:, b]],
+                            [tuple(float(c) for c in self.controls[0, :, b])],
+                            [float(self.grade @ w / w.sum())],
+                            [float(self.headwind_mps @ w / w.sum())])
+        return CellRows(list(map(float, self.x_m)), list(self.states[:, :, b]),
+                        [tuple(map(float, c)) for c in self.controls[:, :, b]],
+                        list(map(float, self.grade)), list(map(float, self.headwind_mps)))
+
+    x0_m: float = 0.0
 
 
-def ride_stage(y0: np.ndarray, dec: Decision, edges_m: np.ndarray, grade: np.ndarray,
-               wind: np.ndarray, substeps: int, cadence: CadenceFn, p: Params,
-               rows: CellRows) -> tuple[np.ndarray, float]:
-    """Ride one stage over its road cells (``edges_m``, with ``grade`` and ``wind`` per
-    cell) from ``y0`` under the decision ``dec``; appends each cell to ``rows``. Returns the
-    state at the stage's end and the energy the speed limiter braked away, J."""
-    y = np.asarray(y0, dtype=float).copy()
+def held_controls(dec: Decision, v0: float, p: Params) -> tuple[float, float, float]:
+    """The decision's controls held over its stage: rider power, motor command (its mean
+    assist as a command the cut-off fades along the stage, inside the command's limit) and
+    brake force, N."""
+    if dec.coast:
+        return 0.0, 0.0, dec.brake_n
+    e_hi = float(motor_model(p).motoring_limit_w(0.0, dec.p_rider_w))
+    command = dec.p_em_w
+    if command > 0.0:
+        c_mean = float(mean_assist_factor(v0, dec.v_target_mps, p.motor))
+        command = min(command / c_mean, e_hi) if c_mean > 0.0 else 0.0
+    return dec.p_rider_w, command, dec.brake_n
+
+
+def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np.ndarray,
+                   h_m: float, remaining_m: np.ndarray, grade: float, wind: float, p: Params
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rider power, motor command and brake force (B each) for one road cell from the states
+    ``y`` (4, B) at its start, aiming at ``v1`` ``remaining_m`` ahead (see the module)."""
+    v0 = y[1]
+    v_t = np.clip(v0 + (v1 - v0) * h_m / remaining_m, p.limits.v_min_mps, p.limits.v_max_mps)
+    dt = segment_time_s(v0, v_t, h_m)
+    p_wheel = wheel_power_needed_w(v0, v_t, dt, grade, wind, h_m, p)
+    factor = mean_assist_factor(v0, v_t, p.motor)
+    p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
+    # never pedal into the brake: the rider eases off first
+    p_rider = np.where(brake_w > 0.0,
+                       np.maximum(0.0, p_rider - brake_w / float(rider_wheel_power_w(1.0, p))),
+                       p_rider)
+    p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
+    top = np.asarray(motor_model(p).motoring_limit_w(0.0, p_rider), dtype=float) * factor
+    p_em = np.minimum(p_em, top)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        command = np.where((p_em > 0.0) & (factor > 0.0), p_em / factor, np.minimum(p_em, 0.0))
+    brake_n = brake_w * dt / h_m
+    # 'coast and brake': rider and motor off, the brake takes what the cell must lose
+    return (np.where(coast, 0.0, p_rider), np.where(coast, 0.0, command),
+            np.where(coast, np.maximum(-p_wheel, 0.0) * dt / h_m, brake_n))
+
+
+def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
+               edges_m: np.ndarray, grade: np.ndarray, wind: np.ndarray, substeps: int,
+               cadence: CadenceFn, p: Params) -> StageRides:
+    """Ride one stage over its road cells (``edges_m``, ``grade`` and ``wind`` per cell)
+    from ``y0`` under each decision each of the ``ways`` (:data:`WAYS`), all at once."""
+    combos = [(d, w) for d in range(len(decisions)) for w in ways]
+    n_b = len(combos)
+    dec = [decisions[d] for d, _ in combos]
+    is_held = np.array([w == "held" for _, w in combos])
+    eager = np.array([w == "eager" for _, w in combos])
+    v1 = np.array([d.v_target_mps for d in dec])
+    coast = np.array([d.coast for d in dec])
+    p_rider0 = np.array([d.p_rider_w for d in dec])
+    held = np.array([held_controls(d, float(y0[1]), p) for d in dec]).T  # (3, B)
+    y = np.repeat(np.asarray(y0, dtype=float)[:, None], n_b, axis=1)
     x_end = float(edges_m[-1])
     v_top = p.limits.v_max_mps
-    limiter_j = 0.0
-    for k in range(len(edges_m) - 1):
+    n_cells = len(edges_m) - 1
+    states = np.empty((n_cells, 4, n_b))
+    controls = np.empty((n_cells, 3, n_b))
+    limiter_j = np.zeros(n_b)
+    for k in range(n_cells):
         h = float(edges_m[k + 1] - edges_m[k])
-        p_rider, command, brake = _cell_controls(y, dec, h, x_end - float(edges_m[k]),
-                                                 float(grade[k]), float(wind[k]), p)
+        remaining = np.where(eager, h, x_end - float(edges_m[k]))
+        pr, cmd, brake = _cell_controls(y, v1, p_rider0, coast, h, remaining,
+                                        float(grade[k]), float(wind[k]), p)
+        pr = np.where(is_held, held[0], pr)
+        cmd = np.where(is_held, held[1], cmd)
+        brake = np.where(is_held, held[2], brake)
         steps = np.full(substeps, h / substeps)
         g = np.full(substeps, grade[k])
         w = np.full(substeps, wind[k])
-
-        def run(cmd: float, brk: float, y=y, p_rider=p_rider, g=g, w=w, steps=steps
-                ) -> tuple[np.ndarray, float]:
-            out, work = integrate_segment(y, p_rider, np.array([cmd]), np.array([brk]), g, w,
-                                          steps, cadence, p, v_cap_mps=v_top)
-            return out[:, 0], float(work[0])
-
-        y1, work = run(command, brake)
-        if y1[3] < 0.0 and command > 0.0:  # the battery runs empty inside the cell
-            drop = y[3] - y1[3]
-            command *= max(0.0, y[3] - 1e-7) / drop if drop > 0 else 0.0
-            y1, work = run(command, brake)
-        elif y1[3] > 1.0 and command < 0.0:  # full: regenerate less, brake the rest
-            rise = y1[3] - y[3]
-            new = command * (max(0.0, 1.0 - 1e-7 - y[3]) / rise if rise > 0 else 0.0)
-            brake += (new - command) / max(0.5 * (y[1] + y1[1]), 1e-3)
-            command = new
-            y1, work = run(command, brake)
+        y1, work = integrate_segment(y, pr, cmd, brake, g, w, steps, cadence, p,
+                                     v_cap_mps=v_top)
+        # the battery runs empty inside the cell: less assist; full: less regeneration, and
+        # the brake takes the rest
+        empty = (y1[3] < 0.0) & (cmd > 0.0)
+        full = (y1[3] > 1.0) & (cmd < 0.0)
+        if np.any(empty | full):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                drop = y[3] - y1[3]
+                scale_e = np.where(drop > 0, np.maximum(0.0, y[3] - 1e-7) / drop, 0.0)
+                rise = y1[3] - y[3]
+                scale_f = np.where(rise > 0, np.maximum(0.0, 1.0 - 1e-7 - y[3]) / rise, 0.0)
+            new = np.where(empty, cmd * scale_e, np.where(full, cmd * scale_f, cmd))
+            brake = brake + np.where(full, (new - cmd) / np.maximum(0.5 * (y[1] + y1[1]), 1e-3),
+                                     0.0)
+            cmd = new
+            y1, work = integrate_segment(y, pr, cmd, brake, g, w, steps, cadence, p,
+                                         v_cap_mps=v_top)
+            # a held way's corrected controls hold for the rest of its stage
+            held = np.where(is_held & (empty | full), np.stack([pr, cmd, brake]), held)
         limiter_j += work
-        rows.append(float(edges_m[k + 1]), y1, (p_rider, command, brake), float(grade[k]),
-                    float(wind[k]))
+        states[k] = y1
+        controls[k] = np.stack([pr, cmd, brake])
         y = y1
-    return y, limiter_j
+    return StageRides(y_end=y, limiter_j=limiter_j, ways=[w for _, w in combos],
+                      decision=[d for d, _ in combos], x_m=np.asarray(edges_m[1:], dtype=float),
+                      states=states, controls=controls, grade=np.asarray(grade, dtype=float),
+                      headwind_mps=np.asarray(wind, dtype=float), x0_m=float(edges_m[0]))

@@ -19,7 +19,10 @@ FORWARD_LAWS = ("best", "track", "held")
 class DPSettings:
     """How the DP is posed.
 
-    dx_m: position step, m (the NLP's mesh: :func:`ebike_ocp.mesh.mesh_inputs`);
+    dx_m: the DP's stage length, m (a uniform mesh, :func:`ebike_ocp.mesh.mesh_inputs`;
+    50 m by default, finer than the NLP's 125 m mesh: the NLP refines its mesh where the
+    road asks for it, the DP cannot, and ridden on the 10 m road its stages of 125 m cost it
+    0.55-0.8 % against the NLP, of 50 m 0.25-0.4 %, docs/model.md);
     dv_mps, dsof, dsoc: largest state-grid spacings (each grid is uniform from its lower to
     its upper bound, with the smallest number of points that keeps the spacing at or below
     the value given; the paper's 0.44 m/s, 0.042, 0.024 by default);
@@ -40,11 +43,13 @@ class DPSettings:
     forward_v_refine: the forward pass (and the feedback law) chooses the next speed on a grid
     this many times finer than the state grid, the value function being interpolated in speed
     too (1: on the state grid, as the backward pass does);
+    forward_candidates: with ``forward_law="best"``, how many of the value function's best
+    decisions of a stage are ridden (each every way) before the best ride is kept;
     threads: threads of the backward kernel (None: the faster of 1 and all cores, measured on
     the first stages).
     """
 
-    dx_m: float = 125.0
+    dx_m: float = 50.0
     dv_mps: float = 0.44
     dsof: float = 0.042
     dsoc: float = 0.024
@@ -54,6 +59,7 @@ class DPSettings:
     max_memory_mb: float | None = None
     forward_substeps: int = 6
     forward_law: str = "best"
+    forward_candidates: int = 3
     forward_v_refine: int = 4
     threads: int | None = None
 
@@ -84,6 +90,9 @@ class DPSettings:
         if self.forward_law not in FORWARD_LAWS:
             raise InputError(f"forward law must be one of {', '.join(FORWARD_LAWS)}, "
                              f"got {self.forward_law!r}")
+        if not 1 <= self.forward_candidates <= 64:
+            raise InputError(f"forward_candidates must lie in 1..64, got "
+                             f"{self.forward_candidates}")
         if self.threads is not None and not 1 <= self.threads <= 256:
             raise InputError(f"threads must lie in 1..256, got {self.threads}")
         if not 1 <= self.forward_v_refine <= 64:

@@ -16,7 +16,7 @@ import numpy as np
 from ebike_ocp.assist_modes import add_assist_modes
 from ebike_ocp.dp.grid import StateGrid, check_memory
 from ebike_ocp.dp.kernel import NO_SOC_SHIFT, backward_stage
-from ebike_ocp.dp.ride import CellRows, ride_stage
+from ebike_ocp.dp.ride import WAYS, CellRows, StageRides, ride_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.table import Decision, DPTable, _cells
 from ebike_ocp.dp.transitions import (
@@ -371,49 +371,36 @@ def forward(
     limiter_j = 0.0  # braked away inside segments to hold v_max, J
     every = max(1, n // 200)
     cells = CellRows()  # the ride's rows: road cells of tracked stages, held stages whole
-    n_tracked = 0
+    ways = dict.fromkeys(WAYS, 0)  # stages ridden each way
+    lookahead = settings.forward_law == "best"
     for i in range(n):
         _t, v, sof, soc = states[i]
-        dec = table.decide(i, v, min(max(sof, 0.0), 1.0), min(max(soc, 0.0), 1.0))
-        if dec is None:
+        decs = table.decisions(i, v, min(max(sof, 0.0), 1.0), min(max(soc, 0.0), 1.0),
+                               settings.forward_candidates if lookahead else 1)
+        if not decs:
             raise InfeasibleError(
                 f"DP forward pass: no feasible control at {mesh.nodes_m[i] / 1000:.2f} km "
                 f"(v {v:.2f} m/s, SOF {sof:.3f}, SOC {soc:.3f}); the grid may be too coarse"
             )
-        held = None
-        if settings.forward_law in ("held", "best"):
-            try:
-                held = _ride_held(states[i], dec, mesh.nodes_m[i], mesh.nodes_m[i + 1], road,
-                                  settings, cadence, p)
-            except FloatingPointError:
-                held = None
-        tracked = None
-        if settings.forward_law in ("track", "best"):
-            edges = _cell_edges(road, mesh.nodes_m[i], mesh.nodes_m[i + 1])
-            grade, wind = road.at(0.5 * (edges[:-1] + edges[1:]))
-            max_step = (mesh.nodes_m[i + 1] - mesh.nodes_m[i]) / settings.forward_substeps
-            substeps = max(1, int(np.ceil(np.max(np.diff(edges)) / max_step - 1e-9)))
-            stage_rows = CellRows()
-            y_t, extra_t = ride_stage(states[i], dec, edges, grade, wind, substeps, cadence,
-                                      p, stage_rows)
-            tracked = (y_t, stage_rows, extra_t, np.diff(edges))
-        if held is not None and tracked is not None:
-            # one-step lookahead on the road ridden: the stage's time plus the value function's
-            # time to go from the state each way reaches
-            if _lookahead_s(table, i + 1, held[0]) < _lookahead_s(table, i + 1, tracked[0]):
-                tracked = None
-            else:
-                held = None
-        if tracked is not None:
-            y1, stage_rows, extra, w = tracked
-            cells.extend(stage_rows)
-            controls[i] = np.array(stage_rows.controls).T @ w / np.sum(w)  # the stage's mean
-            n_tracked += 1
-        else:
-            assert held is not None
-            y1, controls[i], extra = held
+        if settings.forward_law == "held":
+            y1, controls[i], extra = _ride_held(states[i], decs[0], mesh.nodes_m[i],
+                                                mesh.nodes_m[i + 1], road, settings, cadence, p)
             cells.append(float(mesh.nodes_m[i + 1]), y1, tuple(controls[i]),
                          float(mesh.grade[i]), float(mesh.headwind_mps[i]))
+            ways["held"] += 1
+        else:
+            rides = _ride_ways(states[i], decs, i, mesh, road, settings, cadence, p)
+            b = 0
+            if rides.y_end.shape[1] > 1:
+                b = int(np.argmin([_lookahead_s(table, i + 1, rides.y_end[:, j])
+                                   for j in range(rides.y_end.shape[1])]))
+            stage_rows = rides.rows(b)
+            cells.extend(stage_rows)
+            y1, extra = rides.y_end[:, b], float(rides.limiter_j[b])
+            ctrl = np.array(stage_rows.controls)
+            w = np.diff(np.concatenate([[mesh.nodes_m[i]], stage_rows.x_m]))
+            controls[i] = ctrl.T @ w / np.sum(w)  # the stage's mean (the rows have their own)
+            ways[rides.ways[b]] += 1
         limiter_j += extra
         if not (np.all(np.isfinite(y1)) and y1[1] >= 0.5 * p.limits.v_min_mps):
             raise InfeasibleError(
@@ -427,8 +414,23 @@ def forward(
     progress("forward", n, n)
     out: dict[str, Any] = {"states": states, "controls": controls, "limiter_brake_j": limiter_j}
     out["cells"] = cells
-    out["stages_tracked"] = n_tracked
+    out["stages_by_way"] = ways
     return out
+
+
+def _ride_ways(y0: np.ndarray, decs: list[Decision], i: int, mesh: MeshInputs, road: Road,
+               settings: DPSettings, cadence: CadenceFn, p: Params) -> StageRides:
+    """Stage ``i`` ridden under each decision each way the forward law asks for."""
+    x0, x1 = float(mesh.nodes_m[i]), float(mesh.nodes_m[i + 1])
+    edges = _cell_edges(road, x0, x1)
+    grade, wind = road.at(0.5 * (edges[:-1] + edges[1:]))
+    # RK4 steps of at most the stage over forward_substeps, never across a cell's edge
+    substeps = max(1, int(np.ceil(np.max(np.diff(edges)) * settings.forward_substeps
+                                  / (x1 - x0) - 1e-9)))
+    ways = WAYS if settings.forward_law == "best" else ("track",)
+    # a held way may run away (a stall on a ramp): its lookahead is then inf
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return ride_stage(y0, decs, ways, edges, grade, wind, substeps, cadence, p)
 
 
 def _lookahead_s(table: DPTable, node: int, y: np.ndarray) -> float:
@@ -617,7 +619,8 @@ def solve_mesh_dp(
         "n_intervals": n,
         "n_rows": len(x_rows),
         "forward_law": settings.forward_law,
-        "stages_tracked": ride["stages_tracked"],
+        # how many stages the forward pass rode each way (dp/ride.py)
+        "forward_stages_by_way": ride["stages_by_way"],
         "soc_final_min": settings.soc_final_min,
         "drivetrain_model": settings.drivetrain,
         "limiter_brake_energy_wh": ride["limiter_brake_j"] / 3600.0,

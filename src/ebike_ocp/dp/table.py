@@ -182,24 +182,37 @@ class DPTable:
         self, segment: int, v: float, sof: float, soc: float, dx_m: float | None = None
     ) -> Decision | None:
         """The best control on ``segment`` from (v, sof, soc); None if nothing is feasible."""
+        best = self.decisions(segment, v, sof, soc, 1, dx_m)
+        return best[0] if best else None
+
+    def decisions(
+        self, segment: int, v: float, sof: float, soc: float, k: int,
+        dx_m: float | None = None,
+    ) -> list[Decision]:
+        """The ``k`` best feasible controls on ``segment`` from (v, sof, soc), best first (the
+        forward pass rides a few of them on the true road and keeps the best ride)."""
         c, cost = self.evaluate(segment, v, sof, soc, dx_m)
-        flat = int(np.argmin(cost))
-        if not np.isfinite(cost.flat[flat]):
-            return None
-        r, k = np.unravel_index(flat, cost.shape)
-        dt = float(c.dt_s[r, k])
+        flat = cost.ravel()
+        order = np.argsort(flat, kind="stable")[:k]
         dx = float(self.nodes_m[segment + 1] - self.nodes_m[segment]) if dx_m is None else dx_m
-        return Decision(
-            segment=segment,
-            v_target_mps=float(c.v1[r, k]),
-            p_rider_w=float(c.p_rider_w[r, k]),
-            p_em_w=float(c.p_em_w[r, k]),
-            brake_w=float(c.brake_w[r, k]),
-            brake_n=float(c.brake_w[r, k]) * dt / dx,
-            coast=bool(c.coast[r, k]),
-            expected_time_to_go_s=float(cost[r, k]),
-            predicted={"dt_s": dt, "sof": float(c.sof1[r, k]), "soc": float(c.soc1[r, k])},
-        )
+        out = []
+        for f in order:
+            if not np.isfinite(flat[f]):
+                break
+            r, j = np.unravel_index(int(f), cost.shape)
+            dt = float(c.dt_s[r, j])
+            out.append(Decision(
+                segment=segment,
+                v_target_mps=float(c.v1[r, j]),
+                p_rider_w=float(c.p_rider_w[r, j]),
+                p_em_w=float(c.p_em_w[r, j]),
+                brake_w=float(c.brake_w[r, j]),
+                brake_n=float(c.brake_w[r, j]) * dt / dx,
+                coast=bool(c.coast[r, j]),
+                expected_time_to_go_s=float(cost[r, j]),
+                predicted={"dt_s": dt, "sof": float(c.sof1[r, j]), "soc": float(c.soc1[r, j])},
+            ))
+        return out
 
     def __call__(self, position_m: float, v: float, sof: float, soc: float) -> Decision | None:
         """The feedback law: the control for the rest of the segment containing ``position_m``."""

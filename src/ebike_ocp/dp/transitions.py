@@ -274,8 +274,9 @@ def integrate_segment(
 ) -> Any:
     """RK4 in distance of (t, v, SOF, SOC) under constant controls, one step per entry of
     ``step_m`` with that step's grade and headwind; a batch of motor/brake alternatives at
-    once. ``y0`` is (4,), the result (4, batch). ``p_em_w`` is the motor's command: assist is
-    faded by the e-bike's cut-off at each speed (``MotorModel.command_fade``).
+    once. ``y0`` is (4,) or (4, batch), the result (4, batch). ``p_em_w`` is the motor's
+    command: assist is faded by the e-bike's cut-off at each speed
+    (``MotorModel.command_fade``).
 
     With ``v_cap_mps`` the rider also brakes whenever a step would end above that speed,
     taking the speed back to it (the speed limit holds along the segment, not only at its
@@ -283,7 +284,10 @@ def integrate_segment(
     braking took, J (batch,)."""
     p_em_w = np.atleast_1d(np.asarray(p_em_w, dtype=float))
     brake_n = np.broadcast_to(np.asarray(brake_n, dtype=float), p_em_w.shape)
-    y = np.repeat(np.asarray(y0, dtype=float)[:, None], p_em_w.shape[0], axis=1)
+    y0 = np.asarray(y0, dtype=float)
+    # (4,): one start for every alternative; (4, batch): each alternative from its own state
+    # (then ``p_rider_w`` may be a (batch,) array too)
+    y = y0.copy() if y0.ndim == 2 else np.repeat(y0[:, None], p_em_w.shape[0], axis=1)
 
     rider = rider_model(p)
     work = np.zeros(p_em_w.shape[0])

@@ -119,8 +119,9 @@ def _tables(v: Validation) -> list[tuple[str, list[str], list[list[str]]]]:
         for m, c in v.checks.items()
     ]
     return [
-        ("Travel time, both methods at dx 125 m", ["", "NLP (IPOPT)", "DP (grid)"], side),
-        ("DP grid convergence (dx 125 m; gap to the NLP at dx 125 m)",
+        (f"Travel time: NLP at dx {v.nlp.summary['dx_m']:.0f} m (refined), DP at "
+         f"{v.dp.summary['dx_m']:.0f} m stages", ["", "NLP (IPOPT)", "DP (grid)"], side),
+        (f"DP grid convergence (stages of {v.dp.summary['dx_m']:.0f} m; gap to the NLP)",
          ["grid", "dv / dSOF / dSOC", "states v x SOF x SOC", "travel time", "(s)",
           "gap to NLP", "gap to NLP re-integrated", "runtime (s)", "memory (MB)"], dp_rows),
         ("NLP mesh refinement", ["dx (m)", "intervals", "status", "travel time", "(s)",
@@ -136,13 +137,16 @@ def _intro(v: Validation) -> list[str]:
         f"Route **{v.route}**: {v.distance_m / 1000:.1f} km, {v.climbing_m:.0f} m climbing. "
         f"DP travel time {format_duration(v.dp.travel_time_s)} against the NLP's "
         f"{format_duration(v.nlp.travel_time_s)}: gap **{100 * v.gap:+.3f} %** at the paper's "
-        "resolution (dx 125 m, dV 0.44 m/s, dSOF 0.042, dSOC 0.024).",
+        f"grid (dV 0.44 m/s, dSOF 0.042, dSOC 0.024; the NLP on the paper's dx 125 m mesh, "
+        f"refined along the road, the DP on stages of {v.dp.summary['dx_m']:.0f} m, both "
+        "ridden on the route at 10 m).",
         "",
-        "Both solve the same problem: smooth drivetrain, the same mesh from `mesh_inputs`, "
-        "the same road (the NLP's collocation cells; the DP's backward pass decides on each "
-        "segment's mean grade, its forward pass rides the cells). The DP's travel time is that "
-        "of its forward pass: the value function used as a feedback law from the actual state, "
-        "integrated through the model. 'memory' is the DP's traced peak (tracemalloc; the "
+        "Both solve the same problem on the same road with the same cap: smooth drivetrain, "
+        "the route at 10 m, v <= v_max along it (the NLP refines its mesh on the road's edges "
+        "where the ride asks for it; the DP's backward pass decides on each stage's mean "
+        "grade, its forward pass rides each stage's decision cell by cell on the 10 m road, "
+        "dp/ride.py). The DP's travel time is that of its forward pass: the value function "
+        "used as a feedback law from the actual state, integrated through the model. 'memory' is the DP's traced peak (tracemalloc; the "
         "value function of every node is most of it); the process peak is larger by the "
         "interpreter and libraries (~250 MB).",
     ]

@@ -27,6 +27,9 @@ DP_GRIDS: tuple[tuple[str, float, float, float], ...] = (
 #: The NLP meshes of the refinement table, m.
 NLP_DX: tuple[float, ...] = (250.0, 125.0, 50.0)
 PAPER_DX = 125.0
+#: The DP's stage length, m: its default (50 m), finer than the NLP's mesh, since the DP
+#: cannot refine where the road asks for it (docs/model.md).
+DP_DX = DPSettings().dx_m
 
 Log = Callable[[str], None]
 
@@ -38,12 +41,14 @@ def run_validation(
     dp_grids: Sequence[tuple[str, float, float, float]] = DP_GRIDS,
     nlp_dx: Sequence[float] = NLP_DX,
     dx_m: float = PAPER_DX,
+    dp_dx_m: float = DP_DX,
     log: Log | None = None,
     dp_progress: Callable[[str], Any] | None = None,
     command: str = "",
 ) -> Validation:
-    """Solve the NLP on each mesh of ``nlp_dx`` and the DP on each grid of ``dp_grids`` (all
-    at ``dx_m``), and check the paper-resolution plans of both."""
+    """Solve the NLP on each mesh of ``nlp_dx`` and the DP on each grid of ``dp_grids`` (on
+    stages of ``dp_dx_m``), and check the paper-resolution plans of both (the NLP's at
+    ``dx_m``)."""
     say = log or (lambda _msg: None)
     nlp_rows: list[dict[str, Any]] = []
     nlp_ref: Plan | None = None
@@ -74,7 +79,7 @@ def run_validation(
     dp_ref: Plan | None = None
     for label, dv, dsof, dsoc in dp_grids:
         say(f"DP, {label} grid (dv {dv:g}, dSOF {dsof:g}, dSOC {dsoc:g})")
-        settings = DPSettings(dx_m=dx_m, dv_mps=dv, dsof=dsof, dsoc=dsoc)
+        settings = DPSettings(dx_m=dp_dx_m, dv_mps=dv, dsof=dsof, dsoc=dsoc)
         progress = dp_progress(label) if dp_progress else None
         res = solve_route_dp(route, params, settings, progress=progress)
         s = res.plan.summary
