@@ -71,16 +71,29 @@ def test_simulator_rides_the_cp_rider_within_its_limits() -> None:
 
 
 def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
-    """The DP rides the route at 10 m and the NLP refines its mesh (issue 10), so the two
-    agree within main's bound for the paper's rider (tests/dp/test_route.py: -0.5 % .. 3.5 %);
-    the CP rider's gap lies in the same band, and the time reference has converged."""
+    """Both ride the route at 10 m with v <= v_max along it (issue 10); the DP on its own
+    50 m stages, its forward pass a feedback law on the road (dp/ride.py). Measured +0.84 %
+    for this rider on the climb (+0.35 % for the paper's; 125 m stages: +1.49 %), so the band
+    is the measured gap with a margin; the issue's 0.5 % is the xfail below. The DP must
+    not be faster beyond its grid error, and the time reference has converged."""
     route = load_route("mt-tam-climb")
     nlp = solve_route(route, PARAMS, OcpSettings(dx_m=125.0)).plan
-    dp = solve_route_dp(route, PARAMS, DPSettings(dx_m=125.0)).plan
+    dp = solve_route_dp(route, PARAMS, DPSettings()).plan
     ref = dp.summary["elapsed_time_reference"]
     assert ref["converged"] and ref["passes"] >= 2
     gap = dp.travel_time_s / nlp.travel_time_s - 1.0
-    assert -0.005 < gap < 0.035
+    assert -0.003 < gap < 0.012
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason="issue 12's 0.5 %: the DP rides the climb 0.84 % "
+                   "slower than the NLP with the CP rider (0.70 % with a 50 W rider grid); "
+                   "docs/model.md")
+def test_dp_within_half_a_percent_of_the_nlp_with_the_cp_rider() -> None:
+    route = load_route("mt-tam-climb")
+    nlp = solve_route(route, PARAMS, OcpSettings(dx_m=125.0)).plan
+    dp = solve_route_dp(route, PARAMS, DPSettings()).plan
+    assert abs(dp.travel_time_s / nlp.travel_time_s - 1.0) <= 0.005
 
 
 def test_mpc_replans_with_the_cp_rider(tmp_path: Path, capsys: pytest.CaptureFixture[str]
@@ -150,7 +163,7 @@ def test_century_with_the_trained_amateur_is_believable() -> None:
     same figures): the plan's mean-maximal power stays at or below the rider's power-duration
     curve at every duration from 10 s to the ride (2 %) and touches it; 4-hour power at most 92 %
     of 1-hour power; a travel time between the recorded unassisted ride's 6:23 moving time and
-    what a world-class rider would do; DP and NLP within main's band for the paper's rider."""
+    what a world-class rider would do; DP and NLP within main's band (not re-measured)."""
     route = load_route("mt-tam-century")
     r = SPEC.cp
     assert float(power_duration_w(14400.0, r)) <= 0.92 * float(power_duration_w(3600.0, r))
@@ -160,6 +173,7 @@ def test_century_with_the_trained_amateur_is_believable() -> None:
     hours = nlp.travel_time_s / 3600.0
     assert 3.8 < hours < 6.4
     dp = solve_route_dp(route, PARAMS, DPSettings()).plan
-    assert -0.005 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.035  # as for the paper's
+    # not re-measured on the century since the DP rides on 50 m stages (the climb: +0.84 %)
+    assert -0.005 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.035
     _, ratio_dp = plan_mmp_ratio(dp, r)
     assert ratio_dp.max() <= 1.02

@@ -383,8 +383,11 @@ def forward(
                 f"(v {v:.2f} m/s, SOF {sof:.3f}, SOC {soc:.3f}); the grid may be too coarse"
             )
         if settings.forward_law == "held":
-            y1, controls[i], extra = _ride_held(states[i], decs[0], mesh.nodes_m[i],
-                                                mesh.nodes_m[i + 1], road, settings, cadence, p)
+            # the shooting's trials may run away (a stall on a ramp): caught below
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                y1, controls[i], extra = _ride_held(states[i], decs[0], mesh.nodes_m[i],
+                                                    mesh.nodes_m[i + 1], road, settings,
+                                                    cadence, p)
             cells.append(float(mesh.nodes_m[i + 1]), y1, tuple(controls[i]),
                          float(mesh.grade[i]), float(mesh.headwind_mps[i]))
             ways["held"] += 1

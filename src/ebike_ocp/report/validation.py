@@ -146,7 +146,8 @@ def _intro(v: Validation) -> list[str]:
         "where the ride asks for it; the DP's backward pass decides on each stage's mean "
         "grade, its forward pass rides each stage's decision cell by cell on the 10 m road, "
         "dp/ride.py). The DP's travel time is that of its forward pass: the value function "
-        "used as a feedback law from the actual state, integrated through the model. 'memory' is the DP's traced peak (tracemalloc; the "
+        "used as a feedback law from the actual state, integrated through the model. "
+        "'memory' is the DP's traced peak (tracemalloc; the "
         "value function of every node is most of it); the process peak is larger by the "
         "interpreter and libraries (~250 MB).",
     ]
