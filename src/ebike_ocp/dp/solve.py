@@ -360,7 +360,11 @@ def forward(
     function at the actual state and integrating the model over the segment, on ``road``
     (default ``mesh.road()``, the NLP's collocation cells when the mesh has them, else the
     segments; :func:`solve_route_dp` passes the route itself at 10 m, the road every plan is
-    audited on), with the speed limit held along every segment."""
+    audited on), with the speed limit held along every segment. ``settings.forward_law``:
+    "best" rides the value function's ``forward_candidates`` best decisions of each stage
+    each way of :mod:`ebike_ocp.dp.ride` and keeps the ride with the least time plus time to
+    go; "track" one way, cell by cell; "held" the decision's controls held (with shooting to
+    its target speed). The result's ``cells`` are the plan's rows."""
     n = mesh.n_intervals
     road = road if road is not None else mesh.road()
     cadence = CADENCE_MODELS[settings.drivetrain]
