@@ -166,10 +166,13 @@ class DPTable:
         if not np.isfinite(cost).any():
             # The state sits next to an infeasible grid point: fall back to the nearest one.
             iv1 = np.clip(np.round((c.v1 - g.v[0]) / (g.v[1] - g.v[0])), 0, len(g.v) - 1)
-            js = np.clip(np.round((c.sof1 - g.sof[0]) / (g.sof[1] - g.sof[0])), 0, len(g.sof) - 1)
+            js = np.round((c.sof1 - g.sof[0]) / (g.sof[1] - g.sof[0]))
             ks = np.round((c.soc1 - g.soc[0]) / (g.soc[1] - g.soc[0]))
-            ks = np.where(np.isfinite(ks), ks, -1.0)  # NaN beyond the motor's limit: outside
-            inside = (ks >= 0) & (ks <= len(g.soc) - 1)
+            # NaN (beyond the motor's limit, or a rider step past exhaustion): outside, not an
+            # index (NaN cast to int is the most negative integer)
+            inside = np.isfinite(js) & np.isfinite(ks) & (ks >= 0) & (ks <= len(g.soc) - 1)
+            js = np.clip(np.where(np.isfinite(js), js, 0.0), 0, len(g.sof) - 1)
+            ks = np.where(np.isfinite(ks), ks, -1.0)
             ks = np.clip(ks, 0, len(g.soc) - 1)
             near = nxt[iv1.astype(int), js.astype(int), ks.astype(int)]
             cost = np.where(c.feasible & inside, c.dt_s + near, np.inf)
@@ -179,24 +182,37 @@ class DPTable:
         self, segment: int, v: float, sof: float, soc: float, dx_m: float | None = None
     ) -> Decision | None:
         """The best control on ``segment`` from (v, sof, soc); None if nothing is feasible."""
+        best = self.decisions(segment, v, sof, soc, 1, dx_m)
+        return best[0] if best else None
+
+    def decisions(
+        self, segment: int, v: float, sof: float, soc: float, k: int,
+        dx_m: float | None = None,
+    ) -> list[Decision]:
+        """The ``k`` best feasible controls on ``segment`` from (v, sof, soc), best first (the
+        forward pass rides a few of them on the true road and keeps the best ride)."""
         c, cost = self.evaluate(segment, v, sof, soc, dx_m)
-        flat = int(np.argmin(cost))
-        if not np.isfinite(cost.flat[flat]):
-            return None
-        r, k = np.unravel_index(flat, cost.shape)
-        dt = float(c.dt_s[r, k])
+        flat = cost.ravel()
+        order = np.argsort(flat, kind="stable")[:k]
         dx = float(self.nodes_m[segment + 1] - self.nodes_m[segment]) if dx_m is None else dx_m
-        return Decision(
-            segment=segment,
-            v_target_mps=float(c.v1[r, k]),
-            p_rider_w=float(c.p_rider_w[r, k]),
-            p_em_w=float(c.p_em_w[r, k]),
-            brake_w=float(c.brake_w[r, k]),
-            brake_n=float(c.brake_w[r, k]) * dt / dx,
-            coast=bool(c.coast[r, k]),
-            expected_time_to_go_s=float(cost[r, k]),
-            predicted={"dt_s": dt, "sof": float(c.sof1[r, k]), "soc": float(c.soc1[r, k])},
-        )
+        out = []
+        for f in order:
+            if not np.isfinite(flat[f]):
+                break
+            r, j = np.unravel_index(int(f), cost.shape)
+            dt = float(c.dt_s[r, j])
+            out.append(Decision(
+                segment=segment,
+                v_target_mps=float(c.v1[r, j]),
+                p_rider_w=float(c.p_rider_w[r, j]),
+                p_em_w=float(c.p_em_w[r, j]),
+                brake_w=float(c.brake_w[r, j]),
+                brake_n=float(c.brake_w[r, j]) * dt / dx,
+                coast=bool(c.coast[r, j]),
+                expected_time_to_go_s=float(cost[r, j]),
+                predicted={"dt_s": dt, "sof": float(c.sof1[r, j]), "soc": float(c.soc1[r, j])},
+            ))
+        return out
 
     def __call__(self, position_m: float, v: float, sof: float, soc: float) -> Decision | None:
         """The feedback law: the control for the rest of the segment containing ``position_m``."""
