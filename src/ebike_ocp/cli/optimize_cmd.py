@@ -66,7 +66,8 @@ def optimize(
     plan.png into OUT."""
     check_export_options(export, start)
     check_output_folder(out, "nlp", force=force)
-    settings = OcpSettings(dx_m=dx, degree=degree, scheme=scheme, soc_final_min=soc_final)
+    settings = OcpSettings(dx_m=dx, degree=degree, scheme=scheme, soc_final_min=soc_final,
+                           max_memory_mb=max_memory_mb)
     goal = RideGoal.from_options(target_time, effort, soc_final)
     with result_set(out, command="optimize") as rs:
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
@@ -100,6 +101,8 @@ def optimize(
         f"{s.get('iterations_total', s['iterations'])} iterations, "
         f"constraint violation {s['constraint_violation']:.1e})"
     )
+    if "mesh_refinement_stopped" in s:
+        typer.echo(f"note: {s['mesh_refinement_stopped']}")
     sec = s.get("secondary_criterion", {})
     if "time_cost_s" in sec:
         typer.echo(

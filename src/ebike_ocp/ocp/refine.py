@@ -154,3 +154,52 @@ def control_figures(table: Any) -> dict[str, Any]:
                                    / 3600.0),
         "rider_work_kj": float(np.sum(table["p_rider_w"].to_numpy(float)[:-1] * dt) / 1000.0),
     }
+
+
+def _owners(mesh_old: MeshInputs, mesh_new: MeshInputs) -> np.ndarray:
+    """The old interval each interval of a refinement lies in."""
+    mid = 0.5 * (mesh_new.nodes_m[:-1] + mesh_new.nodes_m[1:])
+    return np.clip(np.searchsorted(mesh_old.nodes_m, mid) - 1, 0, mesh_old.n_intervals - 1)
+
+
+def transfer_duals(tr_old: Transcription, mesh_old: MeshInputs, lam_x_old: np.ndarray,
+                   lam_g_old: np.ndarray, tr_new: Transcription, mesh_new: MeshInputs,
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The multipliers of a solution on a coarser mesh for a refinement of it (lam_x, lam_g in
+    the new layout), so a refined solve starts primal-dual warm.
+
+    How each kind scales with the interval's length h (from the KKT conditions of the
+    collocation NLP): a collocation equation's multiplier is the quadrature weight times the
+    costate, independent of h, so the costate (multiplier / weight) is interpolated in
+    distance through the old collocation points; the multipliers of inequalities (rider and
+    motor margins) and of the variables' bounds are densities times h, so each new interval
+    takes its old interval's, times h_new / h_old. The bound multipliers of the last state
+    (the final-SOC bound is a point condition, not a density) are kept as they are.
+    """
+    d = tr_old.scheme.degree
+    ns = 3  # states
+    n_coll = ns * d
+    B = np.asarray(tr_old.scheme.B[1:], dtype=float)
+    owner = _owners(mesh_old, mesh_new)
+    ratio = mesh_new.h_m / mesh_old.h_m[owner]
+    G_old = np.asarray(lam_g_old, float).reshape(mesh_old.n_intervals, tr_old.n_g)
+    G_new = G_old[owner].copy()
+    # collocation rows: row j * 3 + s is state s at collocation point j
+    x_old = mesh_old.nodes_m[:-1, None] + mesh_old.h_m[:, None] * tr_old.scheme.tau[1:]
+    x_new = mesh_new.nodes_m[:-1, None] + mesh_new.h_m[:, None] * tr_new.scheme.tau[1:]
+    coll_old = G_old[:, :n_coll].reshape(-1, d, ns) / B[None, :, None]
+    order = np.argsort(x_old.ravel(), kind="stable")
+    xs = x_old.ravel()[order]
+    for s in range(ns):
+        costate = coll_old[:, :, s].ravel()[order]
+        G_new[:, s:n_coll:ns] = B[None, :] * np.interp(x_new, xs, costate)
+    margins = slice(n_coll, tr_old.n_g)
+    continuity = [rows for name, rows in tr_old.g_groups if name == "continuity"]
+    G_new[:, margins] *= ratio[:, None]
+    for rows in continuity:  # a node's multiplier, like the costate: not a density
+        G_new[:, rows] = G_old[owner][:, rows]
+    lx_old = np.asarray(lam_x_old, float)
+    X_old = lx_old[ns:].reshape(mesh_old.n_intervals, tr_old.n_w)
+    X_new = X_old[owner] * ratio[:, None]
+    X_new[-1, -ns:] = X_old[-1, -ns:]  # the finish state's bounds
+    return (np.concatenate([lx_old[:ns], X_new.ravel()]), G_new.ravel())

@@ -42,6 +42,9 @@ class OcpSettings:
     ``refine_split`` equal ones (never shorter than ``min_dx_m``) and the problem solved again,
     at most ``refine_rounds`` times (0: the uniform mesh only).
 
+    max_memory_mb: the refinement stops before a mesh whose memory estimate
+    (``ocp.budget.nlp_estimate``) exceeds this, MB, and says so in the summary (None: no limit).
+
     measure_secondary_cost: solve the final mesh once more for the travel time alone (from
     the solution, so it is quick) and report what the secondary criterion costs.
     """
@@ -58,6 +61,7 @@ class OcpSettings:
     min_dx_m: float = 4.0
     road_step_m: float = 10.0
     measure_secondary_cost: bool = True
+    max_memory_mb: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dx_m) and 1.0 <= self.dx_m <= 5000.0):
@@ -81,6 +85,11 @@ class OcpSettings:
         ):
             raise InputError(f"--soc-final must lie between 0 and 1, got {self.soc_final_min:g}")
 
+        if self.max_memory_mb is not None and not (
+            math.isfinite(self.max_memory_mb) and self.max_memory_mb > 0.0
+        ):
+            raise InputError(
+                f"--max-memory-mb must be a positive number of MB, got {self.max_memory_mb!r}")
         if not (math.isfinite(self.sof_max) and 0.0 < self.sof_max <= 1.0):
             raise InputError(f"--effort must lie in (0, 1], got {self.sof_max:g}")
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,6 +15,7 @@ from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.goals import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.mesh import MeshInputs, Road, collocation_scheme, mesh_inputs, mesh_on_nodes
 from ebike_ocp.model import motor_model, rider_model, smooth_cadence_radps
+from ebike_ocp.ocp.budget import refinement_budget_stop
 from ebike_ocp.ocp.diagnostics import constraint_violations, describe_failure
 from ebike_ocp.ocp.initial_guess import initial_guess
 from ebike_ocp.ocp.refine import (
@@ -22,6 +25,7 @@ from ebike_ocp.ocp.refine import (
     refine_nodes,
     ride_intervals,
     splittable,
+    transfer_duals,
     transfer_solution,
 )
 from ebike_ocp.ocp.settings import OcpSettings
@@ -41,8 +45,33 @@ from ebike_ocp.plan_table import make_plan_table
 from ebike_ocp.results import NlpStats, Status
 from ebike_ocp.routes import Route
 
+#: IPOPT options of a solve that starts from a solution, primal and dual (a refined mesh, the
+#: next pass of the elapsed-time fixed point, the secondary criterion's cost): the start's
+#: multipliers are used and the barrier parameter starts small, as near a solution it should
+#: (from the default 0.1 IPOPT would first walk away from it). The start is pushed 1e-3 off
+#: its bounds, not 1e-6 as the MPC's re-plans are: a refined mesh's start is not feasible
+#: (the coarse controls held on the finer intervals), and measured on the century's first
+#: refinement (1,214 -> 4,244 intervals) that took 96 IPOPT iterations instead of 133
+#: (benchmarks/optimize_default.py; mu_init 1e-3..1e-6 changed nothing under the adaptive
+#: barrier rule, the monotone one took 122..268).
+REFINE_WARM_START_OPTIONS: dict[str, Any] = {
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-3,
+    "warm_start_bound_frac": 1e-3,
+    "warm_start_slack_bound_push": 1e-3,
+    "warm_start_slack_bound_frac": 1e-3,
+    "warm_start_mult_bound_push": 1e-3,
+    "mu_init": 1e-5,
+}
+
 IPOPT_CONVERGED = {"Solve_Succeeded": Status.OPTIMAL.value,
                    "Solved_To_Acceptable_Level": Status.ACCEPTABLE.value}
+
+
+FirstSolve = Callable[[MeshInputs, np.ndarray],
+                      tuple[Transcription, dict[str, Any], dict[str, Any] | None]]
+"""``first_solve(mesh, x_initial) -> (transcription, raw, time_reference)``: the uniform mesh's
+solve, as :func:`solve_with_time_reference` returns it, on a transcription of its own."""
 
 
 @dataclass
@@ -141,36 +170,96 @@ def solve_route(
     settings: OcpSettings | None = None,
     *,
     raise_on_failure: bool = True,
+    first_solve: FirstSolve | None = None,
 ) -> OcpResult:
     """The minimum-time plan over ``route``.
 
     Raises InfeasibleError (naming the most violated constraint) when IPOPT does not converge,
     unless ``raise_on_failure`` is False, in which case the plan's summary says so.
+    ``first_solve``: solves the uniform mesh in place of a fresh build (a sweep's reused,
+    warm-started NLP, :mod:`ebike_ocp.ocp.reuse`); the refinement then goes on as usual.
+
+    The adaptive mesh (docs/model.md, "Constraints along the road"): after each solve every
+    interval is ridden on the route at ``road_step_m`` under its controls, and the intervals
+    whose ride shows a defect are cut and the problem solved again, primal-dual warm from the
+    coarser solution. For a rider with a long-ride decline the fixed point of the elapsed-time
+    reference (:func:`solve_with_time_reference`) is iterated in the same passes: each solve
+    takes the previous solution's times, and the loop ends only when the mesh shows no defect
+    and the reference agrees with the plan's own times.
     """
     settings = settings or OcpSettings()
     scheme = collocation_scheme(settings.degree, settings.scheme)
     mesh = mesh_inputs(route, settings.dx_m, params, scheme)
+    cold_options = settings.ipopt_options()
+    warm_options = {**cold_options, **REFINE_WARM_START_OPTIONS}
 
-    def build(n: int) -> Transcription:
+    def build(n: int, options: dict[str, Any]) -> Transcription:
         return build_transcription(params, n, settings.dx_m, degree=settings.degree,
-                                   scheme=settings.scheme,
-                                   ipopt_options=settings.ipopt_options())
+                                   scheme=settings.scheme, ipopt_options=options)
 
-    tr = build(mesh.n_intervals)
+    tr = build(mesh.n_intervals, cold_options) if first_solve is None else None
+    solvers = {} if tr is None else {"cold": tr.solver}  # the current mesh's, built as needed
+
+    def with_solver(kind: str) -> Transcription:
+        assert tr is not None
+        if kind not in solvers:
+            solvers[kind] = tr.make_solver(cold_options if kind == "cold" else warm_options)
+        return dataclasses.replace(tr, solver=solvers[kind])
+
     init = params.initial
     x_initial = np.array([init.v_mps, init.sof, init.soc])
-    # The adaptive mesh (docs/model.md, "Constraints along the road"): ride every interval
-    # on the route at road_step_m under its controls; refine where the ride shows a defect.
     road = Road.from_route(route, params, settings.road_step_m)
+    rider = rider_model(params)
+    decline = rider.uses_elapsed_time
+    reference: np.ndarray | None = None
+    if decline and first_solve is None:
+        states, _ = initial_guess(mesh.nodes_m, mesh.grade, mesh.headwind_mps, params,
+                                  x_initial)
+        reference = np.cumsum(np.diff(mesh.nodes_m) / states[0, 1:])
+    start: _Warm | None = None  # a primal-dual start on the current mesh
     rounds: list[dict[str, Any]] = []
-    guess: np.ndarray | None = None
     total_iter = 0
+    refinements = 0
+    same_mesh_passes = 0
+    mismatch = 0.0
+    stopped: str | None = None
+    new_mesh = True
     while True:
-        raw, reference = solve_with_time_reference(tr, mesh, x_initial, settings, guess)
+        t_round = time.perf_counter()
+        warm = start is not None
+        first_info: dict[str, Any] | None = None
+        if tr is None:
+            assert first_solve is not None
+            tr, raw, first_info = first_solve(mesh, x_initial)
+            solvers = {"cold": tr.solver}
+            iterations = int(first_info["ipopt_iterations_all_passes"] if first_info
+                             else raw["stats"].get("iter_count", 0))
+            if decline and first_info is None:  # no fixed point solved: its own times
+                reference = interval_ref_times_s(tr, mesh, raw["w"])
+        else:
+            raw = solve_mesh(with_solver("warm") if warm else with_solver("cold"), mesh,
+                             x_initial, settings, warm_start=start, elapsed_s=reference)
+            iterations = int(raw["stats"].get("iter_count", 0))
+        build_s, new_mesh = (tr.build_time_s if new_mesh else 0.0), False
+        retried = False
+        if warm and not raw["stats"].get("success", False):
+            # a warm start that does not converge: the same start, primal only, cold options
+            assert start is not None
+            first_time = raw["solve_time_s"]
+            raw = solve_mesh(with_solver("cold"), mesh, x_initial, settings, guess_w=start.w,
+                             elapsed_s=reference)
+            raw["solve_time_s"] += first_time
+            iterations += int(raw["stats"].get("iter_count", 0))
+            retried = True
         plan = make_plan(tr, mesh, raw, route, settings)
-        if reference is not None:
-            plan.summary["elapsed_time_reference"] = reference
-        total_iter += plan.summary["iterations"]
+        total_iter += iterations
+        times = interval_ref_times_s(tr, mesh, raw["w"]) if decline else None
+        if decline and first_info is not None:
+            mismatch = float(first_info["max_cp_mismatch_w"])
+        elif decline:
+            assert reference is not None and times is not None
+            mismatch = float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times)
+                                           - rider.max_crank_power_w(1.0, 0.0, reference))))
         rides = ride_intervals(plan, params, road)
         v_max = params.limits.v_max_mps
         v_tol = v_max * settings.refine_speed_tol
@@ -186,26 +275,64 @@ def solve_route(
         split = (over | off | fights) & splittable(mesh, road, settings)
         rounds.append({"n_intervals": mesh.n_intervals,
                        "travel_time_s": plan.travel_time_s,
-                       "iterations": plan.summary["iterations"],
+                       "iterations": iterations,
                        "solver_status": plan.summary["solver_status"],
+                       "warm_start": "primal-dual" if warm and not retried else
+                       "primal" if warm else "initial guess",
                        "intervals_over_v_max": int(np.sum(over)),
                        "intervals_off_speed": int(np.sum(off)),
                        "intervals_assist_while_braking": int(np.sum(fights)),
-                       "max_interval_v_mps": float(np.max(rides.max_v_mps))})
-        if (not plan.converged or not np.any(split)
-                or len(rounds) > settings.refine_rounds):
+                       "max_interval_v_mps": float(np.max(rides.max_v_mps)),
+                       **({"max_cp_mismatch_w": mismatch} if decline else {}),
+                       "build_time_s": build_s,
+                       "solve_time_s": raw["solve_time_s"],
+                       "round_time_s": time.perf_counter() - t_round + build_s})
+        if not plan.converged:
             break
-        fine = mesh_on_nodes(
-            route, refine_nodes(mesh.nodes_m, split, settings.refine_split, road.edges_m),
-            params, scheme)
-        tr_fine = build(fine.n_intervals)
-        guess = transfer_solution(tr, mesh, raw["w"], tr_fine, fine)
-        tr, mesh = tr_fine, fine
+        if np.any(split) and refinements < settings.refine_rounds:
+            nodes = refine_nodes(mesh.nodes_m, split, settings.refine_split, road.edges_m)
+            stopped = refinement_budget_stop(mesh.n_intervals, len(nodes) - 1, settings)
+            if stopped is None:
+                fine = mesh_on_nodes(route, nodes, params, scheme)
+                tr_fine = build(fine.n_intervals, warm_options)
+                w = transfer_solution(tr, mesh, raw["w"], tr_fine, fine)
+                lam_x, lam_g = transfer_duals(tr, mesh, raw["lam_x"], raw["lam_g"], tr_fine,
+                                              fine)
+                start = _Warm(w, lam_x, lam_g)
+                if decline:
+                    reference = interval_ref_times_s(tr_fine, fine, w)
+                tr, mesh = tr_fine, fine
+                solvers = {"warm": tr.solver}
+                refinements += 1
+                same_mesh_passes = 0
+                new_mesh = True
+                continue
+        if (decline and mismatch > TIME_REFERENCE_TOL_W
+                and same_mesh_passes < TIME_REFERENCE_MAX_PASSES - 1):
+            # the fixed point on this mesh: again, with the plan's own times as the reference
+            start = _Warm(raw["w"], raw["lam_x"], raw["lam_g"])
+            reference = times
+            same_mesh_passes += 1
+            continue
+        break
+    if decline:
+        plan.summary["elapsed_time_reference"] = {
+            "method": "fixed point: CP(t) at the previous pass's times (NLP parameters), "
+                      "iterated in the mesh-refinement passes",
+            "passes": len(rounds),
+            "ipopt_iterations_all_passes": total_iter,
+            "max_cp_mismatch_w": mismatch,
+            "converged": bool(mismatch <= TIME_REFERENCE_TOL_W),
+        }
     if settings.measure_secondary_cost and plan.converged:
-        # The same mesh with the travel time alone, from this solution: what the secondary
-        # criterion (least battery energy, then rider effort) costs in time.
-        alone = solve_mesh(tr, mesh, x_initial, settings, guess_w=raw["w"], secondary=0.0,
-                           elapsed_s=_reference_of(tr, mesh, raw["w"]))
+        # The same mesh with the travel time alone, from this solution (primal-dual warm):
+        # what the secondary criterion (least battery energy, then rider effort) costs in time.
+        alone = solve_mesh(with_solver("warm"), mesh, x_initial, settings,
+                           warm_start=_Warm(raw["w"], raw["lam_x"], raw["lam_g"]),
+                           secondary=0.0, elapsed_s=reference)
+        if not alone["stats"].get("success", False):
+            alone = solve_mesh(with_solver("cold"), mesh, x_initial, settings,
+                               guess_w=raw["w"], secondary=0.0, elapsed_s=reference)
         alone_plan = make_plan(tr, mesh, alone, route, settings)
         total_iter += alone_plan.summary["iterations"]
         if alone_plan.converged:
@@ -220,12 +347,17 @@ def solve_route(
                 "time_alone_rider_work_kj": a["rider_work_kj"],
                 "time_alone_brake_energy_wh": a["brake_energy_wh"],
                 "time_alone_assist_while_braking_intervals": a["assist_while_braking_intervals"],
+                "time_alone_iterations": a["iterations"],
             }
     plan.summary.update(
         mesh_refinement=rounds,
         iterations_total=total_iter,
         min_dx_m=float(np.min(mesh.h_m)),
+        build_time_total_s=float(sum(r["build_time_s"] for r in rounds)),
+        solve_time_total_s=float(sum(r["solve_time_s"] for r in rounds)),
     )
+    if stopped is not None:
+        plan.summary["mesh_refinement_stopped"] = stopped
     result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
