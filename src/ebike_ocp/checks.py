@@ -80,6 +80,7 @@ def integrate_plan(
     step_m: float = 2.0,
     cadence_model: str | None = None,
     limiter: bool = False,
+    restart: bool = False,
 ) -> IntegrationCheck:
     """Integrate the model in distance (RK4, about ``step_m`` per step) under the plan's
     controls, open loop from the plan's initial state, and compare node by node.
@@ -93,6 +94,12 @@ def integrate_plan(
     ``road``: the road the plan was computed for (e.g. ``OcpResult.mesh.road()``, the NLP's
     per-collocation-cell grades); default the plan's segment grades. Riding a plan on the
     real road, with feedback, is the simulator's job.
+
+    ``restart``: every segment is ridden from the plan's state at its start (speed, SOF,
+    SOC; the time runs on), not from where the previous segment's ride ended: what each
+    interval of the plan describes, without carrying one interval's small defect into the
+    next. Where the held controls make the ride unstable (constant-power regeneration at low
+    speed: docs/model.md), open loop those defects grow without bound; restarted they cannot.
     """
     model = cadence_model or plan.summary.get("drivetrain_model", "smooth")
     cadence_of = CADENCE_MODELS[model]
@@ -118,8 +125,11 @@ def integrate_plan(
     y = np.array([0.0, t["v_mps"].iloc[0], t["sof"].iloc[0], t["soc"].iloc[0]])
     path = np.empty((len(seg) + 1, 4))  # the state after every step
     path[0] = y
+    start = np.stack([t[c].to_numpy(float) for c in ("v_mps", "sof", "soc")], axis=1)
     for j in range(len(seg)):
         i = seg[j]
+        if restart and k_in[j] == 0:
+            y = np.concatenate([y[:1], start[i]])
         y = rk4_distance_step(y, h_step[j], pr[i], pem[i], fb[i], grade[j], headwind[j],
                               cadence_of, params, rider)
         if limiter and y[1] > v_cap:
@@ -200,17 +210,18 @@ ALONG_ROAD_TOL = 5e-3
 
 def along_road_check(
     plan: Plan, params: Params, route: Route, *, road_step_m: float = 10.0,
-    step_m: float = 2.0, limiter: bool | None = None,
+    step_m: float = 2.0, limiter: bool | None = None, restart: bool = False,
 ) -> IntegrationCheck:
     """The plan's interval controls, held constant, ridden open loop on ``route`` itself at
     ``road_step_m`` resolution (RK4 at about ``step_m``): the ride the plan describes on the
     real road, not on the road its optimiser saw. Every plan is audited this way.
     ``limiter``: the rider brakes at v_max inside a segment (None: as the plan says it does,
-    the DP's forward pass)."""
+    the DP's forward pass). ``restart``: each interval from the plan's state at its start
+    (:func:`integrate_plan`)."""
     if limiter is None:
         limiter = plan.summary.get("in_segment_cap") == "limiter"
     return integrate_plan(plan, params, road=Road.from_route(route, params, road_step_m),
-                          step_m=step_m, limiter=limiter)
+                          step_m=step_m, limiter=limiter, restart=restart)
 
 
 def along_road_report(

@@ -78,6 +78,28 @@ def test_a_stalling_interval_is_an_infinite_defect(climb_plan, climb_route, pape
     assert np.isinf(rides.end_v_mps[5]) and np.all(np.isfinite(rides.end_v_mps[6:]))
 
 
+def test_the_restarted_audit_rides_each_interval_from_the_plan(climb_plan, climb_route,
+                                                               paper_params) -> None:
+    """``restart``: every interval from the plan's state at its start. On a refined plan its
+    end speeds are the plan's within a few cm/s, its time the plan's within 0.1 %; a row
+    whose speed is forged 1 m/s off is caught at that row (and ridden from there, so the next
+    interval is not: open loop it would carry on)."""
+    p = paper_params
+    chk = along_road_check(climb_plan, p, climb_route, restart=True)
+    # the refinement holds the intervals it may cut within 0.014 m/s; those it may not (under
+    # 4 m inside a road cell) keep their defect: 0.031 m/s measured on the climb
+    assert chk.max_abs_v_error_mps <= 0.05
+    assert chk.travel_time_rel_error < 1e-3
+    assert not any(along_road_report(chk, p).values())
+    from ebike_ocp.plan import Plan
+
+    table = climb_plan.table.copy()
+    i = int(np.argmin(np.abs(table["v_mps"].to_numpy() - 8.0)))  # a row well below v_max
+    table.loc[i, "v_mps"] += 1.0
+    forged = Plan(table, climb_plan.summary)
+    assert along_road_check(forged, p, climb_route, restart=True).max_abs_v_error_mps > 0.9
+
+
 def test_refinement_cuts_on_road_edges() -> None:
     nodes = np.array([0.0, 125.0, 250.0])
     edges = np.arange(0.0, 251.0, 10.0) + 3.0  # road cells offset from the mesh

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from ebike_ocp.cli import main
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.ocp.budget import (

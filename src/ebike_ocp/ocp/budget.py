@@ -11,7 +11,7 @@ prediction.
 The estimate before the solve is for the uniform mesh at ``--dx``. The adaptive mesh
 (``ocp.refine``) then cuts intervals where the ride shows a defect: on the century at 125 m,
 1,214 intervals become about 4,900. The most it can make is :func:`refined_mesh_bound` (the
-uniform nodes plus the road's 10 m edges: 17,500 on the century), and the refinement itself
+uniform nodes plus the road's 10 m edges: 16,390 on the century), and the refinement itself
 respects the limit: before each pass :func:`refinement_budget_stop` estimates the next NLP
 (with the current one, alive while the solution is carried over) and stops the refinement,
 saying so in the summary and on the terminal, rather than exceed it.
