@@ -232,10 +232,10 @@ def solve_route(
             assert first_solve is not None
             tr, raw, first_info = first_solve(mesh, x_initial)
             solvers = {"cold": tr.solver}
-            iterations = int(first_info["ipopt_iterations_all_passes"] if first_info
-                             else raw["stats"].get("iter_count", 0))
-            if decline and first_info is None:  # no fixed point solved: its own times
-                reference = interval_ref_times_s(tr, mesh, raw["w"])
+            iterations = int((first_info or {}).get("ipopt_iterations_all_passes",
+                                                    raw["stats"].get("iter_count", 0)))
+            if decline and "max_cp_mismatch_w" not in (first_info or {}):
+                reference = interval_ref_times_s(tr, mesh, raw["w"])  # no fixed point: its own
         else:
             raw = solve_mesh(with_solver("warm") if warm else with_solver("cold"), mesh,
                              x_initial, settings, warm_start=start, elapsed_s=reference)
@@ -254,7 +254,7 @@ def solve_route(
         plan = make_plan(tr, mesh, raw, route, settings)
         total_iter += iterations
         times = interval_ref_times_s(tr, mesh, raw["w"]) if decline else None
-        if decline and first_info is not None:
+        if decline and first_info is not None and "max_cp_mismatch_w" in first_info:
             mismatch = float(first_info["max_cp_mismatch_w"])
         elif decline:
             assert reference is not None and times is not None
