@@ -72,7 +72,8 @@ def main() -> None:
                    / nlp.travel_time_s)
     print(f"  travel time {format_duration(nlp.travel_time_s)}, {v:.1f} km/h over {km:.1f} km "
           f"and {s['climbing_m']:.0f} m; mean rider power {mean_p:.0f} W "
-          f"({mean_p / r.mass_kg:.2f} W/kg); final SOC {s['final_soc']:.3f}")
+          f"({mean_p / r.mass_kg:.2f} W/kg, {100 * mean_p / r.cp_w:.0f} % of CP); battery "
+          f"energy {s['battery_used_wh']:.0f} Wh; final SOC {s['final_soc']:.3f}")
     rec_kmh = RECORDED_KM / RECORDED_MOVING_S * 3600.0
     print(f"  the recorded ride on this route (unassisted): "
           f"{format_duration(RECORDED_MOVING_S)} moving, {rec_kmh:.1f} km/h")

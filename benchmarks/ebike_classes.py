@@ -8,14 +8,15 @@ cut-off's smoothing (the taper width, which is also the NLP's smoothing), the pl
 the simulator, and the target-time goal 10 % slower and 10 % faster than the fastest ride.
 
 Writes ``docs/ebike.md`` and ``docs/ebike/classes.png`` (``--out`` another folder) and prints
-the same tables. Run: ``python benchmarks/ebike_classes.py`` (about 5 minutes on 2 cores;
-``--quick`` skips the DP, the smoothing study and the goals).
+the same tables. Run: ``python benchmarks/ebike_classes.py [--rider NAME]`` (the default
+rider of every command unless ``--rider``; some 13 NLP solves of the century with the mesh
+refinement and a DP: well over 10 minutes on 2 cores, run it on an idle machine; ``--quick``
+skips the DP, the smoothing study and the goals).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -28,6 +29,7 @@ from ebike_ocp.goals import RideGoal, rider_work_j
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import EBIKE_CLASSES, Params, describe_ebike, with_ebike
+from ebike_ocp.params.riders import DEFAULT_RIDER, load_rider
 from ebike_ocp.plan import Plan, format_duration
 from ebike_ocp.report import plot_plans, save_figure
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
@@ -61,7 +63,11 @@ def main() -> None:
     ap.add_argument("--route", default=DEFAULT_ROUTE)
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs"))
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--rider", default=DEFAULT_RIDER,
+                    help=f"rider preset or file (default {DEFAULT_RIDER}, the CLI's default)")
     args = ap.parse_args()
+    spec = load_rider(args.rider)
+    base = spec.apply(Params())  # the paper's bike and the chosen rider
     route = load_route(args.route)
     settings = OcpSettings()
     lines: list[str] = []
@@ -73,10 +79,14 @@ def main() -> None:
     t_start = time.perf_counter()
     emit("# E-bike classes on the bundled century")
     emit()
-    emit("Regenerate with `python benchmarks/ebike_classes.py` (writes this page and "
-         "`docs/ebike/classes.png`). Figures were measured on a shared 2-core machine; times "
-         "are indicative. The rider is the parameter set's (the paper's, unless the default "
-         "changes); only the motor and battery differ from class to class.")
+    cmd = "python benchmarks/ebike_classes.py" + (
+        f" --rider {args.rider}" if args.rider != DEFAULT_RIDER else "")
+    emit(f"Regenerate with `{cmd}` (writes this page and `docs/ebike/classes.png`). Figures "
+         "were measured on a shared 2-core machine; times are indicative. Only the motor and "
+         "the battery differ from class to class; the rider is the same on every bike:")
+    emit()
+    emit(f"{spec.headline()} (`--rider {args.rider}`"
+         + (", the default of every command)." if args.rider == DEFAULT_RIDER else ")."))
     emit()
     emit(f"Route {route.name}: {route.total_distance_m / 1000:.1f} km, "
          f"{route.climbing_m:.0f} m climbing; NLP dx {settings.dx_m:g} m, "
@@ -89,7 +99,7 @@ def main() -> None:
     emit()
     for name in EBIKE_CLASSES:
         emit(f"- `{name}`: {EBIKE_CLASSES[name].description}.  \n  "
-             f"{describe_ebike(with_ebike(Params(), name))}")
+             f"{describe_ebike(with_ebike(base, name))}")
     emit()
     emit("## Fastest ride per class")
     emit()
@@ -99,7 +109,7 @@ def main() -> None:
     emit("|---|---|---|---|---|---|---|---|---|---|")
     plans: dict[str, Plan] = {}
     for name in EBIKE_CLASSES:
-        p = with_ebike(Params(), name)
+        p = with_ebike(base, name)
         t0 = time.perf_counter()
         plan = solve_goal(route, p, settings, RideGoal()).plan
         s = plan.summary
@@ -118,11 +128,11 @@ def main() -> None:
          "the peak, above the assist ratio, without pedalling, regeneration on a drive that "
          "cannot), `ebike_ocp.assist_checks`.")
     emit()
-    emit("Reading it: the cut-off classes leave battery unused on the paper's strong rider, "
-         "who rides most of the route faster than 25 km/h (32 km/h) on his own: the motor can "
-         "only help on the climbs, where the bike is slow, and there the peak power bounds "
-         "it. The faster cut-offs (class 3, speed pedelec) spend the battery and get close to "
-         "the paper's unrestricted bike.")
+    emit("Reading it: a class with a cut-off cannot help where the rider rides faster than "
+         "the cut-off on his own (the km above the cut-off), so its motor's energy goes to "
+         "the climbs, where the bike is slow, and there the peak power and the assist ratio "
+         "bound it; a final SOC above 0 is battery that these limits left unused. The faster "
+         "cut-offs (class 3, speed pedelec) get closest to the paper's unrestricted bike.")
     out = Path(args.out)
     fig = plot_plans(list(plans.values()), list(plans),
                      title=f"{route.name}: the fastest ride of each e-bike class (NLP)")
@@ -133,7 +143,7 @@ def main() -> None:
         _write(out, lines)
         return
 
-    eu = with_ebike(Params(), "eu-pedelec")
+    eu = with_ebike(base, "eu-pedelec")
     nlp = plans["eu-pedelec"]
     emit()
     emit("## eu-pedelec: the DP against the NLP")
@@ -198,10 +208,14 @@ def main() -> None:
     except InfeasibleError as exc:
         emit(f"- `--target-time {format_duration(0.9 * t_min)}` (10 % faster): exit 3, "
              f"\"{exc}\"")
-    eff = solve_goal(route, eu, dataclasses.replace(settings),
-                     RideGoal("effort", effort=0.6)).plan
-    emit(f"- `--effort 0.6`: {format_duration(eff.travel_time_s)}, max SOF "
-         f"{eff.summary['max_sof']:.3f} (fastest ride: {nlp.summary['max_sof']:.3f}).")
+    eff = solve_goal(route, eu, settings, RideGoal("effort", effort=0.8)).plan
+    b = eff.summary["effort_bound"]
+    ratio = b.get("mean_power_over_power_for_duration")
+    emit(f"- `--effort 0.8` ({b['meaning']}): {format_duration(eff.travel_time_s)}, max SOF "
+         f"{b['max_sof']:.3f} (fastest ride: {nlp.summary['max_sof']:.3f}), mean rider power "
+         f"{b['mean_rider_power_w']:.0f} W"
+         + (f" = {ratio:.3f} x the rider's power for that duration" if ratio else "")
+         + f"; bound kept: {'yes' if b['ok'] else 'no'}.")
     emit()
     emit(f"(all of the above: {time.perf_counter() - t_start:.0f} s)")
     _write(out, lines)

@@ -7,8 +7,11 @@
   meter counts; the fatigue model then says how tired that work leaves the rider). A target
   faster than the fastest ride is infeasible and names the fastest time;
 * ``effort``: the fastest ride that uses at most the fraction ``effort`` of the rider's
-  capacity, in the rider model's own terms: the paper's rider is bounded to SOF <= effort
-  (SOF is the used fraction of the fatigable force, MVC - F_th_iso).
+  capacity, in the rider model's own terms (``RiderModel.effort_sof_max`` and
+  ``effort_margins``): the paper's rider is bounded to SOF <= effort (SOF is the used
+  fraction of the fatigable force, MVC - F_th_iso); the critical-power rider to W' use
+  <= effort and a mean power over the ride of at most ``effort`` times his power for the
+  ride's duration (his power-duration curve). :func:`effort_report` checks a ridden plan.
 
 Every goal keeps every constraint of the model (the rider's force limit, the motor's limits,
 the speed limits, SOC >= 0 and ``soc_final`` if given).
@@ -90,10 +93,33 @@ class RideGoal:
             "objective": {
                 "fastest": "travel time",
                 "target-time": "rider work, J (time <= target)",
-                "effort": "travel time (SOF <= effort)",
+                "effort": "travel time (the rider model's effort bound, docs/goals.md)",
             }[self.kind],
             "description": self.describe(),
         }
+
+
+STRATEGY_GOALS = {
+    "aggressive": "the rule-based aggressive strategy (full assist while it lasts), no plan",
+    "conservative": "the rule-based conservative strategy (assist rationed), no plan",
+    "even": "the rule-based even assist, calibrated to empty the battery at the finish",
+    "even-no-regen": "the rule-based even assist without regeneration, calibrated to empty "
+                     "the battery at the finish",
+}
+
+
+def strategy_goal(strategy: str, plan_goal: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The goal of a ride in the simulator (``simulate``), for its first lines and
+    summary.json: a rule-based strategy's, or the goal of the plan it follows."""
+    if strategy == "plan":
+        inner = (plan_goal or {}).get("description", "")
+        inner = inner[len("goal "):] if inner.startswith("goal ") else inner
+        desc = (f"goal ride the plan (its goal: {inner})" if inner
+                else "goal ride the plan (its summary.json names no goal)")
+    else:
+        desc = f"goal ride {STRATEGY_GOALS.get(strategy, f'the strategy {strategy}')}"
+    return {"kind": "strategy", "strategy": strategy, "plan_goal": plan_goal,
+            "objective": None, "description": desc}
 
 
 def rider_work_j(table: Any) -> float:
@@ -109,6 +135,54 @@ def battery_used_wh(table: Any, p: Any) -> float:
     (chemical energy, internal losses included; what the SOC gauge shows)."""
     soc = np.asarray(table["soc"], dtype=float)
     return float(soc[0] - soc[-1]) * p.battery.open_circuit_voltage_v * p.battery.capacity_ah
+
+
+EFFORT_SOF_TOL = 1e-6  # the NLP's bound, to its constraint tolerance
+EFFORT_WORK_TOL_REL = 1e-6  # the NLP's whole-ride margins, to its tolerance, of the work
+
+
+def effort_margins_j(p: Any, effort: float, table: Any) -> list[float]:
+    """The rider model's whole-ride effort margins (>= 0 where met), J, of a plan or a ridden
+    plan: its travel time and the rider's work (:func:`rider_work_j`)."""
+    from ebike_ocp.model import rider_model
+
+    t = np.asarray(table["time_s"], dtype=float)
+    margins = rider_model(p).effort_margins(effort, float(t[-1] - t[0]), rider_work_j(table))
+    return [float(m) for m in margins]
+
+
+def effort_report(p: Any, effort: float, table: Any, *, work_rel_tol: float = 0.0,
+                  sof_tol: float = 0.0) -> dict[str, Any]:
+    """Does a plan (or a ride of it) keep to ``--effort``? The rider model's SOF bound and
+    whole-ride margins evaluated on its table; ``ok`` within ``work_rel_tol`` of the rider's
+    work and ``sof_tol`` on SOF (a ride in the simulator follows the plan only to within
+    its time: the same power held a little longer spends a little more W'). For the summary
+    and the checks; the NLP poses the same margins (``ebike_ocp.ocp.goals``)."""
+    from ebike_ocp.model import rider_model
+
+    rider = rider_model(p)
+    sof_max = rider.effort_sof_max(effort)
+    t = np.asarray(table["time_s"], dtype=float)
+    work = rider_work_j(table)
+    margins = effort_margins_j(p, effort, table)
+    max_sof = float(np.max(np.asarray(table["sof"], dtype=float)))
+    duration = float(t[-1] - t[0])
+    ok = (max_sof <= sof_max + EFFORT_SOF_TOL + sof_tol
+          and all(m >= -(work_rel_tol + EFFORT_WORK_TOL_REL) * work for m in margins))
+    out: dict[str, Any] = {
+        "effort": effort,
+        "meaning": rider.effort_meaning,
+        "sof_max": sof_max,
+        "max_sof": max_sof,
+        "mean_rider_power_w": work / duration if duration > 0 else 0.0,
+        "margins_j": margins,
+        "ok": bool(ok),
+    }
+    pd = rider.power_for_duration_w(duration) if duration > 0 else None
+    if pd is not None:
+        out["power_for_duration_w"] = float(pd)
+        out["mean_power_over_power_for_duration"] = out["mean_rider_power_w"] / float(pd)
+    return out
 
 
 _DURATION = re.compile(r"^(\d+):([0-5]\d):([0-5]\d)$")

@@ -50,6 +50,7 @@ def test_validation_report_small(route_csv, params, tmp_path):
     paths = write_validation(v, tmp_path / "val", fig_dir="fig")
     md = paths["report.md"].read_text()
     assert "grid convergence" in md and "mesh refinement" in md and "re-integration" in md
+    assert "Bike **paper**; goal fastest ride (both methods)." in md  # issue 13, item 5
     html = paths["report.html"].read_text()
     assert "data:image/png;base64," in html and 'src="fig/' not in html
     assert (tmp_path / "val" / "fig" / "trajectories.png").is_file()

@@ -25,8 +25,13 @@ def century():
 
 
 @pytest.fixture(scope="module")
-def nlp(century):
-    return solve_goal(century, EU, OcpSettings(), RideGoal()).plan
+def nlp_result(century):
+    return solve_goal(century, EU, OcpSettings(), RideGoal())
+
+
+@pytest.fixture(scope="module")
+def nlp(nlp_result):
+    return nlp_result.plan
 
 
 def test_century_rules_hold_in_nlp_dp_and_simulator(century, nlp) -> None:
@@ -46,13 +51,15 @@ def test_century_rules_hold_in_nlp_dp_and_simulator(century, nlp) -> None:
     assert -0.005 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.035
 
 
-@pytest.mark.xfail(strict=False, reason="not re-measured on the century since issues 10 and 12 "
-                   "were merged (issue 13 open); it passed before them")
-def test_century_target_time(century, nlp) -> None:
+def test_century_target_time(century, nlp_result) -> None:
+    # the fastest ride is solved once (the fixture); both goals start from it
+    nlp = nlp_result.plan
     t_min = nlp.travel_time_s
     slow = solve_goal(century, EU, OcpSettings(),
-                      RideGoal("target-time", target_time_s=1.1 * t_min)).plan
+                      RideGoal("target-time", target_time_s=1.1 * t_min), fastest=nlp_result).plan
+    assert slow.converged
     assert abs(slow.travel_time_s / (1.1 * t_min) - 1.0) < 0.005
     assert rider_work_j(slow.table) < rider_work_j(nlp.table)
     with pytest.raises(InfeasibleError, match=format_duration(t_min)):
-        solve_goal(century, EU, OcpSettings(), RideGoal("target-time", target_time_s=0.9 * t_min))
+        solve_goal(century, EU, OcpSettings(), RideGoal("target-time", target_time_s=0.9 * t_min),
+                   fastest=nlp_result)

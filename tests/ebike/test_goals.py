@@ -114,5 +114,20 @@ def test_every_riding_command_names_the_bike_first(tmp_path, capsys, command) ->
     rc = main([*command, "mt-tam-climb", "--ebike", "eu-pedelec", "--out", str(out)])
     lines = capsys.readouterr().out.splitlines()
     assert rc == 0 and lines[0].startswith("bike eu-pedelec: assist to 25 km/h")
+    assert lines[1].startswith("goal ") and lines[2].startswith("rider: ")
     s = json.loads((out / "summary.json").read_text())
     assert s["ebike"]["name"] == "eu-pedelec"
+    assert s["goal"]["description"] == lines[1]
+
+
+def test_simulate_names_the_goal_of_the_plan_it_rides(tmp_path, capsys, fastest) -> None:
+    plan_dir = tmp_path / "plan"
+    fastest.write(plan_dir)
+    out = tmp_path / "o"
+    rc = main(["simulate", "mt-tam-climb", "--ebike", "eu-pedelec", "--rider", "paper",
+               "--strategy", "plan", "--plan", str(plan_dir), "--out", str(out)])
+    lines = capsys.readouterr().out.splitlines()
+    assert rc == 0 and lines[0].startswith("bike eu-pedelec")
+    assert lines[1] == "goal ride the plan (its goal: fastest ride)"
+    s = json.loads((out / "summary.json").read_text())
+    assert s["goal"]["kind"] == "strategy" and s["goal"]["plan_goal"]["kind"] == "fastest"

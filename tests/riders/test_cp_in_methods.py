@@ -100,6 +100,7 @@ def test_mpc_replans_with_the_cp_rider(tmp_path: Path, capsys: pytest.CaptureFix
     # the weak plant (CP x 0.8) is identified as weaker than nominal from measured power
     assert s["rider_factor_estimate"]["CP"] < 1.0
     assert s["rider"]["model"] == "critical-power"
+    assert s["goal"]["kind"] == "fastest" and s["ebike"]["name"] == "paper"
 
 
 def test_cli_optimize_names_the_rider_and_writes_its_power_duration_curve(

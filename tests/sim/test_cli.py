@@ -61,4 +61,6 @@ def test_compare_writes_table_and_figures(tmp_path):
     for name in df["strategy"]:
         assert (out / f"{name}.png").is_file()
     assert (out / "overlay.png").is_file()
-    assert "| strategy |" in (out / "comparison.md").read_text()
+    md = (out / "comparison.md").read_text()
+    assert "| strategy |" in md
+    assert md.splitlines()[0].endswith("; bike paper; goal fastest ride")  # issue 13, item 5

@@ -22,6 +22,7 @@ from ebike_ocp.errors import InputError
 from ebike_ocp.goals import RideGoal
 from ebike_ocp.io import result_set
 from ebike_ocp.ocp.budget import check_nlp_budget
+from ebike_ocp.params import ebike_summary
 from ebike_ocp.report import write_comparison
 from ebike_ocp.sim import SimSettings
 from ebike_ocp.studies.comparison import (
@@ -86,7 +87,9 @@ def compare(
         table = comparison_table(comp.plans, comp.labels, params)
         paths = write_comparison(table, comp.plans, comp.labels, rs.dir,
                                  title=f"{rte.name}: {rte.total_distance_m / 1000:.1f} km, "
-                                       f"{rte.climbing_m:.0f} m climbing")
+                                       f"{rte.climbing_m:.0f} m climbing; "
+                                       f"bike {ebike_summary(params)['name']}; "
+                                       f"{RideGoal().describe()}")
         md = paths["md"].read_text(encoding="utf-8")
     typer.echo(md)
     typer.echo(f"wrote {out}/comparison.csv, comparison.md and {len(paths) - 2} figures")

@@ -94,7 +94,8 @@ def mpc(
             )
         check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
         length_km = rte.total_distance_m / 1000.0
-        echo_bike_and_goal(params, RideGoal())
+        goal = RideGoal()  # the MPC re-plans the fastest ride from where the rider is
+        echo_bike_and_goal(params, goal)
         typer.echo(rider_spec.headline())
         typer.echo(f"{rte.name}: {length_km:.1f} km, {rte.climbing_m:.0f} m climbing; "
                    f"scenario {sc.name}: {sc.description}")
@@ -116,11 +117,13 @@ def mpc(
                 comp = compare_closed_loop(rte, params, sc, cfg, settings, dp=not no_dp,
                                            progress=stage, mpc_progress=step)
                 run = comp.mpc
+                run.summary["goal"] = goal.to_dict()
                 attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
                 run.summary["reproduce"] = provenance(rte.source)
                 paths = write_comparison_outputs(comp, rs.dir)
             else:
                 run = run_mpc(rte, params, sc, cfg, settings, progress=step)
+                run.summary["goal"] = goal.to_dict()
                 attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
                 run.summary["reproduce"] = provenance(rte.source)
                 paths = write_mpc_outputs(run, rs.dir)

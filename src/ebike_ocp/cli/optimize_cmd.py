@@ -116,5 +116,16 @@ def optimize(
         + (f"  (the fastest ride: {format_duration(s['fastest_time_s'])}, rider work "
            f"{s['fastest_rider_work_wh']:.0f} Wh)" if "fastest_rider_work_wh" in s else "")
     )
+    eb = s.get("effort_bound")
+    if eb is not None:  # --effort: what the bound means for this rider, and that it holds
+        pd = eb.get("power_for_duration_w")
+        typer.echo(
+            f"effort {eb['effort']:.0%} ({eb['meaning']}): max SOF {eb['max_sof']:.3f} "
+            f"(<= {eb['sof_max']:.3f})"
+            + (f", mean rider power {eb['mean_rider_power_w']:.0f} W = "
+               f"{eb['mean_power_over_power_for_duration']:.3f} x {pd:.0f} W, his power for "
+               f"{format_duration(s['travel_time_s'])}" if pd is not None else "")
+            + f"; bound {'kept' if eb['ok'] else 'NOT kept'}"
+        )
     typer.echo(f"build {s['build_time_s']:.2f} s  solve {s['solve_time_s']:.2f} s")
     typer.echo(echo_written([rs.final(p) for p in paths.values()]))

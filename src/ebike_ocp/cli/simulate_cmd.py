@@ -19,9 +19,10 @@ from ebike_ocp.cli.common import (
 from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
 from ebike_ocp.cli.feedback import working
 from ebike_ocp.cli.guards import check_output_folder
+from ebike_ocp.goals import strategy_goal
 from ebike_ocp.io import result_set
 from ebike_ocp.output import write_plan_outputs
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan import Plan, format_duration
 from ebike_ocp.sim import STRATEGY_NAMES, SimSettings, simulate_strategy
 
 
@@ -56,13 +57,19 @@ def simulate(
     settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)
     with result_set(out, command="simulate") as rs:
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
+        # the plan to follow is read first: its goal is the ride's, named in the first lines
+        to_follow = Plan.read(plan) if plan is not None and strategy == "plan" else plan
+        goal = strategy_goal(strategy, to_follow.summary.get("goal")
+                             if isinstance(to_follow, Plan) else None)
         echo_bike_and_goal(params)
+        typer.echo(goal["description"])
         typer.echo(rider_spec.headline())
         rte = resolve_route(route)
         check_export_route(rte, export)
         with working(f"riding {strategy} over {rte.name} in the simulator"):
-            result = simulate_strategy(rte, params, strategy, plan=plan, settings=settings)
+            result = simulate_strategy(rte, params, strategy, plan=to_follow, settings=settings)
         s = result.plan.summary
+        s["goal"] = goal
         attach_rider(s, rider_spec, params, s["travel_time_s"])
         paths = write_plan_outputs(result.plan, rs.dir, route=rte)
         paths.update(export_into(rs.dir, export, start))

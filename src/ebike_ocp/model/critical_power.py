@@ -207,6 +207,23 @@ class CriticalPowerRider(RiderModel):
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(lam < 0.0, -r0 / np.where(lam < 0.0, lam, -1.0), np.inf)
 
+    effort_meaning = (
+        "W' use <= X (SOF <= X) and mean power over the ride <= X x the rider's power for "
+        "the ride's duration (the power-duration curve)"
+    )
+
+    def power_for_duration_w(self, duration_s: Any) -> Any:
+        """The rider's power-duration curve at ``duration_s``, W (:func:`power_duration_w`)."""
+        return power_duration_w(duration_s, self.rider)
+
+    def effort_margins(self, effort: float, ride_time_s: Any, rider_work_j: Any) -> list[Any]:
+        """A ride at effort X averages at most X times the rider's power for its duration
+        T: W_rider <= X T PD(T), written in joules without division (docs/goals.md). At X = 1
+        it holds for every ride the model allows (no ride beats the curve), so the fastest
+        ride is the ride at full effort."""
+        t = ride_time_s
+        return [effort * t * self.power_for_duration_w(t) - rider_work_j]
+
     @property
     def force_scale_n(self) -> float:
         return float(pedal_force_n(self.rider.p_max_w, self.p.drivetrain.preferred_cadence_radps,

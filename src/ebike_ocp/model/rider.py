@@ -151,6 +151,30 @@ class RiderModel(ABC):
         """The parameters the MPC identifies and the NLP can take as parameters."""
         return type(self.rider).identified_fields
 
+    # -- the --effort goal: "at most the fraction X of the rider's capacity" ----------------
+
+    effort_meaning: ClassVar[str] = (
+        "SOF <= X: at most the fraction X of the model's fatigable capacity is used"
+    )
+    """What ``--effort X`` bounds for this model, in words (docs/goals.md)."""
+
+    def effort_sof_max(self, effort: float) -> float:
+        """The largest SOF a ride at ``effort`` (0 < X <= 1) may reach: SOF is the used
+        fraction of the model's fatigable capacity, so X by default."""
+        return float(effort)
+
+    def power_for_duration_w(self, duration_s: Any) -> Any:
+        """The highest mean power the rider can hold for ``duration_s`` from fresh, W (the
+        power-duration curve), or None for a model that does not state one."""
+        return None
+
+    def effort_margins(self, effort: float, ride_time_s: Any, rider_work_j: Any) -> list[Any]:
+        """Whole-ride conditions of a ride at ``effort`` besides :meth:`effort_sof_max`, each
+        >= 0 where met, in joules (numpy or CasADi: the NLP poses them as constraints on its
+        travel time and the rider's work, the checks evaluate them on a ridden plan).
+        Default: none."""
+        return []
+
     def sustainable_pedal_force_n(self, cadence_radps: float) -> float:
         """:meth:`sustainable_power_w` as a pedal force, N."""
         return float(pedal_force_n(self.sustainable_power_w(cadence_radps), cadence_radps,

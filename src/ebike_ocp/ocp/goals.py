@@ -1,7 +1,11 @@
 """The NLP for each ride goal (``ebike_ocp.goals``): fastest, target time, bounded effort.
 
 * fastest: :func:`~ebike_ocp.ocp.solve.solve_route` as it is;
-* effort X: the same problem with SOF <= X on every state variable (``OcpSettings.sof_max``);
+* effort X: the rider model says what X bounds (``RiderModel.effort_sof_max`` and
+  ``effort_margins``): the fastest ride with SOF <= its bound on every state variable
+  (``OcpSettings.sof_max``); then, if the ride breaks one of the model's whole-ride margins
+  (the critical-power rider: mean power <= X PD(T)), warm-started from it, the same NLP with
+  those margins, functions of the NLP's travel time and rider work, as constraint rows;
 * target time T: first the fastest ride (its time T_min says whether T can be made at all:
   a target below it is infeasible, and the error names T_min); then, warm-started from it,
   the NLP with the rider's work sum_i P_rider,i dt_i as the objective and the travel time
@@ -20,12 +24,19 @@ import casadi as ca
 import numpy as np
 
 from ebike_ocp.errors import InfeasibleError
-from ebike_ocp.goals import RideGoal
+from ebike_ocp.goals import RideGoal, effort_margins_j, effort_report
 from ebike_ocp.model import rider_model
 from ebike_ocp.ocp.diagnostics import describe_failure
 from ebike_ocp.ocp.infeasibility import explain_failure
 from ebike_ocp.ocp.settings import OcpSettings
-from ebike_ocp.ocp.solve import OcpResult, interval_ref_times_s, make_plan, solve_route
+from ebike_ocp.ocp.solve import (
+    TIME_REFERENCE_MAX_PASSES,
+    TIME_REFERENCE_TOL_W,
+    OcpResult,
+    interval_ref_times_s,
+    make_plan,
+    solve_route,
+)
 from ebike_ocp.ocp.transcription import (
     MOTOR_USE_PENALTY,
     N_CONTROLS,
@@ -41,6 +52,7 @@ from ebike_ocp.plan import format_duration
 from ebike_ocp.routes import Route
 
 WORK_UNIT_J = 5000.0  # objective units of the effort goal: multipliers near one
+EFFORT_MARGIN_UNIT_J = 1.0e5  # constraint units of the effort bound's whole-ride margins
 TARGET_TIME_TOL_REL = 1e-6  # a target this close to the fastest time is the fastest ride
 WARM_START = {
     "warm_start_init_point": "yes",
@@ -69,14 +81,15 @@ def time_and_work(tr: Transcription) -> tuple[ca.MX, ca.MX]:
 
 
 def solve_goal(route: Route, params: Params, settings: OcpSettings | None, goal: RideGoal,
-               ) -> OcpResult:
-    """The plan for ``goal`` (raises InfeasibleError naming the physical reason)."""
+               *, fastest: OcpResult | None = None) -> OcpResult:
+    """The plan for ``goal`` (raises InfeasibleError naming the physical reason).
+    ``fastest``: the fastest ride already solved for these route, parameters, settings and
+    final SOC (a target-time goal then starts from it instead of solving it again)."""
     settings = dataclasses.replace(settings or OcpSettings(), soc_final_min=goal.soc_final)
     if goal.kind == "effort":
-        assert goal.effort is not None
-        settings = dataclasses.replace(settings, sof_max=goal.effort)
-        return _solve(route, params, settings, goal, f"the rider held to SOF <= {goal.effort:g}")
-    fastest = _solve(route, params, settings, RideGoal(soc_final=goal.soc_final), "")
+        return _bounded_effort(route, params, settings, goal)
+    if fastest is None:
+        fastest = _solve(route, params, settings, RideGoal(soc_final=goal.soc_final), "")
     if goal.kind == "fastest":
         return fastest
     assert goal.target_time_s is not None
@@ -104,56 +117,118 @@ def _solve(route: Route, params: Params, settings: OcpSettings, goal: RideGoal,
     return result
 
 
+def _bounded_effort(route: Route, params: Params, settings: OcpSettings,
+                    goal: RideGoal) -> OcpResult:
+    """The fastest ride within the rider model's effort bound (module docstring)."""
+    assert goal.effort is not None
+    x = goal.effort
+    rider = rider_model(params)
+    sof_max = rider.effort_sof_max(x)
+    settings = dataclasses.replace(settings, sof_max=sof_max)
+    why = f"the rider held to {goal.effort:.0%} effort ({rider.effort_meaning})"
+    first = _solve(route, params, settings, goal, why)
+    s = first.plan.summary
+    if min(effort_margins_j(params, x, first.plan.table), default=0.0) >= 0.0:
+        s["effort_bound"] = effort_report(params, x, first.plan.table)
+        return first
+    tr = first.transcription
+    total_time, work = time_and_work(tr)
+    rows = rider.effort_margins(x, total_time, work)
+    g = ca.vertcat(*rows) / EFFORT_MARGIN_UNIT_J
+    n = g.numel()
+    result = _with_rows(route, settings, first, tr.nlp["f"], g, np.zeros(n),
+                        np.full(n, np.inf), secondary=1.0, passes=TIME_REFERENCE_MAX_PASSES,
+                        name="ebike_ocp_effort_bound")
+    s = result.plan.summary
+    s["goal"] = goal.to_dict()
+    s["effort_first_pass_travel_time_s"] = first.plan.travel_time_s
+    s["effort_bound"] = effort_report(params, x, result.plan.table)
+    if not result.plan.converged:
+        raise InfeasibleError(describe_failure(s, settings) + f"; {why}")
+    return result
+
+
 def _least_effort(route: Route, settings: OcpSettings, goal: RideGoal,
                   fastest: OcpResult) -> OcpResult:
     """The least rider work within the target time, warm-started from the fastest ride."""
-    tr, mesh = fastest.transcription, fastest.mesh
+    tr = fastest.transcription
     assert goal.target_time_s is not None
-    t0 = time.perf_counter()
     total_time, work = time_and_work(tr)
     U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
     f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
-    nlp = {"x": tr.nlp["x"], "p": tr.nlp["p"], "f": f, "g": ca.vertcat(tr.nlp["g"], total_time)}
-    opts = {"ipopt": {**settings.ipopt_options(), **WARM_START}, "print_time": False}
-    solver = ca.nlpsol("ebike_ocp_effort", "ipopt", nlp, opts)
-    build_s = time.perf_counter() - t0
-    p = tr.params
-    grades, winds = mesh.point_inputs(tr.scheme.degree)
-    init = p.initial
-    lbx, ubx = variable_bounds(tr, np.array([init.v_mps, init.sof, init.soc]),
-                               settings.soc_final_min, settings.sof_max)
-    lbg, ubg = constraint_bounds(tr)
-    lbg_all = np.append(lbg, -np.inf)
-    ubg_all = np.append(ubg, goal.target_time_s)
-    # a rider with a long-ride decline: CP(t) at the fastest ride's times (one pass; the
-    # slower ride sees the decline a little later, so this errs on the safe side)
-    elapsed = (interval_ref_times_s(tr, mesh, fastest.w)
-               if rider_model(p).uses_elapsed_time else None)
-    t1 = time.perf_counter()
-    sol = solver(x0=fastest.w, lam_x0=fastest.lam_x, lam_g0=np.append(fastest.lam_g, 0.0),
-                 p=tr.parameter_vector(grades, winds, h_m=mesh.h_m, secondary=0.0,
-                                       elapsed_s=elapsed),
-                 lbx=lbx, ubx=ubx, lbg=lbg_all,
-                 ubg=ubg_all)
-    solve_s = time.perf_counter() - t1
-    g = np.asarray(sol["g"]).ravel()
-    raw: dict[str, Any] = {
-        "w": np.asarray(sol["x"]).ravel(), "g": g[:-1],
-        "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()[:-1],
-        "lbg": lbg, "ubg": ubg, "lbx": lbx, "ubx": ubx, "stats": solver.stats(),
-        "solve_time_s": solve_s, "guess_time_s": 0.0,
-    }
-    plan = make_plan(tr, mesh, raw, route, settings)
-    s = plan.summary
+    # a rider with a long-ride decline: CP(t) at the fastest ride's times (one pass: a ride
+    # to a target time rides below the rider's limits, where the decline seldom binds)
+    result = _with_rows(route, settings, fastest, f, total_time, np.array([-np.inf]),
+                        np.array([goal.target_time_s]), secondary=0.0, passes=1,
+                        name="ebike_ocp_effort")
+    s = result.plan.summary
     s["goal"] = goal.to_dict()
     s["fastest_time_s"] = fastest.plan.travel_time_s
     s["fastest_rider_work_wh"] = fastest.plan.summary["rider_work_wh"]
-    s["effort_build_time_s"] = build_s
-    s["target_time_violation_s"] = max(float(g[-1]) - goal.target_time_s, 0.0)
-    if not plan.converged:
+    s["target_time_violation_s"] = max(s["travel_time_s"] - goal.target_time_s, 0.0)
+    if not result.plan.converged:
         raise InfeasibleError(
             describe_failure(s, settings) + f"; the least-effort ride within "
             f"{format_duration(goal.target_time_s)} (the fastest takes "
             f"{format_duration(fastest.plan.travel_time_s)})"
         )
+    return result
+
+
+def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, extra: ca.MX,
+               lb_extra: np.ndarray, ub_extra: np.ndarray, *, secondary: float, passes: int,
+               name: str) -> OcpResult:
+    """``start``'s NLP (same transcription and mesh) with objective ``f`` and the constraint
+    rows ``lb_extra <= extra <= ub_extra`` appended, warm-started from ``start``. For a rider
+    with a long-ride decline, CP(t) is taken at the previous solution's times, repeated up to
+    ``passes`` times until the decline agrees within TIME_REFERENCE_TOL_W (as solve_route)."""
+    tr, mesh = start.transcription, start.mesh
+    t0 = time.perf_counter()
+    n_extra = int(extra.numel())
+    nlp = {"x": tr.nlp["x"], "p": tr.nlp["p"], "f": f, "g": ca.vertcat(tr.nlp["g"], extra)}
+    opts = {"ipopt": {**settings.ipopt_options(), **WARM_START}, "print_time": False}
+    solver = ca.nlpsol(name, "ipopt", nlp, opts)
+    build_s = time.perf_counter() - t0
+    p = tr.params
+    rider = rider_model(p)
+    grades, winds = mesh.point_inputs(tr.scheme.degree)
+    init = p.initial
+    lbx, ubx = variable_bounds(tr, np.array([init.v_mps, init.sof, init.soc]),
+                               settings.soc_final_min, settings.sof_max)
+    lbg, ubg = constraint_bounds(tr)
+    lbg_all, ubg_all = np.append(lbg, lb_extra), np.append(ubg, ub_extra)
+    w, lam_x, lam_g = start.w, start.lam_x, np.append(start.lam_g, np.zeros(n_extra))
+    elapsed = (interval_ref_times_s(tr, mesh, w) if rider.uses_elapsed_time else None)
+    solve_s, iterations, mismatch, k = 0.0, 0, 0.0, 0
+    sol: dict[str, Any] = {}
+    for k in range(1, max(passes, 1) + 1):  # noqa: B007 (reported below)
+        t1 = time.perf_counter()
+        sol = solver(x0=w, lam_x0=lam_x, lam_g0=lam_g,
+                     p=tr.parameter_vector(grades, winds, h_m=mesh.h_m, secondary=secondary,
+                                           elapsed_s=elapsed),
+                     lbx=lbx, ubx=ubx, lbg=lbg_all, ubg=ubg_all)
+        solve_s += time.perf_counter() - t1
+        iterations += int(solver.stats().get("iter_count", 0))
+        w = np.asarray(sol["x"]).ravel()
+        lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
+        if elapsed is None or not solver.stats().get("success", False):
+            break
+        times = interval_ref_times_s(tr, mesh, w)
+        mismatch = float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times)
+                                       - rider.max_crank_power_w(1.0, 0.0, elapsed))))
+        elapsed = times
+        if mismatch <= TIME_REFERENCE_TOL_W:
+            break
+    g = np.asarray(sol["g"]).ravel()
+    raw: dict[str, Any] = {
+        "w": w, "g": g[: g.size - n_extra], "lam_x": lam_x,
+        "lam_g": lam_g[: lam_g.size - n_extra],
+        "lbg": lbg, "ubg": ubg, "lbx": lbx, "ubx": ubx, "stats": solver.stats(),
+        "solve_time_s": solve_s, "guess_time_s": 0.0,
+    }
+    plan = make_plan(tr, mesh, raw, route, settings)
+    s = plan.summary
+    s["goal_nlp"] = {"build_time_s": build_s, "passes": k, "ipopt_iterations": iterations,
+                     "extra_rows": g[g.size - n_extra:].tolist(),
+                     "max_cp_mismatch_w": mismatch if elapsed is not None else None}
     return OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)

@@ -132,7 +132,11 @@ def _tables(v: Validation) -> list[tuple[str, list[str], list[list[str]]]]:
 
 
 def _intro(v: Validation) -> list[str]:
+    ebike = v.nlp.summary.get("ebike", {}).get("name", "?")
+    goal = v.nlp.summary.get("goal", {}).get("description", "goal fastest ride")
     lines = [
+        f"Bike **{ebike}**; {goal} (both methods).",
+        "",
         f"Route **{v.route}**: {v.distance_m / 1000:.1f} km, {v.climbing_m:.0f} m climbing. "
         f"DP travel time {format_duration(v.dp.travel_time_s)} against the NLP's "
         f"{format_duration(v.nlp.travel_time_s)}: gap **{100 * v.gap:+.3f} %** at the paper's "
