@@ -113,6 +113,7 @@ def test_effort_outside_0_1_exits_2(tmp_path, capsys, bad) -> None:
     assert not out.exists()
 
 
+@pytest.mark.slow  # optimize refines its mesh, then solves the bounded ride on it
 def test_cli_effort_names_the_bound_and_keeps_it(tmp_path, capsys) -> None:
     out = tmp_path / "o"
     rc = main(["optimize", "mt-tam-climb", "--effort", "0.8", "--dx", "500", "--out", str(out)])

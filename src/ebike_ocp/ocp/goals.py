@@ -142,6 +142,12 @@ def _bounded_effort(route: Route, params: Params, settings: OcpSettings,
     s = result.plan.summary
     s["goal"] = goal.to_dict()
     s["effort_first_pass_travel_time_s"] = first.plan.travel_time_s
+    f0 = first.plan.summary
+    for key in ("mesh_refinement", "min_dx_m"):  # the mesh is the first pass's
+        if key in f0:
+            s[key] = f0[key]
+    s["iterations_total"] = (int(f0.get("iterations_total", f0["iterations"]))
+                             + s["goal_nlp"]["ipopt_iterations"])
     s["effort_bound"] = effort_report(params, x, result.plan.table)
     if not result.plan.converged:
         raise InfeasibleError(describe_failure(s, settings) + f"; {why}")
