@@ -53,6 +53,7 @@ from ebike_ocp.routes import Route
 
 WORK_UNIT_J = 5000.0  # objective units of the effort goal: multipliers near one
 EFFORT_MARGIN_UNIT_J = 1.0e5  # constraint units of the effort bound's whole-ride margins
+TIME_UNIT_S = 100.0  # constraint units of the effort bound's ride-time link row
 TARGET_TIME_TOL_REL = 1e-6  # a target this close to the fastest time is the fastest ride
 WARM_START = {
     "warm_start_init_point": "yes",
@@ -133,12 +134,19 @@ def _bounded_effort(route: Route, params: Params, settings: OcpSettings,
         return first
     tr = first.transcription
     total_time, work = time_and_work(tr)
-    rows = rider.effort_margins(x, total_time, work)
-    g = ca.vertcat(*rows) / EFFORT_MARGIN_UNIT_J
+    # The ride's time enters the bound through PD(T), a nonlinear function of a sum over
+    # every collocation speed: written on the sum itself its Hessian is dense (n^2 entries,
+    # the solver's build never ends on a refined mesh). One auxiliary variable T = sum dt
+    # keeps the Hessian sparse: the link row is a sum of per-point terms, PD acts on a scalar.
+    t_aux = ca.MX.sym("ride_time_s")
+    rows = rider.effort_margins(x, t_aux, work)
+    g = ca.vertcat((t_aux - total_time) / TIME_UNIT_S,
+                   ca.vertcat(*rows) / EFFORT_MARGIN_UNIT_J)
     n = g.numel()
     result = _with_rows(route, settings, first, tr.nlp["f"], g, np.zeros(n),
-                        np.full(n, np.inf), secondary=1.0, passes=TIME_REFERENCE_MAX_PASSES,
-                        name="ebike_ocp_effort_bound")
+                        np.append(0.0, np.full(n - 1, np.inf)), secondary=1.0,
+                        passes=TIME_REFERENCE_MAX_PASSES, name="ebike_ocp_effort_bound",
+                        aux=t_aux, aux_start=first.plan.travel_time_s)
     s = result.plan.summary
     s["goal"] = goal.to_dict()
     s["effort_first_pass_travel_time_s"] = first.plan.travel_time_s
@@ -183,15 +191,19 @@ def _least_effort(route: Route, settings: OcpSettings, goal: RideGoal,
 
 def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, extra: ca.MX,
                lb_extra: np.ndarray, ub_extra: np.ndarray, *, secondary: float, passes: int,
-               name: str) -> OcpResult:
+               name: str, aux: ca.MX | None = None, aux_start: float = 0.0) -> OcpResult:
     """``start``'s NLP (same transcription and mesh) with objective ``f`` and the constraint
     rows ``lb_extra <= extra <= ub_extra`` appended, warm-started from ``start``. For a rider
     with a long-ride decline, CP(t) is taken at the previous solution's times, repeated up to
-    ``passes`` times until the decline agrees within TIME_REFERENCE_TOL_W (as solve_route)."""
+    ``passes`` times until the decline agrees within TIME_REFERENCE_TOL_W (as solve_route).
+    ``aux``: one scalar variable appended to the NLP's (free, >= 0, started at ``aux_start``;
+    the rows define it), dropped from the solution returned."""
     tr, mesh = start.transcription, start.mesh
     t0 = time.perf_counter()
     n_extra = int(extra.numel())
-    nlp = {"x": tr.nlp["x"], "p": tr.nlp["p"], "f": f, "g": ca.vertcat(tr.nlp["g"], extra)}
+    n_aux = 0 if aux is None else 1
+    x_all = tr.nlp["x"] if aux is None else ca.vertcat(tr.nlp["x"], aux)
+    nlp = {"x": x_all, "p": tr.nlp["p"], "f": f, "g": ca.vertcat(tr.nlp["g"], extra)}
     opts = {"ipopt": {**settings.ipopt_options(), **WARM_START}, "print_time": False}
     solver = ca.nlpsol(name, "ipopt", nlp, opts)
     build_s = time.perf_counter() - t0
@@ -203,8 +215,10 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
                                settings.soc_final_min, settings.sof_max)
     lbg, ubg = constraint_bounds(tr)
     lbg_all, ubg_all = np.append(lbg, lb_extra), np.append(ubg, ub_extra)
-    w, lam_x, lam_g = start.w, start.lam_x, np.append(start.lam_g, np.zeros(n_extra))
-    elapsed = (interval_ref_times_s(tr, mesh, w) if rider.uses_elapsed_time else None)
+    lbx, ubx = np.append(lbx, [0.0] * n_aux), np.append(ubx, [np.inf] * n_aux)
+    w, lam_x = np.append(start.w, [aux_start] * n_aux), np.append(start.lam_x, [0.0] * n_aux)
+    lam_g = np.append(start.lam_g, np.zeros(n_extra))
+    elapsed = (interval_ref_times_s(tr, mesh, start.w) if rider.uses_elapsed_time else None)
     solve_s, iterations, mismatch, k = 0.0, 0, 0.0, 0
     sol: dict[str, Any] = {}
     for k in range(1, max(passes, 1) + 1):  # noqa: B007 (reported below)
@@ -219,13 +233,15 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
         lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
         if elapsed is None or not solver.stats().get("success", False):
             break
-        times = interval_ref_times_s(tr, mesh, w)
+        times = interval_ref_times_s(tr, mesh, w[: w.size - n_aux])
         mismatch = float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times)
                                        - rider.max_crank_power_w(1.0, 0.0, elapsed))))
         elapsed = times
         if mismatch <= TIME_REFERENCE_TOL_W:
             break
     g = np.asarray(sol["g"]).ravel()
+    w, lam_x = w[: w.size - n_aux], lam_x[: lam_x.size - n_aux]
+    lbx, ubx = lbx[: lbx.size - n_aux], ubx[: ubx.size - n_aux]
     raw: dict[str, Any] = {
         "w": w, "g": g[: g.size - n_extra], "lam_x": lam_x,
         "lam_g": lam_g[: lam_g.size - n_extra],
