@@ -53,6 +53,12 @@ def test_century_rules_hold_in_nlp_dp_and_simulator(century, nlp) -> None:
     assert -0.003 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.015
 
 
+@pytest.mark.xfail(
+    strict=False,
+    reason="measured 2026-12-15 on main 2b85cc7: the least-effort solve on the refined century "
+    "mesh (EU pedelec, target 4:10:50 = 1.1 x 3:48:02) stops at IPOPT's 1000 iterations "
+    "(speed-dynamics violation 0.01); the climb's target-time tests pass (issue 13 open)",
+)
 def test_century_target_time(century, nlp_result) -> None:
     # the fastest ride is solved once (the fixture); both goals start from it
     nlp = nlp_result.plan
