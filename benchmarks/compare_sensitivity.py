@@ -5,7 +5,7 @@ both rule-based baselines under a few variants: gear / cadence model, thresholds
 aggressive rule, battery size, fatigue recovery) and writes docs/comparison/sensitivity.csv
 and sensitivity.md.
 
-    /work/venv/bin/python benchmarks/compare_sensitivity.py [--route mt-tam-century] [--out DIR]
+    .venv/bin/python benchmarks/compare_sensitivity.py [--route mt-tam-century] [--out DIR]
 """
 
 from __future__ import annotations

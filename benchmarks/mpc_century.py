@@ -1,6 +1,6 @@
 """Closed-loop comparison on the bundled century under every named scenario (docs/mpc.md).
 
-    /work/venv/bin/python benchmarks/mpc_century.py [--out docs/mpc] [--scenarios a,b] [--no-dp]
+    .venv/bin/python benchmarks/mpc_century.py [--out docs/mpc] [--scenarios a,b] [--no-dp]
 
 Writes, per scenario, ``OUT/<scenario>/`` (the MPC trace, summary, figures, comparison files)
 and ``OUT/results.json`` / ``OUT/results.md`` / ``OUT/summary.md`` (all scenarios, the last one

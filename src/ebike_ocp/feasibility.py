@@ -25,6 +25,7 @@ import numpy as np
 
 from ebike_ocp.model import (
     drive_force_n,
+    drive_power_w,
     headwind_mps,
     kinetic_energy_change_j,
     resistance_force_n,
@@ -71,8 +72,7 @@ def speed_floor_shortfall(route: Route, params: Params, dx_m: float = 10.0
     grade = route.segment_grades(nodes)
     wind = headwind_mps(route.segment_headings(nodes), params)
     force = np.asarray(resistance_force_n(v, grade, wind, params), dtype=float)
-    available = (params.bike.drivetrain_efficiency * params.rider.p_max_w
-                 + params.motor.p_motoring_max_w)
+    available = drive_power_w(params.rider.p_max_w, params.motor.p_motoring_max_w, params)
     kinetic = float(kinetic_energy_change_j(v, lim.v_max_mps, params))
     # g(k): work needed minus energy available up to node k; a stretch [i, j] is impossible
     # when g(j) - g(i) exceeds the kinetic energy.

@@ -80,17 +80,22 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{target.name}.", suffix=".tmp",
-                                    dir=target.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
+    tmp: Path | None = None
     try:
+        # Created with signals held: a Ctrl-C between mkstemp and ``tmp`` being known to the
+        # cleanup below would leave the temporary file behind (a signal is delivered when the
+        # block ends, where the cleanup already covers it).
+        with signals_deferred():
+            fd, tmp_name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{target.name}.",
+                                            suffix=".tmp", dir=target.parent)
+            os.close(fd)
+            tmp = Path(tmp_name)
         yield tmp
         _apply_umask(tmp)
         os.replace(tmp, target)
     finally:
         with signals_deferred():
-            if tmp.exists():
+            if tmp is not None and tmp.exists():
                 tmp.unlink()
 
 
@@ -255,9 +260,10 @@ class ResultSet:
         if self._dir is None:
             parent = self._stage_parent()
             self._mkdirs(parent)
-            self._dir = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{self.target.name}.",
-                                              dir=parent))
-            self._staged_root = self._dir
+            with signals_deferred():  # known to the clean-up as soon as it exists
+                self._dir = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{self.target.name}.",
+                                                  dir=parent))
+                self._staged_root = self._dir
         return self._dir
 
     def extra(self, key: str) -> Path:
@@ -265,11 +271,12 @@ class ResultSet:
         final = self.extras[key]
         if key not in self._extra_tmp:
             self._mkdirs(final.parent)
-            fd, name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{final.name}.", suffix=".tmp",
-                                        dir=final.parent)
-            os.close(fd)
-            self._extra_tmp[key] = Path(name)
-            self._extra_map[Path(name)] = final
+            with signals_deferred():  # known to the clean-up as soon as it exists
+                fd, name = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{final.name}.",
+                                            suffix=".tmp", dir=final.parent)
+                os.close(fd)
+                self._extra_tmp[key] = Path(name)
+                self._extra_map[Path(name)] = final
         return self._extra_tmp[key]
 
     def final(self, path: str | os.PathLike) -> Path:

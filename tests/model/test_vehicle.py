@@ -103,3 +103,23 @@ def test_gear_selection_keeps_the_shape_of_its_input() -> None:
     g = cadence_radps(v, P)
     assert g.shape == (3, 4)
     assert g[1, 2] == pytest.approx(cadence_radps(float(v[1, 2]), P))
+
+
+def test_drive_power_inverses_agree_with_eq_1() -> None:
+    """The strategies' and the guess's inversions of Eq. 1 are the model's own: the crank power
+    for a wheel power gives that wheel power back, and the drive force for an acceleration
+    gives that acceleration back through ``acceleration_mps2``."""
+    from ebike_ocp.model import (
+        acceleration_mps2,
+        drive_power_w,
+        required_drive_force_n,
+        rider_power_for_wheel_w,
+    )
+
+    p_wheel = np.array([-50.0, 0.0, 180.0, 400.0])
+    assert np.allclose(drive_power_w(rider_power_for_wheel_w(p_wheel, P), 0.0, P), p_wheel)
+    assert drive_power_w(200.0, 100.0, P) == pytest.approx(
+        P.bike.drivetrain_efficiency * 200.0 + 100.0)
+    v, a, grade, wind = 7.0, 0.3, 0.04, 2.0
+    force = required_drive_force_n(v, a, grade, wind, P)
+    assert acceleration_mps2(v, force, 0.0, grade, wind, P) == pytest.approx(a)

@@ -31,9 +31,32 @@ def acceleration_mps2(
     return net / p.total_mass_kg
 
 
+def drive_power_w(p_rider_w: Any, p_em_w: Any, p: Params) -> Any:
+    """Propulsive power at the wheel, W: eta_g P_rider + P_EM (Eq. 1's drive terms times v)."""
+    return p.bike.drivetrain_efficiency * p_rider_w + p_em_w
+
+
 def drive_force_n(v_mps: Any, p_rider_w: Any, p_em_w: Any, p: Params) -> Any:
     """Propulsive force at the wheel, N, of crank power and motor power at speed v > 0."""
-    return (p.bike.drivetrain_efficiency * p_rider_w + p_em_w) / v_mps
+    return drive_power_w(p_rider_w, p_em_w, p) / v_mps
+
+
+def rider_power_for_wheel_w(p_wheel_w: Any, p: Params) -> Any:
+    """Crank power, W, that puts ``p_wheel_w`` on the road through the drivetrain (the inverse
+    of the rider's term of :func:`drive_power_w`)."""
+    return p_wheel_w / p.bike.drivetrain_efficiency
+
+
+def required_drive_force_n(v_mps: Any, dv_dt_mps2: Any, grade: Any, headwind_mps: Any,
+                           p: Params) -> Any:
+    """Drive force at the wheel, N, for the acceleration ``dv_dt_mps2`` without braking: Eq. 1
+    solved for the drive force, m dv/dt + F_aero + F_road."""
+    return p.total_mass_kg * dv_dt_mps2 + resistance_force_n(v_mps, grade, headwind_mps, p)
+
+
+def brake_power_w(brake_n: Any, v_mps: Any) -> Any:
+    """Power the brake takes from the bike, W: F_b v (what a plan's brake energy sums)."""
+    return brake_n * v_mps
 
 
 def rider_ground_force_n(f_rider_n: Any, gear_ratio: Any, p: Params) -> Any:

@@ -17,8 +17,10 @@ import numpy as np
 from ebike_ocp.model import (
     aero_force_n,
     battery_power_w,
+    drive_power_w,
     dsoc_dt_per_s,
     motor_model,
+    resistance_force_n,
     rider_model,
     road_force_n,
     smooth_cadence_radps,
@@ -59,7 +61,6 @@ def initial_guess(
 ) -> tuple[np.ndarray, np.ndarray]:
     """States at the nodes (3 x N+1) and controls (3 x N), physical units."""
     lim, motor = p.limits, p.motor
-    eta_g = p.bike.drivetrain_efficiency
     omega = p.drivetrain.preferred_cadence_radps
     rider = rider_model(p)
     p_sustain = rider.sustainable_power_w(omega)
@@ -68,22 +69,24 @@ def initial_guess(
     gain = motor.p_motoring_max_w / GUESS_ASSIST_SPAN
 
     drive = motor_model(p)
-    v_rider = steady_speed_mps(eta_g * p_r, grade, headwind, p)  # without the motor
+    v_rider = steady_speed_mps(drive_power_w(p_r, 0.0, p), grade, headwind, p)  # no motor
 
     def ride(g0: float) -> tuple[np.ndarray, ...]:
         p_em = np.clip(gain * (grade - g0), 0.0, motor.p_motoring_max_w)
         # within the motor's limits (an e-bike's cut-off, assist ratio) at the speeds ridden
         p_em = np.minimum(p_em, drive.motoring_limit_w(v_rider, p_r))
-        v = steady_speed_mps(eta_g * p_r + p_em, grade, headwind, p)
+        v = steady_speed_mps(drive_power_w(p_r, p_em, p), grade, headwind, p)
         p_em = np.minimum(p_em, drive.motoring_limit_w(v, p_r))
-        v = steady_speed_mps(eta_g * p_r + p_em, grade, headwind, p)
+        v = steady_speed_mps(drive_power_w(p_r, p_em, p), grade, headwind, p)
         too_fast = v > lim.v_max_mps
         v = np.clip(v, max(lim.v_min_mps, GUESS_MIN_SPEED_MPS), lim.v_max_mps)
         # At the speed limit: keep pedalling, regenerate what is not needed, brake the rest.
-        need_w = (aero_force_n(v, headwind, p) + road_force_n(grade, p)) * v
-        regen = np.clip(need_w - eta_g * p_r, -motor.p_regen_max_w, motor.p_motoring_max_w)
+        need_w = resistance_force_n(v, grade, headwind, p) * v
+        regen = np.clip(need_w - drive_power_w(p_r, 0.0, p), -motor.p_regen_max_w,
+                        motor.p_motoring_max_w)
         p_em = np.where(too_fast, regen, p_em)
-        brake = np.where(too_fast, np.maximum((eta_g * p_r + p_em - need_w) / v, 0.0), 0.0)
+        brake = np.where(too_fast, np.maximum((drive_power_w(p_r, p_em, p) - need_w) / v, 0.0),
+                         0.0)
         dt = dx / v
         dsoc = dsoc_dt_per_s(battery_power_w(p_em, p), p) * dt
         soc = x_initial[2] + np.concatenate([[0.0], np.cumsum(dsoc)])

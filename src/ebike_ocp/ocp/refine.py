@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.mesh import MeshInputs, Road
-from ebike_ocp.model import rider_model, smooth_cadence_radps
+from ebike_ocp.model import brake_power_w, rider_model, smooth_cadence_radps
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.transcription import Transcription
@@ -149,7 +149,7 @@ def control_figures(table: Any) -> dict[str, Any]:
         "assist_while_braking_intervals": int(np.sum(both)),
         "assist_sign_changes": changes,
         "assist_sign_changes_per_10km": changes / (length_m / 1e4) if length_m > 0 else 0.0,
-        "brake_energy_wh": float(np.sum(brake * v_mid * dt) / 3600.0),
+        "brake_energy_wh": float(np.sum(brake_power_w(brake, v_mid) * dt) / 3600.0),
         "battery_energy_wh": float(np.sum(table["p_batt_w"].to_numpy(float)[:-1] * dt)
                                    / 3600.0),
         "rider_work_kj": float(np.sum(table["p_rider_w"].to_numpy(float)[:-1] * dt) / 1000.0),

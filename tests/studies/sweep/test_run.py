@@ -226,7 +226,7 @@ dx_m = 20.0
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 120
-        while not (out / "cases").is_dir() or len(list((out / "cases").iterdir())) < 2:
+        while len(list((out / "cases").glob("*.json"))) < 2:  # two cases stored whole
             assert proc.poll() is None and time.monotonic() < deadline
             time.sleep(0.02)
         proc.send_signal(getattr(signal, signame))
@@ -238,7 +238,9 @@ dx_m = 20.0
     assert "interrupted" in err.decode().strip().splitlines()[-1]  # one line, no traceback
     assert "Traceback" not in err.decode()
     assert not (out / "results.csv").exists()  # no half table
-    stored = len(list((out / "cases").iterdir()))
+    entries = sorted(p.name for p in (out / "cases").iterdir())
+    assert not [n for n in entries if not n.endswith(".json")], entries  # no temporary left
+    stored = len(entries)
     assert 2 <= stored < 36
     run = run_sweep(load_spec(spec), out, n_workers=0)
     assert run.n_stored == stored and run.n_computed == 36 - stored

@@ -17,7 +17,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ebike_ocp.model import resistance_force_n, rider_ground_force_n, wheel_force_n
+from ebike_ocp.model import (
+    required_drive_force_n,
+    resistance_force_n,
+    rider_ground_force_n,
+    wheel_force_n,
+)
 from ebike_ocp.sim.curves import Curve
 from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
 
@@ -79,8 +84,7 @@ class ConservativeStrategy:
         """Eq. 9: m dv/dt + F_aero + F_road with dv/dt = (v_max - v) / tau."""
         p = self.ctx.params
         dv_dt = (self.v_max - obs.v_mps) / self.config.demand_tau_s
-        res = float(resistance_force_n(obs.v_mps, obs.grade, obs.headwind_mps, p))
-        return p.total_mass_kg * dv_dt + res
+        return float(required_drive_force_n(obs.v_mps, dv_dt, obs.grade, obs.headwind_mps, p))
 
     def split(self, obs: Observation) -> tuple[float, float]:
         """(pedal force N, motor power W) of Eqs. 10-12."""

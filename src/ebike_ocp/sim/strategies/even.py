@@ -18,7 +18,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ebike_ocp.model import resistance_force_n, rider_model
+from ebike_ocp.model import drive_power_w, resistance_force_n, rider_model, rider_power_for_wheel_w
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.simulator import (
@@ -70,13 +70,12 @@ class EvenPacingStrategy:
             return Command(p_rider_w=self.p_rider, p_em_w=self.p_assist, mode="even")
         # at the speed limit: the wheel power that holds v_max
         hold = float(resistance_force_n(v_max, obs.grade, obs.headwind_mps, p)) * v_max
-        eta = p.bike.drivetrain_efficiency
-        rider_at_wheel = eta * self.p_rider
+        rider_at_wheel = drive_power_w(self.p_rider, 0.0, p)
         if cfg.regen_at_limit:
             p_em = min(max(hold - rider_at_wheel, -p.motor.p_regen_max_w), self.p_assist)
             return Command(p_rider_w=self.p_rider, p_em_w=p_em, mode="limit-regen")
         p_em = min(max(hold - rider_at_wheel, 0.0), self.p_assist)
-        p_r = min(max((hold - p_em) / eta, 0.0), self.p_rider)
+        p_r = min(max(rider_power_for_wheel_w(hold - p_em, p), 0.0), self.p_rider)
         return Command(p_rider_w=p_r, p_em_w=p_em, mode="limit")
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.model import drive_power_w, rider_power_for_wheel_w
 from ebike_ocp.plan import Plan
 from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
 
@@ -76,6 +77,8 @@ class PlanFollower:
             return Command(p_rider_w=p_r, p_em_w=p_em, brake_n=brake, mode="feed-forward",
                            assist_mode=self.modes[i] if self.modes else None)
         v_eff = max(obs.v_mps, p.limits.v_min_mps)
+        # a proportional correction: the wheel power that closes the speed error in tau_s
+        # (a controller gain of mass / tau, not a force balance: the plan holds the rest)
         d_p = p.total_mass_kg * (v_ref - obs.v_mps) / cfg.tau_s * v_eff
         motor = p.motor
         p_em_new = min(max(p_em + d_p, -motor.p_regen_max_w), motor.p_motoring_max_w)
@@ -83,10 +86,9 @@ class PlanFollower:
             p_em_new = min(p_em_new, 0.0)
         rest = d_p - (p_em_new - p_em)
         if cfg.correct_rider and rest != 0.0:
-            eta = p.bike.drivetrain_efficiency
-            p_r_new = p_r + rest / eta
+            p_r_new = p_r + rider_power_for_wheel_w(rest, p)
             if p_r_new < 0.0:
-                brake += -p_r_new * eta / v_eff
+                brake += -drive_power_w(p_r_new, 0.0, p) / v_eff
                 p_r_new = 0.0
             p_r = min(p_r_new, p.rider.p_max_w)
         return Command(p_rider_w=p_r, p_em_w=p_em_new, brake_n=brake, mode="follow",

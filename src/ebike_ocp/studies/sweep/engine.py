@@ -104,15 +104,33 @@ def local_cluster(n_workers: int) -> Any:
 
 class _Interrupt:
     """Ctrl-C stops the sweep after the case in hand (a second one at once). The solvers never
-    see the first: CasADi would turn it into a failed solve, which would then be stored."""
+    see the first: CasADi would turn it into a failed solve, which would then be stored.
+
+    SIGTERM (a batch scheduler's "stop now") goes on to the caller's handler at once, as before,
+    but is remembered first: a case that returns after it may have been cut short inside a
+    solver, which reports that as a failure of its own, so its row is shown and never stored.
+    """
 
     def __init__(self) -> None:
         self.requested = False
+        self.terminated = False
         self._old: Any = signal.default_int_handler
+        self._old_term: Any = signal.SIG_DFL
 
     def _handler(self, signum: int, frame: Any) -> None:
         self.requested = True
         signal.signal(signal.SIGINT, self._old)  # a second Ctrl-C: the caller's handling
+
+    def _term_handler(self, signum: int, frame: Any) -> None:
+        old = self._old_term
+        if old == signal.SIG_IGN:
+            return
+        self.terminated = True
+        if callable(old):
+            old(signum, frame)  # the CLI's handler raises; any other may let the case finish
+            return
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the default: the process ends now
+        os.kill(os.getpid(), signal.SIGTERM)
 
     @contextlib.contextmanager
     def installed(self) -> Iterator[_Interrupt]:
@@ -120,13 +138,15 @@ class _Interrupt:
             yield self
             return
         self._old = signal.signal(signal.SIGINT, self._handler)
+        self._old_term = signal.signal(signal.SIGTERM, self._term_handler)
         try:
             yield self
         finally:
             signal.signal(signal.SIGINT, self._old)
+            signal.signal(signal.SIGTERM, self._old_term)
 
     def check(self) -> None:
-        if self.requested:
+        if self.requested or self.terminated:
             raise KeyboardInterrupt
 
 
@@ -268,7 +288,7 @@ def run_sweep(
     interrupt = _Interrupt()
 
     def on_row(row: dict[str, Any]) -> None:
-        if row.get("status") not in TRANSIENT_STATUSES:
+        if row.get("status") not in TRANSIENT_STATUSES and not interrupt.terminated:
             store.put(row)
         for c in pending[row["key"]]:
             rows[c.index] = row
