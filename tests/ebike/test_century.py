@@ -1,4 +1,5 @@
-"""The issue's must-show on the bundled century with the EU pedelec (slow: about 2 minutes)."""
+"""The issue's must-show on the bundled century with the EU pedelec (slow: the fastest ride about
+11 minutes under load, the target-time goal about as long again)."""
 
 from __future__ import annotations
 
@@ -53,19 +54,15 @@ def test_century_rules_hold_in_nlp_dp_and_simulator(century, nlp) -> None:
     assert -0.003 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.015
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="measured 2026-12-15 on main 2b85cc7: the least-effort solve on the refined century "
-    "mesh (EU pedelec, target 4:10:50 = 1.1 x 3:48:02) stops at IPOPT's 1000 iterations "
-    "(speed-dynamics violation 0.01); the climb's target-time tests pass (issue 13 open)",
-)
 def test_century_target_time(century, nlp_result) -> None:
-    # the fastest ride is solved once (the fixture); both goals start from it
+    # the fastest ride is solved once (the fixture); both goals start from it. The least-work
+    # NLP is solved on the uniform mesh first, then on the fastest ride's refined one (issue 13:
+    # from the fastest ride on the refined mesh IPOPT stopped at 1000 iterations)
     nlp = nlp_result.plan
     t_min = nlp.travel_time_s
     slow = solve_goal(century, EU, OcpSettings(),
                       RideGoal("target-time", target_time_s=1.1 * t_min), fastest=nlp_result).plan
-    assert slow.converged
+    assert slow.converged and slow.summary["status"] == "locally_optimal"
     assert abs(slow.travel_time_s / (1.1 * t_min) - 1.0) < 0.005
     assert rider_work_j(slow.table) < rider_work_j(nlp.table)
     with pytest.raises(InfeasibleError, match=format_duration(t_min)):

@@ -10,8 +10,9 @@
   a target below it is infeasible, and the error names T_min); then, warm-started from it,
   the NLP with the rider's work sum_i P_rider,i dt_i as the objective and the travel time
   sum_i dt_i <= T as one more constraint (dt_i the same quadrature of 1/v the time objective
-  uses). The built transcription is reused: only the objective and one constraint row are
-  new, so no physics is restated here.
+  uses), solved on the uniform mesh first and then on the fastest ride's refined mesh
+  (:func:`_least_effort`). The built transcription is reused: only the objective and one
+  constraint row are new, so no physics is restated here.
 """
 
 from __future__ import annotations
@@ -25,11 +26,14 @@ import numpy as np
 
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.goals import RideGoal, effort_margins_j, effort_report
+from ebike_ocp.mesh import mesh_inputs
 from ebike_ocp.model import rider_model
 from ebike_ocp.ocp.diagnostics import describe_failure
 from ebike_ocp.ocp.infeasibility import explain_failure
+from ebike_ocp.ocp.refine import transfer_duals, transfer_solution
 from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.solve import (
+    REFINE_WARM_START_OPTIONS,
     TIME_REFERENCE_MAX_PASSES,
     TIME_REFERENCE_TOL_W,
     OcpResult,
@@ -43,6 +47,7 @@ from ebike_ocp.ocp.transcription import (
     N_STATES,
     ROAD_EXTRA,
     Transcription,
+    build_transcription,
     constraint_bounds,
     travel_time_s,
     variable_bounds,
@@ -164,18 +169,38 @@ def _bounded_effort(route: Route, params: Params, settings: OcpSettings,
 
 def _least_effort(route: Route, settings: OcpSettings, goal: RideGoal,
                   fastest: OcpResult) -> OcpResult:
-    """The least rider work within the target time, warm-started from the fastest ride."""
-    tr = fastest.transcription
+    """The least rider work within the target time: a homotopy through the mesh. The goal is
+    solved first on the uniform mesh (from the fastest ride's states and controls carried
+    onto it, primal only: the fastest ride's multipliers belong to another objective), then
+    on the fastest ride's refined mesh, primal-dual warm from that solution (its multipliers
+    carried over as a refinement's are, the time row's as it is: one scalar), as every
+    refined solve of :func:`~ebike_ocp.ocp.solve.solve_route` starts."""
     assert goal.target_time_s is not None
-    total_time, work = time_and_work(tr)
-    U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
-    f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
-    # a rider with a long-ride decline: CP(t) at the fastest ride's times (one pass: a ride
-    # to a target time rides below the rider's limits, where the decline seldom binds)
-    result = _with_rows(route, settings, fastest, f, total_time, np.array([-np.inf]),
-                        np.array([goal.target_time_s]), secondary=0.0, passes=1,
-                        name="ebike_ocp_effort")
+    tr_f, mesh_f = fastest.transcription, fastest.mesh
+    coarse = mesh_inputs(route, settings.dx_m, tr_f.params, tr_f.scheme)
+    stages: list[dict[str, Any]] = []
+    start, lam_time = fastest, None
+    if mesh_f.n_intervals > coarse.n_intervals:
+        tr_c = build_transcription(tr_f.params, coarse.n_intervals, settings.dx_m,
+                                   degree=settings.degree, scheme=settings.scheme)
+        w_c = transfer_solution(tr_f, mesh_f, fastest.w, tr_c, coarse)
+        first = _least_effort_on(route, settings, goal, _primal(fastest.plan, w_c, tr_c, coarse),
+                                 warm={}, lam_time=None)
+        stages.append({"n_intervals": coarse.n_intervals, **first.plan.summary["goal_nlp"],
+                       "solver_status": first.plan.summary["solver_status"]})
+        if first.plan.converged:
+            lam_x, lam_g = transfer_duals(tr_c, coarse, first.lam_x, first.lam_g, tr_f, mesh_f)
+            w = transfer_solution(tr_c, coarse, first.w, tr_f, mesh_f)
+            start = OcpResult(fastest.plan, w, lam_x, lam_g, tr_f, mesh_f)
+            lam_time = first.plan.summary["goal_nlp"]["extra_multipliers"]
+    warm = REFINE_WARM_START_OPTIONS if lam_time is not None else {}
+    if lam_time is None:  # no coarser mesh (or its solve failed): from the fastest, primal
+        start = _primal(fastest.plan, fastest.w, tr_f, mesh_f)
+    result = _least_effort_on(route, settings, goal, start, warm=warm, lam_time=lam_time)
     s = result.plan.summary
+    stages.append({"n_intervals": mesh_f.n_intervals, **s["goal_nlp"],
+                   "solver_status": s["solver_status"]})
+    s["goal_nlp"]["stages"] = stages
     s["goal"] = goal.to_dict()
     s["fastest_time_s"] = fastest.plan.travel_time_s
     s["fastest_rider_work_wh"] = fastest.plan.summary["rider_work_wh"]
@@ -189,22 +214,47 @@ def _least_effort(route: Route, settings: OcpSettings, goal: RideGoal,
     return result
 
 
+def _primal(plan: Any, w: np.ndarray, tr: Transcription, mesh: Any) -> OcpResult:
+    """A start of ``w`` on ``tr`` without multipliers (IPOPT's own)."""
+    return OcpResult(plan, w, np.zeros(tr.n_variables), np.zeros(tr.n_g * tr.n_intervals),
+                     tr, mesh)
+
+
+def _least_effort_on(route: Route, settings: OcpSettings, goal: RideGoal, start: OcpResult,
+                     *, warm: dict[str, Any], lam_time: list[float] | None) -> OcpResult:
+    """The least-work NLP on ``start``'s transcription and mesh, from ``start``."""
+    assert goal.target_time_s is not None
+    tr = start.transcription
+    total_time, work = time_and_work(tr)
+    U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
+    f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
+    # a rider with a long-ride decline: CP(t) at the start's times (one pass: a ride to a
+    # target time rides below the rider's limits, where the decline seldom binds)
+    return _with_rows(route, settings, start, f, total_time, np.array([-np.inf]),
+                      np.array([goal.target_time_s]), secondary=0.0, passes=1,
+                      name="ebike_ocp_effort", warm=warm, lam_extra=lam_time)
+
+
 def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, extra: ca.MX,
                lb_extra: np.ndarray, ub_extra: np.ndarray, *, secondary: float, passes: int,
-               name: str, aux: ca.MX | None = None, aux_start: float = 0.0) -> OcpResult:
+               name: str, aux: ca.MX | None = None, aux_start: float = 0.0,
+               warm: dict[str, Any] | None = None,
+               lam_extra: list[float] | None = None) -> OcpResult:
     """``start``'s NLP (same transcription and mesh) with objective ``f`` and the constraint
     rows ``lb_extra <= extra <= ub_extra`` appended, warm-started from ``start``. For a rider
     with a long-ride decline, CP(t) is taken at the previous solution's times, repeated up to
     ``passes`` times until the decline agrees within TIME_REFERENCE_TOL_W (as solve_route).
     ``aux``: one scalar variable appended to the NLP's (free, >= 0, started at ``aux_start``;
-    the rows define it), dropped from the solution returned."""
+    the rows define it), dropped from the solution returned. ``warm``: IPOPT's warm-start
+    options (None: WARM_START); ``lam_extra``: the rows' starting multipliers (None: zeros)."""
     tr, mesh = start.transcription, start.mesh
     t0 = time.perf_counter()
     n_extra = int(extra.numel())
     n_aux = 0 if aux is None else 1
     x_all = tr.nlp["x"] if aux is None else ca.vertcat(tr.nlp["x"], aux)
     nlp = {"x": x_all, "p": tr.nlp["p"], "f": f, "g": ca.vertcat(tr.nlp["g"], extra)}
-    opts = {"ipopt": {**settings.ipopt_options(), **WARM_START}, "print_time": False}
+    opts = {"ipopt": {**settings.ipopt_options(), **(WARM_START if warm is None else warm)},
+            "print_time": False}
     solver = ca.nlpsol(name, "ipopt", nlp, opts)
     build_s = time.perf_counter() - t0
     p = tr.params
@@ -217,7 +267,7 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     lbg_all, ubg_all = np.append(lbg, lb_extra), np.append(ubg, ub_extra)
     lbx, ubx = np.append(lbx, [0.0] * n_aux), np.append(ubx, [np.inf] * n_aux)
     w, lam_x = np.append(start.w, [aux_start] * n_aux), np.append(start.lam_x, [0.0] * n_aux)
-    lam_g = np.append(start.lam_g, np.zeros(n_extra))
+    lam_g = np.append(start.lam_g, np.zeros(n_extra) if lam_extra is None else lam_extra)
     elapsed = (interval_ref_times_s(tr, mesh, start.w) if rider.uses_elapsed_time else None)
     solve_s, iterations, mismatch, k = 0.0, 0, 0.0, 0
     sol: dict[str, Any] = {}
@@ -252,5 +302,6 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     s = plan.summary
     s["goal_nlp"] = {"build_time_s": build_s, "passes": k, "ipopt_iterations": iterations,
                      "extra_rows": g[g.size - n_extra:].tolist(),
+                     "extra_multipliers": lam_g[lam_g.size - n_extra:].tolist(),
                      "max_cp_mismatch_w": mismatch if elapsed is not None else None}
     return OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
