@@ -34,7 +34,8 @@ def reference_backward(mesh: MeshInputs, grid: StateGrid, p: Params) -> np.ndarr
             for b, sof in enumerate(grid.sof):
                 for c, soc in enumerate(grid.soc):
                     cand = candidates(v, sof, soc, grid.v, grid.p_rider, mesh.grade[i], 0.0,
-                                      mesh.dx_m, cad, p)
+                                      mesh.dx_m, cad, p,
+                                      sustained_offsets_w=TINY.sustained_offsets_w)
                     iv1 = np.broadcast_to(np.arange(len(grid.v))[:, None], cand.sof1.shape)
                     to_go = interpolate(V[i + 1], [(iv1, None), (cand.sof1, grid.sof),
                                                    (cand.soc1, grid.soc)])
@@ -63,7 +64,7 @@ def brute_force(mesh: MeshInputs, grid: StateGrid, p: Params, state) -> float:
         nxt = []
         for t, v, sof, soc in frontier:
             c = candidates(v, sof, soc, grid.v, grid.p_rider, mesh.grade[i], 0.0, mesh.dx_m,
-                           cad, p)
+                           cad, p, sustained_offsets_w=TINY.sustained_offsets_w)
             for r, k in zip(*np.nonzero(c.feasible), strict=True):
                 nxt.append((t + c.dt_s[r, k], c.v1[r, k], c.sof1[r, k], c.soc1[r, k]))
         frontier = nxt

@@ -25,7 +25,7 @@ def test_plan_schema_and_summary(climb_dp):
         assert key in s
     assert s["method"] == "dp" and s["drivetrain_model"] == "smooth"
     assert s["status"] == "optimal_on_grid" and s["optimality"] == "optimal on its grid"
-    assert s["grid"]["n_v"] == 31 and s["grid"]["n_sof"] == 25 and s["grid"]["n_soc"] == 43
+    assert s["grid"]["n_v"] == 31 and s["grid"]["n_sof"] == 25 and s["grid"]["n_soc"] == 85
 
 
 def test_dp_plan_passes_integration_check(climb, climb_dp, params):

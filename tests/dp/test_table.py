@@ -52,9 +52,9 @@ def test_memory_refusal(hilly, params):
 
 def test_memory_estimate_grows_with_the_grid(params):
     a = memory_estimate_mb(StateGrid.build(DPSettings(), params), 1214)
-    b = memory_estimate_mb(StateGrid.build(DPSettings(dsoc=0.012), params), 1214)
+    b = memory_estimate_mb(StateGrid.build(DPSettings(dsoc=0.006), params), 1214)
     assert b > a > 150.0
-    # the century at the paper's grid is within the 1 GB
+    # the century on the default grid (the paper's but dSOC 0.012) is within the 1 GB
     assert a < 1024.0
 
 

@@ -46,11 +46,12 @@ def test_century_rules_hold_in_nlp_dp_and_simulator(century, nlp) -> None:
         assert r["assist without pedalling (W)"] <= 1.0
         assert r["regeneration on a drive that cannot (W)"] <= 1e-6
     # Both ride the route at 10 m with v <= v_max along it. With the DP on 50 m stages and its
-    # forward pass a feedback law on the road (dp/ride.py) it is +0.96 % here (13814.8 s vs
-    # 13682.9 s; main's held 125 m controls: +1.8 %), still not within the issue's 0.5 %:
-    # issue 13 stays open on it (docs/model.md). The DP may not be faster beyond its grid
-    # error.
-    assert -0.003 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.015
+    # forward pass a feedback law on the road (dp/ride.py), its speed grid anchored at the end
+    # of the full assist (dp/grid.anchored_grid) it is +0.85 % here (13798.5 s vs 13682.9 s;
+    # +0.96 % without the anchor, main's held 125 m controls: +1.8 %), still not within the
+    # issue's 0.5 %: issue 13 stays open on it (docs/model.md). The DP may not be faster
+    # beyond its grid error.
+    assert -0.003 < dp.travel_time_s / nlp.travel_time_s - 1.0 < 0.011
 
 
 @pytest.mark.xfail(

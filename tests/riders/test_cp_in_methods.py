@@ -71,29 +71,19 @@ def test_simulator_rides_the_cp_rider_within_its_limits() -> None:
 
 
 def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
-    """Both ride the route at 10 m with v <= v_max along it (issue 10); the DP on its own
-    50 m stages, its forward pass a feedback law on the road (dp/ride.py). Measured +0.84 %
-    for this rider on the climb (+0.35 % for the paper's; 125 m stages: +1.49 %), so the band
-    is the measured gap with a margin; the issue's 0.5 % is the xfail below. The DP must
-    not be faster beyond its grid error, and the time reference has converged."""
+    """Issue 12's must-show: both ride the route at 10 m with v <= v_max along it (issue
+    10), the DP on its own 50 m stages, its forward pass a feedback law on the road
+    (dp/ride.py), within 0.5 % of each other. Measured +0.27 % (1775.4 s against 1770.6 s;
+    +0.84 % before the DP's SOC grid was halved to 0.012 and its rider powers held CP,
+    docs/model.md); the paper's rider +0.30 %. The DP must not be faster beyond its grid
+    error, and the time reference has converged."""
     route = load_route("mt-tam-climb")
     nlp = solve_route(route, PARAMS, OcpSettings(dx_m=125.0)).plan
     dp = solve_route_dp(route, PARAMS, DPSettings()).plan
     ref = dp.summary["elapsed_time_reference"]
     assert ref["converged"] and ref["passes"] >= 2
     gap = dp.travel_time_s / nlp.travel_time_s - 1.0
-    assert -0.003 < gap < 0.012
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 12's 0.5 %: the DP rides the climb 0.84 % "
-                   "slower than the NLP with the CP rider (0.70 % with a 50 W rider grid); "
-                   "docs/model.md")
-def test_dp_within_half_a_percent_of_the_nlp_with_the_cp_rider() -> None:
-    route = load_route("mt-tam-climb")
-    nlp = solve_route(route, PARAMS, OcpSettings(dx_m=125.0)).plan
-    dp = solve_route_dp(route, PARAMS, DPSettings()).plan
-    assert abs(dp.travel_time_s / nlp.travel_time_s - 1.0) <= 0.005
+    assert -0.003 < gap <= 0.005
 
 
 def test_mpc_replans_with_the_cp_rider(tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -106,11 +106,14 @@ def dp(
     dx: float = typer.Option(
         DPSettings().dx_m, "--dx",
         help="Stage length, metres (the DP's own; finer than the NLP's 125 m mesh)."),
-    dv: float = typer.Option(0.44, "--dv", help="Speed grid spacing, m/s (at most)."),
-    dsof: float = typer.Option(0.042, "--dsof", help="SOF grid spacing (at most)."),
-    dsoc: float = typer.Option(0.024, "--dsoc", help="SOC grid spacing (at most)."),
+    dv: float = typer.Option(DPSettings().dv_mps, "--dv",
+                             help="Speed grid spacing, m/s (at most)."),
+    dsof: float = typer.Option(DPSettings().dsof, "--dsof", help="SOF grid spacing (at most)."),
+    dsoc: float = typer.Option(DPSettings().dsoc, "--dsoc", help="SOC grid spacing (at most)."),
     dp_rider: float = typer.Option(
-        100.0, "--dp-rider", help="Rider-power grid spacing, W (plus the fatigue limit)."
+        DPSettings().dp_rider_w, "--dp-rider",
+        help="Rider-power grid spacing, W (plus the powers around the sustainable one and "
+             "the fatigue limit)."
     ),
     drivetrain: str = typer.Option(
         "smooth", "--drivetrain", help="Cadence model: smooth (as the NLP) or gears."

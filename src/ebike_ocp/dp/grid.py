@@ -9,6 +9,8 @@ import numpy as np
 
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.errors import InputError
+from ebike_ocp.model import cutoff_speed_mps, has_speed_cutoff
+from ebike_ocp.model.assist import KMH_PER_MPS
 from ebike_ocp.params import Params
 
 BYTES_PER_VALUE = 4  # the value function is float32
@@ -19,6 +21,33 @@ def uniform_grid(lo: float, hi: float, max_step: float) -> np.ndarray:
     """Uniform points from ``lo`` to ``hi`` (both included), spacing at most ``max_step``."""
     n = max(2, math.ceil((hi - lo) / max_step - 1e-9) + 1)
     return np.linspace(lo, hi, n)
+
+
+#: How close below the anchor speed a point of the speed grid must lie, in grid spacings.
+ANCHOR_TOL = 0.1
+
+
+def anchored_grid(lo: float, hi: float, max_step: float, anchor: float | None) -> np.ndarray:
+    """:func:`uniform_grid`, with the fewest points that also put one at most
+    :data:`ANCHOR_TOL` spacings below ``anchor`` (when it lies inside (lo, hi)); the plain
+    grid if no grid of up to four times as many points does."""
+    base = uniform_grid(lo, hi, max_step)
+    if anchor is None or not lo < anchor < hi:
+        return base
+    for n in range(len(base), 4 * len(base)):
+        h = (hi - lo) / (n - 1)
+        k = math.floor((anchor - lo) / h + 1e-9)
+        if anchor - (lo + k * h) <= ANCHOR_TOL * h:
+            return np.linspace(lo, hi, n)
+    return base
+
+
+def full_assist_speed_mps(p: Params) -> float | None:
+    """The highest speed with the motor's full assist, m/s (its cut-off less the taper over
+    which the assist fades, ``model.assist``); None without a cut-off."""
+    if not has_speed_cutoff(p.motor):
+        return None
+    return cutoff_speed_mps(p.motor) - p.motor.assist_taper_kmh / KMH_PER_MPS
 
 
 @dataclass(frozen=True)
@@ -34,7 +63,9 @@ class StateGrid:
     def build(cls, settings: DPSettings, p: Params) -> StateGrid:
         lim = p.limits
         return cls(
-            v=uniform_grid(lim.v_min_mps, lim.v_max_mps, settings.dv_mps),
+            # an e-bike's cut-off: a grid speed where its full assist ends (docs/model.md)
+            v=anchored_grid(lim.v_min_mps, lim.v_max_mps, settings.dv_mps,
+                            full_assist_speed_mps(p) if settings.anchor_cutoff else None),
             sof=uniform_grid(0.0, 1.0, settings.dsof),
             soc=uniform_grid(0.0, 1.0, settings.dsoc),
             p_rider=uniform_grid(0.0, p.rider.p_max_w, settings.dp_rider_w),
@@ -71,11 +102,12 @@ class StateGrid:
         }
 
 
-def memory_estimate_mb(grid: StateGrid, n_segments: int) -> float:
+def memory_estimate_mb(grid: StateGrid, n_segments: int, n_sustained: int = 0) -> float:
     """What a solve needs, MB: the value function of every node (float32), the
-    stage-independent transition tables, and the interpreter with its libraries."""
+    stage-independent transition tables, and the interpreter with its libraries
+    (``n_sustained``: rider-power candidates besides the grid, ``sustained_offsets_w``)."""
     n_v, n_sof, _ = grid.shape
-    n_r = len(grid.p_rider) + 1
+    n_r = len(grid.p_rider) + 1 + n_sustained
     value = (n_segments + 1) * grid.n_states * BYTES_PER_VALUE
     # sof index (int32) + weight (float32) per (v0, v1, rider candidate, sof0), plus float64
     # temporaries of the same size while they are built.
@@ -84,12 +116,12 @@ def memory_estimate_mb(grid: StateGrid, n_segments: int) -> float:
     return (value + tables + per_stage) / 2**20 + BASELINE_MB
 
 
-def time_estimate_s(grid: StateGrid, n_segments: int) -> float:
+def time_estimate_s(grid: StateGrid, n_segments: int, n_sustained: int = 0) -> float:
     """Rough backward-pass time, s: about 0.2 us per (segment, speed pair, SOF, rider
     candidate) on one idle core (the bundled climb on the paper's grid: 27 M in 5.5 s), plus
     the kernel's compilation. The SOC axis is vectorised and nearly free."""
     n_v, n_sof, _ = grid.shape
-    n_r = len(grid.p_rider) + 1
+    n_r = len(grid.p_rider) + 1 + n_sustained
     return 2.0 + n_segments * n_v * n_v * n_sof * n_r * 2e-7
 
 
@@ -112,7 +144,8 @@ def available_memory_mb() -> float:
 
 def check_memory(grid: StateGrid, n_segments: int, settings: DPSettings) -> float:
     """The estimate, MB; InputError (with the estimate) if it exceeds the limit."""
-    est = memory_estimate_mb(grid, n_segments)
+    n_sus = len(settings.sustained_offsets_w)
+    est = memory_estimate_mb(grid, n_segments, n_sus)
     limit = settings.max_memory_mb
     origin = "the limit set"
     if limit is None:
@@ -122,7 +155,7 @@ def check_memory(grid: StateGrid, n_segments: int, settings: DPSettings) -> floa
         n_v, n_sof, n_soc = grid.shape
         raise InputError(
             f"DP grid too large: {n_segments} segments x {n_v} x {n_sof} x {n_soc} states "
-            f"needs about {est:.0f} MB and {time_estimate_s(grid, n_segments):.0f} s "
+            f"needs about {est:.0f} MB and {time_estimate_s(grid, n_segments, n_sus):.0f} s "
             f"(estimate), more than {origin} ({limit:.0f} MB); "
             "coarsen --dv/--dsof/--dsoc, increase --dx or raise --max-memory-mb"
         )

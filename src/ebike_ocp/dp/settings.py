@@ -25,9 +25,19 @@ class DPSettings:
     0.55-0.8 % against the NLP, of 50 m 0.25-0.4 %, docs/model.md);
     dv_mps, dsof, dsoc: largest state-grid spacings (each grid is uniform from its lower to
     its upper bound, with the smallest number of points that keeps the spacing at or below
-    the value given; the paper's 0.44 m/s, 0.042, 0.024 by default);
+    the value given; the paper's 0.44 m/s and 0.042 by default, and dSOC 0.012, half the
+    paper's 0.024: a SOC cell of the paper's grid holds about 28 kJ of battery, far more than
+    a 50 m stage moves, and its interpolation cost the DP 0.4 % against the NLP with the
+    critical-power rider, 0.05 % with the paper's, docs/model.md);
     dp_rider_w: spacing of the rider-power grid from 0 to ``rider.p_max_w`` (to which the
     fatigue-limited rider power of each state and transition is added as one more candidate);
+    sustained_offsets_w: more rider-power candidates, the rider's sustainable power (a
+    critical-power rider's CP at the stage's reference time) plus each of these offsets, W
+    (:func:`ebike_ocp.dp.transitions.sustained_powers_w`; () for none; the 100 W grid holds
+    no power near a CP of 260 W, which cost the DP 0.2 % with that rider, docs/model.md);
+    anchor_cutoff: on an e-bike with an assist cut-off, the speed grid has the fewest points
+    (spacing at most ``dv_mps``) that put one just below the speed where the full assist ends
+    (:func:`ebike_ocp.dp.grid.anchored_grid`);
     drivetrain: ``"smooth"`` (the NLP's cadence model; the default, so the DP and the NLP
     solve the same problem) or ``"gears"`` (the real cassette and shifting rule);
     soc_final_min: lower bound on the SOC at the finish (None: SOC >= 0 only);
@@ -52,8 +62,10 @@ class DPSettings:
     dx_m: float = 50.0
     dv_mps: float = 0.44
     dsof: float = 0.042
-    dsoc: float = 0.024
+    dsoc: float = 0.012
     dp_rider_w: float = 100.0
+    sustained_offsets_w: tuple[float, ...] = (0.0, 20.0)
+    anchor_cutoff: bool = True
     drivetrain: str = "smooth"
     soc_final_min: float | None = None
     max_memory_mb: float | None = None
@@ -73,6 +85,15 @@ class DPSettings:
         positive("dsof", self.dsof, 0.002, 0.5, "--dsof")
         positive("dsoc", self.dsoc, 0.002, 0.5, "--dsoc")
         positive("dp_rider_w", self.dp_rider_w, 1.0, 1000.0, "--dp-rider")
+        try:
+            offsets = tuple(float(o) for o in self.sustained_offsets_w)
+        except (TypeError, ValueError):
+            raise InputError(f"sustained_offsets_w must be numbers, got "
+                             f"{self.sustained_offsets_w!r}") from None
+        if len(offsets) > 16 or not all(math.isfinite(o) and abs(o) <= 1000.0 for o in offsets):
+            raise InputError(f"sustained_offsets_w: at most 16 offsets within +-1000 W, got "
+                             f"{self.sustained_offsets_w!r}")
+        object.__setattr__(self, "sustained_offsets_w", offsets)  # a JSON list back to a tuple
         if self.drivetrain not in DRIVETRAIN_MODELS:
             raise InputError(
                 f"drivetrain model must be one of {', '.join(DRIVETRAIN_MODELS)}, "

@@ -29,6 +29,7 @@ from ebike_ocp.dp.transitions import (
     rider_step,
     segment_time_s,
     soc_change,
+    sustained_powers_w,
     wheel_power_needed_w,
 )
 from ebike_ocp.errors import InfeasibleError
@@ -77,6 +78,7 @@ class _Tables:
     """What does not change from stage to stage (the mesh is uniform)."""
 
     dt: np.ndarray  # (n_v, n_v)
+    pr: np.ndarray  # (n_v, n_v, n_r) rider-power candidates: the grid, then the sustained ones
     J: np.ndarray  # (n_v, n_v, n_r, n_sof) int32, -1 infeasible
     A: np.ndarray  # float32 weights
     p_fat: np.ndarray  # (n_v, n_v, n_sof)
@@ -91,8 +93,8 @@ def _sof_cells(sof1: np.ndarray, ok: np.ndarray, grid: StateGrid) -> tuple[np.nd
     return J, np.where(J >= 0, a, 0.0).astype(np.float32)
 
 
-def _stage_tables(grid: StateGrid, dx: float, cadence: CadenceFn, p: Params,
-                  elapsed_s: float | None = None) -> _Tables:
+def _stage_tables(grid: StateGrid, settings: DPSettings, dx: float, cadence: CadenceFn,
+                  p: Params, elapsed_s: float | None = None) -> _Tables:
     v0 = grid.v[:, None]
     v1 = grid.v[None, :]
     dt = segment_time_s(v0, v1, dx)
@@ -102,7 +104,11 @@ def _stage_tables(grid: StateGrid, dx: float, cadence: CadenceFn, p: Params,
         idx = (...,) + (None,) * extra
         return Cadences(c.start[idx], c.mid[idx], c.end[idx])
 
-    pr = grid.p_rider[None, None, :, None]
+    n_v = len(grid.v)
+    p_sus = sustained_powers_w(cad.mid, p, settings.sustained_offsets_w, elapsed_s)
+    pr3 = np.concatenate([np.broadcast_to(grid.p_rider, (n_v, n_v, len(grid.p_rider))), p_sus],
+                         axis=2)
+    pr = pr3[..., None]
     sof0 = grid.sof[None, None, None, :]
     sof1, ok = rider_step(pr, sof0, dt[:, :, None, None], expand(cad, 2), p, elapsed_s)
     J, A = _sof_cells(sof1, ok, grid)
@@ -114,7 +120,8 @@ def _stage_tables(grid: StateGrid, dx: float, cadence: CadenceFn, p: Params,
     # Where the limit does not bind below P_rider_max the candidate repeats the grid's top one.
     okf = okf & (p_fat < p.rider.p_max_w) & (p_fat > 0.0)
     Jf, Af = _sof_cells(sof1f, okf, grid)
-    return _Tables(dt=dt, J=J, A=A, p_fat=p_fat, Jf=Jf, Af=Af, fat_idx=np.flatnonzero(Jf >= 0))
+    return _Tables(dt=dt, pr=pr3, J=J, A=A, p_fat=p_fat, Jf=Jf, Af=Af,
+                   fat_idx=np.flatnonzero(Jf >= 0))
 
 
 def _soc_shift(p_wheel: np.ndarray, p_r: np.ndarray, dt: np.ndarray, h_soc: float, p: Params,
@@ -180,7 +187,8 @@ def backward(
     cadence = CADENCE_MODELS[settings.drivetrain]
     progress("prepare", 0, 1)
     bands = _decline_bands(elapsed_ref_s, p, n)
-    tab = _stage_tables(grid, dx, cadence, p, None if bands is None else bands[1][bands[0][-1]])
+    tab = _stage_tables(grid, settings, dx, cadence, p,
+                        None if bands is None else bands[1][bands[0][-1]])
     progress("prepare", 1, 1)
     value = np.empty((n + 1, *grid.shape), dtype=np.float32)
     value[n] = 0.0
@@ -189,7 +197,6 @@ def backward(
     h_soc = float(grid.soc[1] - grid.soc[0])
     v0 = grid.v[:, None]
     v1 = grid.v[None, :]
-    pr = grid.p_rider[None, None, :]
     dt3 = tab.dt[:, :, None]
     factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, p.motor)
     every = max(1, n // 200)
@@ -207,7 +214,7 @@ def backward(
         for i in range(n - 1, -1, -1):
             if bands is not None and bands[0][i] != band:
                 band = bands[0][i]
-                tab = _stage_tables(grid, dx, cadence, p, bands[1][band])
+                tab = _stage_tables(grid, settings, dx, cadence, p, bands[1][band])
                 fat_pair = tab.fat_idx // n_sof
                 fat_p = tab.p_fat.ravel()[tab.fat_idx]
                 fat_dt = tab.dt.ravel()[fat_pair]
@@ -215,7 +222,7 @@ def backward(
             p_wheel = wheel_power_needed_w(
                 v0, v1, tab.dt, mesh.grade[i], mesh.headwind_mps[i], dx, p
             )
-            S = _soc_shift(p_wheel[:, :, None], pr, dt3, h_soc, p, factor[:, :, None])
+            S = _soc_shift(p_wheel[:, :, None], tab.pr, dt3, h_soc, p, factor[:, :, None])
             Sf.ravel()[tab.fat_idx] = _soc_shift(p_wheel.ravel()[fat_pair], fat_p, fat_dt, h_soc,
                                                  p, factor.ravel()[fat_pair])
             numba.set_num_threads(threads.next())
@@ -602,7 +609,8 @@ def solve_mesh_dp(
         solver="grid dynamic programming (numba)",
         dp_value_s=v_start,
         grid=grid.describe(),
-        transitions_per_stage=grid.n_states * len(grid.v) * (len(grid.p_rider) + 2),
+        transitions_per_stage=grid.n_states * len(grid.v) * (
+            len(grid.p_rider) + len(settings.sustained_offsets_w) + 2),
         solve_time_s=t2 - t0,
         backward_time_s=t1 - t0,
         forward_time_s=t2 - t1,

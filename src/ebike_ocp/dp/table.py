@@ -159,6 +159,7 @@ class DPTable:
             v, sof, soc, self.v_candidates, g.p_rider, float(self.grade[segment]),
             float(self.headwind_mps[segment]), dx, self.cadence, self.params,
             None if self.elapsed_ref_s is None else float(self.elapsed_ref_s[segment]),
+            self.settings.sustained_offsets_w,
         )
         nxt = self.value_s[segment + 1]
         to_go = interpolate(nxt, [(c.v1, g.v), (c.sof1, g.sof), (c.soc1, g.soc)])

@@ -185,10 +185,33 @@ def fatigue_limited_power_w(
     return np.where(top_ok, float(p.rider.p_max_w), lo)
 
 
+def sustained_powers_w(cad_mid: Any, p: Params, offsets_w: Any,
+                       elapsed_s: Any = None) -> np.ndarray:
+    """The rider-power candidates around the rider's sustainable power at the segment's middle
+    cadence (and, for a model with a long-ride decline, at ``elapsed_s``): that power plus each
+    of ``offsets_w``, clipped to [0, P_rider_max]; shape ``cad_mid.shape + (len(offsets_w),)``.
+
+    A uniform power grid rarely holds the rider's sustainable level (a critical-power rider
+    at CP holds W' where it is, just below CP he spends it only slowly); without it the DP
+    alternates the grid's powers either side of it, or spends W' that riding at CP would keep
+    (docs/model.md measures what it costs)."""
+    rider = rider_model(p)
+    cad = np.asarray(cad_mid, dtype=float)
+    sustain = np.vectorize(
+        (lambda c: rider.sustainable_power_w(c, elapsed_s)) if rider.uses_elapsed_time
+        else rider.sustainable_power_w, otypes=[float])
+    flat = np.unique(cad)  # few distinct cadences (the speed grid's pairs)
+    base = np.interp(cad, flat, sustain(flat)) if flat.size > 1 else np.full(cad.shape,
+                                                                            sustain(flat)[0])
+    off = np.asarray(offsets_w, dtype=float)
+    return np.clip(base[..., None] + off, 0.0, float(p.rider.p_max_w))
+
+
 @dataclass
 class Candidates:
     """Every control the DP considers from one state on one segment, shape (n_v1, n_cand):
-    columns are the rider-power grid, then the fatigue-limited power, then 'coast and brake'
+    columns are the rider-power grid, then the powers around the sustainable one
+    (:func:`sustained_powers_w`), then the fatigue-limited power, then 'coast and brake'
     (rider and motor off, brake only; valid where the segment needs braking)."""
 
     v1: np.ndarray
@@ -214,16 +237,20 @@ def candidates(
     cadence: CadenceFn,
     p: Params,
     elapsed_s: float | None = None,
+    sustained_offsets_w: Any = (),
 ) -> Candidates:
     """All candidate controls from the (off-grid) state (v0, SOF0, SOC0) over ``dx_m``
-    (``elapsed_s``: the stage's reference time since the start, see :func:`rider_step`)."""
+    (``elapsed_s``: the stage's reference time since the start, see :func:`rider_step`;
+    ``sustained_offsets_w``: the powers around the sustainable one, :func:`sustained_powers_w`)."""
     v1 = np.asarray(v1_grid, dtype=float)[:, None]
     dt = segment_time_s(v0, v1, dx_m)
     cad = Cadences.of(v0, v1, cadence, p)
     p_fat = fatigue_limited_power_w(sof0, dt, cad, p, elapsed_s=elapsed_s)
     n_v1 = v1.shape[0]
+    p_sus = sustained_powers_w(cad.mid[:, 0], p, sustained_offsets_w, elapsed_s)
     pr = np.concatenate(
-        [np.broadcast_to(p_rider_grid, (n_v1, len(p_rider_grid))), p_fat, np.zeros((n_v1, 1))],
+        [np.broadcast_to(p_rider_grid, (n_v1, len(p_rider_grid))), p_sus, p_fat,
+         np.zeros((n_v1, 1))],
         axis=1,
     )
     sof1, ok_rider = rider_step(pr, sof0, dt, cad, p, elapsed_s)

@@ -188,8 +188,10 @@ class CriticalPowerRider(RiderModel):
         out = np.minimum(f_power, f_peak)
         return out if out.ndim else float(out)
 
-    def sustainable_power_w(self, cadence_radps: float) -> float:
-        return float(self.rider.cp_w)
+    def sustainable_power_w(self, cadence_radps: Any, elapsed_s: Any = None) -> Any:
+        """CP(t) (CP itself without ``elapsed_s``); numpy arrays of times give arrays."""
+        cp = np.asarray(cp_at_time_w(self._t(elapsed_s), self.rider), dtype=float)
+        return cp if cp.ndim else float(cp)
 
     def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         """P_avail = CP(t) + (P_max - CP(t)) (1 - SOF) inverted; NaN below CP(t), where a

@@ -114,7 +114,7 @@ class ForceFatigueRider(RiderModel):
         return (dynamic_force_limit_n(sof, cadence_radps, self.rider)
                 - pedal_force_n(p_rider_w, cadence_radps, self.p))
 
-    def sustainable_power_w(self, cadence_radps: float) -> float:
+    def sustainable_power_w(self, cadence_radps: float, elapsed_s: Any = None) -> float:
         f = sustainable_pedal_force_n(cadence_radps, self.p, self.rider)
         return float(crank_power_w(f, cadence_radps, self.p))
 

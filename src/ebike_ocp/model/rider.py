@@ -61,9 +61,10 @@ class RiderModel(ABC):
         without division so that it holds at zero power)."""
 
     @abstractmethod
-    def sustainable_power_w(self, cadence_radps: float) -> float:
+    def sustainable_power_w(self, cadence_radps: float, elapsed_s: Any = None) -> float:
         """The largest crank power the rider can hold indefinitely at this cadence, W
-        (numpy only)."""
+        (numpy only; ``elapsed_s``: at that time into the ride, for a model with a long-ride
+        decline; the others ignore it)."""
 
     @abstractmethod
     def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any) -> Any:
