@@ -9,8 +9,7 @@ import numpy as np
 
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.errors import InputError
-from ebike_ocp.model import cutoff_speed_mps, has_speed_cutoff
-from ebike_ocp.model.assist import KMH_PER_MPS
+from ebike_ocp.model.assist import full_assist_speed_mps
 from ebike_ocp.params import Params
 
 BYTES_PER_VALUE = 4  # the value function is float32
@@ -40,14 +39,6 @@ def anchored_grid(lo: float, hi: float, max_step: float, anchor: float | None) -
         if anchor - (lo + k * h) <= ANCHOR_TOL * h:
             return np.linspace(lo, hi, n)
     return base
-
-
-def full_assist_speed_mps(p: Params) -> float | None:
-    """The highest speed with the motor's full assist, m/s (its cut-off less the taper over
-    which the assist fades, ``model.assist``); None without a cut-off."""
-    if not has_speed_cutoff(p.motor):
-        return None
-    return cutoff_speed_mps(p.motor) - p.motor.assist_taper_kmh / KMH_PER_MPS
 
 
 @dataclass(frozen=True)

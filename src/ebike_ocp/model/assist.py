@@ -45,6 +45,14 @@ def cutoff_speed_mps(m: Motor) -> float:
     return m.assist_cutoff_kmh / KMH_PER_MPS
 
 
+def full_assist_speed_mps(p: Params) -> float | None:
+    """The highest speed with the motor's full assist, m/s: the cut-off less the taper over
+    which :func:`assist_speed_factor` fades it; None without a cut-off."""
+    if not has_speed_cutoff(p.motor):
+        return None
+    return cutoff_speed_mps(p.motor) - p.motor.assist_taper_kmh / KMH_PER_MPS
+
+
 def _clip01(x: Any) -> Any:
     if is_symbolic(x):
         return ca.fmin(ca.fmax(x, 0.0), 1.0)
