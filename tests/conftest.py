@@ -30,3 +30,30 @@ def paper_params() -> Params:
 def climb_route() -> Route:
     """The bundled 20 km Mt. Tam climb: short enough for fast tests, real GPS data."""
     return load_route("mt-tam-climb")
+
+
+SHORT_CLIMB_M = 5000.0
+
+
+@pytest.fixture(scope="session")
+def short_climb_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The first 5 km of the bundled climb (237 m to 457 m, real GPS rows) as a route file.
+
+    For the tests of a command's plumbing (exit codes, what it prints and writes) and of
+    behaviour that any climb shows: the climb's 20 km would only make them slower (a refined
+    solve about 5 s instead of 40 s)."""
+    text = (REPO / "routes" / "mt_tam_climb.csv").read_text()
+    lines = text.splitlines()
+    header = [line for line in lines if line.startswith("#")]
+    body = [line for line in lines if not line.startswith("#")]
+    rows = [r for r in body[1:] if float(r.split(",")[0]) <= SHORT_CLIMB_M]
+    path = tmp_path_factory.mktemp("routes") / "mt_tam_climb_5k.csv"
+    path.write_text("\n".join([*header, "# First 5 km only (tests/conftest.py).", body[0], *rows])
+                    + "\n")
+    return path
+
+
+@pytest.fixture(scope="session")
+def short_climb(short_climb_csv: Path) -> Route:
+    """The first 5 km of the bundled climb as a Route (see ``short_climb_csv``)."""
+    return load_route(short_climb_csv)
