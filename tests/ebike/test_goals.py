@@ -1,4 +1,5 @@
-"""Ride goals: target time (least rider work), effort bound, and the infeasible target."""
+"""Ride goals: target time (least rider work), effort bound, and the infeasible target, on the
+first 5 km of the bundled climb (the century's are the slow tests' of tests/ebike/test_century)."""
 
 from __future__ import annotations
 
@@ -18,13 +19,13 @@ EU = with_ebike(Params(), "eu-pedelec")
 
 
 @pytest.fixture(scope="module")
-def fastest(climb_route):
-    return solve_goal(climb_route, EU, OcpSettings(), RideGoal()).plan
+def fastest(short_climb):
+    return solve_goal(short_climb, EU, OcpSettings(), RideGoal()).plan
 
 
-def test_target_time_ten_percent_slower_meets_it_with_less_work(climb_route, fastest) -> None:
+def test_target_time_ten_percent_slower_meets_it_with_less_work(short_climb, fastest) -> None:
     target = 1.1 * fastest.travel_time_s
-    plan = solve_goal(climb_route, EU, OcpSettings(),
+    plan = solve_goal(short_climb, EU, OcpSettings(),
                       RideGoal("target-time", target_time_s=target)).plan
     assert plan.converged
     assert abs(plan.travel_time_s / target - 1.0) < 0.005
@@ -36,25 +37,25 @@ def test_target_time_ten_percent_slower_meets_it_with_less_work(climb_route, fas
     assert s["rider_work_wh"] == pytest.approx(rider_work_j(plan.table) / 3600.0)
 
 
-def test_target_time_faster_than_possible_names_the_fastest(climb_route, fastest) -> None:
+def test_target_time_faster_than_possible_names_the_fastest(short_climb, fastest) -> None:
     target = 0.9 * fastest.travel_time_s
     with pytest.raises(InfeasibleError) as info:
-        solve_goal(climb_route, EU, OcpSettings(), RideGoal("target-time", target_time_s=target))
+        solve_goal(short_climb, EU, OcpSettings(), RideGoal("target-time", target_time_s=target))
     assert format_duration(fastest.travel_time_s) in str(info.value)
     assert "faster than the fastest possible ride" in str(info.value)
 
 
-def test_effort_bound_holds_and_costs_time(climb_route, fastest) -> None:
+def test_effort_bound_holds_and_costs_time(short_climb, fastest) -> None:
     assert fastest.summary["max_sof"] > 0.6  # the bound below binds
-    plan = solve_goal(climb_route, EU, OcpSettings(), RideGoal("effort", effort=0.5)).plan
+    plan = solve_goal(short_climb, EU, OcpSettings(), RideGoal("effort", effort=0.5)).plan
     assert plan.table["sof"].max() <= 0.5 + 1e-6
     assert plan.travel_time_s > fastest.travel_time_s
     assert plan.summary["goal"]["kind"] == "effort"
 
 
-def test_soc_final_with_target_time(climb_route, fastest) -> None:
+def test_soc_final_with_target_time(short_climb, fastest) -> None:
     goal = RideGoal("target-time", target_time_s=1.1 * fastest.travel_time_s, soc_final=0.9)
-    plan = solve_goal(climb_route, EU, OcpSettings(), goal).plan
+    plan = solve_goal(short_climb, EU, OcpSettings(), goal).plan
     assert plan.table["soc"].iloc[-1] >= 0.9 - 1e-6
 
 
@@ -73,15 +74,15 @@ def test_goal_options_validated() -> None:
             RideGoal.from_options(None, bad, None)
 
 
-def test_cli_goal_exit_codes_and_outputs(tmp_path, capsys, fastest) -> None:
+def test_cli_goal_exit_codes_and_outputs(tmp_path, capsys, fastest, short_climb_csv) -> None:
     out = tmp_path / "o"
     fast = format_duration(0.9 * fastest.travel_time_s)
-    rc = main(["optimize", "mt-tam-climb", "--ebike", "eu-pedelec", "--rider", "paper",
+    rc = main(["optimize", str(short_climb_csv), "--ebike", "eu-pedelec", "--rider", "paper",
                "--target-time", fast, "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 3 and format_duration(fastest.travel_time_s) in err
     assert not out.exists()
-    rc = main(["optimize", "mt-tam-climb", "--ebike", "eu-pedelec", "--effort", "0.6",
+    rc = main(["optimize", str(short_climb_csv), "--ebike", "eu-pedelec", "--effort", "0.6",
                "--out", str(out)])
     lines = capsys.readouterr().out.splitlines()
     assert rc == 0
@@ -100,18 +101,20 @@ def test_cli_goal_exit_codes_and_outputs(tmp_path, capsys, fastest) -> None:
         (["--effort", "2"], "--effort must lie in (0, 1]"),
     ],
 )
-def test_cli_bad_input_exit_2(tmp_path, capsys, args, fragment) -> None:
+def test_cli_bad_input_exit_2(tmp_path, capsys, args, fragment, short_climb_csv) -> None:
     out = tmp_path / "o"
-    rc = main(["optimize", "mt-tam-climb", *args, "--out", str(out)])
+    rc = main(["optimize", str(short_climb_csv), *args, "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 2 and fragment in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
 
 
 @pytest.mark.parametrize("command", [["dp"], ["simulate", "--strategy", "conservative"]])
-def test_every_riding_command_names_the_bike_first(tmp_path, capsys, command) -> None:
+def test_every_riding_command_names_the_bike_first(
+    tmp_path, capsys, command, short_climb_csv
+) -> None:
     out = tmp_path / "o"
-    rc = main([*command, "mt-tam-climb", "--ebike", "eu-pedelec", "--out", str(out)])
+    rc = main([*command, str(short_climb_csv), "--ebike", "eu-pedelec", "--out", str(out)])
     lines = capsys.readouterr().out.splitlines()
     assert rc == 0 and lines[0].startswith("bike eu-pedelec: assist to 25 km/h")
     assert lines[1].startswith("goal ") and lines[2].startswith("rider: ")
@@ -120,11 +123,13 @@ def test_every_riding_command_names_the_bike_first(tmp_path, capsys, command) ->
     assert s["goal"]["description"] == lines[1]
 
 
-def test_simulate_names_the_goal_of_the_plan_it_rides(tmp_path, capsys, fastest) -> None:
+def test_simulate_names_the_goal_of_the_plan_it_rides(
+    tmp_path, capsys, fastest, short_climb_csv
+) -> None:
     plan_dir = tmp_path / "plan"
     fastest.write(plan_dir)
     out = tmp_path / "o"
-    rc = main(["simulate", "mt-tam-climb", "--ebike", "eu-pedelec", "--rider", "paper",
+    rc = main(["simulate", str(short_climb_csv), "--ebike", "eu-pedelec", "--rider", "paper",
                "--strategy", "plan", "--plan", str(plan_dir), "--out", str(out)])
     lines = capsys.readouterr().out.splitlines()
     assert rc == 0 and lines[0].startswith("bike eu-pedelec")

@@ -1,5 +1,6 @@
 """The e-bike's limits (cut-off, assist ratio, pedal-required, no regeneration) hold in the
-NLP, the DP and the simulator alike, on the bundled climb; the checker catches forged plans."""
+NLP, the DP and the simulator alike, on the first 5 km of the bundled climb (237 m to 457 m, with
+fast stretches above the cut-off); the checker catches forged plans."""
 
 from __future__ import annotations
 
@@ -19,33 +20,33 @@ TOL_W = 1.0  # the must-show: at most 1 W of assistance where none is allowed
 
 
 @pytest.fixture(scope="module")
-def nlp_eu(climb_route):
-    return solve_route(climb_route, EU, OcpSettings()).plan
+def nlp_eu(short_climb):
+    return solve_route(short_climb, EU, OcpSettings()).plan
 
 
 @pytest.fixture(scope="module")
-def nlp_eco(climb_route):
-    return solve_route(climb_route, ECO, OcpSettings()).plan
+def nlp_eco(short_climb):
+    return solve_route(short_climb, ECO, OcpSettings()).plan
 
 
 @pytest.fixture(scope="module")
-def dp_eu(climb_route):
-    return solve_route_dp(climb_route, EU, DPSettings()).plan
+def dp_eu(short_climb):
+    return solve_route_dp(short_climb, EU, DPSettings()).plan
 
 
 @pytest.fixture(scope="module")
-def dp_eco(climb_route):
-    return solve_route_dp(climb_route, ECO, DPSettings()).plan
+def dp_eco(short_climb):
+    return solve_route_dp(short_climb, ECO, DPSettings()).plan
 
 
 @pytest.fixture(scope="module")
-def sim_eu(climb_route, nlp_eu):
-    return simulate(climb_route, EU, PlanFollower(nlp_eu)).plan
+def sim_eu(short_climb, nlp_eu):
+    return simulate(short_climb, EU, PlanFollower(nlp_eu)).plan
 
 
 @pytest.fixture(scope="module")
-def sim_eco(climb_route, nlp_eco):
-    return simulate(climb_route, ECO, PlanFollower(nlp_eco)).plan
+def sim_eco(short_climb, nlp_eco):
+    return simulate(short_climb, ECO, PlanFollower(nlp_eco)).plan
 
 
 PLANS = ["nlp_eu", "dp_eu", "sim_eu"]
@@ -99,20 +100,20 @@ def test_eco_mode_binds_and_costs_time(nlp_eu, nlp_eco) -> None:
 
 
 def test_dp_agrees_with_nlp(nlp_eu, dp_eu, nlp_eco, dp_eco) -> None:
-    """On the short climb the DP's grid (0.44 m/s against a 2 km/h fade) and its in-segment
-    speed limiter cost it up to 2 % (measured +1.7 % free split, +2.0 % eco); the century's
-    agreement is the slow test's."""
+    """On the first 5 km of the climb the DP's grid (0.44 m/s against a 2 km/h fade) and its
+    in-segment speed limiter cost it up to 2 % (measured +1.1 % free split, +0.9 % eco; on the
+    whole climb +1.7 % and +2.0 %); the century's agreement is the slow test's."""
     for nlp, dp in ((nlp_eu, dp_eu), (nlp_eco, dp_eco)):
         assert abs(dp.travel_time_s / nlp.travel_time_s - 1.0) < 0.03
 
 
-def test_per_section_modes_are_ridden_in_the_simulator(climb_route, nlp_eu) -> None:
+def test_per_section_modes_are_ridden_in_the_simulator(short_climb, nlp_eu) -> None:
     """The free-split plan's section modes cover its assist; the follower sets them and the
     simulated drive holds each section's ratio."""
     t = nlp_eu.table
     assert "assist_mode" in t.columns and len(set(t["assist_mode"])) >= 2
     assert assist_report(nlp_eu, EU)["assist above the ratio (W)"] <= TOL_W
-    sim = simulate(climb_route, EU, PlanFollower(nlp_eu)).plan
+    sim = simulate(short_climb, EU, PlanFollower(nlp_eu)).plan
     x = t["distance_m"].to_numpy()
     idx = np.clip(np.searchsorted(x, sim.table["distance_m"].to_numpy(), side="right") - 1,
                   0, len(x) - 2)
@@ -124,31 +125,31 @@ def test_per_section_modes_are_ridden_in_the_simulator(climb_route, nlp_eu) -> N
 
 @pytest.mark.parametrize("name", ["eu-pedelec", "us-class-1", "us-class-2", "us-class-3",
                                   "s-pedelec"])
-def test_simulated_drive_clips_a_greedy_strategy(climb_route, name) -> None:
+def test_simulated_drive_clips_a_greedy_strategy(short_climb, name) -> None:
     """Full motor all the time: the simulated drive enforces every rule of the class."""
     p = with_ebike(Params(), name)
-    plan = simulate(climb_route, p, AggressiveStrategy()).plan
+    plan = simulate(short_climb, p, AggressiveStrategy()).plan
     assert max_violation_w(assist_report(plan, p)) <= TOL_W
 
 
-def test_regenerating_class_does_regenerate(climb_route) -> None:
+def test_regenerating_class_does_regenerate(short_climb) -> None:
     """Negative control for the no-regeneration checks: the s-pedelec's hub regenerates."""
     p = with_ebike(Params(), "s-pedelec")
-    plan = solve_route(climb_route, p, OcpSettings()).plan
+    plan = solve_route(short_climb, p, OcpSettings()).plan
     assert plan.table["p_em_w"].min() < -10.0
     assert max_violation_w(assist_report(plan, p)) <= TOL_W
 
 
-def test_throttle_class_assists_without_pedalling_below_cutoff(climb_route) -> None:
+def test_throttle_class_assists_without_pedalling_below_cutoff(short_climb) -> None:
     p = with_ebike(Params(), "us-class-2")
-    plan = solve_route(climb_route, p, OcpSettings()).plan
+    plan = solve_route(short_climb, p, OcpSettings()).plan
     assert max_violation_w(assist_report(plan, p)) <= TOL_W
     assert assist_report(plan, p)["assist above the cut-off (W)"] <= TOL_W
 
 
-def test_cutoff_costs_time_against_the_same_drive_without_it(climb_route, nlp_eu) -> None:
+def test_cutoff_costs_time_against_the_same_drive_without_it(short_climb, nlp_eu) -> None:
     free = EU.replace(motor={"assist_cutoff_kmh": float("inf")})
-    assert solve_route(climb_route, free, OcpSettings()).plan.travel_time_s < (
+    assert solve_route(short_climb, free, OcpSettings()).plan.travel_time_s < (
         nlp_eu.travel_time_s)
 
 
@@ -176,12 +177,12 @@ def test_checker_rejects_forged_plans(nlp_eu, column, change, rule) -> None:
     assert report[rule] > TOL_W
 
 
-def test_mpc_rides_the_pedelec_within_its_rules(climb_route) -> None:
+def test_mpc_rides_the_pedelec_within_its_rules(short_climb) -> None:
     """The MPC's re-plans (the NLP) and its plant (the simulated drive) keep the class's rules."""
     from ebike_ocp.mpc import MpcConfig, load_scenario
     from ebike_ocp.studies.closed_loop import run_mpc
 
-    run = run_mpc(climb_route, EU, load_scenario("none"), MpcConfig())
+    run = run_mpc(short_climb, EU, load_scenario("none"), MpcConfig())
     plan = run.trace
     assert plan.summary["status"] == "finished"
     assert assist_above_cutoff_rows(plan, EU) > 10
