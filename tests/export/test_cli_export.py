@@ -98,7 +98,8 @@ def test_optimize_export_of_a_route_without_positions_is_refused_before_work(
 
 
 def test_simulate_refuses_to_replace_the_plan_it_rides(climb_plan_dir: Path, tmp_path: Path,
-                                                       capsys) -> None:  # type: ignore[no-untyped-def]
+                                                       capsys,  # type: ignore[no-untyped-def]
+                                                       short_climb_csv: Path) -> None:
     plan_dir = tmp_path / "out"
     shutil.copytree(climb_plan_dir, plan_dir)
     before = (plan_dir / "plan.csv").read_bytes()
@@ -118,7 +119,7 @@ def test_simulate_refuses_to_replace_the_plan_it_rides(climb_plan_dir: Path, tmp
     code, _, _ = run(["simulate", "mt-tam-climb", "--strategy", "even", "--out", str(ride)],
                      capsys)
     assert code == 0
-    code, _, _ = run(["optimize", "mt-tam-climb", "--dx", "500", "--out", str(ride),
+    code, _, _ = run(["optimize", str(short_climb_csv), "--dx", "500", "--out", str(ride),
                       "--force"], capsys)
     assert code == 0
     assert json.loads((ride / "summary.json").read_text())["method"] == "nlp"
@@ -138,17 +139,19 @@ def test_start_without_export_is_refused(tmp_path: Path, capsys) -> None:  # typ
     assert code == 2 and "--export" in err and not (tmp_path / "o").exists()
 
 
-def test_exports_beside_a_plan_do_not_outlive_it(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_exports_beside_a_plan_do_not_outlive_it(tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+                                                short_climb_csv: Path) -> None:
     """`export PLAN_DIR` lists its files in the folder's result set: a new plan written there
     replaces them with the rest, so no cue sheet of an old plan is left beside a new one."""
     out_dir = tmp_path / "out"
-    assert run(["optimize", "mt-tam-climb", "--dx", "500", "--out", str(out_dir)], capsys)[0] == 0
+    route = str(short_climb_csv)
+    assert run(["optimize", route, "--dx", "500", "--out", str(out_dir)], capsys)[0] == 0
     assert run(["export", str(out_dir), "-q", "-f", "gpx"], capsys)[0] == 0
     assert (out_dir / "cues.csv").is_file() and (out_dir / "plan.gpx").is_file()
-    assert run(["optimize", "mt-tam-climb", "--dx", "250", "--out", str(out_dir)], capsys)[0] == 0
+    assert run(["optimize", route, "--dx", "250", "--out", str(out_dir)], capsys)[0] == 0
     assert not (out_dir / "cues.csv").exists() and not (out_dir / "plan.gpx").exists()
     assert (out_dir / "plan.csv").is_file() and (out_dir / "track.csv").is_file()
     # with --export the exports are part of the plan's own set
-    assert run(["optimize", "mt-tam-climb", "--dx", "250", "--out", str(out_dir), "--export",
+    assert run(["optimize", route, "--dx", "250", "--out", str(out_dir), "--export",
                 "zwo"], capsys)[0] == 0
     assert (out_dir / "plan.zwo").is_file() and (out_dir / "cues.md").is_file()
