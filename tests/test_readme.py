@@ -21,10 +21,14 @@ def test_quick_start_is_two_commands_install_and_test() -> None:
     assert "pytest" in quick[1]
 
 
-def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                 short_climb_csv: Path) -> None:
     (tmp_path / "my_bike.toml").write_text(_blocks("toml")[0], encoding="utf-8")
     monkeypatch.chdir(tmp_path)
-    code = _blocks("python")[0].replace('"mt-tam-century"', '"mt-tam-climb"')
+    # the example as written, on a 5 km climb instead of the century (its plan.csv is the same
+    # kind of file; the century's optimize is CI's first command)
+    code = _blocks("python")[0].replace('"mt-tam-century"', repr(str(short_climb_csv)))
+    assert code != _blocks("python")[0]
     namespace: dict[str, object] = {}
     exec(compile(code, "README.md", "exec"), namespace)
     plan = namespace["plan"]

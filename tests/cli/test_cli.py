@@ -22,9 +22,11 @@ def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, 
     return code, out, err
 
 
-def test_optimize_writes_plan_summary_and_figure(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_optimize_writes_plan_summary_and_figure(tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+                                                 short_climb_csv: Path) -> None:
     out_dir = tmp_path / "out"
-    code, out, _ = run(["optimize", "mt-tam-climb", "--dx", "250", "--out", str(out_dir)], capsys)
+    code, out, _ = run(["optimize", str(short_climb_csv), "--dx", "250", "--out", str(out_dir)],
+                       capsys)
     assert code == 0
     assert "status locally optimal" in out
     table = pd.read_csv(out_dir / "plan.csv")

@@ -37,11 +37,12 @@ def test_bad_input_exit_2(args, tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("error:")
 
 
-def test_simulate_follows_a_plan(tmp_path):
+def test_simulate_follows_a_plan(tmp_path, short_climb_csv):
     plan_dir = tmp_path / "opt"
-    assert main(["optimize", "mt-tam-climb", "--out", str(plan_dir)]) == 0
+    route = str(short_climb_csv)
+    assert main(["optimize", route, "--out", str(plan_dir)]) == 0
     out = tmp_path / "follow"
-    assert main(["simulate", "mt-tam-climb", "--strategy", "plan", "--plan", str(plan_dir),
+    assert main(["simulate", route, "--strategy", "plan", "--plan", str(plan_dir),
                  "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
     ref = json.loads((plan_dir / "summary.json").read_text())
