@@ -1,4 +1,4 @@
-"""The README's examples run as written (on the short bundled route, to stay fast)."""
+"""The README's examples run as written (on the first 5 km of the bundled climb, to stay fast)."""
 
 from __future__ import annotations
 
