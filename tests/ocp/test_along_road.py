@@ -26,8 +26,14 @@ def _flat_route() -> Route:
 
 
 @pytest.fixture(scope="module")
-def climb_plan(climb_route: Route, paper_params: Params):  # type: ignore[no-untyped-def]
-    return solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0)).plan
+def climb_plan(climb_result):  # type: ignore[no-untyped-def]
+    return climb_result.plan  # tests/ocp/conftest.py: the climb at dx 125 m, refined
+
+
+@pytest.fixture(scope="module")
+def eu_climb_plan(climb_route: Route):  # type: ignore[no-untyped-def]
+    """The 25 km/h, 250 W bike on the climb at dx 125 m (one solve for two tests)."""
+    return solve_route(climb_route, Params().replace(**EU_BIKE), OcpSettings(dx_m=125.0)).plan
 
 
 def _assist_while_braking(plan) -> int:  # type: ignore[no-untyped-def]
@@ -113,14 +119,17 @@ def test_refinement_cuts_on_road_edges() -> None:
 
 @pytest.mark.parametrize("bike", ["paper", "25 km/h 250 W"])
 @pytest.mark.parametrize("where", ["climb", "flat"])
-def test_no_motor_against_the_brake(bike: str, where: str, climb_route: Route) -> None:
+def test_no_motor_against_the_brake(bike: str, where: str,
+                                    request: pytest.FixtureRequest) -> None:
     """No interval assists above 5 W while braking above 5 N; the secondary criterion
     (least battery energy, then rider work) costs at most 0.1 % of the travel time and
     brakes away no more than the time-only plan; assist/regeneration sign changes are
     reported and bounded."""
-    p = Params() if bike == "paper" else Params().replace(**EU_BIKE)
-    route = climb_route if where == "climb" else _flat_route()
-    plan = solve_route(route, p, OcpSettings(dx_m=125.0)).plan
+    if where == "climb":  # the climb's plans at dx 125 m, shared with the tests beside them
+        plan = request.getfixturevalue("climb_plan" if bike == "paper" else "eu_climb_plan")
+    else:
+        p = Params() if bike == "paper" else Params().replace(**EU_BIKE)
+        plan = solve_route(_flat_route(), p, OcpSettings(dx_m=125.0)).plan
     s = plan.summary
     assert _assist_while_braking(plan) == 0 == s["assist_while_braking_intervals"]
     sec = s["secondary_criterion"]
@@ -132,10 +141,10 @@ def test_no_motor_against_the_brake(bike: str, where: str, climb_route: Route) -
     assert s["assist_sign_changes_per_10km"] <= (30.0 if where == "climb" else 2.0)
 
 
-def test_time_only_plans_did_fight_the_brake(climb_route: Route) -> None:
+def test_time_only_plans_did_fight_the_brake(eu_climb_plan) -> None:  # type: ignore[no-untyped-def]
     """What the secondary criterion removes: on the climb with the 25 km/h, 250 W bike the
     plan of the travel time alone assists while braking and brakes far more."""
-    plan = solve_route(climb_route, Params().replace(**EU_BIKE), OcpSettings(dx_m=125.0)).plan
+    plan = eu_climb_plan
     sec = plan.summary["secondary_criterion"]
     assert sec["time_alone_assist_while_braking_intervals"] > 10
     assert sec["time_alone_brake_energy_wh"] > 5 * plan.summary["brake_energy_wh"]

@@ -37,8 +37,8 @@ def test_the_stop_names_the_sizes_and_the_option() -> None:
 
 
 @pytest.fixture(scope="module")
-def refined(climb_route: Route, paper_params: Params):  # type: ignore[no-untyped-def]
-    return solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0)).plan
+def refined(climb_result):  # type: ignore[no-untyped-def]
+    return climb_result.plan  # tests/ocp/conftest.py: the climb at dx 125 m, refined
 
 
 def test_refinement_stays_within_its_bound(refined, climb_route: Route) -> None:  # type: ignore[no-untyped-def]

@@ -59,9 +59,8 @@ def forged(plan: Plan, params: Params, **columns: Callable[[np.ndarray], np.ndar
 
 
 @pytest.fixture(scope="module")
-def climb_solution(climb_route: Route, paper_params: Params):  # type: ignore[no-untyped-def]
-    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0))
-    return res.plan, res.mesh.road()
+def climb_solution(climb_result):  # type: ignore[no-untyped-def]
+    return climb_result.plan, climb_result.mesh.road()  # tests/ocp/conftest.py
 
 
 def test_the_true_plan_passes(climb_solution, paper_params) -> None:  # type: ignore[no-untyped-def]
