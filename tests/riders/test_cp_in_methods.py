@@ -17,7 +17,7 @@ from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.params.riders import load_rider
 from ebike_ocp.riders.mmp import duration_grid_s, mean_maximal_power_w
-from ebike_ocp.routes import load_route
+from ebike_ocp.routes import Route, load_route
 from ebike_ocp.sim import SimSettings, simulate_strategy
 
 SPEC = load_rider("trained-amateur")
@@ -52,10 +52,12 @@ def test_nlp_plan_passes_the_checks_and_reintegrates(climb_plan) -> None:
     assert ri.travel_time_rel_error < 0.01  # as for the paper's rider at dx 250 m (0.8 %)
 
 
-def test_the_cp_rider_is_slower_than_the_papers_and_the_paper_rider_unchanged() -> None:
-    route = load_route("mt-tam-climb")
-    paper = solve_route(route, Params(), OcpSettings(dx_m=250.0)).plan
-    cp = solve_route(route, PARAMS, OcpSettings(dx_m=250.0)).plan
+def test_the_cp_rider_is_slower_than_the_papers_and_the_paper_rider_unchanged(
+    climb_plan,  # type: ignore[no-untyped-def]
+) -> None:
+    """On the whole climb: on its first 5 km (7 min) W' carries the CP rider to within 2.9 %."""
+    paper = solve_route(load_route("mt-tam-climb"), Params(), OcpSettings(dx_m=250.0)).plan
+    cp = climb_plan
     assert "elapsed_time_reference" not in paper.summary
     assert cp.travel_time_s > 1.05 * paper.travel_time_s  # 260 W CP against 494 W held
 
@@ -70,13 +72,18 @@ def test_simulator_rides_the_cp_rider_within_its_limits() -> None:
     assert t["sof"].between(0.0, 1.0 + 1e-9).all()
 
 
+@pytest.mark.slow
 def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
     """Issue 12's must-show: both ride the route at 10 m with v <= v_max along it (issue
     10), the DP on its own 50 m stages, its forward pass a feedback law on the road
     (dp/ride.py), within 0.5 % of each other. Measured +0.27 % (1775.4 s against 1770.6 s;
     +0.84 % before the DP's SOC grid was halved to 0.012 and its rider powers held CP,
     docs/model.md); the paper's rider +0.30 %. The DP must not be faster beyond its grid
-    error, and the time reference has converged."""
+    error, and the time reference has converged.
+
+    Slow (70 s): a figure of the whole climb. On its first 5 km the gap is +0.54 % (the
+    paper's rider +0.52 %), the DP's start and finish weighing more on 7 minutes, and the DP
+    alone takes most of the time on either route."""
     route = load_route("mt-tam-climb")
     nlp = solve_route(route, PARAMS, OcpSettings(dx_m=125.0)).plan
     dp = solve_route_dp(route, PARAMS, DPSettings()).plan
@@ -86,11 +93,11 @@ def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
     assert -0.003 < gap <= 0.005
 
 
-def test_mpc_replans_with_the_cp_rider(tmp_path: Path, capsys: pytest.CaptureFixture[str]
-                                       ) -> None:
+def test_mpc_replans_with_the_cp_rider(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                       short_climb_csv: Path) -> None:
     out = tmp_path / "mpc"
-    code = main(["mpc", "mt-tam-climb", "--rider", "trained-amateur", "--scenario",
-                 "rider-weak", "--replan-every", "2000", "--out", str(out)])
+    code = main(["mpc", str(short_climb_csv), "--rider", "trained-amateur", "--scenario",
+                 "rider-weak", "--replan-every", "800", "--out", str(out)])
     text = capsys.readouterr().out
     assert code == 0, text
     # the first lines: the bike, the goal, then the rider
@@ -107,10 +114,10 @@ def test_mpc_replans_with_the_cp_rider(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def test_cli_optimize_names_the_rider_and_writes_its_power_duration_curve(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], short_climb_csv: Path
 ) -> None:
     out = tmp_path / "out"
-    assert main(["optimize", "mt-tam-climb", "--dx", "500", "--out", str(out)]) == 0
+    assert main(["optimize", str(short_climb_csv), "--dx", "500", "--out", str(out)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("bike ") and lines[1].startswith("goal ")
     first = lines[2]  # after the bike and the goal
@@ -124,13 +131,15 @@ def test_cli_optimize_names_the_rider_and_writes_its_power_duration_curve(
 
 
 def test_cli_rider_paper_reproduces_the_paper_rider(tmp_path: Path,
-                                                    capsys: pytest.CaptureFixture[str]) -> None:
+                                                    capsys: pytest.CaptureFixture[str],
+                                                    short_climb_csv: Path,
+                                                    short_climb: Route) -> None:
     out = tmp_path / "out"
-    assert main(["optimize", "mt-tam-climb", "--dx", "500", "--rider", "paper",
+    assert main(["optimize", str(short_climb_csv), "--dx", "500", "--rider", "paper",
                  "--out", str(out)]) == 0
     capsys.readouterr()
     s = json.loads((out / "summary.json").read_text())
-    plan = solve_route(load_route("mt-tam-climb"), Params(), OcpSettings(dx_m=500.0)).plan
+    plan = solve_route(short_climb, Params(), OcpSettings(dx_m=500.0)).plan
     assert s["travel_time_s"] == pytest.approx(plan.travel_time_s, rel=1e-9)
     assert s["rider"]["model"] == "force-fatigue" and s["params"]["rider"]["mvc_n"] == 1000.0
 
