@@ -12,7 +12,7 @@ from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import Road
 from ebike_ocp.ocp import OcpSettings, solve_route
-from ebike_ocp.plan import PLAN_COLUMNS
+from ebike_ocp.plan import PLAN_COLUMNS, Plan
 from ebike_ocp.routes import load_route
 
 
@@ -66,7 +66,7 @@ def test_dp_rides_the_climb_at_dx_500(tmp_path, params):
                  str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
     assert abs(s["dx_m"] - 500.0) < 1.0 and 1500.0 < s["travel_time_s"] < 1800.0
-    plan = solve_route_dp(load_route("mt-tam-climb"), params, DPSettings(dx_m=500.0)).plan
+    plan = Plan.read(out)  # the command's own plan, ridden again on the road at 10 m
     chk = integrate_plan(plan, params, road=Road.from_route(load_route("mt-tam-climb"), params,
                                                            10.0), limiter=True)
     assert chk.max_v_mps <= params.limits.v_max_mps and chk.min_v_mps > 1.0
