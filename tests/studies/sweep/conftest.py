@@ -42,7 +42,9 @@ def write_spec():
 
 @pytest.fixture
 def nlp_grid_spec() -> str:
-    """Two tiny routes x 2 batteries x 3 motor powers, NLP only: 12 cases."""
+    """Two tiny routes x 2 batteries x 3 motor powers, NLP only: 12 cases. On the uniform
+    mesh (``refine_rounds = 0``): what these tests check is the sweep's bookkeeping, not the
+    plans' refinement (tests/ocp), and refining made each case 0.8 s instead of about 0.3 s."""
     return NLP_GRID_SPEC
 
 
@@ -55,6 +57,7 @@ battery.capacity_ah = [0.3, 1.0]
 motor.p_motoring_max_w = [250.0, 400.0, 600.0]
 [methods.nlp]
 dx_m = 100.0
+refine_rounds = 0
 [run]
 time_limit_s = 60
 """
