@@ -25,8 +25,11 @@ PARAMS = SPEC.apply(Params())
 
 
 @pytest.fixture(scope="module")
-def climb_plan():
-    return solve_route(load_route("mt-tam-climb"), PARAMS, OcpSettings(dx_m=250.0)).plan
+def climb_plan(short_climb: Route):  # type: ignore[no-untyped-def]
+    """The CP rider on the climb's first 5 km (7 min) at dx 250 m, refined: the plan's MMP
+    peaks at 0.977 of the rider's curve there, it reintegrates within 0.03 % (the whole climb:
+    5 s instead of 35 s of solving)."""
+    return solve_route(short_climb, PARAMS, OcpSettings(dx_m=250.0)).plan
 
 
 def plan_mmp_ratio(plan, rider) -> tuple[np.ndarray, np.ndarray]:
@@ -52,12 +55,15 @@ def test_nlp_plan_passes_the_checks_and_reintegrates(climb_plan) -> None:
     assert ri.travel_time_rel_error < 0.01  # as for the paper's rider at dx 250 m (0.8 %)
 
 
-def test_the_cp_rider_is_slower_than_the_papers_and_the_paper_rider_unchanged(
-    climb_plan,  # type: ignore[no-untyped-def]
-) -> None:
-    """On the whole climb: on its first 5 km (7 min) W' carries the CP rider to within 2.9 %."""
-    paper = solve_route(load_route("mt-tam-climb"), Params(), OcpSettings(dx_m=250.0)).plan
-    cp = climb_plan
+def test_the_cp_rider_is_slower_than_the_papers_and_the_paper_rider_unchanged() -> None:
+    """On the whole climb (on its first 5 km, 7 min, W' carries the CP rider to within 2.9 %),
+    on the uniform 250 m mesh without the secondary solve: 1.099 x the paper rider's time
+    (refined, 1.122 x), 3 s instead of 35 s; neither refinement nor the secondary criterion is
+    what this checks."""
+    route = load_route("mt-tam-climb")
+    fast = OcpSettings(dx_m=250.0, refine_rounds=0, measure_secondary_cost=False)
+    paper = solve_route(route, Params(), fast).plan
+    cp = solve_route(route, PARAMS, fast).plan
     assert "elapsed_time_reference" not in paper.summary
     assert cp.travel_time_s > 1.05 * paper.travel_time_s  # 260 W CP against 494 W held
 
