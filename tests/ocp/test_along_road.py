@@ -54,7 +54,8 @@ def test_plan_holds_every_bound_along_the_road(climb_plan, climb_route, paper_pa
 def test_the_audit_catches_an_overspeed_between_rows(climb_route, paper_params) -> None:
     """The uniform 125 m mesh (no refinement): every row at or below v_max, but inside the
     intervals the held controls ride well over it; the audit must say so."""
-    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0, refine_rounds=0))
+    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0, refine_rounds=0,
+                                                                  measure_secondary_cost=False))
     assert res.plan.column("v_mps").max() <= paper_params.limits.v_max_mps + 1e-6
     chk = along_road_check(res.plan, paper_params, climb_route)
     report = along_road_report(chk, paper_params)

@@ -53,7 +53,8 @@ def test_refinement_stops_at_the_memory_limit(refined, climb_route: Route, paper
     n0 = refined.summary["mesh_refinement"][0]["n_intervals"]
     # room for the uniform mesh, not for it and a refined one together
     limit = nlp_estimate(n0, 2)[0] + 1.5
-    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0, max_memory_mb=limit))
+    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0, max_memory_mb=limit,
+                                                                  measure_secondary_cost=False))
     s = res.plan.summary
     assert res.plan.converged and s["n_intervals"] == n0 and len(s["mesh_refinement"]) == 1
     assert "mesh refinement stopped" in s["mesh_refinement_stopped"]

@@ -12,6 +12,10 @@ from ebike_ocp.params import Params
 from ebike_ocp.plan import PLAN_COLUMNS
 from ebike_ocp.routes import Route
 
+#: The same plans without the secondary criterion's cost measured (one more solve of the final
+#: mesh, for the travel time alone): for the tests that do not look at that cost.
+PLAN_ONLY = {"measure_secondary_cost": False}
+
 
 def test_converges_and_reports_solver_figures(climb_result) -> None:  # type: ignore[no-untyped-def]
     s = climb_result.plan.summary
@@ -66,9 +70,10 @@ def test_beats_an_easy_reference_ride(climb_result, climb_route, paper_params) -
 
 def test_final_soc_bound_is_respected(short_climb, paper_params) -> None:  # type: ignore[no-untyped-def]
     # the climb's first 5 km: the free plan ends at SOC 0.63 there, so a bound of 0.75 binds
-    free = solve_route(short_climb, paper_params, OcpSettings(dx_m=250.0))
+    free = solve_route(short_climb, paper_params, OcpSettings(dx_m=250.0, **PLAN_ONLY))
     assert free.plan.summary["final_soc"] < 0.75  # 0.63 measured
-    res = solve_route(short_climb, paper_params, OcpSettings(dx_m=250.0, soc_final_min=0.75))
+    res = solve_route(short_climb, paper_params, OcpSettings(dx_m=250.0, soc_final_min=0.75,
+                                                                  **PLAN_ONLY))
     assert res.plan.summary["final_soc"] >= 0.75 - 1e-6
     assert res.plan.travel_time_s > free.plan.travel_time_s
 
@@ -77,7 +82,8 @@ def test_legendre_and_higher_degree_agree_with_radau(short_climb, paper_params) 
     # Each scheme samples the road in cells of its own; on a fine mesh they must agree (a
     # relative bound, as on the whole climb; its first 5 km hold the same 10 m road cells).
     times = [
-        solve_route(short_climb, paper_params, OcpSettings(dx_m=62.5, scheme=s, degree=d))
+        solve_route(short_climb, paper_params, OcpSettings(dx_m=62.5, scheme=s, degree=d,
+                                                          measure_secondary_cost=False))
         .plan.travel_time_s
         for s, d in (("radau", 2), ("legendre", 3))
     ]
@@ -113,11 +119,11 @@ def test_bad_settings_are_input_errors(kwargs: dict, fragment: str) -> None:
 
 
 def test_wind_slows_a_ride_into_it_and_the_plan_carries_it(short_climb, paper_params) -> None:  # type: ignore[no-untyped-def]
-    calm = solve_route(short_climb, paper_params, OcpSettings(dx_m=125.0)).plan
+    calm = solve_route(short_climb, paper_params, OcpSettings(dx_m=125.0, **PLAN_ONLY)).plan
     heading = float(np.mean(short_climb.heading_rad))
     wind_from = float(np.degrees(heading))  # blowing from where the route goes, on average
     windy = paper_params.replace(environment={"wind_speed_mps": 5.0, "wind_from_deg": wind_from})
-    res = solve_route(short_climb, windy, OcpSettings(dx_m=125.0))
+    res = solve_route(short_climb, windy, OcpSettings(dx_m=125.0, **PLAN_ONLY))
     assert "headwind_mps" in res.plan.table.columns
     assert res.plan.travel_time_s > calm.travel_time_s
     check = integrate_plan(res.plan, windy, road=res.mesh.road())
