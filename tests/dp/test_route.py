@@ -50,7 +50,8 @@ def test_dp_close_to_nlp_on_the_climb(climb, climb_dp, params):
     """Issue 10: ridden the same way (the route at 10 m, v <= v_max along it) the DP and the
     NLP differ by at most 0.5 %, the DP not faster beyond its grid error. Measured +0.37 %
     (DP on 50 m stages; on 125 m +0.8 %, with held 125 m controls +2.5 %; docs/model.md)."""
-    nlp = solve_route(climb, params, OcpSettings(dx_m=125.0)).plan
+    # the same plan without the secondary criterion's cost measured (one solve fewer)
+    nlp = solve_route(climb, params, OcpSettings(dx_m=125.0, measure_secondary_cost=False)).plan
     gap = climb_dp.plan.travel_time_s / nlp.travel_time_s - 1.0
     assert -0.003 < gap <= 0.005  # the DP's grid error: a few tenths of a percent
     assert climb_dp.plan.summary["forward_road"] == "route"
