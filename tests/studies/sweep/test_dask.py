@@ -26,6 +26,7 @@ battery.capacity_ah = [0.3, 0.6, 1.0]
 motor.p_motoring_max_w = [250.0, 350.0, 450.0, 550.0, 650.0]
 [methods.nlp]
 dx_m = 50.0
+refine_rounds = 0
 [run]
 time_limit_s = 60
 warm_start = false
