@@ -37,8 +37,8 @@ def test_the_stop_names_the_sizes_and_the_option() -> None:
 
 
 @pytest.fixture(scope="module")
-def refined(climb_route: Route, paper_params: Params):  # type: ignore[no-untyped-def]
-    return solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0)).plan
+def refined(climb_result):  # type: ignore[no-untyped-def]
+    return climb_result.plan  # tests/ocp/conftest.py: the climb at dx 125 m, refined
 
 
 def test_refinement_stays_within_its_bound(refined, climb_route: Route) -> None:  # type: ignore[no-untyped-def]
@@ -53,7 +53,8 @@ def test_refinement_stops_at_the_memory_limit(refined, climb_route: Route, paper
     n0 = refined.summary["mesh_refinement"][0]["n_intervals"]
     # room for the uniform mesh, not for it and a refined one together
     limit = nlp_estimate(n0, 2)[0] + 1.5
-    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0, max_memory_mb=limit))
+    res = solve_route(climb_route, paper_params, OcpSettings(dx_m=125.0, max_memory_mb=limit,
+                                                                  measure_secondary_cost=False))
     s = res.plan.summary
     assert res.plan.converged and s["n_intervals"] == n0 and len(s["mesh_refinement"]) == 1
     assert "mesh refinement stopped" in s["mesh_refinement_stopped"]
