@@ -78,7 +78,6 @@ def test_simulator_rides_the_cp_rider_within_its_limits() -> None:
     assert t["sof"].between(0.0, 1.0 + 1e-9).all()
 
 
-@pytest.mark.slow
 def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
     """Issue 12's must-show: both ride the route at 10 m with v <= v_max along it (issue
     10), the DP on its own 50 m stages, its forward pass a feedback law on the road
@@ -87,9 +86,10 @@ def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
     docs/model.md); the paper's rider +0.30 %. The DP must not be faster beyond its grid
     error, and the time reference has converged.
 
-    Slow (70 s): a figure of the whole climb. On its first 5 km the gap is +0.54 % (the
-    paper's rider +0.52 %), the DP's start and finish weighing more on 7 minutes, and the DP
-    alone takes most of the time on either route."""
+    In the default suite though it takes about 70 s (so CI checks the must-show): a figure of
+    the whole climb. On its first 5 km the gap is +0.54 % (the paper's rider +0.52 %), the DP's
+    start and finish weighing more on 7 minutes, and the DP alone takes most of the time on
+    either route."""
     route = load_route("mt-tam-climb")
     nlp = solve_route(route, PARAMS, OcpSettings(dx_m=125.0)).plan
     dp = solve_route_dp(route, PARAMS, DPSettings()).plan
