@@ -42,6 +42,11 @@ def test_rider_file_round_trip(tmp_path: Path) -> None:
     path.write_text(rider_to_toml(spec))
     back = load_rider(str(path))
     assert back.model == CRITICAL_POWER and back.cp == spec.cp and back.name == "elite"
+    # every figure in the file says where it comes from (its own source or its default's)
+    figures = [ln for ln in path.read_text().splitlines()
+               if "=" in ln and not ln.startswith(("name", "model", "#", "["))]
+    assert len(figures) == len(spec.cp.to_dict())
+    assert all("  # " in ln for ln in figures), figures
 
 
 @given(

@@ -297,7 +297,11 @@ def rider_to_toml(spec: RiderSpec, *, comments: Mapping[str, str] | None = None)
     comments = dict(comments or {})
     lines = ["# ebike-ocp rider file (SI units): --rider THIS_FILE", "[rider]",
              f"name = {json.dumps(spec.name)}", f'model = "{CRITICAL_POWER}"']
+    # a field with no source of its own (not fitted, not in the file) says where its default
+    # comes from, so no number in a rider file goes unexplained
+    defaults = {f.name: f"default: {f.metadata['source']}"
+                for f in dataclasses.fields(spec.cp) if "source" in f.metadata}
     for key, value in spec.cp.to_dict().items():
-        note = comments.get(key) or spec.sources.get(key, "")
+        note = comments.get(key) or spec.sources.get(key, "") or defaults.get(key, "")
         lines.append(f"{key} = {round(value, 1)!r}" + (f"  # {note}" if note else ""))
     return "\n".join(lines) + "\n"
