@@ -4,9 +4,10 @@ Plans the century at each effort (default 1.0 and 0.8) for a rider preset (defau
 trained-amateur) and prints, per plan: travel time, mean rider power against the rider's power
 for the ride's duration (the power-duration curve), W' use (max SOF), battery used, the
 plan's mean-maximal power against X times the curve, and the same effort check on the plan
-ridden in the simulator: by its plan follower ("ridden": the speed tracking moves the rider's
-power too) and by a rider who holds the plan's power targets ("held": the motor alone tracks
-the speed); both rides with the simulator's gears, checked within 1 % of the rider's work and
+ridden in the simulator: by its plan follower's default for an effort plan ("ridden": the rider
+holds the plan's power targets, the motor alone tracks the speed, ``FollowerConfig.for_plan``)
+and, for comparison, with the rider in the speed loop ("tracked": tau 5 s, the default of every
+other plan); both rides with the simulator's gears, checked within 1 % of the rider's work and
 0.02 of SOF.
 
     .venv/bin/python benchmarks/effort_century.py [--rider trained-amateur] [--ebike paper]
@@ -54,7 +55,7 @@ def line(name: str, p: Params, effort: float, plan) -> str:
                       sof_tol=RIDDEN_SOF_TOL if ridden else 0.0)
     km = float(plan.table["distance_m"].iloc[-1]) / 1000.0
     hh = plan.travel_time_s / 3600.0
-    return (f"  {name:6s} {format_duration(plan.travel_time_s)} {km / hh:5.1f} km/h, mean "
+    return (f"  {name:7s} {format_duration(plan.travel_time_s)} {km / hh:5.1f} km/h, mean "
             f"{r['mean_rider_power_w']:5.1f} W = {r['mean_power_over_power_for_duration']:.3f} "
             f"x PD({format_duration(plan.travel_time_s)}) {r['power_for_duration_w']:.0f} W, "
             f"max SOF (W' used) {r['max_sof']:.3f} (bound {r['sof_max']:.2f}), "
@@ -86,12 +87,12 @@ def main() -> None:
         ratio, at = mmp_over_curve(plan.table, rider, x)
         print(f"         plan MMP / (X PD): max {ratio:.3f} at {format_duration(at)} "
               f"(the bound is on the whole ride; shorter windows may go above X)")
-        # the simulator's plan follower (speed tracking moves the rider's power too) and a
-        # rider who holds the plan's power targets (the motor alone tracks the speed)
+        # the simulator's plan follower as it rides an effort plan (the rider's power targets
+        # held), and with the rider in the speed loop as it rides every other plan
         ridden = simulate(route, p, PlanFollower(plan)).plan
         print(line("ridden", p, x, ridden))
-        held = simulate(route, p, PlanFollower(plan, FollowerConfig(correct_rider=False))).plan
-        print(line("held", p, x, held))
+        tracked = simulate(route, p, PlanFollower(plan, FollowerConfig())).plan
+        print(line("tracked", p, x, tracked))
 
 
 if __name__ == "__main__":

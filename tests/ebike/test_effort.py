@@ -17,6 +17,7 @@ from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params
 from ebike_ocp.params.riders import load_rider
+from ebike_ocp.plan import Plan
 from ebike_ocp.sim import PlanFollower, simulate
 from ebike_ocp.sim.strategies.follower import FollowerConfig
 
@@ -69,7 +70,9 @@ def test_plan_ridden_in_the_simulator_keeps_the_bound(climb_route) -> None:
     plan = solve_goal(climb_route, CP, OcpSettings(refine_rounds=0, measure_secondary_cost=False),
                       RideGoal("effort", effort=0.8)).plan
     held = FollowerConfig(correct_rider=False)
-    ridden = simulate(climb_route, CP, PlanFollower(plan, held)).plan
+    follower = PlanFollower(plan)  # the default for an effort-bounded plan: power targets held
+    assert follower.config == held
+    ridden = simulate(climb_route, CP, follower).plan
     assert ridden.travel_time_s == pytest.approx(plan.travel_time_s, rel=0.02)
     r = effort_report(CP, 0.8, ridden.table, work_rel_tol=0.01, sof_tol=0.02)
     assert r["ok"], r
@@ -78,6 +81,18 @@ def test_plan_ridden_in_the_simulator_keeps_the_bound(climb_route) -> None:
     fastest = solve_goal(climb_route, CP, FAST, RideGoal()).plan
     assert not effort_report(CP, 0.8, simulate(climb_route, CP, PlanFollower(
         fastest, held)).plan.table, work_rel_tol=0.01, sof_tol=0.02)["ok"]
+
+
+def test_an_effort_plan_is_followed_with_the_rider_power_held(plans, tmp_path) -> None:
+    # the bound is on the rider: the follower's speed loop must not move his power (with it,
+    # tau 5 s, the climb's --effort 0.8 ride reached SOF 0.914); read back from its folder too,
+    # as `ebike-ocp simulate --strategy plan --plan DIR` does
+    _, part = plans
+    assert PlanFollower(part).config == FollowerConfig(correct_rider=False)
+    part.write(tmp_path / "effort")
+    assert PlanFollower(Plan.read(tmp_path / "effort")).config.correct_rider is False
+    other = Plan(part.table, {**part.summary, "goal": {"kind": "fastest"}})
+    assert PlanFollower(other).config == FollowerConfig()  # any other plan: the default
 
 
 def test_forged_plans_are_caught(plans) -> None:

@@ -3,7 +3,9 @@
 At each step the plan's controls of the segment the bicycle is on are applied as they stand
 (rider power, motor power, brake), and a proportional correction pulls the speed towards the
 plan's speed at this position: the force m (v_plan - v) / tau goes to the motor first, and
-what the motor cannot take to the rider (more power, or less, then the brake).
+what the motor cannot take to the rider (more power, or less, then the brake). A plan bounded
+in the rider's effort (``--effort``) is ridden with the rider's power targets held and the
+motor alone tracking the speed (``FollowerConfig.for_plan``).
 """
 
 from __future__ import annotations
@@ -27,6 +29,18 @@ class FollowerConfig:
     tau_s: float = 5.0
     correct_rider: bool = True
 
+    @classmethod
+    def for_plan(cls, plan: Plan) -> FollowerConfig:
+        """The default way to ride ``plan``: a plan bounded in the rider's effort (``--effort``)
+        is ridden with the rider holding its power targets and the motor alone tracking the
+        speed. The bound is on the rider; with the rider in the speed loop (tau 5 s) the
+        corrections above CP spend more W' than those below refill it (on the climb at
+        --effort 0.8: max SOF 0.914 against the bound 0.8; held: 0.812, docs/goals.md)."""
+        goal = plan.summary.get("goal")
+        if isinstance(goal, dict) and goal.get("kind") == "effort":
+            return cls(correct_rider=False)
+        return cls()
+
 
 class PlanFollower:
     """Follows a :class:`Plan`; sees the route (the plan is a preview of it)."""
@@ -36,7 +50,7 @@ class PlanFollower:
     def __init__(self, plan: Plan, config: FollowerConfig | None = None,
                  name: str | None = None) -> None:
         self.plan = plan
-        self.config = config or FollowerConfig()
+        self.config = config or FollowerConfig.for_plan(plan)
         method = str(plan.summary.get("method", "plan"))
         self.name = name or f"follow:{method}"
         t = plan.table
