@@ -152,3 +152,25 @@ def test_a_second_rider_model_rides_in_every_method() -> None:
     assert dp.plan.travel_time_s == pytest.approx(nlp.plan.travel_time_s, rel=0.05)
     sim = simulate(route, TOY, EvenPacingStrategy(), SimSettings())
     assert sim.finished
+
+
+def test_every_rider_model_states_its_power_duration_curve() -> None:
+    """summary.json's curve comes from the model (RiderModel.fresh_power_for_duration_w): the
+    paper's rider's is the constant power whose closed-form time to exhaustion is the duration
+    (capped by P_max, floored by the sustainable power); the CP rider's is its own curve."""
+    from ebike_ocp.model.critical_power import power_duration_w
+    from ebike_ocp.model.fatigue import time_to_exhaustion_s
+    from ebike_ocp.params.riders import load_rider
+
+    paper = rider_model(P)
+    omega, lc = P.drivetrain.preferred_cadence_radps, P.bike.crank_length_m
+    curve = [paper.fresh_power_for_duration_w(d) for d in (5.0, 60.0, 600.0, 3600.0, 14400.0)]
+    assert curve == sorted(curve, reverse=True)
+    assert curve[0] == P.rider.p_max_w  # 500 W lasts longer than 5 s
+    assert curve[-1] == pytest.approx(paper.sustainable_power_w(omega), rel=1e-6)
+    w = paper.fresh_power_for_duration_w(420.0)  # 497.2 W: between P_max and the sustainable
+    assert curve[-1] < w < P.rider.p_max_w
+    assert time_to_exhaustion_s(w, P.rider, omega, lc) == pytest.approx(420.0, rel=1e-3)
+    cp = load_rider("trained-amateur").apply(P)
+    assert rider_model(cp).fresh_power_for_duration_w(1200.0) == pytest.approx(
+        float(power_duration_w(1200.0, cp.rider)))

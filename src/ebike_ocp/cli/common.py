@@ -10,7 +10,6 @@ from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.feasibility import speed_floor_shortfall
 from ebike_ocp.goals import RideGoal
 from ebike_ocp.params import (
-    CpRider,
     Params,
     describe_ebike,
     get_parameter_set,
@@ -85,11 +84,8 @@ def resolve_rider_params(
     itself (its [rider] table then stands)."""
     params = resolve_params(params_file, base=base, ebike=ebike)
     if rider is None and params.rider != get_parameter_set(base).rider:
-        own = params.rider
-        spec = RiderSpec(name=f"rider of {params_file}", model=type(own).model,
-                         cp=own if isinstance(own, CpRider) else None,
-                         force_fatigue=None if isinstance(own, CpRider) else own,
-                         sources={"all": f"the [rider] table of {params_file}"})
+        spec = RiderSpec.of(params.rider, f"rider of {params_file}",
+                            {"all": f"the [rider] table of {params_file}"})
         return params, spec
     spec = load_rider(rider)
     return spec.apply(params), spec

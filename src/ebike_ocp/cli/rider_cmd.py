@@ -82,7 +82,8 @@ def show_command(
     rider: str = typer.Argument(..., help="A preset name or a rider TOML file."),
 ) -> None:
     """Check a rider (preset or file) and print its figures, sources and power-duration curve."""
-    from ebike_ocp.model.critical_power import power_duration_w
+    from ebike_ocp.model import rider_model
+    from ebike_ocp.params import Params
     from ebike_ocp.params.riders import load_rider
 
     spec = load_rider(rider)
@@ -91,9 +92,11 @@ def show_command(
         typer.echo(f"  {key}: {src}")
     for note in spec.notes:
         typer.echo(f"  note: {note}")
-    if spec.cp is not None:
-        points = ((5, "5 s"), (60, "1 min"), (300, "5 min"), (1200, "20 min"), (3600, "1 h"),
-                  (14400, "4 h"))
-        curve = ", ".join(f"{label} {float(power_duration_w(t, spec.cp)):.0f} W"
-                          for t, label in points)
-        typer.echo(f"  power-duration: {curve}")
+    # every rider model states its curve (RiderModel.fresh_power_for_duration_w); the
+    # paper's rider's is at the preferred cadence, capped by P_max
+    model = rider_model(spec.apply(Params()))
+    points = ((5, "5 s"), (60, "1 min"), (300, "5 min"), (1200, "20 min"), (3600, "1 h"),
+              (14400, "4 h"))
+    curve = ", ".join(f"{label} {model.fresh_power_for_duration_w(t):.0f} W"
+                      for t, label in points)
+    typer.echo(f"  power-duration: {curve}")

@@ -76,6 +76,27 @@ def sustainable_pedal_force_n(cadence_radps: float, p: Params, rider: Rider | No
     return c * f_max_iso
 
 
+def time_to_exhaustion_s(power_w: float, rider: Rider, cadence_radps: float,
+                         crank_length_m: float) -> float:
+    """How long the force-fatigue rider holds ``power_w`` from fresh at this cadence, s
+    (inf where it is sustainable, 0 where it exceeds the fresh force limit).
+
+    Eq. 2 with Eqs. 4-5 integrated in closed form at the constant pedal force
+    F = P / (l_c omega): F_max_iso relaxes exponentially, at the rate k F / MVC + R, towards
+    R MVC / (k F / MVC + R), and the rider is exhausted when c F_max_iso = F
+    (c = 1 - omega / omega_max)."""
+    c = 1.0 - cadence_radps / rider.omega_max_radps
+    f = power_w / (crank_length_m * cadence_radps)
+    k, r, mvc = rider.fatigue_k_per_s, rider.recovery_r_per_s, rider.mvc_n
+    lam = k * f / mvc + r
+    f_eq = r * mvc / lam
+    if f / c >= mvc:
+        return 0.0
+    if f / c <= f_eq:
+        return math.inf
+    return math.log((mvc - f_eq) / (f / c - f_eq)) / lam
+
+
 @register_rider_model
 class ForceFatigueRider(RiderModel):
     """The paper's rider (Sec. II-B): force fatigue and recovery of the maximal isometric force
@@ -87,6 +108,7 @@ class ForceFatigueRider(RiderModel):
         "the threshold force F_th_iso the rider can hold indefinitely (Eq. 4)"
     )
     affine_in_sof = True
+    p_max_is_only_a_bound = True
 
     @property
     def force_scale_n(self) -> float:
@@ -113,6 +135,25 @@ class ForceFatigueRider(RiderModel):
         """F_max - F_rider, N."""
         return (dynamic_force_limit_n(sof, cadence_radps, self.rider)
                 - pedal_force_n(p_rider_w, cadence_radps, self.p))
+
+    def fresh_power_for_duration_w(self, duration_s: float) -> float:
+        """The constant power held for ``duration_s`` from fresh at the preferred cadence,
+        capped by P_max: bisection on the closed-form :func:`time_to_exhaustion_s`, W. (Not
+        :meth:`power_for_duration_w`: ``--effort`` bounds this model by SOF alone.)"""
+        p, rider = self.p, self.rider
+        omega = p.drivetrain.preferred_cadence_radps
+        lc = p.bike.crank_length_m
+        lo = self.sustainable_power_w(omega)
+        hi = float(rider.p_max_w)
+        if time_to_exhaustion_s(hi, rider, omega, lc) >= duration_s:
+            return hi
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if time_to_exhaustion_s(mid, rider, omega, lc) >= duration_s:
+                lo = mid
+            else:
+                hi = mid
+        return lo if math.isfinite(lo) else hi
 
     def sustainable_power_w(self, cadence_radps: float, elapsed_s: Any = None) -> float:
         f = sustainable_pedal_force_n(cadence_radps, self.p, self.rider)

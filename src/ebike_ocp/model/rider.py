@@ -42,6 +42,10 @@ class RiderModel(ABC):
     uses_elapsed_time: ClassVar[bool] = False
     """True if the model reads ``elapsed_s`` (a long-ride decline): the methods then supply
     the time since the start (the NLP and the DP from a reference time profile)."""
+    p_max_is_only_a_bound: ClassVar[bool] = False
+    """True if ``p_max_w`` reaches the NLP only as the box bound of the rider's power (not in
+    the fatigue dynamics or the power limit): a built NLP can then take it at solve time
+    (``ocp/reuse.solve_time_fields``)."""
 
     def __init__(self, p: Params, rider: Any = None) -> None:
         self.p = p
@@ -168,6 +172,15 @@ class RiderModel(ABC):
         """The highest mean power the rider can hold for ``duration_s`` from fresh, W (the
         power-duration curve), or None for a model that does not state one."""
         return None
+
+    def fresh_power_for_duration_w(self, duration_s: float) -> float:
+        """The highest constant power the rider holds from fresh for ``duration_s`` at the
+        preferred cadence, W: the curve summary.json reports for every rider. Default: the
+        model's power-duration curve (:meth:`power_for_duration_w`)."""
+        power = self.power_for_duration_w(duration_s)
+        if power is None:
+            raise NotImplementedError(f"{self.name}: no power-duration curve")
+        return float(power)
 
     def effort_margins(self, effort: float, ride_time_s: Any, rider_work_j: Any) -> list[Any]:
         """Whole-ride conditions of a ride at ``effort`` besides :meth:`effort_sof_max`, each

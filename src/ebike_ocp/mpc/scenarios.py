@@ -94,22 +94,13 @@ class Scenario:
 
     def plant_params(self, nominal: Params) -> Params:
         """The plant's parameters: the nominal ones with the rider and battery factors. The
-        factors are the paper rider's k, R, MVC; a critical-power rider takes them as what
-        they mean for it: strength (MVC factor) scales CP and P_max, faster fatigue (k factor)
-        shrinks W' (W' / k factor); recovery below CP follows from CP and W'."""
+        factors are the paper rider's k, R, MVC; every rider model takes them as what they
+        mean for it (``disturbed_fields`` of its parameter section: for the critical-power
+        rider strength scales CP and P_max, faster fatigue shrinks W')."""
         r, b = nominal.rider, nominal.battery
-        if type(r).model == "critical-power":
-            return nominal.replace(
-                rider={"cp_w": r.cp_w * self.mvc_factor, "p_max_w": r.p_max_w * self.mvc_factor,
-                       "w_prime_j": r.w_prime_j / self.fatigue_k_factor},
-                battery={"capacity_ah": b.capacity_ah * self.capacity_factor},
-            )
         return nominal.replace(
-            rider={
-                "fatigue_k_per_s": r.fatigue_k_per_s * self.fatigue_k_factor,
-                "recovery_r_per_s": r.recovery_r_per_s * self.recovery_r_factor,
-                "mvc_n": r.mvc_n * self.mvc_factor,
-            },
+            rider=r.disturbed_fields(self.fatigue_k_factor, self.recovery_r_factor,
+                                     self.mvc_factor),
             battery={"capacity_ah": b.capacity_ah * self.capacity_factor},
         )
 

@@ -63,8 +63,6 @@ SOLVE_TIME_FIELDS: dict[str, tuple[str, ...]] = {
 }
 #: Roads whose last solution an NLP keeps for warm starts.
 WARM_STARTS_KEPT = 16
-#: The rider model whose power limit is only a bound (its available power is l_c omega F_max).
-_BOUND_ONLY_RIDER_MODEL = "force-fatigue"
 
 
 def solve_time_fields(params: Params) -> dict[str, tuple[str, ...]]:
@@ -74,7 +72,7 @@ def solve_time_fields(params: Params) -> dict[str, tuple[str, ...]]:
     fields = dict(SOLVE_TIME_FIELDS)
     if motor_model(params).limits_depend_on_state:
         fields.pop("motor")
-    if getattr(type(params.rider), "model", None) != _BOUND_ONLY_RIDER_MODEL:
+    if not rider_model(params).p_max_is_only_a_bound:
         fields.pop("rider")
     return fields
 

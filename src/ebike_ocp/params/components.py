@@ -65,6 +65,14 @@ class RiderParameters:
     mass_kg: float
     p_max_w: float
 
+    def disturbed_fields(self, fatigue_k_factor: float, recovery_r_factor: float,
+                         mvc_factor: float) -> dict[str, float]:
+        """The fields of a rider who tires ``fatigue_k_factor`` times as fast, recovers
+        ``recovery_r_factor`` times as fast and is ``mvc_factor`` times as strong, in this
+        model's own terms (the MPC's disturbance scenarios): each model says what the three
+        factors mean for it."""
+        raise NotImplementedError(f"{self.model}: no disturbance scenarios")
+
 
 class MotorParameters:
     """What every motor/battery parameter section has, whatever its model: ``model`` names
@@ -122,6 +130,13 @@ class Rider(RiderParameters):
         doc="cadence at which the available dynamic force vanishes (Eq. 5)",
     )
     p_max_w: float = param(500.0, "paper, Table II", lo=0.0, hi=3000.0, lo_open=True)
+
+    def disturbed_fields(self, fatigue_k_factor: float, recovery_r_factor: float,
+                         mvc_factor: float) -> dict[str, float]:
+        """The paper's k, R and MVC scaled by the factors themselves."""
+        return {"fatigue_k_per_s": self.fatigue_k_per_s * fatigue_k_factor,
+                "recovery_r_per_s": self.recovery_r_per_s * recovery_r_factor,
+                "mvc_n": self.mvc_n * mvc_factor}
 
 
 # The paper rider's fatigue parameters that vary from rider to rider (the MPC identifies them).

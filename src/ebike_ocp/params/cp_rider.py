@@ -78,6 +78,14 @@ class CpRider(RiderParameters):
     def __post_init__(self) -> None:
         validate_cp_rider(self)
 
+    def disturbed_fields(self, fatigue_k_factor: float, recovery_r_factor: float,
+                         mvc_factor: float) -> dict[str, float]:
+        """What the factors mean for this model: strength (the MVC factor) scales CP and
+        P_max, faster fatigue (the k factor) shrinks W' (W' / k factor); recovery below CP
+        follows from CP and W' (the R factor has no counterpart)."""
+        return {"cp_w": self.cp_w * mvc_factor, "p_max_w": self.p_max_w * mvc_factor,
+                "w_prime_j": self.w_prime_j / fatigue_k_factor}
+
     def to_dict(self) -> dict[str, float]:
         return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
 

@@ -47,6 +47,15 @@ class RiderSpec:
     sources: Mapping[str, str] = dataclasses.field(default_factory=dict)
     notes: tuple[str, ...] = ()
 
+    @classmethod
+    def of(cls, rider: Any, name: str, sources: Mapping[str, str]) -> RiderSpec:
+        """The spec of a rider parameter section as it stands (a parameter file's own
+        [rider] table), whatever its model."""
+        return cls(name=name, model=type(rider).model,
+                   cp=rider if isinstance(rider, CpRider) else None,
+                   force_fatigue=rider if isinstance(rider, Rider) else None,
+                   sources=dict(sources))
+
     @property
     def mass_kg(self) -> float | None:
         if self.cp is not None:

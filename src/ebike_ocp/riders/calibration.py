@@ -28,6 +28,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.model.fatigue import time_to_exhaustion_s
 from ebike_ocp.params.components import RPM_TO_RADPS, Bike, Drivetrain, Rider
 from ebike_ocp.params.cp_rider import CpRider
 
@@ -58,22 +59,6 @@ class Calibration:
             f"{100.0 * (math.exp(self.max_log_error) - 1.0):.0f} % of the CP model's "
             f"at {', '.join(f'{t / 60:.0f}' for t in self.durations_s)} min)"
         )
-
-
-def time_to_exhaustion_s(power_w: float, rider: Rider, cadence_radps: float,
-                         crank_length_m: float) -> float:
-    """How long the force-fatigue rider holds ``power_w`` from fresh at this cadence, s
-    (inf where it is sustainable, 0 where it exceeds the fresh force limit)."""
-    c = 1.0 - cadence_radps / rider.omega_max_radps
-    f = power_w / (crank_length_m * cadence_radps)
-    k, r, mvc = rider.fatigue_k_per_s, rider.recovery_r_per_s, rider.mvc_n
-    lam = k * f / mvc + r
-    f_eq = r * mvc / lam
-    if f / c >= mvc:
-        return 0.0
-    if f / c <= f_eq:
-        return math.inf
-    return math.log((mvc - f_eq) / (f / c - f_eq)) / lam
 
 
 def calibrate_force_fatigue(

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ebike_ocp.errors import InfeasibleError, InputError
+from ebike_ocp.model import energy_capacity_j
 from ebike_ocp.params import Params
 from ebike_ocp.plan import Plan
 from ebike_ocp.results import Status
@@ -176,7 +177,7 @@ def _row_from_plan(plan: Plan, params: Params) -> dict[str, Any]:
         "constraint_violation": s.get("constraint_violation"),
         "build_time_s": s.get("build_time_s", 0.0),
         "solve_time_s": s.get("solve_time_s"),
-        "battery_capacity_wh": params.battery.capacity_ah * params.battery.open_circuit_voltage_v,
+        "battery_capacity_wh": energy_capacity_j(params) / 3600.0,
     }
     row.update(_energy(plan, params))
     return row
