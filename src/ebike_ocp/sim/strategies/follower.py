@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.model import drive_power_w, rider_power_for_wheel_w
+from ebike_ocp.model import drive_force_n, rider_power_for_wheel_w
 from ebike_ocp.plan import Plan
 from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
 
@@ -102,7 +102,7 @@ class PlanFollower:
         if cfg.correct_rider and rest != 0.0:
             p_r_new = p_r + rider_power_for_wheel_w(rest, p)
             if p_r_new < 0.0:
-                brake += -drive_power_w(p_r_new, 0.0, p) / v_eff
+                brake += -drive_force_n(v_eff, p_r_new, 0.0, p)
                 p_r_new = 0.0
             p_r = min(p_r_new, p.rider.p_max_w)
         return Command(p_rider_w=p_r, p_em_w=p_em_new, brake_n=brake, mode="follow",
