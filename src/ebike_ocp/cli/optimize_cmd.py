@@ -135,5 +135,10 @@ def optimize(
                f"{format_duration(s['travel_time_s'])}" if pd is not None else "")
             + f"; bound {'kept' if eb['ok'] else 'NOT kept'}"
         )
-    typer.echo(f"build {s['build_time_s']:.2f} s  solve {s['solve_time_s']:.2f} s")
+    passes = len(s.get("mesh_refinement", [])) or 1
+    typer.echo(  # every pass of the mesh refinement, not only the last one's
+        f"build {s.get('build_time_total_s', s['build_time_s']):.2f} s  solve "
+        f"{s.get('solve_time_total_s', s['solve_time_s']):.2f} s"
+        + (f" ({passes} mesh passes)" if passes > 1 else "")
+    )
     typer.echo(echo_written([rs.final(p) for p in paths.values()]))
