@@ -207,7 +207,7 @@ def _pedelec_sections(route, base: Params, settings: OcpSettings, emit,
          f"{format_duration(nlp.travel_time_s)}: {100 * rel:+.2f} % "
          f"(DP {time.perf_counter() - t0:.0f} s); final SOC DP {dp.summary['final_soc']:.3f}, "
          f"NLP {nlp.summary['final_soc']:.3f}; DP rule violations "
-         f"{max_violation_w(assist_report(dp, eu)):.2g} W.")
+         f"{max_violation_w(assist_report(dp, eu)) + 0.0:.2g} W.")
     emit()
     emit("## eu-pedelec: the plan ridden in the simulator")
     emit()
@@ -215,7 +215,7 @@ def _pedelec_sections(route, base: Params, settings: OcpSettings, emit,
     r = assist_report(sim, eu)
     emit(f"Simulated ride of the NLP plan (real gears, dt 0.5 s): "
          f"{format_duration(sim.travel_time_s)}, final SOC {sim.summary['final_soc']:.3f}; "
-         f"rule violations: " + ", ".join(f"{k} {v:.2g}" for k, v in r.items()) + ".")
+         f"rule violations: " + ", ".join(f"{k} {v + 0.0:.2g}" for k, v in r.items()) + ".")
     emit()
     emit("## eu-pedelec: the smoothing of the cut-off")
     emit()
