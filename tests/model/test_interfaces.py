@@ -174,3 +174,14 @@ def test_every_rider_model_states_its_power_duration_curve() -> None:
     cp = load_rider("trained-amateur").apply(P)
     assert rider_model(cp).fresh_power_for_duration_w(1200.0) == pytest.approx(
         float(power_duration_w(1200.0, cp.rider)))
+
+
+def test_a_model_without_a_power_duration_curve_reports_none() -> None:
+    """summary.json's curve is optional: the toy model states none (no crash, an empty list)."""
+    from ebike_ocp.riders.summary import power_duration_pairs
+
+    toy = Params().replace(rider={"model": "test-toy"})
+    with pytest.raises(NotImplementedError):
+        rider_model(toy).fresh_power_for_duration_w(60.0)
+    assert power_duration_pairs(toy, 600.0) == []
+    assert len(power_duration_pairs(P, 600.0)) > 3  # the paper's rider states one

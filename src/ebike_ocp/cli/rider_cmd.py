@@ -97,6 +97,9 @@ def show_command(
     model = rider_model(spec.apply(Params()))
     points = ((5, "5 s"), (60, "1 min"), (300, "5 min"), (1200, "20 min"), (3600, "1 h"),
               (14400, "4 h"))
-    curve = ", ".join(f"{label} {model.fresh_power_for_duration_w(t):.0f} W"
-                      for t, label in points)
+    try:
+        curve = ", ".join(f"{label} {model.fresh_power_for_duration_w(t):.0f} W"
+                          for t, label in points)
+    except NotImplementedError:  # a model that states no curve
+        return
     typer.echo(f"  power-duration: {curve}")

@@ -21,7 +21,11 @@ def power_duration_pairs(p: Params, ride_s: float, per_decade: int = 8) -> list[
     if durations.size == 0 or durations[-1] < np.floor(ride_s):
         durations = np.append(durations, np.floor(max(ride_s, 5.0)))
     model = rider_model(p)  # each model states its own curve (RiderModel interface)
-    return [[float(d), round(model.fresh_power_for_duration_w(float(d)), 2)] for d in durations]
+    try:
+        return [[float(d), round(model.fresh_power_for_duration_w(float(d)), 2)]
+                for d in durations]
+    except NotImplementedError:  # a model that states no curve: summary.json has none
+        return []
 
 
 def rider_summary(spec: RiderSpec, p: Params, ride_s: float) -> dict[str, Any]:
