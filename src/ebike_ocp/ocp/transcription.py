@@ -17,7 +17,7 @@ Decision variables are scaled to order one and stored interval by interval
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
@@ -34,6 +34,7 @@ from ebike_ocp.model import (
     smooth_cadence_radps,
     time_rates,
 )
+from ebike_ocp.ocp.derivatives import windowed_nlp
 from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider
 
 N_STATES = 3  # v, SOF, SOC
@@ -145,12 +146,13 @@ class Transcription:
     params: Params
     nlp: dict[str, ca.MX]
     rider_parameters: bool = False  # the rider's k, R, MVC are NLP parameters
+    #: nlpsol's jac_g and hess_lag, assembled from one interval's (ocp.derivatives)
+    derivatives: dict[str, Any] = field(default_factory=dict)
 
     def make_solver(self, ipopt_options: dict[str, Any]) -> ca.Function:
         """Another IPOPT instance on the same NLP (e.g. with warm-start options); no rebuild
         of the expressions, only of the solver's derivative functions."""
-        opts = {"ipopt": ipopt_options, "print_time": False}
-        return ca.nlpsol("ebike_ocp", "ipopt", self.nlp, opts)
+        return _nlpsol(self.nlp, ipopt_options, self.derivatives)
 
     def parameter_vector(self, grades: np.ndarray, winds: np.ndarray,
                          rider: Rider | None = None, force_limit_factor: float = 1.0,
@@ -335,6 +337,46 @@ def _interval_function(
     )
 
 
+def _window_function(p: Params, scheme: CollocationScheme, scaling: Scaling,
+                     interval: ca.Function, n_w: int, n_rider: int) -> ca.Function:
+    """One interval's constraints and share of the objective on its window of the decision
+    vector, ``z = [x_0, u, x^1 .. x^d (, x_end for Legendre points)]`` (scaled: the start
+    state, then the interval's block), in SX: ``window(z, par, rider, secondary) -> (g, f)``.
+    ``g``: collocation residuals, path margins (and continuity), in the rows of
+    ``Transcription.g_groups``; ``f``: the travel time, the motor-use and excess-power prices
+    and the secondary criterion's rider and brake work (its battery term is the NLP's)."""
+    d = scheme.degree
+    z = ca.SX.sym("z", N_STATES + n_w)
+    par = ca.SX.sym("par", 2 * d + ROAD_EXTRA)
+    rf = ca.SX.sym("rider", n_rider)
+    secondary = ca.SX.sym("secondary")
+    n_xc = N_STATES * d
+    x0, u = z[:N_STATES], z[N_STATES : N_STATES + N_CONTROLS]
+    xc = z[N_STATES + N_CONTROLS : N_STATES + N_CONTROLS + n_xc]
+    coll, x_end, margin = interval(x0, u, xc, par, rf)
+    g = [coll, margin]
+    if scheme.scheme != "radau":
+        g.append(z[N_STATES + N_CONTROLS + n_xc :] - x_end)
+    h = par[2 * d + LENGTH_ROW]
+    v_scale, us = scaling.state[0], scaling.control
+    dt = travel_time_s(x0[0] * v_scale, xc[0:n_xc:N_STATES] * v_scale, scheme, h)
+    # Motoring and generating at once only burns battery energy, but where that costs nothing
+    # (a full battery on a descent, where the brake would do as well) the tie is left open.
+    # A tiny price on motor use settles it, so P_EM = P_mot - P_gen has one side zero.
+    f = (dt / OBJECTIVE_UNIT_S + MOTOR_USE_PENALTY * (u[1] + u[2])
+         + EXCESS_POWER_PENALTY * u[EXCESS_ROW]
+         + secondary * secondary_objective(p, 0.0, u[0] * us[0] * dt, u[3] * us[3] * h))
+    return ca.Function("window", [z, par, rf, secondary], [ca.vertcat(*g), f],
+                       ["z", "par", "rider", "secondary"], ["g", "f"])
+
+
+def _nlpsol(nlp: dict[str, ca.MX], ipopt_options: dict[str, Any],
+            derivatives: dict[str, Any]) -> ca.Function:
+    """IPOPT on ``nlp`` with the windows' derivatives (:mod:`ebike_ocp.ocp.derivatives`)."""
+    opts = {"ipopt": ipopt_options, "print_time": False, **derivatives}
+    return ca.nlpsol("ebike_ocp", "ipopt", nlp, opts)
+
+
 def travel_time_s(x0_v_mps: Any, coll_v_mps: Any, scheme: CollocationScheme, h_m: Any) -> Any:
     """Travel time of each interval, s: the quadrature of 1/v over the interval.
 
@@ -392,23 +434,18 @@ def build_transcription(
     par = ca.MX.sym("par", n_road + n_rider + 1)  # ... and the secondary criterion's weight
     x_start = w[:N_STATES]
     W = ca.reshape(w[N_STATES:], n_w, N)
-    U = W[0:N_CONTROLS, :]
     XC = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :]
     ends = XC[N_STATES * (d - 1) :, :] if radau else W[N_CONTROLS + N_STATES * d :, :]
     X0 = ca.horzcat(x_start, ends[:, : N - 1])
     PAR = ca.reshape(par[:n_road], 2 * d + ROAD_EXTRA, N)
-    H = PAR[2 * d, :]
     RIDER = ca.repmat(par[n_road : n_road + n_rider], 1, N)
 
-    mapped = interval.map(N, "serial")
-    coll, x_end, margin = mapped(X0, U, XC, PAR, RIDER)
     n_coll, n_force = N_STATES * d, d + 1
     n_motor = 2 * (d + 1) if motor_model(p).limits_depend_on_state else 0
     n_ratio = len(motor_model(p).command_margins_w(0.0, 0.0, 0.0))
     n_lift = 1 if rider_model(p).lifts_excess_power else 0
     n_margin = n_force + n_motor + n_ratio + n_lift
     n_cont = 0 if radau else N_STATES
-    G = ca.vertcat(coll, margin) if radau else ca.vertcat(coll, margin, ends - x_end)
     groups = (
         ("collocation", slice(0, n_coll)),
         ("rider force limit F_rider <= F_max", slice(n_coll, n_coll + n_force)),
@@ -421,25 +458,18 @@ def build_transcription(
         (("rider excess power e >= P_rider - P_c",
           slice(n_coll + n_margin - n_lift, n_coll + n_margin)),) if n_lift else ())
     n_g = n_coll + n_margin + n_cont
-    # The objective needs only the speeds, so it (and its gradient) skips the mapped physics.
-    v_scale = scaling.state[0]
-    coll_v = XC[0 : N_STATES * d : N_STATES, :] * v_scale
-    dt = travel_time_s(X0[0, :] * v_scale, coll_v, sch, H)
-    f = ca.sum2(dt) / OBJECTIVE_UNIT_S
-    # Motoring and generating at once only burns battery energy, but where that costs nothing
-    # (a full battery on a descent, where the brake would do as well) the tie is left open.
-    # A tiny price on motor use settles it, so P_EM = P_mot - P_gen has one side zero.
-    f = f + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
-    f = f + EXCESS_POWER_PENALTY * ca.sum2(U[EXCESS_ROW, :])
     # weighted by an NLP parameter (1: on; 0: the time alone, to measure what it costs)
     secondary_weight = par[n_road + n_rider]
-    f = f + secondary_weight * secondary_objective(
-        p, ends[2, N - 1], ca.sum2(U[0, :] * scaling.control[0] * dt),
-        ca.sum2(U[3, :] * scaling.control[3] * H))
+    # Each interval's constraints and share of the objective depend only on its window of w:
+    # its start state beside its block (ocp.derivatives).
+    window = _window_function(p, sch, scaling, interval, n_w, n_rider)
+    windows = [ca.vertcat(X0, W), PAR, RIDER, ca.repmat(secondary_weight, 1, N)]
+    # The rest of the objective is linear: the battery energy left at the finish.
+    f_linear = secondary_weight * secondary_objective(p, ends[2, N - 1], 0.0, 0.0)
+    nlp, derivatives = windowed_nlp(window, w=w, par=par, windows=windows, f_linear=f_linear,
+                                    n_w=n_w)
 
-    opts = {"ipopt": ipopt_options or {}, "print_time": False}
-    nlp = {"x": w, "p": par, "f": f, "g": ca.vec(G)}
-    solver = ca.nlpsol("ebike_ocp", "ipopt", nlp, opts)
+    solver = _nlpsol(nlp, ipopt_options or {}, derivatives)
     return Transcription(
         n_intervals=N,
         dx_m=dx_m,
@@ -453,6 +483,7 @@ def build_transcription(
         params=p,
         nlp=nlp,
         rider_parameters=rider_parameters,
+        derivatives=derivatives,
     )
 
 

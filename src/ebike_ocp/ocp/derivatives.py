@@ -1,0 +1,126 @@
+"""The NLP's Jacobian and Lagrangian Hessian, assembled from one interval's, derived in SX.
+
+The collocation NLP is a sum over intervals: interval i's constraints and its share of the
+objective depend only on its *window* of the decision vector, its start state and its block
+(``Transcription``'s layout puts them side by side: ``w[n_w i : n_w i + N_STATES + n_w]``),
+and the rest of the objective is linear (the final SOC's price). So the constraint Jacobian
+is the windows' Jacobians side by side, and the Hessian of the Lagrangian the sum of the
+windows' Hessians, overlapping only in the shared states.
+
+CasADi's automatic derivatives through the mapped MX interval (its default for this NLP) cost
+about 36 ms per IPOPT iteration on the century's 1,214 intervals (half of a solve); the whole
+NLP expanded to SX evaluates 10 times faster but takes 3 s of build per 1,000 intervals and
+is paid again at every mesh. Here one window's Jacobian and Hessian are derived in SX once,
+in milliseconds, mapped over the intervals, and their nonzeros gathered into the NLP's
+sparsity: SX evaluation at the cost of an MX build (docs/performance.md). IPOPT takes them
+as ``nlpsol``'s ``jac_g`` and ``hess_lag`` options.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+
+def _split(window: ca.Function) -> tuple[list[ca.SX], ca.SX, ca.SX]:
+    """``window``'s inputs as SX symbols and its two outputs (g, f) on them."""
+    ins = [ca.SX.sym(window.name_in(k), window.sparsity_in(k)) for k in range(window.n_in())]
+    g, f = window(*ins)
+    return ins, g, f
+
+
+def window_derivatives(window: ca.Function) -> dict[str, ca.Function]:
+    """One window's functions, in SX, each computing only what it needs.
+
+    ``window(z, par, rider, secondary) -> (g, f)``: the interval's constraints and its share
+    of the objective. Returns ``g`` and ``f`` alone, ``grad(...) -> (f, df/dz)``,
+    ``jac(...) -> (g, dg/dz)`` and ``hess(..., lam_f, lam_g) -> triu(d2(lam_f f + lam_g' g)/dz2)``.
+    """
+    ins, g, f = _split(window)
+    z = ins[0]
+    lam_f = ca.SX.sym("lam_f")
+    lam_g = ca.SX.sym("lam_g", g.numel())
+    lagrangian = lam_f * f + ca.dot(lam_g, g)
+    return {
+        "g": ca.Function("window_g", ins, [g]),
+        "f": ca.Function("window_f", ins, [f]),
+        "grad": ca.Function("window_grad", ins, [f, ca.gradient(f, z)]),
+        "jac": ca.Function("window_jac", ins, [g, ca.jacobian(g, z)]),
+        "hess": ca.Function("window_hess", [*ins, lam_f, lam_g],
+                            [ca.triu(ca.hessian(lagrangian, z)[0])]),
+    }
+
+
+def _gather(local: ca.Sparsity, n: int, row_step: int, col_step: int, shape: tuple[int, int]
+            ) -> tuple[ca.Sparsity, list[np.ndarray]]:
+    """The sparsity of ``n`` copies of ``local`` placed at (row_step i, col_step i), and for
+    each of its nonzeros the indices of the copies' nonzeros that add up to it (lists of
+    equal length, padded with the index one past the last: a zero appended there)."""
+    r_loc = np.array(local.get_triplet()[0])
+    c_loc = np.array(local.get_triplet()[1])
+    block = np.repeat(np.arange(n), local.nnz())
+    rows = np.tile(r_loc, n) + row_step * block
+    cols = np.tile(c_loc, n) + col_step * block
+    keys = cols.astype(np.int64) * shape[0] + rows  # column-major: the order of nonzeros
+    unique, inverse = np.unique(keys, return_inverse=True)
+    order = np.argsort(inverse, kind="stable")
+    counts = np.bincount(inverse, minlength=unique.size)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pad = rows.size  # the appended zero
+    gathers = []
+    for k in range(int(counts.max())):
+        has = counts > k
+        idx = np.full(unique.size, pad)
+        idx[has] = order[starts[has] + k]
+        gathers.append(idx)
+    sp = ca.Sparsity.triplet(shape[0], shape[1], list((unique % shape[0]).astype(int)),
+                             list((unique // shape[0]).astype(int)))
+    return sp, gathers
+
+
+def _scatter(values: ca.MX, sp: ca.Sparsity, gathers: list[np.ndarray]) -> ca.MX:
+    """The matrix of sparsity ``sp`` whose nonzeros are the sums :func:`_gather` names of
+    ``values``' nonzeros (the mapped windows' outputs, block after block)."""
+    nz = ca.vertcat(values.nz[:], ca.MX(1, 1))
+    total = nz[[int(i) for i in gathers[0]]]
+    for idx in gathers[1:]:
+        total = total + nz[[int(i) for i in idx]]
+    return ca.MX(sp, total)
+
+
+def windowed_nlp(window: ca.Function, *, w: ca.MX, par: ca.MX, windows: list[ca.MX],
+                 f_linear: ca.MX, n_w: int) -> tuple[dict[str, ca.MX], dict[str, Any]]:
+    """The NLP ``{x: w, p: par, f, g}`` and ``nlpsol``'s ``grad_f``, ``jac_g`` and
+    ``hess_lag`` options for it: constraints ``vec(G)`` and objective ``sum(F) + f_linear``
+    with ``G, F = window.map(N)(*windows)`` (N columns; interval i's window starts at
+    ``w[n_w i]``). ``windows``: the mapped inputs (the windows' decision variables first), MX
+    expressions of ``w`` and ``par``; ``f_linear``: the rest of the objective, linear in ``w``
+    (its Hessian is not added)."""
+    n = int(windows[0].size2())
+    n_x = int(w.numel())
+    fun = window_derivatives(window)
+    n_g = int(fun["g"].numel_out(0))
+    G = fun["g"].map(n, "serial")(*windows)
+    f = ca.sum2(fun["f"].map(n, "serial")(*windows)) + f_linear
+    nlp = {"x": w, "p": par, "f": f, "g": ca.vec(G)}
+
+    f_all, df_all = fun["grad"].map(n, "serial")(*windows)
+    df_sp, df_gather = _gather(fun["grad"].sparsity_out(1), n, n_w, 0, (n_x, 1))
+    gradient = _scatter(df_all, df_sp, df_gather) + ca.gradient(f_linear, w)
+    grad_f = ca.Function("nlp_grad_f", [w, par], [ca.sum2(f_all) + f_linear, gradient],
+                         ["x", "p"], ["f", "grad_f_x"])
+    g_all, j_all = fun["jac"].map(n, "serial")(*windows)
+    j_sp, j_gather = _gather(fun["jac"].sparsity_out(1), n, n_g, n_w, (n_g * n, n_x))
+    jac_g = ca.Function("nlp_jac_g", [w, par], [ca.vec(g_all), _scatter(j_all, j_sp, j_gather)],
+                        ["x", "p"], ["g", "jac_g_x"])
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", n_g * n)
+    h_all = fun["hess"].map(n, "serial")(*windows, ca.repmat(lam_f, 1, n),
+                                          ca.reshape(lam_g, n_g, n))
+    h_sp, h_gather = _gather(fun["hess"].sparsity_out(0), n, n_w, n_w, (n_x, n_x))
+    hess_lag = ca.Function("nlp_hess_l", [w, par, lam_f, lam_g],
+                           [_scatter(h_all, h_sp, h_gather)],
+                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    return nlp, {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
