@@ -75,8 +75,12 @@ def _gather(local: ca.Sparsity, n: int, row_step: int, col_step: int, shape: tup
         idx = np.full(unique.size, pad)
         idx[has] = order[starts[has] + k]
         gathers.append(idx)
-    sp = ca.Sparsity.triplet(shape[0], shape[1], list((unique % shape[0]).astype(int)),
-                             list((unique // shape[0]).astype(int)))
+    # compressed column storage straight from the sorted keys (Sparsity.triplet on Python
+    # lists takes over a second on the century)
+    cols_u, rows_u = np.divmod(unique, shape[0])
+    colind = np.concatenate([[0], np.cumsum(np.bincount(cols_u, minlength=shape[1]))])
+    sp = ca.Sparsity(shape[0], shape[1], colind.astype(int).tolist(),
+                     rows_u.astype(int).tolist())
     return sp, gathers
 
 
@@ -84,9 +88,9 @@ def _scatter(values: ca.MX, sp: ca.Sparsity, gathers: list[np.ndarray]) -> ca.MX
     """The matrix of sparsity ``sp`` whose nonzeros are the sums :func:`_gather` names of
     ``values``' nonzeros (the mapped windows' outputs, block after block)."""
     nz = ca.vertcat(values.nz[:], ca.MX(1, 1))
-    total = nz[[int(i) for i in gathers[0]]]
+    total = nz[gathers[0].tolist()]
     for idx in gathers[1:]:
-        total = total + nz[[int(i) for i in idx]]
+        total = total + nz[idx.tolist()]
     return ca.MX(sp, total)
 
 
