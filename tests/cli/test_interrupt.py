@@ -74,7 +74,7 @@ def _interrupt(args: list[str], flag: Path, signum: int, delay_s: float,
 
 COMMANDS = {
     # command: extra arguments, delay after the route is loaded (inside the solve)
-    "optimize": (["--dx", "5"], 1.0),
+    "optimize": (["--dx", "2", "--accurate"], 1.0),
     "dp": (["--dsoc", "0.012"], 0.3),
     "compare": (["--dx", "10"], 0.3),
     "validate": ([], 0.3),

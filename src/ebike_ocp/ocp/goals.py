@@ -234,7 +234,23 @@ def _easy_window(tr: Transcription, mesh: Any, w: np.ndarray, caps: IntensityGoa
 
 
 INTENSITY_MAX_WINDOW_PASSES = 3  # re-solves while the easy start's window moves
-INTENSITY_CALIBRATIONS = 2  # re-solves with the rows' targets tightened by NP's bound gap
+INTENSITY_CALIBRATIONS = 3  # re-solves with the rows' targets moved by NP's bound gap
+
+
+def _secant_target(target: float, under: tuple[float, float] | None,
+                   over: tuple[float, float] | None, margin: float) -> float:
+    """The rows' next target for a bound whose plans' figure should reach ``target * margin``:
+    ``under``/``over`` are (row target, plan's figure) of the last plans below and above the
+    target. Scaled by the last ratio until a plan overshoots, then the secant between the two
+    (clamped inside the bracket)."""
+    goal = target * margin
+    if under is None:
+        assert over is not None
+        return over[0] * goal / over[1]
+    if over is None or over[1] <= under[1]:
+        return under[0] * goal / under[1]
+    frac = (goal - under[1]) / (over[1] - under[1])
+    return under[0] + min(max(frac, 0.05), 0.95) * (over[0] - under[0])
 
 
 def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: RideGoal,
@@ -258,6 +274,9 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
     start = base
     window = _easy_window(tr, base.mesh, base.w, caps)
     result, n_passes, eff, kept, calibrations = base, 0, caps, None, 0
+    # per bound: the (row target, plan's figure) of the last plan under it and over it
+    brackets: dict[str, list[tuple[float, float] | None]] = {"if_max": [None, None],
+                                                             "tss_max": [None, None]}
     for _ in range(INTENSITY_MAX_WINDOW_PASSES + INTENSITY_CALIBRATIONS):
         n_passes += 1
         g, t_aux, lb, ub = _intensity_rows(tr, eff, ftp, window)
@@ -283,24 +302,28 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
             window, start = new_window, result
             continue
         rep = intensity_report(caps, result.plan.table, ftp)
-        if not rep["ok"]:
-            if kept is not None:
-                result = kept
-            break
+        for key, got in (("if_max", rep["intensity_factor"]), ("tss_max", rep["tss"])):
+            if getattr(caps, key) is not None:
+                brackets[key][0 if got <= getattr(caps, key) else 1] = (getattr(eff, key), got)
+        if rep["ok"]:
+            kept = result
         # NP's bound is conservative by the Jensen gap of the 30-s window (rider power that
-        # changes within 30 s): tighten the rows' targets by the last plan's gap, keep the
-        # plan that keeps the bounds (:data:`INTENSITY_CALIBRATIONS` at most)
+        # changes within 30 s): the rows' targets are moved by the secant on the last plans'
+        # figures (bracketing the target once one plan overshoots), and the last plan that
+        # keeps the bounds is kept (:data:`INTENSITY_CALIBRATIONS` at most)
         slack_if = caps.if_max is not None and rep["intensity_factor"] < 0.995 * caps.if_max
         slack_tss = caps.tss_max is not None and rep["tss"] < 0.99 * caps.tss_max
-        if calibrations >= INTENSITY_CALIBRATIONS or not (slack_if or slack_tss):
+        if calibrations >= INTENSITY_CALIBRATIONS or (rep["ok"] and not (slack_if or slack_tss)):
+            result = result if rep["ok"] or kept is None else kept
             break
-        kept, start, calibrations = result, result, calibrations + 1
+        start, calibrations = kept or result, calibrations + 1
         eff = dataclasses.replace(
-            eff,
-            if_max=None if eff.if_max is None or caps.if_max is None else
-            eff.if_max * caps.if_max / rep["intensity_factor"] * 0.998,
-            tss_max=None if eff.tss_max is None or caps.tss_max is None else
-            eff.tss_max * caps.tss_max / rep["tss"] * 0.996)
+            eff, **{key: _secant_target(getattr(caps, key), *brackets[key], margin)
+                    for key, margin in (("if_max", 0.998), ("tss_max", 0.996))
+                    if getattr(caps, key) is not None})
+    else:  # the passes ran out while the window moved or a calibration overshot
+        if kept is not None and not intensity_report(caps, result.plan.table, ftp)["ok"]:
+            result = kept
     s = result.plan.summary
     s["intensity_calibrations"] = calibrations
     f0 = base.plan.summary

@@ -43,19 +43,22 @@ RIDER_MODEL_OPTIONS: dict[str, dict[str, Any]] = {
 #: A solve that starts from a solution, primal and dual (a refined mesh, the next pass of the
 #: elapsed-time fixed point): the start's multipliers are used and the barrier parameter
 #: starts small, as near a solution it should (from 0.1 IPOPT would first walk away from it).
-#: The start is pushed 1e-3 off its bounds, not 1e-6 as the MPC's re-plans are: a refined
-#: mesh's start is not feasible (the coarse controls held on the finer intervals); measured on
-#: the century's first refinement (1,214 -> 4,244 intervals) that took 96 IPOPT iterations
-#: instead of 133. mu_init: under the adaptive rule (the paper's rider) 1e-3..1e-6 made no
-#: difference; under the critical-power rider's monotone one the century's refinement passes
-#: took 394 iterations in all from 1e-5, 342 from 1e-6, 344 from 1e-8, 592 from 1e-3.
+#: The start is pushed 1e-2 off its bounds, not 1e-6 as the MPC's re-plans are: a refined
+#: mesh's start is not feasible (the coarse controls held on the finer intervals). Measured on
+#: the century's default plan (critical-power rider, 5 refinement passes after the first
+#: solve; IPOPT iterations of all passes, benchmarks/speed.py): push 1e-7 447, 1e-5 441,
+#: 1e-3 327, 3e-3 298, 1e-2 274, 3e-2 316, 1e-1 611; on the climb 1e-3 153, 1e-2 117.
+#: mu_init: under the adaptive rule (the paper's rider) 1e-3..1e-6 made no difference; under
+#: the critical-power rider's monotone one (push 1e-3) the century's refinement passes took
+#: 394 iterations in all from 1e-5, 342 from 1e-6, 344 from 1e-8, 592 from 1e-3.
+WARM_START_BOUND_PUSH = 1e-2
 WARM_START_OPTIONS: dict[str, Any] = {
     "warm_start_init_point": "yes",
-    "warm_start_bound_push": 1e-3,
-    "warm_start_bound_frac": 1e-3,
-    "warm_start_slack_bound_push": 1e-3,
-    "warm_start_slack_bound_frac": 1e-3,
-    "warm_start_mult_bound_push": 1e-3,
+    "warm_start_bound_push": WARM_START_BOUND_PUSH,
+    "warm_start_bound_frac": WARM_START_BOUND_PUSH,
+    "warm_start_slack_bound_push": WARM_START_BOUND_PUSH,
+    "warm_start_slack_bound_frac": WARM_START_BOUND_PUSH,
+    "warm_start_mult_bound_push": WARM_START_BOUND_PUSH,
     "mu_init": 1e-6,
 }
 

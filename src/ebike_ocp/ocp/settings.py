@@ -64,7 +64,10 @@ class OcpSettings:
     terrain_weights: tuple[float, float, float] = (0.25, 0.55, 0.20)
     terrain_min_dx_m: float = 20.0
     terrain_max_dx_m: float = 500.0
-    terrain_intervals_per_uniform: float = 1.0
+    # 1.25 x the uniform mesh's intervals: on the century 16,120.5 s (+0.10 % of the fully
+    # refined 16,104.3 s) in 217 IPOPT iterations; 1.0 x gave 16,135.8 s (+0.20 %) in 274,
+    # 1.5 x 16,113.5 s in 248, 2.0 x 16,102.5 s in 349 (docs/performance.md)
+    terrain_intervals_per_uniform: float = 1.25
     max_memory_mb: float | None = None
 
     def __post_init__(self) -> None:

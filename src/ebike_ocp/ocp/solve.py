@@ -238,8 +238,11 @@ def first_mesh(route: Route, params: Params, settings: OcpSettings, road: Road) 
     from ebike_ocp.ocp.first_mesh import TerrainWeights, terrain_nodes
 
     n = max(1, round(mesh.n_intervals * settings.terrain_intervals_per_uniform))
-    nodes = terrain_nodes(road, params, n, min_dx_m=settings.terrain_min_dx_m,
-                          max_dx_m=settings.terrain_max_dx_m,
+    # a step asked for below the terrain mesh's shortest interval (--dx 5) is honoured: the
+    # bounds follow it, or the count above could not be laid out
+    nodes = terrain_nodes(road, params, n,
+                          min_dx_m=min(settings.terrain_min_dx_m, 0.5 * settings.dx_m),
+                          max_dx_m=max(settings.terrain_max_dx_m, 4.0 * settings.dx_m),
                           weights=TerrainWeights(*settings.terrain_weights))
     return mesh_on_nodes(route, nodes, params, scheme)
 
