@@ -32,6 +32,7 @@ GUESS_ASSIST_SPAN = 0.10  # grade above the threshold at which the assist reache
 GUESS_SOC_RESERVE = 0.05  # the bisection empties the battery down to this
 GUESS_MIN_SPEED_MPS = 1.5
 BISECTION_STEPS = 30
+STEADY_SPEED_TOL_MPS = 1e-9  # Newton's last step, m/s
 
 
 def steady_speed_mps(
@@ -48,7 +49,13 @@ def steady_speed_mps(
     for _ in range(40):
         f_res = (aero_force_n(v, headwind, p) + f_road) * v - p_wheel_w
         df = (aero_force_n(v + dv_eps, headwind, p) + f_road) * (v + dv_eps) - p_wheel_w - f_res
-        v = np.maximum(v - f_res / np.maximum(df / dv_eps, 1e-3), 0.05)
+        v_next = np.maximum(v - f_res / np.maximum(df / dv_eps, 1e-3), 0.05)
+        # converged everywhere (quadratically, from above): the remaining sweeps change nothing
+        # a guess needs, and this runs ~60 times per guess (the assist bisection)
+        done = np.max(np.abs(v_next - v), initial=0.0) < STEADY_SPEED_TOL_MPS
+        v = v_next
+        if done:
+            break
     return v
 
 

@@ -9,6 +9,8 @@ transcription.
 
 from __future__ import annotations
 
+import functools
+import sys
 import time
 from typing import Any
 
@@ -83,12 +85,40 @@ def status_of(return_status: str) -> str:
     return (Status.INFEASIBLE if "Infeasible" in return_status else Status.FAILED).value
 
 
+#: glibc's malloc: freed memory kept for reuse up to this much at the heap's top, bytes.
+HEAP_TRIM_THRESHOLD_B = 128 * 1024 * 1024
+
+
+@functools.cache
+def keep_freed_memory() -> bool:
+    """Have glibc's malloc serve large blocks from the heap and keep them when freed (once
+    per process; True if set). MUMPS allocates and frees its factor's workspace at every
+    factorisation, several per IPOPT iteration; glibc by default maps such blocks afresh
+    and unmaps them at free, and faulting the pages in again was the system time of the
+    solve: on the century's first mesh 0.8 s of 4.4 s (IPOPT's timing statistics, sys),
+    0.01 s with the blocks kept; the whole default plan 9.6 -> 8.4 s of CPU, peak memory
+    +14 MB. Not glibc (macOS, musl): nothing to do."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        libc.gnu_get_libc_version  # noqa: B018 (glibc's, or AttributeError)
+    except (OSError, AttributeError):
+        return False
+    m_trim_threshold, m_mmap_max = -1, -4  # malloc.h
+    return bool(libc.mallopt(m_mmap_max, 0)) and bool(
+        libc.mallopt(m_trim_threshold, HEAP_TRIM_THRESHOLD_B))
+
+
 def run(solver: Any, args: dict[str, Any]) -> dict[str, Any]:
     """Run a built ``casadi.nlpsol`` on ``args`` (x0, p, bounds, multipliers): the raw
     result with IPOPT's answer read once (``return_status``, ``iterations``, ``success``,
     ``solve_time_s``; the full ``stats`` kept)."""
     import numpy as np  # here: the settings (DEFAULT_OPTIONS) are read without NumPy
 
+    keep_freed_memory()
     t0 = time.perf_counter()
     sol = solver(**args)
     solve_time = time.perf_counter() - t0

@@ -76,6 +76,9 @@ def moving_average(values: ArrayLike, step_m: float, window_m: float) -> NDArray
     return uniform_filter1d(arr, size=size, mode="nearest")
 
 
+HAMPEL_CHUNK_CELLS = 1_000_000  # window cells per vectorised chunk (8 MB)
+
+
 def hampel_despike(
     distance_m: ArrayLike,
     values: ArrayLike,
@@ -106,20 +109,23 @@ def hampel_despike(
     half = window_m / 2.0
     lo = np.searchsorted(d, d - half, side="left")
     hi = np.searchsorted(d, d + half, side="right")
-    replaced = 0
-    for i in range(n):
-        a, b = lo[i], hi[i]
-        if b - a < max(min_points, 3):
-            continue
-        window = v[a:b]
-        med = float(np.median(window))
-        dev = abs(v[i] - med)
-        if dev <= min_deviation:
-            continue
-        mad = float(np.median(np.abs(window - med)))
-        if dev > n_sigmas * _MAD_TO_SIGMA * mad:
-            out[i] = med
-            replaced += 1
+    width = hi - lo
+    spike = np.zeros(n, dtype=bool)
+    med = np.zeros(n)
+    # the windows padded to the widest with NaN, in chunks of about a million cells
+    m = int(width.max())
+    chunk = max(1, HAMPEL_CHUNK_CELLS // m)
+    for start in range(0, n, chunk):
+        rows = slice(start, min(n, start + chunk))
+        idx = lo[rows, None] + np.arange(m)[None, :]
+        windows = np.where(idx < hi[rows, None], v[np.minimum(idx, n - 1)], np.nan)
+        med[rows] = np.nanmedian(windows, axis=1)
+        dev = np.abs(v[rows] - med[rows])
+        mad = np.nanmedian(np.abs(windows - med[rows, None]), axis=1)
+        spike[rows] = ((width[rows] >= max(min_points, 3)) & (dev > min_deviation)
+                       & (dev > n_sigmas * _MAD_TO_SIGMA * mad))
+    out[spike] = med[spike]
+    replaced = int(np.count_nonzero(spike))
     return out, replaced
 
 
