@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ebike_ocp.io import write_text_atomic
+from ebike_ocp.io.atomic import write_text_atomic
 from ebike_ocp.routes import load_route
 from ebike_ocp.studies.sensitivity import run_sensitivity
 

@@ -21,9 +21,9 @@ from ebike_ocp.model.critical_power import power_duration_w
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.params.riders import load_rider
-from ebike_ocp.plan import format_duration
 from ebike_ocp.riders.mmp import duration_grid_s, mean_maximal_power_w
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
+from ebike_ocp.support.durations import format_duration
 
 # The ride recorded on this route (shared/routes/c1_mt_tam_century_2014.gpx, unassisted, rider
 # unknown): 152.2 km in 6:23 moving time, 23.8 km/h (gpxpy's moving time).

@@ -63,8 +63,8 @@ def _child(spec: dict) -> dict:
         "limiter_brake_energy_wh": s["limiter_brake_energy_wh"],
     }
     if spec.get("check"):
-        from ebike_ocp.checks import along_road_check
-        from ebike_ocp.plan import Plan
+        from ebike_ocp.checks.integrate import along_road_check
+        from ebike_ocp.plan.plan import Plan
 
         with tempfile.TemporaryDirectory() as d:
             res.plan.write(d)

@@ -2,7 +2,7 @@
 
 Prints, per folder: the bike, rows faster than the cut-off (by 0.5 %), the largest assist at
 those rows, the motor's largest and smallest power, and each rule's worst excess
-(``ebike_ocp.assist_checks``). Run: ``python benchmarks/ebike_check.py out/eu out/eu-sim``.
+(``ebike_ocp.checks.assist``). Run: ``python benchmarks/ebike_check.py out/eu out/eu-sim``.
 The bike is the one in the folder's summary.json (``ebike``), re-read with its name.
 """
 
@@ -14,9 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ebike_ocp.assist_checks import assist_above_cutoff_rows, assist_report
+from ebike_ocp.checks.assist import assist_above_cutoff_rows, assist_report
 from ebike_ocp.params import Params, with_ebike
-from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.support.durations import format_duration
 
 
 def main() -> None:

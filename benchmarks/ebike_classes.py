@@ -24,19 +24,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ebike_ocp.assist_checks import assist_report, max_violation_w
+from ebike_ocp.checks.assist import assist_report, max_violation_w
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError
-from ebike_ocp.goals import RideGoal, rider_work_j
 from ebike_ocp.model import energy_capacity_j
 from ebike_ocp.ocp import OcpResult, OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import EBIKE_CLASSES, Params, describe_ebike, with_ebike
 from ebike_ocp.params.riders import DEFAULT_RIDER, load_rider
-from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.plan.goal import RideGoal, rider_work_j
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.report import plot_plans, save_figure
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
 from ebike_ocp.sim import PlanFollower, simulate
+from ebike_ocp.support.durations import format_duration
 
 # the DP's speed spacing for the pedelec: half the default (benchmarks/ebike_dp_gap.py, session
 # 6: +0.668 % of the NLP at 0.44 m/s, +0.467 % at 0.22 m/s with the trained-amateur rider)
@@ -170,7 +171,7 @@ def main() -> None:
          "wheel, by the grade of the road where it is given. Rule violations: the largest "
          "excess over all rows of the class's rules (assist above the cut-off by 0.5 %, above "
          "the peak, above the assist ratio, without pedalling, regeneration on a drive that "
-         "cannot), `ebike_ocp.assist_checks`.")
+         "cannot), `ebike_ocp.checks.assist`.")
     emit()
     emit(reading(plans, base))
     out = Path(args.out)

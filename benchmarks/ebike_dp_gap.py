@@ -16,13 +16,13 @@ import argparse
 import time
 
 from ebike_ocp.dp import DPSettings, solve_route_dp
-from ebike_ocp.goals import RideGoal
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import load_rider
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan.goal import RideGoal
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
+from ebike_ocp.support.durations import format_duration
 
 
 def main() -> None:

@@ -21,17 +21,17 @@ import time
 
 import numpy as np
 
-from ebike_ocp.goals import RideGoal, effort_report
 from ebike_ocp.model import rider_model
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import load_rider
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan.goal import RideGoal, effort_report
 from ebike_ocp.riders.mmp import duration_grid_s, mean_maximal_power_w
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
 from ebike_ocp.sim import PlanFollower, simulate
 from ebike_ocp.sim.strategies.follower import FollowerConfig
+from ebike_ocp.support.durations import format_duration
 
 RIDDEN_WORK_REL_TOL = 0.01  # a ride of the plan follows it only to within its time ...
 RIDDEN_SOF_TOL = 0.02  # ... and the same power held longer spends more W'

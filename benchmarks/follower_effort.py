@@ -11,15 +11,15 @@ import time
 
 import numpy as np
 
-from ebike_ocp.goals import RideGoal, effort_report
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params
 from ebike_ocp.params.riders import load_rider
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan.goal import RideGoal, effort_report
 from ebike_ocp.routes import load_route
 from ebike_ocp.sim import PlanFollower, simulate
 from ebike_ocp.sim.strategies.follower import FollowerConfig
+from ebike_ocp.support.durations import format_duration
 
 EFFORT = 0.8
 

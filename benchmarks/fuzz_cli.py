@@ -187,7 +187,7 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 
 
 def _temps(folder: Path) -> list[Path]:
-    from ebike_ocp.io import TEMP_PREFIX
+    from ebike_ocp.io.atomic import TEMP_PREFIX
 
     return [p for p in folder.rglob("*") if TEMP_PREFIX in p.name]
 
@@ -323,7 +323,7 @@ def interruptions(table: Table, work: Path, route: Path, rounds: int) -> None:
 
 
 def concurrent_pairs(table: Table, n: int, work: Path, route: Path) -> None:
-    from ebike_ocp.io import MANIFEST_NAME
+    from ebike_ocp.io.atomic import MANIFEST_NAME
 
     for k in range(n):
         out = work / f"pair{k}" / "out"

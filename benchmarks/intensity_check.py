@@ -1,4 +1,5 @@
-"""NP, IF and TSS of written plans, computed independently of ebike_ocp.intensity (issue 23).
+"""NP, IF and TSS of written plans, computed independently of
+ebike_ocp.metrics.intensity (issue 23).
 
 Reads each PLAN_DIR's plan.csv and summary.json; rebuilds the rider power on a 1-s grid by
 sampling each row's power at every whole second (pandas, not the package's energy-exact

@@ -15,7 +15,7 @@ import json
 import time
 from pathlib import Path
 
-from ebike_ocp.io import write_json_atomic, write_text_atomic
+from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic
 from ebike_ocp.mpc import SCENARIOS, load_scenario
 from ebike_ocp.params import Params
 from ebike_ocp.report.mpc import (

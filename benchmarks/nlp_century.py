@@ -13,8 +13,8 @@ import time
 
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
-from ebike_ocp.plan import format_duration
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
+from ebike_ocp.support.durations import format_duration
 
 
 def main() -> None:

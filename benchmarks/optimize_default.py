@@ -22,12 +22,12 @@ import resource
 import tempfile
 import time
 
-from ebike_ocp.checks import along_road_check
+from ebike_ocp.checks.integrate import along_road_check
 from ebike_ocp.cli.common import attach_rider, resolve_rider_params
-from ebike_ocp.goals import RideGoal
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
-from ebike_ocp.output import write_plan_outputs
+from ebike_ocp.plan.goal import RideGoal
+from ebike_ocp.report.plan_files import write_plan_outputs
 from ebike_ocp.routes import DEFAULT_ROUTE, load_route
 
 

@@ -34,3 +34,17 @@ def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     plan = namespace["plan"]
     assert plan.summary["status"] == "locally_optimal"  # type: ignore[attr-defined]
     assert plan.summary["final_soc"] >= 0.2 - 1e-6  # type: ignore[attr-defined]
+
+
+def test_layout_section_is_the_tree() -> None:
+    """README's layout section is what scripts/readme_layout.py generates from src/ebike_ocp
+    (run it with --write after adding or renaming a package)."""
+    import importlib.util
+
+    script = README.parent / "scripts" / "readme_layout.py"
+    spec = importlib.util.spec_from_file_location("readme_layout", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    text = README.read_text(encoding="utf-8")
+    assert module.readme_with_layout(text) == text

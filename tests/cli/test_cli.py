@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from ebike_ocp.cli import main
-from ebike_ocp.plan import PLAN_COLUMNS, POSITION_COLUMNS
+from ebike_ocp.plan.plan import PLAN_COLUMNS, POSITION_COLUMNS
 
 SHARED = Path(__file__).resolve().parents[2].parent / "shared" / "routes"
 
@@ -30,7 +30,7 @@ def test_optimize_writes_plan_summary_and_figure(tmp_path: Path, capsys,  # type
     assert code == 0
     assert "status locally optimal" in out
     table = pd.read_csv(out_dir / "plan.csv")
-    # motor_temp_c: the motor's heat evaluated on the plan (ebike_ocp.motor_heat, issue 23)
+    # motor_temp_c: the motor's heat evaluated on the plan (ebike_ocp.metrics.motor_heat, issue 23)
     assert list(table.columns) == [*PLAN_COLUMNS, "motor_temp_c", *POSITION_COLUMNS]
     summary = json.loads((out_dir / "summary.json").read_text())
     for key in (

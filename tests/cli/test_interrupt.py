@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from ebike_ocp.io import MANIFEST_NAME, TEMP_PREFIX
+from ebike_ocp.io.atomic import MANIFEST_NAME, TEMP_PREFIX
 
 CHILD = Path(__file__).with_name("interrupt_child.py")
 REPO = Path(__file__).resolve().parents[2]

@@ -1,5 +1,5 @@
 """Progress (issue 20, item 5): long commands show their steps and an ETA on stderr, the
-passes of a solve as the solver reports them (ebike_ocp.progress); --quiet stays quiet."""
+passes of a solve as the solver reports them (ebike_ocp.support.progress); --quiet stays quiet."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from ebike_ocp import progress
 from ebike_ocp.cli import compare_cmd, feedback, main
 from ebike_ocp.studies.comparison import NamedRun
+from ebike_ocp.support import progress
 
 FLAT = "distance_m,elevation_m\n0,0\n500,2\n1000,0\n"
 _ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")

@@ -12,7 +12,7 @@ import pytest
 
 from ebike_ocp.cli import main
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import (
+from ebike_ocp.io.atomic import (
     MANIFEST_NAME,
     TEMP_PREFIX,
     check_output_dir,

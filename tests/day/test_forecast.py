@@ -15,12 +15,12 @@ import pytest
 from ebike_ocp.day import parse_start_spec, resolve_start
 from ebike_ocp.day.forecast import HEIGHT_FACTOR, read_forecast, speed_and_from
 from ebike_ocp.errors import InputError
-from ebike_ocp.forecast_ride import ride_the_forecast, wind_on_route
 from ebike_ocp.mesh.road import segment_headwinds_mps
 from ebike_ocp.model import headwind_mps
 from ebike_ocp.params import Params
-from ebike_ocp.plan import PLAN_COLUMNS, Plan
+from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
 from ebike_ocp.routes import Route
+from ebike_ocp.studies.forecast_ride import ride_the_forecast, wind_on_route
 
 MARIN = (38.006192, -122.550926)
 

@@ -8,11 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ebike_ocp.checks import along_road_check
+from ebike_ocp.checks.integrate import along_road_check
 from ebike_ocp.cli import main
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.dp.ride import MIN_ROW_M
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 
 COARSE = ["--dv", "0.88", "--dsof", "0.084", "--dsoc", "0.048"]

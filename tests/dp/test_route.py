@@ -6,13 +6,13 @@ import json
 
 import pytest
 
-from ebike_ocp.checks import constraint_report, integrate_plan
+from ebike_ocp.checks.integrate import constraint_report, integrate_plan
 from ebike_ocp.cli import main
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import Road
 from ebike_ocp.ocp import OcpSettings, solve_route
-from ebike_ocp.plan import PLAN_COLUMNS, Plan
+from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
 from ebike_ocp.routes import load_route
 
 

@@ -6,17 +6,17 @@ from __future__ import annotations
 
 import pytest
 
-from ebike_ocp.assist_checks import assist_above_cutoff_rows, assist_report
+from ebike_ocp.checks.assist import assist_above_cutoff_rows, assist_report
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError
-from ebike_ocp.goals import RideGoal, rider_work_j
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import load_rider
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan.goal import RideGoal, rider_work_j
 from ebike_ocp.routes import load_route
 from ebike_ocp.sim import PlanFollower, simulate
+from ebike_ocp.support.durations import format_duration
 
 pytestmark = pytest.mark.slow
 EU = with_ebike(load_rider("trained-amateur").apply(Params()), "eu-pedelec")

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from ebike_ocp.cli import main
-from ebike_ocp.goals import RideGoal, effort_margins_j, effort_report, rider_work_j
 from ebike_ocp.model import rider_model
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params
 from ebike_ocp.params.riders import load_rider
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.goal import RideGoal, effort_margins_j, effort_report, rider_work_j
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.sim import PlanFollower, simulate
 from ebike_ocp.sim.strategies.follower import FollowerConfig
 

@@ -9,11 +9,11 @@ import pytest
 
 from ebike_ocp.cli import main
 from ebike_ocp.errors import InfeasibleError, InputError
-from ebike_ocp.goals import RideGoal, parse_duration, rider_work_j
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params, with_ebike
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan.goal import RideGoal, parse_duration, rider_work_j
+from ebike_ocp.support.durations import format_duration
 
 EU = with_ebike(Params(), "eu-pedelec")
 

@@ -12,13 +12,13 @@ import pytest
 
 from ebike_ocp.cli import main
 from ebike_ocp.errors import InfeasibleError, InputError
-from ebike_ocp.goals import IntensityGoal, RideGoal, parse_duration
-from ebike_ocp.intensity import intensity
+from ebike_ocp.metrics.intensity import intensity
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params
 from ebike_ocp.params.ebike import with_ebike
 from ebike_ocp.params.riders import load_rider
+from ebike_ocp.plan.goal import IntensityGoal, RideGoal, parse_duration
 
 CP = load_rider("trained-amateur").apply(Params())
 FTP = CP.rider.cp_w  # CP = 1.00 x FTP

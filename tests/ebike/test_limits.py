@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ebike_ocp.assist_checks import assist_above_cutoff_rows, assist_report, max_violation_w
+from ebike_ocp.checks.assist import assist_above_cutoff_rows, assist_report, max_violation_w
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params, with_ebike
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.sim import AggressiveStrategy, PlanFollower, simulate
 
 EU = with_ebike(Params(), "eu-pedelec")

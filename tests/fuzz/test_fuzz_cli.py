@@ -11,7 +11,7 @@ from types import ModuleType
 
 import pytest
 
-from ebike_ocp.io import TEMP_PREFIX
+from ebike_ocp.io.atomic import TEMP_PREFIX
 
 MEMORY_CAP_BYTES = 3 * 2**30  # address space: the interpreter, NumPy and CasADi map ~1.5 GB
 

@@ -9,13 +9,13 @@ import pandas as pd
 import pytest
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.metrics.motor_heat import attach_motor_heat
 from ebike_ocp.model.motor_thermal import (
     derate_factor,
     dtemp_dt_k_per_s,
     steady_temperature_c,
     temperature_series_c,
 )
-from ebike_ocp.motor_heat import attach_motor_heat
 from ebike_ocp.params.motor_thermal import DEFAULT_MOTOR_THERMAL as TH
 from ebike_ocp.params.motor_thermal import MotorThermal
 

@@ -7,7 +7,7 @@ import json
 import pandas as pd
 
 from ebike_ocp.cli import main
-from ebike_ocp.plan import PLAN_COLUMNS
+from ebike_ocp.plan.plan import PLAN_COLUMNS
 
 
 def test_mpc_command_writes_trace_summary_and_figures(tmp_path) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ebike_ocp.checks import ALONG_ROAD_TOL, along_road_check, along_road_report
+from ebike_ocp.checks.integrate import ALONG_ROAD_TOL, along_road_check, along_road_report
 from ebike_ocp.mesh import Road
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.ocp.refine import refine_nodes, ride_intervals
@@ -80,7 +80,7 @@ def test_the_audit_catches_bounds_it_is_told(climb_plan, climb_route) -> None:
 def test_a_stalling_interval_is_an_infinite_defect(climb_plan, climb_route, paper_params) -> None:
     table = climb_plan.table.copy()
     table.loc[5, "brake_n"] = 2000.0  # stops the bicycle inside the interval
-    from ebike_ocp.plan import Plan
+    from ebike_ocp.plan.plan import Plan
 
     rides = ride_intervals(Plan(table, climb_plan.summary), paper_params,
                            Road.from_route(climb_route, paper_params))
@@ -100,7 +100,7 @@ def test_the_restarted_audit_rides_each_interval_from_the_plan(climb_plan, climb
     assert chk.max_abs_v_error_mps <= 0.05
     assert chk.travel_time_rel_error < 1e-3
     assert not any(along_road_report(chk, p).values())
-    from ebike_ocp.plan import Plan
+    from ebike_ocp.plan.plan import Plan
 
     table = climb_plan.table.copy()
     i = int(np.argmin(np.abs(table["v_mps"].to_numpy() - 8.0)))  # a row well below v_max

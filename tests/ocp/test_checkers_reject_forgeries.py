@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from ebike_ocp.checks import constraint_report, integrate_plan
+from ebike_ocp.checks.integrate import constraint_report, integrate_plan
 from ebike_ocp.mesh import Road
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
-from ebike_ocp.plan_table import make_plan_table
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 
 # What the checks must show for a plan to pass: the bounds of tests/ocp/test_solve.py, and a

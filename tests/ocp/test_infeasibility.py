@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ebike_ocp.checks.feasibility import speed_floor_shortfall
 from ebike_ocp.cli import main
-from ebike_ocp.feasibility import speed_floor_shortfall
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 

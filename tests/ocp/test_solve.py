@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ebike_ocp.checks import constraint_report, integrate_plan
+from ebike_ocp.checks.integrate import constraint_report, integrate_plan
 from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
-from ebike_ocp.plan import PLAN_COLUMNS
+from ebike_ocp.plan.plan import PLAN_COLUMNS
 from ebike_ocp.routes import Route
 
 #: The same plans without the secondary criterion's cost measured (one more solve of the final

@@ -127,7 +127,7 @@ def test_the_rests_plan_is_reviewed_against_the_whole_ride(replan: Path, short_c
 
 
 def test_distances_beyond_100_km_keep_their_order(tmp_path: Path) -> None:
-    from ebike_ocp.plan import PLAN_COLUMNS, Plan
+    from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
 
     d = 100000.0 + np.array([0.0, 0.4, 0.8, 1.2, 125.0])  # a refined mesh past km 100
     table = pd.DataFrame({c: np.zeros(d.size) for c in PLAN_COLUMNS})

@@ -11,7 +11,7 @@ import pytest
 
 from ebike_ocp.cli import main
 from ebike_ocp.export.sections import plan_sections
-from ebike_ocp.plan import PLAN_COLUMNS, Plan
+from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
 from ebike_ocp.routes.climbs import find_climbs, turning_points
 
 

@@ -120,7 +120,7 @@ def _version(value: bool) -> None:
     if value:
         import casadi
 
-        from ebike_ocp.provenance import ipopt_version, package_version
+        from ebike_ocp.io.provenance import ipopt_version, package_version
 
         typer.echo(f"ebike-ocp {package_version()} (CasADi {casadi.__version__}, "
                    f"IPOPT {ipopt_version()})")
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     from ebike_ocp.cli import runtime
     from ebike_ocp.cli.feedback import set_quiet
     from ebike_ocp.cli.runtime import Interrupted, handle_signals, quiet_libraries
-    from ebike_ocp.provenance import set_command_line
+    from ebike_ocp.io.provenance import set_command_line
 
     set_command_line(["ebike-ocp", *(sys.argv[1:] if argv is None else argv)])
     set_quiet(False)  # until a command's --quiet says otherwise
@@ -193,9 +193,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _committed() -> list[Any]:
-    """The result sets committed in this process (:data:`ebike_ocp.io.COMMITTED`); none
-    while ``ebike_ocp.io`` is not imported (``--help`` does not import it)."""
-    io = sys.modules.get("ebike_ocp.io")
+    """The result sets committed in this process (:data:`ebike_ocp.io.atomic.COMMITTED`); none
+    while ``ebike_ocp.io.atomic`` is not imported (``--help`` does not import it)."""
+    io = sys.modules.get("ebike_ocp.io.atomic")
     return list(io.COMMITTED) if io is not None else []
 
 

@@ -47,7 +47,7 @@ def fit_command(
     """Fit CdA and Crr by least squares of the virtual elevation against the recorded one,
     over laps and segments, leaving out stops, braking and wind-struck segments."""
     from ebike_ocp.cli.common import resolve_params
-    from ebike_ocp.io import atomic_path, check_output_file, write_text_atomic
+    from ebike_ocp.io.atomic import atomic_path, check_output_file, write_text_atomic
     from ebike_ocp.report.after_ride import plot_virtual_elevation
     from ebike_ocp.ride.fit_drag import fit_drag
     from ebike_ocp.ride.recording import read_recording

@@ -23,7 +23,7 @@ from ebike_ocp.params import (
 from ebike_ocp.params.riders import DEFAULT_RIDER, RIDER_PRESETS, RiderSpec, load_rider
 
 if TYPE_CHECKING:
-    from ebike_ocp.goals import RideGoal
+    from ebike_ocp.plan.goal import RideGoal
     from ebike_ocp.routes import Route
 
 
@@ -63,8 +63,8 @@ def echo_written(paths: list[Path] | tuple[Path, ...]) -> str:
 
 def check_speed_floor(route: Route, params: Params) -> None:
     """InfeasibleError (exit 3) before any solve if no ride can hold the minimum speed on some
-    stretch of the route (:mod:`ebike_ocp.feasibility`)."""
-    from ebike_ocp.feasibility import speed_floor_shortfall
+    stretch of the route (:mod:`ebike_ocp.checks.feasibility`)."""
+    from ebike_ocp.checks.feasibility import speed_floor_shortfall
 
     short = speed_floor_shortfall(route, params)
     if short is not None:

@@ -28,7 +28,7 @@ from ebike_ocp.cli.options import (
     RouteArgument,
 )
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import result_set
+from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import check_nlp_budget
 from ebike_ocp.params import ebike_summary
 
@@ -72,7 +72,7 @@ def compare(
 ) -> None:
     """Run every strategy; write comparison.csv, comparison.md and the figures into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.goals import RideGoal
+    from ebike_ocp.plan.goal import RideGoal
 
     if not 1.0 <= dx <= 5000.0:
         raise InputError(f"--dx must lie between 1 and 5000 m, got {dx:g}")

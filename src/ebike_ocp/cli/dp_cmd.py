@@ -34,7 +34,7 @@ from ebike_ocp.cli.options import (
     WindOption,
 )
 from ebike_ocp.dp.settings import DPSettings
-from ebike_ocp.io import result_set
+from ebike_ocp.io.atomic import result_set
 
 STAGE_LABELS = {
     "prepare": "transition tables",
@@ -131,7 +131,7 @@ def dp(
 ) -> None:
     """Solve by dynamic programming; write plan.csv, summary.json and plan.png into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.goals import RideGoal
+    from ebike_ocp.plan.goal import RideGoal
 
     check_export_options(export, start)
     check_output_folder(out, "dp", force=force)
@@ -157,7 +157,7 @@ def dp(
         check_export_route(rte, export)
         check_speed_floor(rte, params)
         from ebike_ocp.dp import STAGES, solve_route_dp  # numba: once the inputs are checked
-        from ebike_ocp.output import write_plan_outputs
+        from ebike_ocp.report.plan_files import write_plan_outputs
 
         assert set(STAGE_LABELS) == set(STAGES)
         announce_kernel_compilation()
@@ -181,8 +181,8 @@ def dp(
 
 def _report(s: dict) -> None:
     """The lines of the DP plan's summary ``s`` on stdout."""
-    from ebike_ocp.durations import format_duration
-    from ebike_ocp.results import status_label
+    from ebike_ocp.plan.status import status_label
+    from ebike_ocp.support.durations import format_duration
 
     g = s["grid"]
     typer.echo(

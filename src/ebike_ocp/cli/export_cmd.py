@@ -12,7 +12,7 @@ from ebike_ocp.cli.common import echo_written
 from ebike_ocp.cli.options import START_HELP
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.formats import FORMATS, check_start, parse_formats
-from ebike_ocp.io import add_to_result_set, result_set
+from ebike_ocp.io.atomic import add_to_result_set, result_set
 
 if TYPE_CHECKING:
     from ebike_ocp.routes import Route

@@ -1,6 +1,6 @@
 """What a person sees on stderr while a long command works: rich progress bars with the
 elapsed time and an ETA, the passes of a solve as the solver reports them
-(:mod:`ebike_ocp.progress`), and a notice before a long first step. ``--quiet`` turns all of
+(:mod:`ebike_ocp.support.progress`), and a notice before a long first step. ``--quiet`` turns all of
 it off; the results a command prints on stdout and its errors stay.
 
 The live displays are transient: they leave nothing behind on a terminal. A bar that has a
@@ -57,7 +57,7 @@ def progress_bar(*count_columns: Any, transient: bool = False) -> Any:
 def working(message: str) -> Iterator[None]:
     """Show ``message`` on stderr for the duration of the block with a spinner, the elapsed
     time and an ETA; as soon as the solver reports its passes
-    (:func:`ebike_ocp.progress.report`), the passes done (of at most how many) and what the
+    (:func:`ebike_ocp.support.progress.report`), the passes done (of at most how many) and what the
     last one was, in place of the message (printed on stdout before)."""
     from rich.console import Console
     from rich.progress import (
@@ -68,7 +68,7 @@ def working(message: str) -> Iterator[None]:
         TimeRemainingColumn,
     )
 
-    from ebike_ocp.progress import Step, listening
+    from ebike_ocp.support.progress import Step, listening
 
     console = Console(stderr=True)
     if is_quiet() or not console.is_terminal:

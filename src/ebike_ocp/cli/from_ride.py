@@ -7,9 +7,9 @@ from pathlib import Path
 import typer
 
 from ebike_ocp.params import Params
-from ebike_ocp.plan import format_duration
 from ebike_ocp.ride.replan import RideState
 from ebike_ocp.routes import Route
+from ebike_ocp.support.durations import format_duration
 
 
 def rest_from_ride(route: Route, params: Params, ride_file: Path,

@@ -30,9 +30,9 @@ from ebike_ocp.cli.options import (
     WindOption,
 )
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import result_set
+from ebike_ocp.io.atomic import result_set
+from ebike_ocp.io.provenance import provenance
 from ebike_ocp.ocp.budget import check_nlp_budget
-from ebike_ocp.provenance import provenance
 
 
 @app.command()
@@ -80,8 +80,8 @@ def mpc(
     set_quiet(quiet)
     from rich.progress import TextColumn
 
-    from ebike_ocp.durations import format_duration
-    from ebike_ocp.goals import RideGoal
+    from ebike_ocp.plan.goal import RideGoal
+    from ebike_ocp.support.durations import format_duration
 
     check_output_folder(out, "mpc", force=force)
     with result_set(out, command="mpc") as rs:
@@ -94,7 +94,7 @@ def mpc(
             ride_day_inputs,
             wind_lines,
         )
-        from ebike_ocp.intensity import attach_intensity  # numpy: once the route is read
+        from ebike_ocp.metrics.intensity import attach_intensity
         ride_start, forecast = ride_day_inputs(rte, start, wind, params)
         if forecast is not None and compare:
             raise InputError("--wind goes with the MPC's own ride, not yet with --compare")

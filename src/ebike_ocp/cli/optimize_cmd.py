@@ -33,7 +33,7 @@ from ebike_ocp.cli.options import (
     StartOption,
     WindOption,
 )
-from ebike_ocp.io import result_set
+from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.settings import OcpSettings
 
@@ -95,7 +95,7 @@ def optimize(
     """Solve for the ride goal (default the fastest ride); write plan.csv, summary.json and
     plan.png into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.goals import RideGoal
+    from ebike_ocp.plan.goal import RideGoal
 
     check_export_options(export, start)
     check_output_folder(out, "nlp", force=force)
@@ -132,7 +132,7 @@ def optimize(
         check_nlp_budget(rte.total_distance_m, settings.dx_m, settings.degree,
                          max_memory_mb=max_memory_mb)
         from ebike_ocp.ocp.goals import solve_goal  # the solver: once the inputs are checked
-        from ebike_ocp.output import write_plan_outputs
+        from ebike_ocp.report.plan_files import write_plan_outputs
 
         with working(f"solving the NLP over {rte.name} (IPOPT)"):
             # InfeasibleError in words if the goal cannot be met
@@ -155,8 +155,8 @@ def optimize(
 def _report(s: dict, ride: Any = None) -> None:
     """The lines of the plan's summary ``s`` on stdout (``ride``: the partial ride of
     --from-ride, whose finish is told)."""
-    from ebike_ocp.durations import format_duration
-    from ebike_ocp.results import status_label
+    from ebike_ocp.plan.status import status_label
+    from ebike_ocp.support.durations import format_duration
 
     refined = s.get("mesh_refinement", [])
     mesh = (f"dx {s['dx_m']:.1f} m ({s['n_intervals']} intervals)" if len(refined) <= 1 else
@@ -193,7 +193,7 @@ def _report(s: dict, ride: Any = None) -> None:
         from ebike_ocp.cli.from_ride import echo_finish
 
         echo_finish(ride, s["travel_time_s"])
-    if "np_w" in s:  # a coach's figures (ebike_ocp.intensity), and whether it is all-out
+    if "np_w" in s:  # a coach's figures (ebike_ocp.metrics.intensity), and whether it is all-out
         typer.echo(intensity_line(s))
     ig = s.get("intensity_goal")
     if ig is not None:  # --target-if / --target-tss / --easy-start: kept, computed on 1 s

@@ -14,7 +14,7 @@ from ebike_ocp.cli.options import (
     EbikeOption,
     RiderOption,
 )
-from ebike_ocp.io import check_output_file, write_text_atomic
+from ebike_ocp.io.atomic import check_output_file, write_text_atomic
 from ebike_ocp.params import PARAMETER_SETS, params_to_toml
 
 

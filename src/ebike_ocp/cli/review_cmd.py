@@ -21,11 +21,12 @@ def review(
     planned and actual time, speed, power and NP, the time won or lost and its cause."""
     from ebike_ocp.cli.common import echo_written
     from ebike_ocp.export.positions import read_track
-    from ebike_ocp.io import result_set, write_json_atomic, write_text_atomic
-    from ebike_ocp.plan import Plan, format_duration
+    from ebike_ocp.io.atomic import result_set, write_json_atomic, write_text_atomic
+    from ebike_ocp.plan.plan import Plan
     from ebike_ocp.report.review_page import review_html
     from ebike_ocp.ride.recording import read_recording
     from ebike_ocp.ride.review import review_ride
+    from ebike_ocp.support.durations import format_duration
 
     out = out if out is not None else plan_dir / "review"
     with result_set(out, command="review") as rs:

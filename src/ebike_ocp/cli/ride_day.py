@@ -15,7 +15,7 @@ from ebike_ocp.day import RideStart, daylight_at, parse_start_spec, resolve_star
 from ebike_ocp.errors import InputError
 from ebike_ocp.export import CueSheet
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 
 if TYPE_CHECKING:
@@ -75,7 +75,7 @@ def read_wind(wind: Path | None, route: Route, ride_start: RideStart | None,
     if wind is None:
         return None
     from ebike_ocp.day.forecast import read_forecast
-    from ebike_ocp.forecast_ride import check_forecast_covers
+    from ebike_ocp.studies.forecast_ride import check_forecast_covers
 
     if ride_start is None:
         raise InputError("--wind needs --start: the forecast's hours are read against the "
@@ -101,12 +101,12 @@ def in_the_wind(route: Route, forecast: WindForecast | None, ride_start: RideSta
                 params: Params, method: Callable[[Route], R], plan_of: Callable[[R], Plan],
                 *, times: str = "the plan's own") -> tuple[R, Route]:
     """Run ``method`` on the route, under the forecast at the plan's own times if there is
-    one (:func:`ebike_ocp.forecast_ride.ride_the_forecast`); the plan gets plan.csv's
+    one (:func:`ebike_ocp.studies.forecast_ride.ride_the_forecast`); the plan gets plan.csv's
     ``headwind_mps`` and summary.json's ``wind_forecast``. Returns the last result and the
     route with the wind it was solved for."""
     if forecast is None or ride_start is None:
         return method(route), route
-    from ebike_ocp.forecast_ride import add_wind_columns, ride_the_forecast
+    from ebike_ocp.studies.forecast_ride import add_wind_columns, ride_the_forecast
 
     last: list[R] = []
 

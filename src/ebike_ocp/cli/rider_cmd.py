@@ -8,7 +8,7 @@ import typer
 
 from ebike_ocp.cli import rider_app
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import atomic_path, write_text_atomic
+from ebike_ocp.io.atomic import atomic_path, write_text_atomic
 from ebike_ocp.params.riders import RIDER_PRESETS, rider_to_toml
 
 
@@ -74,7 +74,7 @@ def _mass_of(activities: list, mass_kg: float | None) -> tuple[float, tuple[str,
 
 
 def _activity_lines(activities: list) -> list[str]:
-    from ebike_ocp.plan import format_duration
+    from ebike_ocp.support.durations import format_duration
 
     lines = []
     for a in activities:

@@ -30,7 +30,7 @@ from ebike_ocp.cli.options import (
     StartOption,
     WindOption,
 )
-from ebike_ocp.io import result_set
+from ebike_ocp.io.atomic import result_set
 from ebike_ocp.sim.registry import STRATEGY_NAMES
 
 
@@ -58,8 +58,8 @@ def simulate(
 ) -> None:
     """Simulate one strategy; write plan.csv, summary.json and plan.png into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.durations import format_duration
-    from ebike_ocp.goals import strategy_goal
+    from ebike_ocp.plan.goal import strategy_goal
+    from ebike_ocp.support.durations import format_duration
 
     check_export_options(export, start)
     check_output_folder(out, f"sim:{strategy}", force=force, reads=plan)
@@ -68,7 +68,7 @@ def simulate(
         # the plan to follow is read first: its goal is the ride's, named in the first lines
         to_follow, plan_goal = plan, None
         if plan is not None and strategy == "plan":
-            from ebike_ocp.plan import Plan
+            from ebike_ocp.plan.plan import Plan
 
             to_follow = Plan.read(plan)
             plan_goal = to_follow.summary.get("goal")
@@ -86,7 +86,7 @@ def simulate(
         )
         ride_start, forecast = ride_day_inputs(rte, start, wind, params)
         check_export_route(rte, export)
-        from ebike_ocp.output import write_plan_outputs
+        from ebike_ocp.report.plan_files import write_plan_outputs
         from ebike_ocp.sim import SimSettings, simulate_strategy
 
         settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)

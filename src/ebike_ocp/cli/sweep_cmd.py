@@ -12,7 +12,7 @@ import typer
 from ebike_ocp.cli import app
 from ebike_ocp.cli.feedback import set_quiet
 from ebike_ocp.errors import EbikeOcpError, InputError
-from ebike_ocp.io import check_output_dir
+from ebike_ocp.io.atomic import check_output_dir
 
 
 class SweepInterruptedError(EbikeOcpError):
@@ -23,7 +23,7 @@ class SweepInterruptedError(EbikeOcpError):
 
 def _progress_line(done: int, total: int, case: Any, row: dict[str, Any],
                    elapsed_s: float | None = None) -> str:
-    from ebike_ocp.durations import format_duration
+    from ebike_ocp.support.durations import format_duration
 
     shown = " ".join(f"{k}={v}" for k, v in case.override.items())
     t = row.get("travel_time_s")
@@ -37,7 +37,7 @@ def _eta(done: int, total: int, elapsed_s: float | None) -> str:
     """'  (0:04:10 elapsed, ETA 0:12:30)': the rest at the pace of the cases run so far."""
     if elapsed_s is None or done <= 0:
         return ""
-    from ebike_ocp.durations import format_duration
+    from ebike_ocp.support.durations import format_duration
 
     left = elapsed_s / done * max(total - done, 0)
     return f"  ({format_duration(elapsed_s)} elapsed, ETA {format_duration(left)})"

@@ -26,7 +26,7 @@ from ebike_ocp.cli.options import (
     RouteArgument,
 )
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import result_set
+from ebike_ocp.io.atomic import result_set
 
 
 @app.command()
@@ -42,8 +42,8 @@ def validate(
 ) -> None:
     """Validate the NLP against the DP; write report.md, report.html and figures into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.durations import format_duration
-    from ebike_ocp.goals import RideGoal
+    from ebike_ocp.plan.goal import RideGoal
+    from ebike_ocp.support.durations import format_duration
 
     if Path(fig_dir).is_absolute() or ".." in Path(fig_dir).parts:
         raise InputError(f"--fig-dir must be a sub-folder of --out, got {fig_dir!r}")

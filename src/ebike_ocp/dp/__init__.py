@@ -4,13 +4,13 @@
 >>> result = solve_route_dp(load_route("mt-tam-climb"), Params(), DPSettings())  # doctest: +SKIP
 >>> result.plan.summary["travel_time_s"], result.table(1000.0, 6.0, 0.2, 0.9)  # doctest: +SKIP
 
-The names are imported on first use (:mod:`ebike_ocp.lazy`): ``ebike_ocp.dp.settings`` alone
+The names are imported on first use (:mod:`ebike_ocp.support.lazy`): ``ebike_ocp.dp.settings`` alone
 imports neither numba nor the model.
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     from ebike_ocp.dp.backward_pass import backward

@@ -11,7 +11,6 @@ from typing import Any
 
 import numpy as np
 
-from ebike_ocp.assist_modes import add_assist_modes
 from ebike_ocp.dp.backward_pass import (
     DECLINE_BAND_W,
     Progress,
@@ -30,13 +29,15 @@ from ebike_ocp.dp.transitions import (
     integrate_segment,
 )
 from ebike_ocp.errors import InfeasibleError
-from ebike_ocp.goals import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.mesh import MeshInputs, Road, default_scheme, mesh_inputs
 from ebike_ocp.model import mean_assist_factor, motor_model, rider_model
 from ebike_ocp.params import Params, ebike_summary
-from ebike_ocp.plan import Plan
-from ebike_ocp.plan_table import make_plan_table
-from ebike_ocp.results import DpStats, Status
+from ebike_ocp.plan.assist_modes import add_assist_modes
+from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.stats import DpStats
+from ebike_ocp.plan.status import Status
+from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 
 STAGES = ("prepare", "backward", "forward")

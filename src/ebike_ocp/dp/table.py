@@ -36,7 +36,7 @@ from ebike_ocp.dp.grid import StateGrid
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.transitions import CADENCE_MODELS, CadenceFn, Candidates, candidates
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import write_with_atomic
+from ebike_ocp.io.atomic import write_with_atomic
 from ebike_ocp.params import Params
 
 TABLE_FORMAT = "ebike-ocp-dp-table"

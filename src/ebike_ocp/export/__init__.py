@@ -1,15 +1,15 @@
 """The plan taken on the road: sections, the cue sheet, bike-computer exports (FIT course and
 workout, GPX, Zwift) and the interactive plan page.
 
-Reports render data and run nothing: this package reads a :class:`~ebike_ocp.plan.Plan` (and
+Reports render data and run nothing: this package reads a :class:`~ebike_ocp.plan.plan.Plan` (and
 the route positions written beside it) and never imports a solver, the simulator or the CLI.
-The names are imported on first use (:mod:`ebike_ocp.lazy`): the format names and the start
+The names are imported on first use (:mod:`ebike_ocp.support.lazy`): the format names and the start
 time (``ebike_ocp.export.formats``) are checked without importing the renderers.
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     from ebike_ocp.export.cues import CueSheet, format_clock, parse_start, target_w

@@ -25,8 +25,9 @@ from ebike_ocp.export.sections import (
     Section,
     plan_sections,
 )
-from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes.climbs import MIN_GAIN_M
+from ebike_ocp.support.durations import format_duration
 
 #: Rider-parameter keys that hold a threshold power (W), in order of preference, with the
 #: label the cue sheet gives the percentage.

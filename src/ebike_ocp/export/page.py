@@ -23,7 +23,7 @@ import numpy as np
 
 from ebike_ocp.export.cues import CUE_TABLE_CSS, CueSheet
 from ebike_ocp.export.positions import plan_track
-from ebike_ocp.plan import format_duration
+from ebike_ocp.support.durations import format_duration
 
 #: Map and profile drawing sizes (SVG user units).
 MAP_W, MAP_H, MAP_PAD = 460.0, 460.0, 14.0

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.plan import POSITION_COLUMNS, Plan
+from ebike_ocp.plan.plan import POSITION_COLUMNS, Plan
 
 #: Columns of ``track.csv``.
 TRACK_COLUMNS = ("distance_m", "lat_deg", "lon_deg", "elevation_m")

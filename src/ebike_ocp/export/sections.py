@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes.climbs import MIN_GAIN_M, find_climbs
 
 #: A section's mean grade above this is a climb, below its negative a descent (fraction).

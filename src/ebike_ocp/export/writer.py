@@ -17,8 +17,8 @@ from ebike_ocp.export.page import plan_page
 from ebike_ocp.export.positions import read_track
 from ebike_ocp.export.sections import DEFAULT_MAX_LENGTH_M, DEFAULT_MIN_LENGTH_M
 from ebike_ocp.export.zwo import plan_zwo
-from ebike_ocp.io import write_with_atomic
-from ebike_ocp.plan import Plan
+from ebike_ocp.io.atomic import write_with_atomic
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes.climbs import MIN_GAIN_M
 
 

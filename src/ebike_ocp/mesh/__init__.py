@@ -3,13 +3,13 @@ cell, and the piecewise-constant :class:`Road` (neutral ground for the NLP, the 
 and the simulator, none of which imports another for it).
 
 ``collocation`` holds the collocation points and quadrature weights, which define the cells.
-The names are imported on first use (:mod:`ebike_ocp.lazy`): ``ebike_ocp.mesh.defaults``
+The names are imported on first use (:mod:`ebike_ocp.support.lazy`): ``ebike_ocp.mesh.defaults``
 alone imports neither NumPy nor CasADi.
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     from ebike_ocp.mesh.collocation import CollocationScheme, collocation_scheme

@@ -8,7 +8,7 @@ from ebike_ocp.mpc.dp_table import DPTableStrategy
 from ebike_ocp.mpc.estimator import SofEstimator
 from ebike_ocp.mpc.plant import PlantRider
 from ebike_ocp.mpc.scenarios import SCENARIOS, Scenario, load_scenario, scenario_from_dict
-from ebike_ocp.results import ReplanRecord
+from ebike_ocp.plan.stats import ReplanRecord
 
 __all__ = [
     "SCENARIOS",

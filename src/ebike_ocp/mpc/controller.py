@@ -43,8 +43,8 @@ from ebike_ocp.mpc.wind import HeadwindEstimator
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
-from ebike_ocp.results import ReplanRecord
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.stats import ReplanRecord
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import Command, Observation, PlanFollower, StrategyContext
 from ebike_ocp.sim.strategies import FollowerConfig

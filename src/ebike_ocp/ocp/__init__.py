@@ -1,12 +1,12 @@
 """The spatial-domain minimum-time problem, transcribed by direct collocation for IPOPT.
 
-The names below are imported on first use (:mod:`ebike_ocp.lazy`): importing a light module
+The names below are imported on first use (:mod:`ebike_ocp.support.lazy`): importing a light module
 of the package (``ebike_ocp.ocp.budget``, ``ebike_ocp.ocp.settings``) does not import CasADi.
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     # MeshInputs and mesh_inputs live in ebike_ocp.mesh; re-exported for the NLP's callers.

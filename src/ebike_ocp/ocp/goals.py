@@ -1,4 +1,4 @@
-"""The NLP for each ride goal (``ebike_ocp.goals``): fastest, target time, bounded effort.
+"""The NLP for each ride goal (``ebike_ocp.plan.goal``): fastest, target time, bounded effort.
 
 * fastest: :func:`~ebike_ocp.ocp.solve.solve_route` as it is;
 * effort X: the rider model says what X bounds (``RiderModel.effort_sof_max`` and
@@ -25,16 +25,8 @@ import casadi as ca
 import numpy as np
 
 from ebike_ocp.errors import InfeasibleError
-from ebike_ocp.goals import (
-    IntensityGoal,
-    RideGoal,
-    effort_margins_j,
-    effort_report,
-    intensity_ftp_w,
-    intensity_report,
-)
-from ebike_ocp.intensity import NP_WINDOW_S
 from ebike_ocp.mesh import mesh_inputs
+from ebike_ocp.metrics.intensity import NP_WINDOW_S
 from ebike_ocp.model import rider_model
 from ebike_ocp.ocp.diagnostics import describe_failure
 from ebike_ocp.ocp.infeasibility import explain_failure
@@ -61,8 +53,16 @@ from ebike_ocp.ocp.transcription import (
     variable_bounds,
 )
 from ebike_ocp.params import Params
-from ebike_ocp.plan import format_duration
+from ebike_ocp.plan.goal import (
+    IntensityGoal,
+    RideGoal,
+    effort_margins_j,
+    effort_report,
+    intensity_ftp_w,
+    intensity_report,
+)
 from ebike_ocp.routes import Route
+from ebike_ocp.support.durations import format_duration
 
 WORK_UNIT_J = 5000.0  # objective units of the effort goal: multipliers near one
 EFFORT_MARGIN_UNIT_J = 1.0e5  # constraint units of the effort bound's whole-ride margins
@@ -193,7 +193,7 @@ def _intensity_rows(tr: Transcription, caps: IntensityGoal, ftp_w: float,
     ride time T (its link row first, as the effort bound's).
 
     With S = sum_i (P_i / FTP)^4 dt_i (a sum of per-interval terms: a sparse Hessian) and
-    NP^4 <= S FTP^4 / (T - 30 s) for any ride (``ebike_ocp.intensity``):
+    NP^4 <= S FTP^4 / (T - 30 s) for any ride (``ebike_ocp.metrics.intensity``):
     IF <= X:   X^4 (T - 30) - S >= 0;
     TSS <= N:  TSS = 100 (T / 3600) IF^2 = T IF^2 / 36 (T in s), so IF^4 <= (36 N / T)^2 and
                (36 N / T)^2 (T - 30) - S >= 0 (the IF row with X^4 = (36 N / T)^2: same units);

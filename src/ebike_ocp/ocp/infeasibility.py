@@ -4,7 +4,7 @@ Called where the CLI raises the failure (exit 3); it reads the failed solve and,
 not enough, re-solves with a relaxed bound:
 
 1. **The speed floor** (a certain cause, independent of the solver,
-   :func:`ebike_ocp.feasibility.speed_floor_shortfall`): on some stretch, holding
+   :func:`ebike_ocp.checks.feasibility.speed_floor_shortfall`): on some stretch, holding
    ``limits.v_min_mps`` needs more energy than rider and motor at full power and the kinetic
    energy can give. Named with the km and the grade.
 2. **The final-SOC bound**: the problem without it is solved; if that succeeds, the bound is
@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ebike_ocp.feasibility import speed_floor_shortfall
+from ebike_ocp.checks.feasibility import speed_floor_shortfall
 from ebike_ocp.ocp.diagnostics import describe_failure
 
 if TYPE_CHECKING:

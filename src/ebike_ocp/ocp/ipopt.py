@@ -14,7 +14,7 @@ import sys
 import time
 from typing import Any
 
-from ebike_ocp.results import Status
+from ebike_ocp.plan.status import Status
 
 #: IPOPT over every NLP of the project, unless a setting or a rider model says otherwise.
 DEFAULT_OPTIONS: dict[str, Any] = {

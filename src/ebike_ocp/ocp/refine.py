@@ -3,7 +3,7 @@ plan (an overspeed between the rows, an end speed off the plan's, motor against 
 the mesh is cut finer and the problem solved again (docs/model.md, "Constraints along the
 road"). Also the plan's control figures that a rider reading it sees.
 
-The solver's own defect estimate, not the auditor: :mod:`ebike_ocp.checks` re-integrates
+The solver's own defect estimate, not the auditor: :mod:`ebike_ocp.checks.integrate` re-integrates
 the whole ride independently (a solver never imports its auditor).
 """
 
@@ -20,7 +20,7 @@ from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.transcription import Transcription
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 
 #: Thresholds of "the motor assists" and "the rider brakes" for the plan's control figures.
 ASSIST_THRESHOLD_W = 5.0

@@ -46,7 +46,7 @@ from ebike_ocp.ocp.solve import (
 )
 from ebike_ocp.ocp.transcription import Transcription, build_transcription, variable_bounds
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 
 #: Parameters that reach the built NLP only through solve-time inputs: the box bounds of the

@@ -21,7 +21,7 @@ class OcpSettings:
     dx_m: mesh step, m (the route is resampled to the nearest uniform step that ends at the
     finish); degree / scheme: collocation points per interval; soc_final_min: lower bound on
     SOC at the finish (None: only SOC >= 0); sof_max: upper bound on SOF along the ride (the
-    ``--effort`` goal, ``ebike_ocp.goals``; 1: none); ipopt: options passed to IPOPT over the
+    ``--effort`` goal, ``ebike_ocp.plan.goal``; 1: none); ipopt: options passed to IPOPT over the
     defaults.
 
     Mesh refinement (docs/model.md, "Constraints along the road"): after a solve every

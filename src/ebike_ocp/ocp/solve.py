@@ -10,10 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ebike_ocp import progress
-from ebike_ocp.assist_modes import add_assist_modes
 from ebike_ocp.errors import InfeasibleError
-from ebike_ocp.goals import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.mesh import MeshInputs, Road, collocation_scheme, mesh_inputs, mesh_on_nodes
 from ebike_ocp.model import motor_model, rider_model, smooth_cadence_radps
 from ebike_ocp.ocp import ipopt
@@ -42,10 +39,14 @@ from ebike_ocp.ocp.transcription import (
     variable_bounds,
 )
 from ebike_ocp.params import Params, ebike_summary
-from ebike_ocp.plan import Plan
-from ebike_ocp.plan_table import make_plan_table
-from ebike_ocp.results import NlpStats, Status
+from ebike_ocp.plan.assist_modes import add_assist_modes
+from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.stats import NlpStats
+from ebike_ocp.plan.status import Status
+from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
+from ebike_ocp.support import progress
 
 #: Aliases of the solver seam's (:mod:`ebike_ocp.ocp.ipopt`), for older callers.
 REFINE_WARM_START_OPTIONS = ipopt.WARM_START_OPTIONS

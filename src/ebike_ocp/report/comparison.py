@@ -10,10 +10,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from ebike_ocp.io import write_text_atomic
-from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.io.atomic import write_text_atomic
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.status import status_label
 from ebike_ocp.report.figures import plot_plan, plot_plans, save_figure
-from ebike_ocp.results import status_label
+from ebike_ocp.support.durations import format_duration
 
 
 def comparison_markdown(df: pd.DataFrame, *, reference: str = "nlp-follow",

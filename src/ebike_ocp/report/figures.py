@@ -13,9 +13,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ebike_ocp.io import atomic_path
-from ebike_ocp.plan import Plan, format_duration
-from ebike_ocp.results import status_label
+from ebike_ocp.io.atomic import atomic_path
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.status import status_label
+from ebike_ocp.support.durations import format_duration
 
 MPS_TO_KMH = 3.6
 

@@ -17,11 +17,12 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ebike_ocp.io import write_json_atomic, write_text_atomic
-from ebike_ocp.plan import format_duration, plan_csv_text
+from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic
+from ebike_ocp.plan.plan import plan_csv_text
+from ebike_ocp.plan.status import status_label
 from ebike_ocp.report.figures import save_figure
-from ebike_ocp.results import status_label
 from ebike_ocp.studies.results import ClosedLoopComparison, MpcRun
+from ebike_ocp.support.durations import format_duration
 
 
 def actual_vs_plan_figure(run: MpcRun) -> Figure:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ebike_ocp.plan import format_duration
+from ebike_ocp.support.durations import format_duration
 
 W, H = 1300, 560  # the profile's drawing area, px
 PAD_L, PAD_R, PAD_T = 60, 20, 10

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from ebike_ocp.io import write_with_atomic
+from ebike_ocp.io.atomic import write_with_atomic
 
 MAX_SERIES = 12  # lines per panel; more values of the second axis are thinned out
 

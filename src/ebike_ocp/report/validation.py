@@ -12,11 +12,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ebike_ocp.io import write_text_atomic
-from ebike_ocp.plan import Plan, format_duration
+from ebike_ocp.io.atomic import write_text_atomic
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.status import status_label
 from ebike_ocp.report.figures import MPS_TO_KMH, plt, save_figure
-from ebike_ocp.results import status_label
 from ebike_ocp.studies.results import Validation
+from ebike_ocp.support.durations import format_duration
 
 # --------------------------------------------------------------------------------------------
 # Figures

@@ -37,7 +37,7 @@ from ebike_ocp.errors import InputError
 from ebike_ocp.model import rider_model, smooth_cadence_radps
 from ebike_ocp.model.critical_power import cp_at_time_w
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.ride.align import align_ride
 from ebike_ocp.ride.recording import Recording
 from ebike_ocp.ride.review import MOVING_MPS

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.sections import Section, plan_sections
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.ride.align import align_ride
 from ebike_ocp.ride.recording import Recording
 

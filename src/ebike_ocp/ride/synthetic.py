@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ebike_ocp.io import write_text_atomic, write_with_atomic
+from ebike_ocp.io.atomic import write_text_atomic, write_with_atomic
 from ebike_ocp.model import acceleration_mps2, drive_force_n, road_force_n
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route

@@ -3,13 +3,13 @@
 >>> from ebike_ocp.routes import load_route
 >>> route = load_route("mt-tam-climb")  # doctest: +SKIP
 
-The names are imported on first use (:mod:`ebike_ocp.lazy`): the bundled names and the
+The names are imported on first use (:mod:`ebike_ocp.support.lazy`): the bundled names and the
 check that a route exists (``ebike_ocp.routes.bundled``) import no reader and no NumPy.
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     from ebike_ocp.routes.bundled import BUNDLED_ROUTES, DEFAULT_ROUTE, bundled_route_path

@@ -3,13 +3,13 @@
 >>> from ebike_ocp.sim import simulate, AggressiveStrategy  # doctest: +SKIP
 >>> result = simulate(route, params, AggressiveStrategy())  # doctest: +SKIP
 
-The names are imported on first use (:mod:`ebike_ocp.lazy`): the strategy names
+The names are imported on first use (:mod:`ebike_ocp.support.lazy`): the strategy names
 (``ebike_ocp.sim.registry.STRATEGY_NAMES``) are known without importing the simulator.
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     from ebike_ocp.sim.curves import Curve

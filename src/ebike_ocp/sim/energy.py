@@ -16,7 +16,7 @@ import pandas as pd
 
 from ebike_ocp.model import battery_loss_w, energy_capacity_j
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 
 J_PER_WH = 3600.0
 

@@ -9,7 +9,7 @@ from ebike_ocp.errors import InputError
 
 if TYPE_CHECKING:
     from ebike_ocp.params import Params
-    from ebike_ocp.plan import Plan
+    from ebike_ocp.plan.plan import Plan
     from ebike_ocp.routes import Route
     from ebike_ocp.sim.simulator import SimResult, SimSettings
 
@@ -29,7 +29,7 @@ def simulate_strategy(
     if name not in STRATEGY_NAMES:
         raise InputError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")
     # imported here: the strategy names alone (the command line's help) need no simulator
-    from ebike_ocp.plan import Plan
+    from ebike_ocp.plan.plan import Plan
     from ebike_ocp.sim.simulator import simulate
     from ebike_ocp.sim.strategies import (
         AggressiveStrategy,

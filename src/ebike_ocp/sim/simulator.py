@@ -30,7 +30,6 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import pandas as pd
 
-from ebike_ocp.assist_modes import add_assist_modes
 from ebike_ocp.errors import InputError
 from ebike_ocp.mesh.road import Road, UniformRoadLookup
 from ebike_ocp.model import (
@@ -46,9 +45,11 @@ from ebike_ocp.model import (
 )
 from ebike_ocp.model.actuators import clip_actuators
 from ebike_ocp.params import Params, ebike_summary
-from ebike_ocp.plan import Plan
-from ebike_ocp.plan_table import make_plan_table
-from ebike_ocp.results import SimStats, Status
+from ebike_ocp.plan.assist_modes import add_assist_modes
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.stats import SimStats
+from ebike_ocp.plan.status import Status
+from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.drivetrain import DRIVETRAIN_MODELS, CadenceTable
 from ebike_ocp.sim.step import Action, BikePlant, RideState, StepOutcome

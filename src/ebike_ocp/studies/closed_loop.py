@@ -19,7 +19,7 @@ from ebike_ocp.mpc.dp_table import DPTableStrategy
 from ebike_ocp.mpc.plant import PlantRider
 from ebike_ocp.mpc.scenarios import Scenario
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import (
     AggressiveStrategy,

@@ -23,12 +23,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ebike_ocp.checks import constraint_report
+from ebike_ocp.checks.integrate import constraint_report
 from ebike_ocp.mpc.bike_computer import BikeComputer
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
-from ebike_ocp.results import SimStats, Status
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.stats import SimStats
+from ebike_ocp.plan.status import Status
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.energy import energy_account
 from ebike_ocp.sim.simulator import SimSettings, simulate

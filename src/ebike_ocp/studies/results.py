@@ -10,8 +10,8 @@ from typing import Any
 
 import pandas as pd
 
-from ebike_ocp.plan import Plan
-from ebike_ocp.results import ReplanRecord
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.stats import ReplanRecord
 from ebike_ocp.routes import Route
 
 

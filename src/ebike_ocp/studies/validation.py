@@ -10,11 +10,11 @@ from collections.abc import Callable, Sequence
 from itertools import pairwise
 from typing import Any
 
-from ebike_ocp.checks import along_road_check, constraint_report
+from ebike_ocp.checks.integrate import along_road_check, constraint_report
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 from ebike_ocp.studies.results import Validation
 

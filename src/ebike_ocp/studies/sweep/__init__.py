@@ -4,13 +4,13 @@
 >>> run = run_sweep(load_spec("battery.toml"), "out/battery")  # doctest: +SKIP
 >>> run.table[["route", "battery.capacity_ah", "travel_time_s"]]  # doctest: +SKIP
 
-The names are imported on first use (:mod:`ebike_ocp.lazy`): the spec is read and checked
+The names are imported on first use (:mod:`ebike_ocp.support.lazy`): the spec is read and checked
 (``ebike_ocp.studies.sweep.spec``) without importing the engine (Dask, pandas, the solvers).
 """
 
 from typing import TYPE_CHECKING
 
-from ebike_ocp.lazy import exports_of, lazy_exports
+from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
     from ebike_ocp.studies.sweep.engine import SweepRun, run_sweep

@@ -15,7 +15,7 @@ from typing import Any
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 
 #: The DP's kernel threads in a sweep: one per case, the cluster's workers use the cores.

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
-from ebike_ocp.io import write_json_atomic, write_text_atomic, write_with_atomic
+from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic, write_with_atomic
 from ebike_ocp.studies.sweep.cases import Case, package_version
 from ebike_ocp.studies.sweep.spec import SweepSpec
 from ebike_ocp.studies.sweep.worker import OK_STATUSES

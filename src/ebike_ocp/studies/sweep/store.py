@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ebike_ocp.io import write_json_atomic
+from ebike_ocp.io.atomic import write_json_atomic
 
 
 def _plain(value: Any) -> Any:

@@ -27,8 +27,8 @@ from typing import Any
 from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.model import energy_capacity_j
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
-from ebike_ocp.results import Status
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.status import Status
 from ebike_ocp.routes import Route, load_route
 from ebike_ocp.studies.sweep.cases import RouteSource
 from ebike_ocp.studies.sweep.methods import NlpCache, run_dp, run_nlp, run_strategy

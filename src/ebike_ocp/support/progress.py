@@ -6,7 +6,7 @@ listens. The command line listens for the length of a command (:func:`listening`
 the steps with an ETA. Listeners are held in a context variable: a report from another
 thread (a sweep's workers) reaches no listener of the main thread.
 
->>> from ebike_ocp import progress
+>>> from ebike_ocp.support import progress
 >>> seen = []
 >>> with progress.listening(seen.append):
 ...     progress.report("mesh pass", 1, 5, "1214 intervals, 34 iterations")

@@ -28,7 +28,7 @@ from ebike_ocp.model import (
     ratio_power_limit_w,
 )
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 
 CUTOFF_SPEED_TOL = 0.005  # rows 0.5 % above the cut-off must not be assisted
 PEDAL_TOL_W = 1.0

@@ -7,7 +7,8 @@ import json
 
 import pytest
 
-from ebike_ocp.results import DpStats, NlpStats, Status, status_label
+from ebike_ocp.plan.stats import DpStats, NlpStats
+from ebike_ocp.plan.status import Status, status_label
 
 
 @pytest.mark.parametrize(
@@ -73,7 +74,7 @@ def test_a_plan_reports_status_success_and_message(climb_route, paper_params) ->
 def test_a_ride_reports_typed_simulator_statistics(climb_route, paper_params) -> None:  # type: ignore[no-untyped-def]
     """The simulator's figures are a SimStats serialised under the documented keys, and they
     add up: the energy account's battery and rider figures, the clipped-step counters."""
-    from ebike_ocp.results import SimStats
+    from ebike_ocp.plan.stats import SimStats
     from ebike_ocp.sim import AggressiveStrategy, SimSettings, simulate
 
     sim = simulate(climb_route, paper_params, AggressiveStrategy(), SimSettings(dt_s=1.0))

@@ -9,7 +9,7 @@ import pandas as pd
 
 from ebike_ocp.model import motor_model, pedal_force_n, rider_model
 from ebike_ocp.params import Params
-from ebike_ocp.plan import PLAN_COLUMNS
+from ebike_ocp.plan.plan import PLAN_COLUMNS
 from ebike_ocp.routes import Route
 
 
@@ -35,7 +35,7 @@ def make_plan_table(
     params: Params,
     headwind_mps: np.ndarray | None = None,
 ) -> pd.DataFrame:
-    """The plan table of :data:`ebike_ocp.plan.PLAN_COLUMNS`.
+    """The plan table of :data:`ebike_ocp.plan.plan.PLAN_COLUMNS`.
 
     Node arrays have N+1 entries; ``grade``, the controls and ``cadence_radps`` have N (one
     per segment) or N+1. Pedal force and the force limit are evaluated at the segment's start

@@ -5,12 +5,12 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from ebike_ocp.intensity import attach_intensity
-from ebike_ocp.io import write_text_atomic
-from ebike_ocp.motor_heat import attach_motor_heat
-from ebike_ocp.plan import Plan
-from ebike_ocp.plan_table import add_positions, route_track_table
-from ebike_ocp.provenance import provenance
+from ebike_ocp.io.atomic import write_text_atomic
+from ebike_ocp.io.provenance import provenance
+from ebike_ocp.metrics.intensity import attach_intensity
+from ebike_ocp.metrics.motor_heat import attach_motor_heat
+from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.table import add_positions, route_track_table
 from ebike_ocp.report import plot_plan, save_figure
 from ebike_ocp.routes import Route
 
@@ -24,13 +24,13 @@ def write_plan_outputs(
     the route has positions), ``track.csv`` the route's own finer positions (what exports
     draw, so they follow the road between rows), and the summary a ``reproduce`` block
     (versions, the route file's hash, the command line; see
-    :func:`ebike_ocp.provenance.provenance`).
+    :func:`ebike_ocp.io.provenance.provenance`).
     The figure is drawn before anything is written, so a failure leaves no partial output.
     """
-    if len(plan.table) >= 2:  # every plan's NP, IF, TSS, VI, work (ebike_ocp.intensity)
+    if len(plan.table) >= 2:  # every plan's NP, IF, TSS, VI, work (ebike_ocp.metrics.intensity)
         attach_intensity(plan.summary, plan.table["time_s"].to_numpy(),
                          plan.table["p_rider_w"].to_numpy())
-    # the motor's temperature on the plan (evaluated, not modelled: ebike_ocp.motor_heat)
+    # the motor's temperature on the plan (evaluated, not modelled: ebike_ocp.metrics.motor_heat)
     plan = dataclasses.replace(plan, table=attach_motor_heat(plan.table, plan.summary))
     if route is not None:
         plan = dataclasses.replace(plan, table=add_positions(plan.table, route),

@@ -23,7 +23,7 @@ from ebike_ocp.model import (
 )
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 
 CADENCE_MODELS: dict[str, Callable[[Any, Params], Any]] = {

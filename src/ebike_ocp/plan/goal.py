@@ -40,9 +40,9 @@ class IntensityGoal:
     """A coach's bounds on a ride (docs/goals.md, "Intensity goals"): ``if_max`` bounds the
     plan's intensity factor NP / FTP (``--target-if``), ``tss_max`` its training stress score
     (``--target-tss``), both through NP's upper bound (the 4th-power mean of the rider's power
-    over T - 30 s, ``ebike_ocp.intensity``); ``easy_start_s``: the first seconds of the ride at
-    most ``easy_start_share`` x FTP (``--easy-start``). They combine with the fastest ride and
-    with ``--target-time``."""
+    over T - 30 s, ``ebike_ocp.metrics.intensity``); ``easy_start_s``: the first seconds of
+    the ride at most ``easy_start_share`` x FTP (``--easy-start``). They combine with the
+    fastest ride and with ``--target-time``."""
 
     if_max: float | None = None
     tss_max: float | None = None
@@ -69,7 +69,7 @@ class IntensityGoal:
         return any(v is not None for v in (self.if_max, self.tss_max, self.easy_start_s))
 
     def describe(self) -> str:
-        from ebike_ocp.plan import format_duration
+        from ebike_ocp.support.durations import format_duration
 
         parts = ([f"IF <= {self.if_max:g}"] if self.if_max is not None else []) + (
             [f"TSS <= {self.tss_max:g}"] if self.tss_max is not None else []) + (
@@ -140,7 +140,7 @@ class RideGoal:
 
     def describe(self) -> str:
         """One line for the output, e.g. 'goal fastest ride' or 'goal least effort by 3:45:00'."""
-        from ebike_ocp.durations import format_duration
+        from ebike_ocp.support.durations import format_duration
 
         soc = "" if self.soc_final is None else f", final SOC >= {self.soc_final:g}"
         caps = (f", {self.intensity.describe()}" if self.intensity is not None
@@ -303,11 +303,11 @@ def intensity_ftp_w(p: Any) -> float:
 
 def intensity_report(goal: IntensityGoal, table: Any, ftp_w: float) -> dict[str, Any]:
     """Does a plan keep its intensity goal? NP, IF and TSS computed independently of the NLP
-    (on the 1-s grid, ``ebike_ocp.intensity``), the NLP's NP bound, and the easy start's
+    (on the 1-s grid, ``ebike_ocp.metrics.intensity``), the NLP's NP bound, and the easy start's
     highest power; ``ok`` to 1e-4 relative."""
     import numpy as np
 
-    from ebike_ocp.intensity import intensity, np_upper_bound_w
+    from ebike_ocp.metrics.intensity import intensity, np_upper_bound_w
 
     t = np.asarray(table["time_s"], dtype=float)
     p = np.asarray(table["p_rider_w"], dtype=float)

@@ -25,7 +25,7 @@ from ebike_ocp.model import (
     smallest_mode,
 )
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 
 MODE_SECTION_M = 2000.0  # a rider changes mode at most every 2 km (assumption)
 ASSIST_THRESHOLD_W = 1.0  # less assist than this needs no mode

@@ -29,7 +29,7 @@ from ebike_ocp.day.forecast import (
 from ebike_ocp.errors import InputError
 from ebike_ocp.mesh.road import segment_headwinds_mps
 from ebike_ocp.params import Params
-from ebike_ocp.plan import Plan
+from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
 
 DEFAULT_TOL_S = 30.0

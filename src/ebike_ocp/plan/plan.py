@@ -16,10 +16,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ebike_ocp.durations import format_duration  # noqa: F401  (re-exported: its home was here)
 from ebike_ocp.errors import InputError
-from ebike_ocp.io import write_json_atomic, write_text_atomic
-from ebike_ocp.results import MESSAGES, Status
+from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic
+from ebike_ocp.plan.status import MESSAGES, Status
 
 PLAN_COLUMNS: tuple[str, ...] = (
     "distance_m",

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ebike_ocp.intensity import (
+from ebike_ocp.metrics.intensity import (
     attach_intensity,
     effort_statement,
     intensity,
