@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ebike_ocp.checks.integrate import along_road_check, along_road_report
+from ebike_ocp.checks.reintegration import along_road_check, along_road_report
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.routes import load_route

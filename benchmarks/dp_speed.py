@@ -63,7 +63,7 @@ def _child(spec: dict) -> dict:
         "limiter_brake_energy_wh": s["limiter_brake_energy_wh"],
     }
     if spec.get("check"):
-        from ebike_ocp.checks.integrate import along_road_check
+        from ebike_ocp.checks.reintegration import along_road_check
         from ebike_ocp.plan.plan import Plan
 
         with tempfile.TemporaryDirectory() as d:

@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from ebike_ocp.checks.integrate import along_road_check
+from ebike_ocp.checks.reintegration import along_road_check
 from ebike_ocp.mesh import Road
 from ebike_ocp.model import rider_model, smooth_cadence_radps
 from ebike_ocp.model.integrate import distance_rates, rk4_distance_step

@@ -22,7 +22,7 @@ import resource
 import tempfile
 import time
 
-from ebike_ocp.checks.integrate import along_road_check
+from ebike_ocp.checks.reintegration import along_road_check
 from ebike_ocp.cli.common import attach_rider, resolve_rider_params
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal

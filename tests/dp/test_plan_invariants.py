@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ebike_ocp.checks.integrate import along_road_check
+from ebike_ocp.checks.reintegration import along_road_check
 from ebike_ocp.cli import main
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.dp.ride import MIN_ROW_M

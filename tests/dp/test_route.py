@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from ebike_ocp.checks.integrate import constraint_report, integrate_plan
+from ebike_ocp.checks.reintegration import constraint_report, integrate_plan
 from ebike_ocp.cli import main
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError

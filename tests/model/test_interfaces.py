@@ -133,7 +133,7 @@ def test_a_second_rider_model_is_selected_by_name() -> None:
 
 
 def test_a_second_rider_model_rides_in_every_method() -> None:
-    from ebike_ocp.checks.integrate import constraint_report
+    from ebike_ocp.checks.reintegration import constraint_report
     from ebike_ocp.dp import DPSettings, solve_route_dp
     from ebike_ocp.ocp import OcpSettings, solve_route
     from ebike_ocp.routes import Route

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ebike_ocp.checks.integrate import ALONG_ROAD_TOL, along_road_check, along_road_report
+from ebike_ocp.checks.reintegration import ALONG_ROAD_TOL, along_road_check, along_road_report
 from ebike_ocp.mesh import Road
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.ocp.refine import refine_nodes, ride_intervals

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from ebike_ocp.checks.integrate import constraint_report, integrate_plan
+from ebike_ocp.checks.reintegration import constraint_report, integrate_plan
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.routes import load_route

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from ebike_ocp.checks.integrate import constraint_report, integrate_plan
+from ebike_ocp.checks.reintegration import constraint_report, integrate_plan
 from ebike_ocp.mesh import Road
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params

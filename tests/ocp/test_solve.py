@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ebike_ocp.checks.integrate import constraint_report, integrate_plan
+from ebike_ocp.checks.reintegration import constraint_report, integrate_plan
 from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params

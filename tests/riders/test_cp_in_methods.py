@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ebike_ocp.checks.integrate import constraint_report, integrate_plan
+from ebike_ocp.checks.reintegration import constraint_report, integrate_plan
 from ebike_ocp.cli import main
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.solve import solve_route_dp

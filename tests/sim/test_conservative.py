@@ -17,7 +17,7 @@ from ebike_ocp.sim import (
     SimSettings,
     simulate,
 )
-from ebike_ocp.sim.drivetrain import CadenceTable
+from ebike_ocp.sim.cadence_table import CadenceTable
 from ebike_ocp.sim.simulator import StrategyContext
 
 CFG = ConservativeConfig()

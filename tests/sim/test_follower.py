@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from ebike_ocp.checks.integrate import constraint_report
+from ebike_ocp.checks.reintegration import constraint_report
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.sim import PlanFollower, SimSettings, energy_account, simulate

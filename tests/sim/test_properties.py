@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ebike_ocp.checks.integrate import constraint_report
+from ebike_ocp.checks.reintegration import constraint_report
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import (

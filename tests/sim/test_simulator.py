@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from ebike_ocp.checks.integrate import constraint_report
+from ebike_ocp.checks.reintegration import constraint_report
 from ebike_ocp.errors import InputError
 from ebike_ocp.model import cadence_radps, resistance_force_n, smooth_cadence_radps
 from ebike_ocp.params import Params

@@ -3,8 +3,8 @@ plan (an overspeed between the rows, an end speed off the plan's, motor against 
 the mesh is cut finer and the problem solved again (docs/model.md, "Constraints along the
 road"). Also the plan's control figures that a rider reading it sees.
 
-The solver's own defect estimate, not the auditor: :mod:`ebike_ocp.checks.integrate` re-integrates
-the whole ride independently (a solver never imports its auditor).
+The solver's own defect estimate, not the auditor: :mod:`ebike_ocp.checks.reintegration`
+re-integrates the whole ride independently (a solver never imports its auditor).
 """
 
 from __future__ import annotations

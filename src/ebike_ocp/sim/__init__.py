@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
+    from ebike_ocp.sim.cadence_table import DRIVETRAIN_MODELS, CadenceTable
     from ebike_ocp.sim.curves import Curve
-    from ebike_ocp.sim.drivetrain import DRIVETRAIN_MODELS, CadenceTable
     from ebike_ocp.sim.energy import EnergyAccount, energy_account
     from ebike_ocp.sim.registry import STRATEGY_NAMES, simulate_strategy
     from ebike_ocp.sim.simulator import (
@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 
 _EXPORTS = exports_of({
     "ebike_ocp.sim.curves": ["Curve"],
-    "ebike_ocp.sim.drivetrain": ["DRIVETRAIN_MODELS", "CadenceTable"],
+    "ebike_ocp.sim.cadence_table": ["DRIVETRAIN_MODELS", "CadenceTable"],
     "ebike_ocp.sim.energy": ["EnergyAccount", "energy_account"],
     "ebike_ocp.sim.simulator": ["DID_NOT_FINISH", "FINISHED", "Command", "Observation",
                                 "SimResult", "SimSettings", "Strategy", "StrategyContext",

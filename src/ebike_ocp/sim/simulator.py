@@ -51,7 +51,7 @@ from ebike_ocp.plan.stats import SimStats
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
-from ebike_ocp.sim.drivetrain import DRIVETRAIN_MODELS, CadenceTable
+from ebike_ocp.sim.cadence_table import DRIVETRAIN_MODELS, CadenceTable
 from ebike_ocp.sim.step import Action, BikePlant, RideState, StepOutcome
 
 FINISHED = Status.FINISHED.value

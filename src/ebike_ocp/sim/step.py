@@ -26,7 +26,7 @@ from ebike_ocp.model import (
     wheel_force_n,
 )
 from ebike_ocp.params import Params
-from ebike_ocp.sim.drivetrain import CadenceTable
+from ebike_ocp.sim.cadence_table import CadenceTable
 
 
 @dataclass(frozen=True)

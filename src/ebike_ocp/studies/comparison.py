@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ebike_ocp.checks.integrate import constraint_report
+from ebike_ocp.checks.reintegration import constraint_report
 from ebike_ocp.mpc.bike_computer import BikeComputer
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params

@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from itertools import pairwise
 from typing import Any
 
-from ebike_ocp.checks.integrate import along_road_check, constraint_report
+from ebike_ocp.checks.reintegration import along_road_check, constraint_report
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params

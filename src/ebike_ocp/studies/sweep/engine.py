@@ -340,7 +340,7 @@ def run_sweep(
                  stop=lambda: interrupt.requested or interrupt.terminated)
         interrupt.check()
 
-    from ebike_ocp.studies.sweep.results import sweep_table, write_results
+    from ebike_ocp.studies.sweep.outputs import sweep_table, write_results
 
     table = sweep_table(spec, cases, rows, stored)
     run = SweepRun(spec, cases, table, len(stored), len(tasks), out, workers)

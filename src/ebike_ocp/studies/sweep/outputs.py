@@ -3,7 +3,7 @@
 ``results.parquet`` and ``results.csv`` hold the same table: the case's inputs (route, method,
 one column per override key), its status and reason, travel time, energy figures, solve times
 and the worker that ran it. ``failures.md`` lists the failed cases by reason; the trade-off
-figures are drawn by :mod:`ebike_ocp.report.sweep`. Each file is written atomically.
+figures are drawn by :mod:`ebike_ocp.studies.sweep.figures`. Each file is written atomically.
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def failure_summary(table: pd.DataFrame) -> pd.DataFrame:
 
 def write_results(run: SweepRun) -> dict[str, Path]:
     """Write the table (Parquet, CSV), the failure summary, a manifest and the figures."""
-    from ebike_ocp.report.sweep import failures_markdown, write_tradeoff_figures
+    from ebike_ocp.studies.sweep.figures import failures_markdown, write_tradeoff_figures
 
     out = run.out_dir
     table = run.table
