@@ -10,8 +10,9 @@ import pytest
 
 from ebike_ocp.dp import DPSettings, DPTable, StateGrid, backward, forward
 from ebike_ocp.dp.table import interpolate
-from ebike_ocp.dp.transitions import CADENCE_MODELS, candidates
+from ebike_ocp.dp.transitions import candidates
 from ebike_ocp.mesh import MeshInputs
+from ebike_ocp.model.drivetrain import CADENCE_MODELS
 from ebike_ocp.params import Params
 
 TINY = DPSettings(dv_mps=2.6, dsof=0.25, dsoc=0.25, dp_rider_w=250.0, forward_v_refine=1)

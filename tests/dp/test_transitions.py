@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from ebike_ocp.dp.transitions import (
-    CADENCE_MODELS,
     Cadences,
     fatigue_limited_power_w,
     motor_split,
@@ -21,6 +20,7 @@ from ebike_ocp.model import (
     pedal_force_n,
     rider_model,
 )
+from ebike_ocp.model.drivetrain import CADENCE_MODELS
 
 CAD = 9.0  # rad/s
 

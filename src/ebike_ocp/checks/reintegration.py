@@ -7,7 +7,6 @@ from the collocation that made the plan, so a plan that exploits its discretisat
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,21 +14,15 @@ import numpy as np
 
 from ebike_ocp.mesh import Road
 from ebike_ocp.model import (
-    cadence_radps,
     motor_model,
     pedal_force_n,
     rider_model,
-    smooth_cadence_radps,
 )
+from ebike_ocp.model.drivetrain import CADENCE_MODELS
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
-
-CADENCE_MODELS: dict[str, Callable[[Any, Params], Any]] = {
-    "smooth": smooth_cadence_radps,
-    "gears": cadence_radps,
-}
 
 
 @dataclass(frozen=True)

@@ -15,13 +15,13 @@ from ebike_ocp.support.lazy import exports_of, lazy_exports
 if TYPE_CHECKING:
     from ebike_ocp.dp.backward_pass import backward
     from ebike_ocp.dp.grid import StateGrid, check_memory, memory_estimate_mb
-    from ebike_ocp.dp.settings import DRIVETRAIN_MODELS, DPSettings
+    from ebike_ocp.dp.settings import DPSettings
     from ebike_ocp.dp.solve import STAGES, DPResult, forward, solve_mesh_dp, solve_route_dp
     from ebike_ocp.dp.table import TABLE_FORMAT, Decision, DPTable, interpolate
 
 _EXPORTS = exports_of({
     "ebike_ocp.dp.grid": ["StateGrid", "check_memory", "memory_estimate_mb"],
-    "ebike_ocp.dp.settings": ["DRIVETRAIN_MODELS", "DPSettings"],
+    "ebike_ocp.dp.settings": ["DPSettings"],
     "ebike_ocp.dp.backward_pass": ["backward"],
     "ebike_ocp.dp.solve": ["STAGES", "DPResult", "forward", "solve_mesh_dp", "solve_route_dp"],
     "ebike_ocp.dp.table": ["TABLE_FORMAT", "Decision", "DPTable", "interpolate"],
@@ -29,7 +29,6 @@ _EXPORTS = exports_of({
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
-    "DRIVETRAIN_MODELS",
     "STAGES",
     "TABLE_FORMAT",
     "DPResult",

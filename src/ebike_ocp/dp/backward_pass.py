@@ -24,8 +24,6 @@ from ebike_ocp.dp.kernel import NO_SOC_SHIFT, backward_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.table import _cells
 from ebike_ocp.dp.transitions import (
-    CADENCE_MODELS,
-    CadenceFn,
     Cadences,
     fatigue_limited_power_w,
     motor_split,
@@ -37,6 +35,7 @@ from ebike_ocp.dp.transitions import (
 )
 from ebike_ocp.mesh import MeshInputs
 from ebike_ocp.model import mean_assist_factor, rider_model
+from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
 from ebike_ocp.params import Params
 
 Progress = Callable[[str, int, int], None]

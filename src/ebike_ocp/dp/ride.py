@@ -43,7 +43,6 @@ import numpy as np
 
 from ebike_ocp.dp.table import Decision
 from ebike_ocp.dp.transitions import (
-    CadenceFn,
     integrate_segment,
     motor_split,
     rider_wheel_power_w,
@@ -51,6 +50,7 @@ from ebike_ocp.dp.transitions import (
     wheel_power_needed_w,
 )
 from ebike_ocp.model import mean_assist_factor, motor_model
+from ebike_ocp.model.drivetrain import CadenceFn
 from ebike_ocp.params import Params
 
 WAYS = ("track", "eager", "held")

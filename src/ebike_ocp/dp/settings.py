@@ -7,8 +7,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.params.components import DRIVETRAIN_MODELS
 
-DRIVETRAIN_MODELS = ("smooth", "gears")
 #: How the forward pass rides a stage's decision on the road: "track" cell by cell as a
 #: feedback law (:mod:`ebike_ocp.dp.ride`), "held" with the stage's controls held, "best"
 #: both, keeping the one whose time plus the value function's time to go is the smaller.

@@ -23,14 +23,11 @@ from ebike_ocp.dp.ride import MIN_ROW_M, WAYS, CellRows, StageRides, ride_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.store import ValueStore, checkpoint_spacing
 from ebike_ocp.dp.table import Decision, DPTable
-from ebike_ocp.dp.transitions import (
-    CADENCE_MODELS,
-    CadenceFn,
-    integrate_segment,
-)
+from ebike_ocp.dp.transitions import integrate_segment
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import MeshInputs, Road, default_scheme, mesh_inputs
 from ebike_ocp.model import mean_assist_factor, motor_model, rider_model
+from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j

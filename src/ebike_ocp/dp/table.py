@@ -34,9 +34,10 @@ import numpy as np
 
 from ebike_ocp.dp.grid import StateGrid
 from ebike_ocp.dp.settings import DPSettings
-from ebike_ocp.dp.transitions import CADENCE_MODELS, CadenceFn, Candidates, candidates
+from ebike_ocp.dp.transitions import Candidates, candidates
 from ebike_ocp.errors import InputError
 from ebike_ocp.io.atomic import write_with_atomic
+from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
 from ebike_ocp.params import Params
 
 TABLE_FORMAT = "ebike-ocp-dp-table"

@@ -25,34 +25,22 @@ adjusting the motor power (or brake) so that the segment ends at the chosen v1.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ebike_ocp.model import (
-    cadence_radps,
     drive_force_n,
     kinetic_energy_change_j,
     mean_assist_factor,
     motor_model,
     resistance_force_n,
     rider_model,
-    smooth_cadence_radps,
 )
+from ebike_ocp.model.drivetrain import CadenceFn
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.params import Params
-
-CadenceFn = Callable[[Any, Params], Any]
-
-def _gears_cadence(v: Any, p: Params) -> Any:
-    """The real gears' cadence for speed arrays of any shape (select_gear takes 1-D ones)."""
-    v = np.asarray(v, dtype=float)
-    return np.reshape(cadence_radps(v.ravel(), p), v.shape) if v.ndim > 1 else cadence_radps(v, p)
-
-
-CADENCE_MODELS: dict[str, CadenceFn] = {"smooth": smooth_cadence_radps, "gears": _gears_cadence}
 
 
 def segment_time_s(v0: Any, v1: Any, dx_m: Any) -> np.ndarray:

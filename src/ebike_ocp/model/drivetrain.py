@@ -14,12 +14,17 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from ebike_ocp.model.backend import smooth_min
 from ebike_ocp.params import Params
+from ebike_ocp.params.components import DRIVETRAIN_MODELS
+
+#: A cadence model: speed, m/s (any shape) -> cadence, rad/s.
+CadenceFn = Callable[[Any, Params], Any]
 
 
 def gear_ratios(p: Params) -> np.ndarray:
@@ -90,3 +95,9 @@ def power_limit_force_n(cadence_radps: float, p: Params) -> float:
 def crank_power_w(f_pedal_n: Any, cadence: Any, p: Params) -> Any:
     """Crank power, W, of pedal force ``f_pedal_n`` at ``cadence`` rad/s."""
     return f_pedal_n * p.bike.crank_length_m * cadence
+
+
+#: Cadence by drivetrain model, for speeds of any shape (the names: ``DRIVETRAIN_MODELS``).
+CADENCE_MODELS: dict[str, CadenceFn] = {"gears": cadence_radps, "smooth": smooth_cadence_radps}
+if tuple(CADENCE_MODELS) != DRIVETRAIN_MODELS:  # one registry: the names and the functions
+    raise ImportError(f"CADENCE_MODELS {tuple(CADENCE_MODELS)} != {DRIVETRAIN_MODELS}")

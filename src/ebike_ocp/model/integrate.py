@@ -3,17 +3,16 @@ under held controls (the checks' fine re-integration, the DP's forward pass)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from ebike_ocp.model.drivetrain import CadenceFn
 from ebike_ocp.model.dynamics import dt_dx_s_per_m, per_metre, time_rates
 from ebike_ocp.model.motor import motor_model
 from ebike_ocp.model.rider import RiderModel
 from ebike_ocp.params import Params
 
-CadenceFn = Callable[[Any, Params], Any]
 V_FLOOR_MPS = 1e-3  # the spatial form needs v > 0; a plan never gets near this
 
 

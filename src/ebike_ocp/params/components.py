@@ -173,6 +173,14 @@ class Bike:
     )
 
 
+#: The drivetrain models, the one registry of the choice (the DP's and the simulator's
+#: ``drivetrain``, the checks' ``model``): "gears", the real cassette and the shifting rule;
+#: "smooth", its smooth twin (the NLP's). ``model.drivetrain.CADENCE_MODELS`` maps each name
+#: to its cadence; here, in the light parameters, so that settings check a name without
+#: importing the model.
+DRIVETRAIN_MODELS = ("gears", "smooth")
+
+
 @dataclass(frozen=True)
 class Drivetrain:
     """Gears and the shifting rule (the paper's gear model, from its ref. [6], is not given).

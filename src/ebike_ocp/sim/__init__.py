@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
-    from ebike_ocp.sim.cadence_table import DRIVETRAIN_MODELS, CadenceTable
+    from ebike_ocp.sim.cadence_table import CadenceTable
     from ebike_ocp.sim.curves import Curve
     from ebike_ocp.sim.energy import EnergyAccount, energy_account
     from ebike_ocp.sim.registry import STRATEGY_NAMES, simulate_strategy
@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 
 _EXPORTS = exports_of({
     "ebike_ocp.sim.curves": ["Curve"],
-    "ebike_ocp.sim.cadence_table": ["DRIVETRAIN_MODELS", "CadenceTable"],
+    "ebike_ocp.sim.cadence_table": ["CadenceTable"],
     "ebike_ocp.sim.energy": ["EnergyAccount", "energy_account"],
     "ebike_ocp.sim.simulator": ["DID_NOT_FINISH", "FINISHED", "Command", "Observation",
                                 "SimResult", "SimSettings", "Strategy", "StrategyContext",
@@ -55,7 +55,6 @@ __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "DID_NOT_FINISH",
-    "DRIVETRAIN_MODELS",
     "FINISHED",
     "STRATEGY_NAMES",
     "AggressiveConfig",

@@ -22,8 +22,7 @@ from ebike_ocp.model import (
     smooth_cadence_radps,
 )
 from ebike_ocp.params import Params
-
-DRIVETRAIN_MODELS = ("gears", "smooth")
+from ebike_ocp.params.components import DRIVETRAIN_MODELS
 
 
 @dataclass

@@ -45,13 +45,14 @@ from ebike_ocp.model import (
 )
 from ebike_ocp.model.actuators import clip_actuators
 from ebike_ocp.params import Params, ebike_summary
+from ebike_ocp.params.components import DRIVETRAIN_MODELS
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import SimStats
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
-from ebike_ocp.sim.cadence_table import DRIVETRAIN_MODELS, CadenceTable
+from ebike_ocp.sim.cadence_table import CadenceTable
 from ebike_ocp.sim.step import Action, BikePlant, RideState, StepOutcome
 
 FINISHED = Status.FINISHED.value
