@@ -32,7 +32,9 @@ def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     namespace: dict[str, object] = {}
     exec(compile(code, "README.md", "exec"), namespace)
     plan = namespace["plan"]
+    # (the ignore below: plan comes out of exec (an object): it is the README's Plan)
     assert plan.summary["status"] == "locally_optimal"  # type: ignore[attr-defined]
+    # (the ignore below: likewise)
     assert plan.summary["final_soc"] >= 0.2 - 1e-6  # type: ignore[attr-defined]
 
 

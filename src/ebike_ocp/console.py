@@ -23,7 +23,7 @@ try:
 
     _fast.pthread_sigmask(_fast.SIG_BLOCK, (_fast.SIGINT, _fast.SIGTERM))  # HANDLED FROM HERE
 except (ImportError, AttributeError):  # no C module or no signal masks: the public module
-    import signal as _fast  # type: ignore[no-redef]
+    import signal as _fast
 
 _CODES = {int(_fast.SIGINT): 130, int(_fast.SIGTERM): 143}
 

@@ -22,7 +22,7 @@ def main() -> int:
     original = getattr(module, name)
 
     @functools.wraps(original)
-    def wrapped(*args, **kwargs):  # type: ignore[no-untyped-def]
+    def wrapped(*args, **kwargs):
         result = original(*args, **kwargs)
         Path(flag).touch()
         return result

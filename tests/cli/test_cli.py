@@ -22,7 +22,7 @@ def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, 
     return code, out, err
 
 
-def test_optimize_writes_plan_summary_and_figure(tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+def test_optimize_writes_plan_summary_and_figure(tmp_path: Path, capsys,
                                                  short_climb_csv: Path) -> None:
     out_dir = tmp_path / "out"
     code, out, _ = run(["optimize", str(short_climb_csv), "--dx", "250", "--out", str(out_dir)],
@@ -46,7 +46,7 @@ def test_optimize_writes_plan_summary_and_figure(tmp_path: Path, capsys,  # type
     assert not list(out_dir.glob(".*tmp"))  # no temporary files left
 
 
-def test_route_info_json(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_route_info_json(capsys) -> None:
     code, out, _ = run(["route", "info", "mt-tam-climb", "--json"], capsys)
     assert code == 0
     info = json.loads(out)
@@ -63,7 +63,7 @@ def test_route_info_json(capsys) -> None:  # type: ignore[no-untyped-def]
     ],
 )
 def test_bad_input_is_one_line_exit_2_nothing_written(
-    tmp_path: Path, capsys, args: list[str], fragment: str  # type: ignore[no-untyped-def]
+    tmp_path: Path, capsys, args: list[str], fragment: str
 ) -> None:
     out_dir = tmp_path / "out"
     code, _, err = run([*args, "--out", str(out_dir)] if args[0] == "optimize" else args, capsys)
@@ -78,7 +78,7 @@ def test_bad_input_is_one_line_exit_2_nothing_written(
     ["e_gpx_mismatched_close_tag.gpx", "e_gpx_no_elevations.gpx", "e_gpx_waypoints_only.gpx",
      "e_fit_unexpected_eof.fit"],
 )
-def test_broken_shared_files_are_refused(tmp_path: Path, capsys, name: str) -> None:  # type: ignore[no-untyped-def]
+def test_broken_shared_files_are_refused(tmp_path: Path, capsys, name: str) -> None:
     if not SHARED.is_dir():
         pytest.skip("shared routes not available")
     code, _, err = run(["optimize", str(SHARED / name), "--out", str(tmp_path / "o")], capsys)
@@ -86,7 +86,7 @@ def test_broken_shared_files_are_refused(tmp_path: Path, capsys, name: str) -> N
     assert not (tmp_path / "o").exists()
 
 
-def test_invalid_parameter_file_is_exit_2(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_invalid_parameter_file_is_exit_2(tmp_path: Path, capsys) -> None:
     bad = tmp_path / "p.toml"
     bad.write_text("[battery]\ncapacity_ah = 0\n")
     code, _, err = run(
@@ -96,14 +96,14 @@ def test_invalid_parameter_file_is_exit_2(tmp_path: Path, capsys) -> None:  # ty
     assert "battery.capacity_ah" in err and "0" in err
 
 
-def test_csv_with_nan_is_exit_2(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_csv_with_nan_is_exit_2(tmp_path: Path, capsys) -> None:
     f = tmp_path / "r.csv"
     f.write_text("distance_m,elevation_m\n0,10\n100,nan\n200,12\n")
     code, _, err = run(["optimize", str(f), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and err.count("\n") == 1
 
 
-def test_infeasible_final_soc_is_exit_3(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_infeasible_final_soc_is_exit_3(tmp_path: Path, capsys) -> None:
     route = tmp_path / "flat.csv"
     route.write_text("distance_m,elevation_m\n0,0\n500,0\n1000,0\n")
     params = tmp_path / "p.toml"
@@ -139,7 +139,7 @@ def _console_script() -> list[str]:
     [(["optimize", "--dx", "abc"], "--dx"), (["optimize", "--bogus"], "--bogus"),
      (["no-such-command"], "no-such-command")],
 )
-def test_usage_errors_are_one_line_exit_2(capsys, args: list[str], fragment: str) -> None:  # type: ignore[no-untyped-def]
+def test_usage_errors_are_one_line_exit_2(capsys, args: list[str], fragment: str) -> None:
     code, _, err = run(args, capsys)
     assert code == 2
     assert err.startswith("error: ") and err.count("\n") == 1 and fragment in err

@@ -11,7 +11,7 @@ from ebike_ocp.cli import compare_cmd, dp_cmd
 from ebike_ocp.studies.comparison import NamedRun
 
 
-def test_compare_progress_wraps_every_run_and_counts_them(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_compare_progress_wraps_every_run_and_counts_them(capsys) -> None:
     calls: list[str] = []
     runs = [NamedRun(n, n.upper(), lambda done, n=n: calls.append(n) or n) for n in "abc"]
     with compare_cmd.run_progress(runs) as tracked:

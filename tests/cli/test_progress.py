@@ -18,7 +18,7 @@ _ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 
 
 @pytest.fixture(autouse=True)
-def _not_quiet():  # type: ignore[no-untyped-def]
+def _not_quiet():
     feedback.set_quiet(False)
     yield
     feedback.set_quiet(False)
@@ -46,7 +46,7 @@ def test_a_report_reaches_the_listeners_of_its_block_only() -> None:
     assert inner[0] == progress.Step("mesh pass", 1, 5, "1214 intervals, 242 iterations")
 
 
-def test_a_solve_shows_its_passes_and_an_eta_on_a_terminal(terminal: None, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_a_solve_shows_its_passes_and_an_eta_on_a_terminal(terminal: None, capsys) -> None:
     with feedback.working("solving the NLP over flat (IPOPT)"):
         time.sleep(0.15)
         progress.report("mesh pass", 1, 5, "1214 intervals, 242 iterations")
@@ -58,7 +58,7 @@ def test_a_solve_shows_its_passes_and_an_eta_on_a_terminal(terminal: None, capsy
     assert "ETA" in err
 
 
-def test_quiet_draws_nothing_even_on_a_terminal(terminal: None, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_quiet_draws_nothing_even_on_a_terminal(terminal: None, capsys) -> None:
     feedback.set_quiet(True)
     with feedback.working("solving"):
         progress.report("mesh pass", 1, 5, "1214 intervals")
@@ -69,7 +69,7 @@ def test_quiet_draws_nothing_even_on_a_terminal(terminal: None, capsys) -> None:
     assert capsys.readouterr().err == ""
 
 
-def test_the_bars_have_an_eta(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_the_bars_have_an_eta(capsys) -> None:
     runs = [NamedRun(n, n.upper(), lambda done, n=n: n) for n in "abc"]
     with compare_cmd.run_progress(runs) as tracked:
         [r.run({}) for r in tracked]
@@ -78,7 +78,7 @@ def test_the_bars_have_an_eta(capsys) -> None:  # type: ignore[no-untyped-def]
 
 
 def test_optimize_quiet_prints_nothing_on_stderr_on_a_terminal(terminal: None, tmp_path: Path,
-                                                                capsys) -> None:  # type: ignore[no-untyped-def]
+                                                                capsys) -> None:
     route = tmp_path / "flat.csv"
     route.write_text(FLAT)
     args = ["optimize", str(route), "--dx", "100"]
@@ -92,7 +92,7 @@ def test_optimize_quiet_prints_nothing_on_stderr_on_a_terminal(terminal: None, t
     assert len(out_quiet.splitlines()) == len(out_loud.splitlines())
 
 
-def test_dp_quiet_prints_no_bar(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_dp_quiet_prints_no_bar(tmp_path: Path, capsys) -> None:
     route = tmp_path / "flat.csv"
     route.write_text(FLAT)
     args = ["dp", str(route), "--dx", "250", "--dsoc", "0.05"]

@@ -90,7 +90,7 @@ def test_a_failure_during_the_commit_puts_everything_back(
     real_rename = os.rename
     calls = {"n": 0}
 
-    def failing_rename(src, dst):  # type: ignore[no-untyped-def]
+    def failing_rename(src, dst):
         calls["n"] += 1
         if calls["n"] == 6:  # half-way through moving the new files in
             raise OSError(28, "No space left on device")
@@ -177,7 +177,7 @@ def test_bad_options_are_refused_before_any_solve(
 ) -> None:
     import ebike_ocp.ocp.solve as ocp_solve
 
-    def no_solve(*args, **kwargs):  # type: ignore[no-untyped-def]
+    def no_solve(*args, **kwargs):
         raise AssertionError("a solve started")
 
     monkeypatch.setattr(ocp_solve, "solve_mesh", no_solve)
@@ -191,14 +191,14 @@ def test_bad_options_are_refused_before_any_solve(
     assert not (tmp_path / "o").exists()
 
 
-def test_the_nlp_estimate_names_the_option_to_raise(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_the_nlp_estimate_names_the_option_to_raise(tmp_path: Path, capsys) -> None:
     code, _, err = run(["optimize", "mt-tam-century", "--dx", "1", "--out", str(tmp_path / "o")],
                        capsys)
     assert code == 2
     assert "151,7" in err and "MB" in err and "--max-memory-mb" in err and "--dx" in err
 
 
-def test_plan_reader_refuses_text_cells_and_a_list_summary(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_plan_reader_refuses_text_cells_and_a_list_summary(tmp_path: Path, capsys) -> None:
     route = tmp_path / "flat.csv"
     route.write_text(FLAT)
     code, _, err = run(["optimize", str(route), "--dx", "100", "--out", str(tmp_path / "p")],

@@ -23,7 +23,9 @@ def test_params_template_is_the_chosen_rider_on_the_chosen_bike(
     text = out.read_text()
     assert 'model = "critical-power"' in text and "cp_w = 260.0" in text
     p = load_params(out)  # the template loads back as that rider on that bike
+    # (the ignore below: p.rider is a RiderParameters: this file's rider is a CpRider)
     assert p.rider.cp_w == 260.0 and p.battery.capacity_ah == 13.4  # type: ignore[attr-defined]
+    # (the ignore below: p.motor is a MotorParameters: the e-bike's is a Motor)
     assert p.motor.assist_cutoff_kmh == 25.0  # type: ignore[attr-defined]
     capsys.readouterr()
     assert main(["params", "--rider", "paper"]) == 0

@@ -46,7 +46,7 @@ def north_route(length_m: float = 20_000.0) -> Route:
                  lon_deg=np.full_like(d, MARIN[1]))
 
 
-def start_at(text: str):  # type: ignore[no-untyped-def]
+def start_at(text: str):
     return resolve_start(parse_start_spec(text), MARIN)
 
 
@@ -89,6 +89,7 @@ def test_forecast_missing_the_ride_is_refused(tmp_path: Path) -> None:
     far = read_forecast(open_meteo(tmp_path / "g.json", range(6, 10), [20.0] * 4, [0.0] * 4,
                                    lat=40.0))
     with pytest.raises(InputError, match="place"):
+        # (the ignore below: the route has a position (the stub's None is the no-position case))
         far.check_place(route.lat_deg, route.lon_deg, route.distance_m)  # type: ignore[arg-type]
     (tmp_path / "bad.json").write_text('{"hourly": {"time": []}}')
     with pytest.raises(InputError, match="Open-Meteo"):

@@ -71,6 +71,7 @@ def test_validation_says_plainly_whether_the_dp_beats_the_nlp():
     def val(gap: float) -> Validation:
         rows = [{"travel_time_s": 1000.0, "gap_integrated": gap + 0.004},
                 {"travel_time_s": 996.0, "gap_integrated": gap}]
+        # (the ignore below: a Validation with only what the report reads (None for the plans))
         return Validation("r", 1.0, 1.0, None, None, rows, [], {}, {})  # type: ignore[arg-type]
 
     assert grid_error(val(0.0).dp_rows) == pytest.approx(4.0 / 996.0)

@@ -44,7 +44,7 @@ def test_plan_folder_has_positions_track_and_provenance(climb_plan_dir: Path) ->
 
 
 def test_export_command_writes_only_what_is_asked(climb_plan_dir: Path, tmp_path: Path,
-                                                  capsys) -> None:  # type: ignore[no-untyped-def]
+                                                  capsys) -> None:
     code, out, _ = run(["export", str(climb_plan_dir), "--format", "zwo", "--out",
                         str(tmp_path / "x"), "--section-km", "5", "--start", "06:00"], capsys)
     assert code == 0
@@ -62,7 +62,7 @@ def test_export_command_writes_only_what_is_asked(climb_plan_dir: Path, tmp_path
     (["--min-section-km", "5", "--max-section-km", "2"], "must not be shorter"),
 ])
 def test_export_bad_options_exit_2_and_write_nothing(
-    climb_plan_dir: Path, tmp_path: Path, capsys, args: list[str], message: str,  # type: ignore[no-untyped-def]
+    climb_plan_dir: Path, tmp_path: Path, capsys, args: list[str], message: str,
 ) -> None:
     out_dir = tmp_path / "never"
     code, _, err = run(["export", str(climb_plan_dir), "--out", str(out_dir), *args], capsys)
@@ -71,7 +71,7 @@ def test_export_bad_options_exit_2_and_write_nothing(
 
 
 def test_export_of_a_missing_folder_or_a_plan_without_positions(
-    climb_plan_dir: Path, tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+    climb_plan_dir: Path, tmp_path: Path, capsys,
 ) -> None:
     code, _, err = run(["export", str(tmp_path / "nope")], capsys)
     assert code == 2 and "does not exist" in err
@@ -87,7 +87,7 @@ def test_export_of_a_missing_folder_or_a_plan_without_positions(
 
 
 def test_optimize_export_of_a_route_without_positions_is_refused_before_work(
-    tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+    tmp_path: Path, capsys,
 ) -> None:
     route = tmp_path / "flat.csv"
     route.write_text("distance_m,elevation_m\n0,10\n1000,12\n2000,11\n")
@@ -99,7 +99,7 @@ def test_optimize_export_of_a_route_without_positions_is_refused_before_work(
 
 
 def test_simulate_refuses_to_replace_the_plan_it_rides(climb_plan_dir: Path, tmp_path: Path,
-                                                       capsys,  # type: ignore[no-untyped-def]
+                                                       capsys,
                                                        short_climb_csv: Path) -> None:
     plan_dir = tmp_path / "out"
     shutil.copytree(climb_plan_dir, plan_dir)
@@ -126,7 +126,7 @@ def test_simulate_refuses_to_replace_the_plan_it_rides(climb_plan_dir: Path, tmp
     assert json.loads((ride / "summary.json").read_text())["method"] == "nlp"
 
 
-def test_version_and_short_help(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_version_and_short_help(capsys) -> None:
     code, out, _ = run(["--version"], capsys)
     assert code == 0 and out.startswith("ebike-ocp ") and "IPOPT" in out
     for args in (["-h"], ["export", "-h"], ["optimize", "-h"], ["route", "-h"]):
@@ -135,7 +135,7 @@ def test_version_and_short_help(capsys) -> None:  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize("start", ["2027-02-30T07:30", "7.30", "2027-05-10T07:30 PDT"])
-def test_bad_start_is_refused_before_any_work(tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+def test_bad_start_is_refused_before_any_work(tmp_path: Path, capsys,
                                               start: str) -> None:
     code, _, err = run(["optimize", "mt-tam-climb", "--start", start, "--out",
                         str(tmp_path / "o")], capsys)
@@ -156,7 +156,7 @@ def test_dated_start_in_the_routes_zone_in_the_summary(climb_plan_dir: Path) -> 
     assert rise.utcoffset() == start.utcoffset()
 
 
-def test_a_december_afternoon_start_is_flagged_for_sunset(  # type: ignore[no-untyped-def]
+def test_a_december_afternoon_start_is_flagged_for_sunset(
         climb_plan_dir: Path, tmp_path: Path, capsys) -> None:
     """The climb (about 30 min) started at 16:40 on 2026-12-21, sunset 16:54 there: the cue
     sheet warns and names the section where the plan passes sunset; at 12:00 no warning."""
@@ -178,7 +178,7 @@ def test_a_december_afternoon_start_is_flagged_for_sunset(  # type: ignore[no-un
     assert code == 0 and "dark" not in (plan_dir / "cues.md").read_text().lower()
 
 
-def test_exports_beside_a_plan_do_not_outlive_it(tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+def test_exports_beside_a_plan_do_not_outlive_it(tmp_path: Path, capsys,
                                                 short_climb_csv: Path) -> None:
     """`export PLAN_DIR` lists its files in the folder's result set: a new plan written there
     replaces them with the rest, so no cue sheet of an old plan is left beside a new one."""

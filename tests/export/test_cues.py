@@ -181,7 +181,7 @@ def test_clock_round_trip(h: int, m: int, elapsed: float) -> None:
 
 @pytest.mark.parametrize(("min_m", "max_m", "every_m"), [(10.0, 20.0, None), (1.0, 1.0, None),
                                                         (1.0, 1e9, 30.0), (1.0, 1e9, 1e9)])
-def test_sections_shorter_than_a_row_are_never_empty(min_m, max_m, every_m) -> None:  # type: ignore[no-untyped-def]
+def test_sections_shorter_than_a_row_are_never_empty(min_m, max_m, every_m) -> None:
     plan = synthetic_plan([(1000, 0.0), (1000, 0.05)])
     secs = plan_sections(plan, min_length_m=min_m, max_length_m=max_m, every_m=every_m)
     assert all(s.length_m > 0 and s.split_s > 0 for s in secs)

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.skipif(REASON is not None, reason=f"no browser: {REASON
 
 
 @pytest.fixture(scope="module")
-def page(climb_plan_dir: Path):  # type: ignore[no-untyped-def]
+def page(climb_plan_dir: Path):
     with chromium_page() as (pg, errors):
         requests: list[str] = []
         pg.on("request", lambda r: requests.append(r.url))
@@ -26,17 +26,17 @@ def page(climb_plan_dir: Path):  # type: ignore[no-untyped-def]
         yield pg, errors, requests
 
 
-def data(pg) -> dict:  # type: ignore[no-untyped-def]
+def data(pg) -> dict:
     return json.loads(pg.locator("#plan-data").text_content())
 
 
-def test_page_loads_without_errors_or_network(page) -> None:  # type: ignore[no-untyped-def]
+def test_page_loads_without_errors_or_network(page) -> None:
     _pg, errors, requests = page
     assert errors == []
     assert all(u.startswith(("file:", "data:", "about:")) for u in requests), requests
 
 
-def test_trace_profile_and_table_are_drawn(page, climb_plan_dir: Path) -> None:  # type: ignore[no-untyped-def]
+def test_trace_profile_and_table_are_drawn(page, climb_plan_dir: Path) -> None:
     pg, _, _ = page
     cues = pd.read_csv(climb_plan_dir / "cues.csv")
     trace = pg.locator("#map #trace")
@@ -52,7 +52,7 @@ def test_trace_profile_and_table_are_drawn(page, climb_plan_dir: Path) -> None: 
     assert rows.nth(0).locator("td.rider_w").text_content() == str(cues["rider_w"].iloc[0])
 
 
-def test_hovering_the_profile_moves_the_map_marker(page) -> None:  # type: ignore[no-untyped-def]
+def test_hovering_the_profile_moves_the_map_marker(page) -> None:
     pg, errors, _ = page
     d = data(pg)
     box = pg.locator("#profile-hit").bounding_box()
@@ -71,7 +71,7 @@ def test_hovering_the_profile_moves_the_map_marker(page) -> None:  # type: ignor
     assert len(seen) == 3 and errors == []
 
 
-def test_hovering_the_map_moves_the_profile_cursor(page) -> None:  # type: ignore[no-untyped-def]
+def test_hovering_the_map_moves_the_profile_cursor(page) -> None:
     pg, errors, _ = page
     d = data(pg)
     i = len(d["km"]) * 2 // 3
@@ -88,7 +88,7 @@ def test_hovering_the_map_moves_the_profile_cursor(page) -> None:  # type: ignor
     assert errors == []
 
 
-def test_hovering_a_cue_row_highlights_its_section(page) -> None:  # type: ignore[no-untyped-def]
+def test_hovering_a_cue_row_highlights_its_section(page) -> None:
     pg, _, _ = page
     rows = pg.locator("#cues tbody tr")
     last = rows.count()
@@ -98,7 +98,7 @@ def test_hovering_a_cue_row_highlights_its_section(page) -> None:  # type: ignor
     assert pg.locator("#map path.sec.hl").count() == 1
 
 
-def test_the_error_listener_catches_a_failing_script(page) -> None:  # type: ignore[no-untyped-def]
+def test_the_error_listener_catches_a_failing_script(page) -> None:
     """Negative check of the checker: a page whose script throws is caught (same browser)."""
     pg, _, _ = page
     context = pg.context.browser.new_context()
@@ -110,7 +110,7 @@ def test_the_error_listener_catches_a_failing_script(page) -> None:  # type: ign
     assert errors and "undefinedFunction" in errors[0]
 
 
-def test_printed_cue_sheet_fits_one_a4_page(page, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_printed_cue_sheet_fits_one_a4_page(page, tmp_path: Path) -> None:
     """40 sections (more than the century's 25) print on one A4 page from Chromium."""
     from ebike_ocp.export import CueSheet
 
@@ -131,7 +131,7 @@ def test_printed_cue_sheet_fits_one_a4_page(page, tmp_path: Path) -> None:  # ty
     assert pages == 1
 
 
-def test_map_tiles_only_on_request_and_placed_on_the_route(page, climb_plan_dir: Path) -> None:  # type: ignore[no-untyped-def]
+def test_map_tiles_only_on_request_and_placed_on_the_route(page, climb_plan_dir: Path) -> None:
     """Ticking the box loads OpenStreetMap tiles (served here by a stub, no network): the
     tile holding the route's start, by the slippy-map formula, lies under the start marker."""
     import base64

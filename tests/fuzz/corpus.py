@@ -245,7 +245,7 @@ class CaseTimeout(BaseException):
 def caps(time_s: float = TIME_CAP_S, memory_mb: float = MEMORY_CAP_MB) -> Iterator[None]:
     """Run the block under a wall-time cap (SIGALRM) and an address-space cap of ``memory_mb``
     above what the process has mapped now (RLIMIT_AS); both restored afterwards."""
-    def on_alarm(signum, frame):  # type: ignore[no-untyped-def]
+    def on_alarm(signum, frame):
         raise CaseTimeout
 
     old_handler = signal.signal(signal.SIGALRM, on_alarm)

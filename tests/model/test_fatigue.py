@@ -91,6 +91,7 @@ def test_500_w_at_70_rpm_lasts_about_two_minutes() -> None:
     def limit_reached(_t: float, y: np.ndarray) -> float:
         return dynamic_force_limit_n(y[0], omega, P.rider) - force
 
+    # (the ignore below: solve_ivp reads an event's terminal attribute, set on the function)
     limit_reached.terminal = True  # type: ignore[attr-defined]
     sol = solve_ivp(
         lambda _t, y: [dsof_dt_per_s(y[0], force, P.rider)], (0, 1000), [0.0],

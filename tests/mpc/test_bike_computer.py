@@ -20,10 +20,10 @@ class Spy:
         self.name, self.sees_route = "spy", False
         self.seen: list[tuple[float, float, float]] = []
 
-    def reset(self, ctx) -> None:  # type: ignore[no-untyped-def]
+    def reset(self, ctx) -> None:
         self.inner.reset(ctx)
 
-    def control(self, obs):  # type: ignore[no-untyped-def]
+    def control(self, obs):
         self.seen.append((obs.t_s, obs.sof, obs.headwind_mps))
         return self.inner.control(obs)
 

@@ -125,6 +125,7 @@ def test_solver_exception_is_a_fallback(short_route: Route, params: Params) -> N
     def boom(node: int, state: np.ndarray, *args: object) -> None:
         raise RuntimeError("solver crashed")
 
+    # (the ignore below: the test replaces the method with one that fails)
     mpc.planner.replan = boom  # type: ignore[method-assign]
     r = ride(short_route, params, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
     assert r.finished

@@ -17,6 +17,7 @@ from ebike_ocp.sim import SimSettings
 from ebike_ocp.studies.closed_loop import ride
 
 
+# (the ignore below: multiprocessing.synchronize is imported by mp at run time, not in its stub)
 def _burn(stop: mp.synchronize.Event) -> None:  # type: ignore[name-defined]
     x = 0
     while not stop.is_set():
@@ -58,4 +59,5 @@ def test_mpc_ride_does_not_depend_on_machine_load() -> None:
 @pytest.mark.parametrize("bad", [0, -3, 2.5])
 def test_budget_must_be_a_positive_whole_number_of_iterations(bad: object) -> None:
     with pytest.raises(InputError, match="--budget"):
+        # (the ignore below: a wrong type on purpose: the config must refuse it)
         MpcConfig(max_iter=bad)  # type: ignore[arg-type]

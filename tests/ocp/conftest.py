@@ -10,7 +10,7 @@ from ebike_ocp.routes import Route
 
 
 @pytest.fixture(scope="session")
-def climb_result(climb_route: Route, paper_params: Params):  # type: ignore[no-untyped-def]
+def climb_result(climb_route: Route, paper_params: Params):
     """The paper's bicycle on the bundled climb at dx 125 m, refined, with its secondary solve:
     the plan that test_solve, test_along_road, test_checkers_reject_forgeries and
     test_budget_refined all audit (one solve, about 15 s, instead of one per module). Tests

@@ -28,17 +28,17 @@ def _flat_route() -> Route:
 
 
 @pytest.fixture(scope="module")
-def climb_plan(climb_result):  # type: ignore[no-untyped-def]
+def climb_plan(climb_result):
     return climb_result.plan  # tests/ocp/conftest.py: the climb at dx 125 m, refined
 
 
 @pytest.fixture(scope="module")
-def eu_climb_plan(climb_route: Route):  # type: ignore[no-untyped-def]
+def eu_climb_plan(climb_route: Route):
     """The 25 km/h, 250 W bike on the climb at dx 125 m (one solve for two tests)."""
     return solve_route(climb_route, Params().replace(**EU_BIKE), WITH_COST).plan
 
 
-def _assist_while_braking(plan) -> int:  # type: ignore[no-untyped-def]
+def _assist_while_braking(plan) -> int:
     pem, fb = plan.column("p_em_w")[:-1], plan.column("brake_n")[:-1]
     return int(np.sum((pem > 5.0) & (fb > 5.0)))
 
@@ -144,7 +144,7 @@ def test_no_motor_against_the_brake(bike: str, where: str,
     assert s["assist_sign_changes_per_10km"] <= (30.0 if where == "climb" else 2.0)
 
 
-def test_time_only_plans_did_fight_the_brake(eu_climb_plan) -> None:  # type: ignore[no-untyped-def]
+def test_time_only_plans_did_fight_the_brake(eu_climb_plan) -> None:
     """What the secondary criterion removes: on the climb with the 25 km/h, 250 W bike the
     plan of the travel time alone assists while braking and brakes far more."""
     plan = eu_climb_plan

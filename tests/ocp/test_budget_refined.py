@@ -37,11 +37,11 @@ def test_the_stop_names_the_sizes_and_the_option() -> None:
 
 
 @pytest.fixture(scope="module")
-def refined(climb_result):  # type: ignore[no-untyped-def]
+def refined(climb_result):
     return climb_result.plan  # tests/ocp/conftest.py: the climb at dx 125 m, refined
 
 
-def test_refinement_stays_within_its_bound(refined, climb_route: Route) -> None:  # type: ignore[no-untyped-def]
+def test_refinement_stays_within_its_bound(refined, climb_route: Route) -> None:
     s = refined.summary
     assert len(s["mesh_refinement"]) > 1  # the climb is refined
     assert s["n_intervals"] <= refined_mesh_bound(climb_route.total_distance_m, 125.0)
@@ -49,7 +49,7 @@ def test_refinement_stays_within_its_bound(refined, climb_route: Route) -> None:
 
 
 def test_refinement_stops_at_the_memory_limit(refined, climb_route: Route, paper_params: Params,
-                                              tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+                                              tmp_path: Path, capsys) -> None:
     n0 = refined.summary["mesh_refinement"][0]["n_intervals"]
     # room for the uniform mesh, not for it and a refined one together
     limit = nlp_estimate(n0, 2)[0] + 1.5

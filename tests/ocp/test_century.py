@@ -13,11 +13,11 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def century():  # type: ignore[no-untyped-def]
+def century():
     return load_route("mt-tam-century")
 
 
-def test_century_plan_is_physically_honest(century) -> None:  # type: ignore[no-untyped-def]
+def test_century_plan_is_physically_honest(century) -> None:
     p = Params()
     res = solve_route(century, p, OcpSettings(dx_m=125.0))
     assert res.plan.summary["status"] == "locally_optimal"
@@ -27,7 +27,7 @@ def test_century_plan_is_physically_honest(century) -> None:  # type: ignore[no-
     assert all(v == 0.0 for v in constraint_report(res.plan, p).values())
 
 
-def test_halving_dx_changes_travel_time_by_less_than_0_3_percent(century) -> None:  # type: ignore[no-untyped-def]
+def test_halving_dx_changes_travel_time_by_less_than_0_3_percent(century) -> None:
     p = Params()
     t125 = solve_route(century, p, OcpSettings(dx_m=125.0)).plan.travel_time_s
     t62 = solve_route(century, p, OcpSettings(dx_m=62.5)).plan.travel_time_s

@@ -59,11 +59,11 @@ def forged(plan: Plan, params: Params, **columns: Callable[[np.ndarray], np.ndar
 
 
 @pytest.fixture(scope="module")
-def climb_solution(climb_result):  # type: ignore[no-untyped-def]
+def climb_solution(climb_result):
     return climb_result.plan, climb_result.mesh.road()  # tests/ocp/conftest.py
 
 
-def test_the_true_plan_passes(climb_solution, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_the_true_plan_passes(climb_solution, paper_params) -> None:
     plan, road = climb_solution
     assert verdict(plan, paper_params, road) == []
 
@@ -80,7 +80,7 @@ def test_the_true_plan_passes(climb_solution, paper_params) -> None:  # type: ig
     ],
     ids=["time -3 %", "SOF x0.7", "rider power x1.05", "speed x1.03", "motor +60 W"],
 )
-def test_a_forged_plan_is_rejected(climb_solution, paper_params, forgery, expected) -> None:  # type: ignore[no-untyped-def]
+def test_a_forged_plan_is_rejected(climb_solution, paper_params, forgery, expected) -> None:
     plan, road = climb_solution
     found = verdict(forged(plan, paper_params, **forgery), paper_params, road)
     assert expected <= set(found), found

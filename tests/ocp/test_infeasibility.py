@@ -44,7 +44,7 @@ def test_default_bicycle_holds_the_floor_on_the_bundled_climb(climb_route: Route
     assert speed_floor_shortfall(climb_route, Params()) is None
 
 
-def test_cli_refuses_before_solving_with_exit_3(tmp_path: Path, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_cli_refuses_before_solving_with_exit_3(tmp_path: Path, capsys, monkeypatch) -> None:
     import ebike_ocp.ocp.solve as ocp_solve
 
     monkeypatch.setattr(ocp_solve, "solve_mesh", lambda *a, **k: pytest.fail("solved"))
@@ -59,7 +59,7 @@ def test_cli_refuses_before_solving_with_exit_3(tmp_path: Path, capsys, monkeypa
     assert not (tmp_path / "o").exists()
 
 
-def test_unreachable_final_soc_names_the_highest_feasible(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_unreachable_final_soc_names_the_highest_feasible(tmp_path: Path, capsys) -> None:
     route = tmp_path / "flat.csv"
     route.write_text("distance_m,elevation_m\n0,0\n500,0\n1000,0\n")
     params = tmp_path / "p.toml"

@@ -83,12 +83,12 @@ def test_numpy_w_prime_balance_has_the_exact_kink() -> None:
 
 
 @pytest.fixture(scope="module")
-def cp_climb(climb_route: Route):  # type: ignore[no-untyped-def]
+def cp_climb(climb_route: Route):
     p = _cp_params()
     return p, solve_route(climb_route, p, OcpSettings(dx_m=500.0, refine_rounds=0))
 
 
-def test_the_lifted_excess_power_is_exact_at_the_optimum(cp_climb) -> None:  # type: ignore[no-untyped-def]
+def test_the_lifted_excess_power_is_exact_at_the_optimum(cp_climb) -> None:
     p, res = cp_climb
     assert res.converged
     tr = res.transcription

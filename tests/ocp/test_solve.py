@@ -17,7 +17,7 @@ from ebike_ocp.routes import Route
 PLAN_ONLY = {"measure_secondary_cost": False}
 
 
-def test_converges_and_reports_solver_figures(climb_result) -> None:  # type: ignore[no-untyped-def]
+def test_converges_and_reports_solver_figures(climb_result) -> None:
     s = climb_result.plan.summary
     assert s["status"] == "locally_optimal"
     assert s["solver_status"] == "Solve_Succeeded"
@@ -29,7 +29,7 @@ def test_converges_and_reports_solver_figures(climb_result) -> None:  # type: ig
 
 
 def test_plan_is_reproduced_by_independent_fine_integration(
-    climb_result, climb_route, paper_params  # type: ignore[no-untyped-def]
+    climb_result, climb_route, paper_params
 ) -> None:
     # RK4 at 2 m steps, open loop under the plan's controls, on the road the NLP saw.
     check = integrate_plan(
@@ -40,12 +40,12 @@ def test_plan_is_reproduced_by_independent_fine_integration(
     assert check.max_abs_sof_error < 0.02
 
 
-def test_every_constraint_holds_at_every_node(climb_result, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_every_constraint_holds_at_every_node(climb_result, paper_params) -> None:
     report = constraint_report(climb_result.plan, paper_params)
     assert report == dict.fromkeys(report, 0.0)
 
 
-def test_optimal_rider_rides_on_the_fatigue_limit_and_spends_the_battery(climb_result) -> None:  # type: ignore[no-untyped-def]
+def test_optimal_rider_rides_on_the_fatigue_limit_and_spends_the_battery(climb_result) -> None:
     t = climb_result.plan.table
     # MODEL.md: the optimal rider spends most of the ride on the fatigue limit (or at the
     # 500 W power limit, which sits just above the 494 W sustainable at 90 rpm).
@@ -56,7 +56,7 @@ def test_optimal_rider_rides_on_the_fatigue_limit_and_spends_the_battery(climb_r
     assert (t["p_em_w"] < -50).any()  # regenerates somewhere (descents at the speed limit)
 
 
-def test_beats_an_easy_reference_ride(climb_result, climb_route, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_beats_an_easy_reference_ride(climb_result, climb_route, paper_params) -> None:
     # Any feasible ride is slower: the initial guess (even pacing at steady speeds) is one.
     from ebike_ocp.mesh import mesh_inputs
     from ebike_ocp.ocp.initial_guess import initial_guess
@@ -69,7 +69,7 @@ def test_beats_an_easy_reference_ride(climb_result, climb_route, paper_params) -
     assert climb_result.plan.travel_time_s < guess_time
 
 
-def test_final_soc_bound_is_respected(short_climb, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_final_soc_bound_is_respected(short_climb, paper_params) -> None:
     # the climb's first 5 km: the free plan ends at SOC 0.63 there, so a bound of 0.75 binds
     free = solve_route(short_climb, paper_params, OcpSettings(dx_m=250.0, **PLAN_ONLY))
     assert free.plan.summary["final_soc"] < 0.75  # 0.63 measured
@@ -79,7 +79,7 @@ def test_final_soc_bound_is_respected(short_climb, paper_params) -> None:  # typ
     assert res.plan.travel_time_s > free.plan.travel_time_s
 
 
-def test_legendre_and_higher_degree_agree_with_radau(short_climb, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_legendre_and_higher_degree_agree_with_radau(short_climb, paper_params) -> None:
     # Each scheme samples the road in cells of its own; on a fine mesh they must agree (a
     # relative bound, as on the whole climb; its first 5 km hold the same 10 m road cells).
     times = [
@@ -100,7 +100,7 @@ def test_unreachable_final_soc_is_reported_as_infeasible(paper_params: Params) -
     assert "did not converge" in msg and "SOC >= 1" in msg
 
 
-def test_failed_solve_is_never_labelled_optimal(climb_route, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_failed_solve_is_never_labelled_optimal(climb_route, paper_params) -> None:
     res = solve_route(
         climb_route, paper_params, OcpSettings(dx_m=125.0, ipopt={"max_iter": 3}),
         raise_on_failure=False,
@@ -119,7 +119,7 @@ def test_bad_settings_are_input_errors(kwargs: dict, fragment: str) -> None:
         OcpSettings(**kwargs)
 
 
-def test_wind_slows_a_ride_into_it_and_the_plan_carries_it(short_climb, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_wind_slows_a_ride_into_it_and_the_plan_carries_it(short_climb, paper_params) -> None:
     calm = solve_route(short_climb, paper_params, OcpSettings(dx_m=125.0, **PLAN_ONLY)).plan
     heading = float(np.mean(short_climb.heading_rad))
     wind_from = float(np.degrees(heading))  # blowing from where the route goes, on average

@@ -52,7 +52,7 @@ def test_stats_serialise_to_the_documented_summary_keys() -> None:
     json.dumps(dp.as_dict())
 
 
-def test_a_plan_reports_status_success_and_message(climb_route, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_a_plan_reports_status_success_and_message(climb_route, paper_params) -> None:
     from ebike_ocp.ocp import OcpSettings
     from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
 
@@ -71,7 +71,7 @@ def test_a_plan_reports_status_success_and_message(climb_route, paper_params) ->
     assert rp.converged and rp.node == 3 and rp.iterations == rp.plan.summary["iterations"]
 
 
-def test_a_ride_reports_typed_simulator_statistics(climb_route, paper_params) -> None:  # type: ignore[no-untyped-def]
+def test_a_ride_reports_typed_simulator_statistics(climb_route, paper_params) -> None:
     """The simulator's figures are a SimStats serialised under the documented keys, and they
     add up: the energy account's battery and rider figures, the clipped-step counters."""
     from ebike_ocp.plan.stats import SimStats

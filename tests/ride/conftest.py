@@ -23,7 +23,7 @@ def century_route() -> Route:
 
 
 def ride_file(route: Route, tmp: Path, cda_m2: float, crr: float, *, power: bool = True,
-              headwind=None, name: str = "ride.gpx") -> Path:  # type: ignore[no-untyped-def]
+              headwind=None, name: str = "ride.gpx") -> Path:
     truth = with_drag(params_for_mass(load_params(), MASS_KG), cda_m2, crr)
     ride = simulate_ride(route, truth, START_M, END_M, headwind=headwind)
     return write_ride_gpx(ride, tmp / name, with_power=power)

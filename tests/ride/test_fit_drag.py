@@ -22,7 +22,7 @@ from .conftest import MASS_KG, ride_file
 
 
 @pytest.mark.parametrize(("cda", "crr"), [(0.32, 0.0045), (0.25, 0.003), (0.40, 0.006)])
-def test_known_drag_is_recovered_on_a_real_road(century_route, tmp_path: Path,  # type: ignore[no-untyped-def]
+def test_known_drag_is_recovered_on_a_real_road(century_route, tmp_path: Path,
                                                 paper: Params, cda: float, crr: float) -> None:
     fit = fit_drag([read_recording(ride_file(century_route, tmp_path, cda, crr))], MASS_KG,
                    paper)
@@ -34,7 +34,7 @@ def test_known_drag_is_recovered_on_a_real_road(century_route, tmp_path: Path,  
     assert fit.rms_m < 0.5
 
 
-def test_a_gusty_stretch_is_left_out(century_route, tmp_path: Path, paper: Params) -> None:  # type: ignore[no-untyped-def]
+def test_a_gusty_stretch_is_left_out(century_route, tmp_path: Path, paper: Params) -> None:
     def gust(x_m: float) -> float:
         return 5.0 if 20000.0 < x_m < 24000.0 else 0.0
 
@@ -59,7 +59,7 @@ def test_virtual_elevation_step_is_the_rise_at_steady_speed(paper: Params) -> No
                                      rel=1e-9)
 
 
-def test_a_ride_without_power_or_elevation_is_refused(century_route, tmp_path: Path,  # type: ignore[no-untyped-def]
+def test_a_ride_without_power_or_elevation_is_refused(century_route, tmp_path: Path,
                                                       paper: Params, capsys) -> None:
     no_power = ride_file(century_route, tmp_path, 0.3, 0.004, power=False)
     with pytest.raises(InputError, match="no power"):
@@ -75,7 +75,7 @@ def test_a_ride_without_power_or_elevation_is_refused(century_route, tmp_path: P
     assert code == 2 and "no power" in err and not (tmp_path / "x.toml").exists()
 
 
-def test_cli_json_and_params_file_round_trip(century_route, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_cli_json_and_params_file_round_trip(century_route, tmp_path: Path, capsys) -> None:
     path = ride_file(century_route, tmp_path, 0.30, 0.004)
     out = tmp_path / "fitted.toml"
     code = main(["bike", "fit", str(path), "--mass", str(MASS_KG), "--json", "--out", str(out)])
@@ -105,13 +105,13 @@ def test_the_field_file_fits_with_an_honest_interval(paper: Params) -> None:
     assert any("uncertain" in n for n in fit.notes)
 
 
-def test_the_indoor_file_is_refused(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_the_indoor_file_is_refused(capsys) -> None:
     assert main(["bike", "fit", str(INDOOR), "--mass", "85"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "neither positions nor a distance" in err
 
 
-def test_on_the_elevation_the_rider_climbed_the_fit_is_exact(century_route, tmp_path: Path,  # type: ignore[no-untyped-def]
+def test_on_the_elevation_the_rider_climbed_the_fit_is_exact(century_route, tmp_path: Path,
                                                              paper: Params) -> None:
     # the remaining bias above is the model's slope geometry (Eq. 1 climbs sin(theta) per
     # metre of route distance, the route's elevation rises tan(theta)), not the fit: recorded

@@ -29,7 +29,7 @@ PARTIAL_M = 2500.0
 
 
 @pytest.fixture(scope="module")
-def partial(short_climb_csv: Path, tmp_path_factory) -> tuple:  # type: ignore[no-untyped-def]
+def partial(short_climb_csv: Path, tmp_path_factory) -> tuple:
     route = load_route(short_climb_csv)
     ride = simulate_ride(route, params_for_mass(load_params(), 85.0), 0.0, PARTIAL_M,
                          power=lambda _g, _t: 300.0)  # above CP 260 W: W' is spent
@@ -39,14 +39,14 @@ def partial(short_climb_csv: Path, tmp_path_factory) -> tuple:  # type: ignore[n
 
 
 @pytest.fixture(scope="module")
-def replan(partial, short_climb_csv: Path, tmp_path_factory) -> Path:  # type: ignore[no-untyped-def]
+def replan(partial, short_climb_csv: Path, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("replan") / "rest"
     assert main(["optimize", str(short_climb_csv), "--from-ride", str(partial[2]), "--soc",
                  "0.4", "--dx", "250", "--out", str(out)]) == 0
     return out
 
 
-def test_the_rest_continues_the_routes_distances(replan: Path, partial) -> None:  # type: ignore[no-untyped-def]
+def test_the_rest_continues_the_routes_distances(replan: Path, partial) -> None:
     route, ride = partial[0], partial[1]
     plan = pd.read_csv(replan / "plan.csv")
     s = json.loads((replan / "summary.json").read_text())["from_ride"]
@@ -63,7 +63,7 @@ def test_the_rest_continues_the_routes_distances(replan: Path, partial) -> None:
     assert track["distance_m"].iloc[0] == 0.0
 
 
-def test_sof_is_the_models_w_balance_of_the_rides_power(partial) -> None:  # type: ignore[no-untyped-def]
+def test_sof_is_the_models_w_balance_of_the_rides_power(partial) -> None:
     route, ride, path = partial[0], partial[1], partial[2]
     p, _ = resolve_rider_params(None, None)  # the default rider: critical power
     state = ride_state(route, p, read_recording(path), soc=0.5)
@@ -74,7 +74,7 @@ def test_sof_is_the_models_w_balance_of_the_rides_power(partial) -> None:  # typ
     assert state.mean_power_w == pytest.approx(300.0, abs=2.0)
 
 
-def test_without_power_the_rider_is_fresh_and_told(partial, short_climb_csv: Path,  # type: ignore[no-untyped-def]
+def test_without_power_the_rider_is_fresh_and_told(partial, short_climb_csv: Path,
                                                    tmp_path: Path, capsys) -> None:
     out = tmp_path / "fresh"
     assert main(["optimize", str(short_climb_csv), "--from-ride", str(partial[3]), "--soc",
@@ -85,7 +85,7 @@ def test_without_power_the_rider_is_fresh_and_told(partial, short_climb_csv: Pat
     assert pd.read_csv(out / "plan.csv")["sof"].iloc[0] == 0.0
 
 
-def test_no_soc_in_the_file_nor_given_is_refused(partial, short_climb_csv: Path,  # type: ignore[no-untyped-def]
+def test_no_soc_in_the_file_nor_given_is_refused(partial, short_climb_csv: Path,
                                                  tmp_path: Path, capsys) -> None:
     out = tmp_path / "r"
     code = main(["optimize", str(short_climb_csv), "--from-ride", str(partial[2]), "--out",
@@ -112,7 +112,7 @@ def test_the_decline_is_continued_from_the_rides_elapsed_time() -> None:
     assert cp_at_time_w(0.0, q.rider) < p.rider.cp_w - 40.0  # not a fresh rider's CP
 
 
-def test_the_rests_plan_is_reviewed_against_the_whole_ride(replan: Path, short_climb_csv: Path,  # type: ignore[no-untyped-def]
+def test_the_rests_plan_is_reviewed_against_the_whole_ride(replan: Path, short_climb_csv: Path,
                                                           tmp_path: Path) -> None:
     route = load_route(short_climb_csv)
     whole = simulate_ride(route, params_for_mass(load_params(), 85.0), 0.0,
@@ -147,7 +147,7 @@ def test_the_rests_cue_sheet_gives_the_rests_length(replan: Path, tmp_path: Path
     assert f": {(d.iloc[-1] - d.iloc[0]) / 1000:.1f} km," in heading
 
 
-def test_replanning_from_the_plans_own_state_gives_back_its_rest(  # type: ignore[no-untyped-def]
+def test_replanning_from_the_plans_own_state_gives_back_its_rest(
         short_plan_dir: Path, short_climb_csv: Path, tmp_path: Path) -> None:
     # the principle of optimality: the plan ridden to km 2.5, the rest re-planned from the
     # state the ride leaves (SOF from its power through the model, the decline continued)
@@ -168,7 +168,7 @@ def test_replanning_from_the_plans_own_state_gives_back_its_rest(  # type: ignor
     assert s["finish_elapsed_s"] == pytest.approx(t[-1], rel=0.005)
 
 
-def test_the_soc_comes_from_the_files_ebike_battery_level(partial, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_the_soc_comes_from_the_files_ebike_battery_level(partial, tmp_path: Path) -> None:
     from ebike_ocp.ride.synthetic import write_ride_fit
 
     route, ride = partial[0], partial[1]

@@ -27,7 +27,7 @@ def synthetic(short_climb_csv: Path, watts: float) -> SyntheticRide:
 
 
 @pytest.fixture(scope="module")
-def weak_review(short_plan_dir: Path, short_climb_csv: Path, tmp_path_factory) -> tuple:  # type: ignore[no-untyped-def]
+def weak_review(short_plan_dir: Path, short_climb_csv: Path, tmp_path_factory) -> tuple:
     ride = synthetic(short_climb_csv, 120.0)
     tmp = tmp_path_factory.mktemp("weak")
     path = write_ride_gpx(ride, tmp / "weak.gpx")
@@ -36,7 +36,7 @@ def weak_review(short_plan_dir: Path, short_climb_csv: Path, tmp_path_factory) -
     return ride, out
 
 
-def test_section_times_are_the_rides_own(weak_review, short_plan_dir: Path) -> None:  # type: ignore[no-untyped-def]
+def test_section_times_are_the_rides_own(weak_review, short_plan_dir: Path) -> None:
     ride, out = weak_review
     table = pd.read_csv(out / "review.csv")
     summary = json.loads((out / "summary.json").read_text())
@@ -53,7 +53,7 @@ def test_section_times_are_the_rides_own(weak_review, short_plan_dir: Path) -> N
     assert t["time_lost_s"] == pytest.approx(t["sections_elapsed_s"] - plan_t, abs=2.0)
 
 
-def test_power_below_plan_is_told(weak_review) -> None:  # type: ignore[no-untyped-def]
+def test_power_below_plan_is_told(weak_review) -> None:
     _, out = weak_review
     table = pd.read_csv(out / "review.csv")
     assert (table["time_lost_s"] > 0).all()
@@ -68,7 +68,7 @@ def test_power_below_plan_is_told(weak_review) -> None:  # type: ignore[no-untyp
     np.testing.assert_allclose(table["ride_np_w"], 120.0, atol=1.5)
 
 
-def test_a_ride_on_another_road_is_refused(short_plan_dir: Path, short_climb_csv: Path,  # type: ignore[no-untyped-def]
+def test_a_ride_on_another_road_is_refused(short_plan_dir: Path, short_climb_csv: Path,
                                            tmp_path: Path, capsys) -> None:
     ride = synthetic(short_climb_csv, 200.0)
     moved = SyntheticRide(**{**ride.__dict__, "lat_deg": ride.lat_deg + 0.05})
@@ -80,7 +80,7 @@ def test_a_ride_on_another_road_is_refused(short_plan_dir: Path, short_climb_csv
     assert not (tmp_path / "r").exists()
 
 
-def test_a_stop_is_told_and_moving_time_kept(short_plan_dir: Path, short_climb_csv: Path,  # type: ignore[no-untyped-def]
+def test_a_stop_is_told_and_moving_time_kept(short_plan_dir: Path, short_climb_csv: Path,
                                              tmp_path: Path) -> None:
     ride = synthetic(short_climb_csv, 250.0)
     paused = ride.time_s + np.where(ride.x_m > 2600.0, 600.0, 0.0)  # 10 min at km 2.6
@@ -126,7 +126,7 @@ REASON = unavailable_reason()
 
 
 @pytest.mark.skipif(REASON is not None, reason=f"no browser: {REASON}")
-def test_page_shows_plan_and_ride_on_the_profile(weak_review) -> None:  # type: ignore[no-untyped-def]
+def test_page_shows_plan_and_ride_on_the_profile(weak_review) -> None:
     _, out = weak_review
     table = pd.read_csv(out / "review.csv")
     with chromium_page() as (pg, errors):

@@ -25,7 +25,7 @@ PARAMS = SPEC.apply(Params())
 
 
 @pytest.fixture(scope="module")
-def climb_plan(short_climb: Route):  # type: ignore[no-untyped-def]
+def climb_plan(short_climb: Route):
     """The CP rider on the climb's first 5 km (7 min) at dx 250 m, refined: the plan's MMP
     peaks at 0.977 of the rider's curve there, it reintegrates within 0.03 % (the whole climb:
     5 s instead of 35 s of solving)."""

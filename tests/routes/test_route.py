@@ -135,7 +135,7 @@ def test_routes_without_positions_say_so() -> None:
     (np.array([0.0, 91.0]), np.zeros(2), "finite, in degrees"),
     (np.array([0.0, np.nan]), np.zeros(2), "finite, in degrees"),
 ])
-def test_bad_positions_are_refused(lat, lon, message) -> None:  # type: ignore[no-untyped-def]
+def test_bad_positions_are_refused(lat, lon, message) -> None:
     with pytest.raises(InputError, match=message):
         Route("x", np.array([0.0, 1.0]), np.zeros(2), np.zeros(2), "test", lat_deg=lat,
               lon_deg=lon)

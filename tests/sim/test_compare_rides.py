@@ -28,7 +28,7 @@ def route() -> Route:
 
 
 @pytest.fixture(scope="module")
-def comparison(route: Route):  # type: ignore[no-untyped-def]
+def comparison(route: Route):
     p = Params()
     comp = run_comparison(route, p, default_runs(route, p, settings=SimSettings(dt_s=1.0)))
     return comp, comparison_table(comp.plans, comp.labels, p)

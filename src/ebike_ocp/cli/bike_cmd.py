@@ -16,7 +16,7 @@ bike_app = typer.Typer(help="The bike: fit its drag and rolling resistance to ri
 app.add_typer(bike_app, name="bike")
 
 
-def drag_toml(fit, p, source: str) -> str:  # type: ignore[no-untyped-def]
+def drag_toml(fit, p, source: str) -> str:
     """A parameter file with the fitted drag: the frontal area kept, C_d = CdA / A."""
     area = p.bike.frontal_area_m2
     return "\n".join([

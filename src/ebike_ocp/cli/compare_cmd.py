@@ -46,7 +46,7 @@ def run_progress(runs: list[NamedRun]) -> Iterator[list[NamedRun]]:
     task = bar.add_task("comparison", total=len(runs))
 
     def wrap(r: NamedRun) -> NamedRun:
-        def run(done):  # type: ignore[no-untyped-def]
+        def run(done):
             bar.update(task, description=f"comparison: {r.label}")
             plan = r.run(done)
             bar.advance(task)

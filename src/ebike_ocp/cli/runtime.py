@@ -62,6 +62,8 @@ class SignalState:
         def redeliver() -> None:
             while not self.done.wait(REDELIVER_S):
                 with contextlib.suppress(OSError):
+                    # (the ignore below: signum is a Signals or the int it was given; os.kill's stub
+                    # wants an int)
                     os.kill(pid, signum)  # type: ignore[arg-type]
 
         self._thread = threading.Thread(target=redeliver, name="ebike-ocp-interrupt",
@@ -151,7 +153,7 @@ def quiet_libraries() -> Iterator[list[str]]:
     recorded: list[str] = []
     quiet = _QuietStderr(sys.stderr)
     old = sys.stderr
-    sys.stderr = quiet  # type: ignore[assignment]
+    sys.stderr = quiet
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("default")

@@ -79,7 +79,7 @@ def parse_start_spec(text: str) -> StartSpec:
 
 
 @functools.cache
-def _finder():  # type: ignore[no-untyped-def]
+def _finder():
     from timezonefinder import TimezoneFinder  # loads its polygon index (~50 ms)
 
     return TimezoneFinder()  # reads its files lazily (in_memory=True costs ~2.4 s)

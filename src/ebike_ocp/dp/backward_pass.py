@@ -35,6 +35,7 @@ from ebike_ocp.dp.transitions import (
 )
 from ebike_ocp.mesh import MeshInputs
 from ebike_ocp.model import mean_assist_factor, rider_model
+from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
 from ebike_ocp.params import Params
 
@@ -66,7 +67,9 @@ def decline_bands(elapsed_ref_s: np.ndarray | None, p: Params, n: int
 
 def band_times_s(elapsed_ref_s: np.ndarray, p: Params) -> np.ndarray:
     """The reference time each stage's decisions use (its band's), s."""
-    key, times = decline_bands(elapsed_ref_s, p, len(elapsed_ref_s))
+    bands = decline_bands(elapsed_ref_s, p, len(elapsed_ref_s))
+    assert bands is not None  # None only without reference times
+    key, times = bands
     return np.array([times[int(k)] for k in key])
 
 
@@ -148,7 +151,7 @@ class _ThreadChoice:
     TRIAL = 8  # stages timed with each choice
 
     def __init__(self, threads: int | None) -> None:
-        top = numba.config.NUMBA_NUM_THREADS
+        top = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at import
         self.fixed = None if threads is None else max(1, min(int(threads), top))
         self.options = [1, top] if top > 1 else [1]
         self.times: dict[int, list[float]] = {k: [] for k in self.options}
@@ -187,7 +190,7 @@ class StageSolver:
         self._tables: dict[int, _Tables] = {}
         self.h_soc = float(grid.soc[1] - grid.soc[0])
         v0, v1 = grid.v[:, None], grid.v[None, :]
-        self.factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, p.motor)
+        self.factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, motor_section(p))
         self.threads = _ThreadChoice(settings.threads)
         self.stages_run = 0
 

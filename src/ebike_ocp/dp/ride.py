@@ -50,6 +50,7 @@ from ebike_ocp.dp.transitions import (
     wheel_power_needed_w,
 )
 from ebike_ocp.model import mean_assist_factor, motor_model
+from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CadenceFn
 from ebike_ocp.params import Params
 
@@ -65,11 +66,11 @@ class CellRows:
 
     x_m: list[float] = field(default_factory=list)
     states: list[np.ndarray] = field(default_factory=list)
-    controls: list[tuple[float, float, float]] = field(default_factory=list)
+    controls: list[tuple[float, ...]] = field(default_factory=list)
     grade: list[float] = field(default_factory=list)
     headwind_mps: list[float] = field(default_factory=list)
 
-    def append(self, x_m: float, state: np.ndarray, control: tuple[float, float, float],
+    def append(self, x_m: float, state: np.ndarray, control: tuple[float, ...],
                grade: float, headwind_mps: float) -> None:
         self.x_m.append(x_m)
         self.states.append(state)
@@ -111,11 +112,11 @@ class StageRides:
                  else np.isfinite(self.split_x_m[:, b]))
         same = bool(np.all(self.controls[:, :, b] == self.controls[:1, :, b]))
         if self.ways[b] == "held" and same and not split.any():
-            w = np.diff(np.concatenate([[self.x0_m], self.x_m]))
+            widths = np.diff(np.concatenate([[self.x0_m], self.x_m]))
             return CellRows([float(self.x_m[-1])], [self.y_end[:, b]],
                             [tuple(float(c) for c in self.controls[0, :, b])],
-                            [float(self.grade @ w / w.sum())],
-                            [float(self.headwind_mps @ w / w.sum())])
+                            [float(self.grade @ widths / widths.sum())],
+                            [float(self.headwind_mps @ widths / widths.sum())])
         out = CellRows()
         for k in range(len(self.x_m)):
             g, w = float(self.grade[k]), float(self.headwind_mps[k])
@@ -141,7 +142,7 @@ def held_controls(dec: Decision, v0: float, p: Params) -> tuple[float, float, fl
     e_hi = float(motor_model(p).motoring_limit_w(0.0, dec.p_rider_w))
     command = dec.p_em_w
     if command > 0.0:
-        c_mean = float(mean_assist_factor(v0, dec.v_target_mps, p.motor))
+        c_mean = float(mean_assist_factor(v0, dec.v_target_mps, motor_section(p)))
         command = min(command / c_mean, e_hi) if c_mean > 0.0 else 0.0
     return dec.p_rider_w, command, dec.brake_n
 
@@ -156,7 +157,7 @@ def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np
     v_t = np.clip(v0 + (v1 - v0) * h_m / remaining_m, p.limits.v_min_mps, p.limits.v_max_mps)
     dt = segment_time_s(v0, v_t, h_m)
     p_wheel = wheel_power_needed_w(v0, v_t, dt, grade, wind, h_m, p)
-    factor = mean_assist_factor(v0, v_t, p.motor)
+    factor = mean_assist_factor(v0, v_t, motor_section(p))
     p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
     # never pedal into the brake: the rider eases off first
     p_rider = np.where(brake_w > 0.0,
@@ -245,6 +246,7 @@ def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
                         split_x = np.full((n_cells, n_b), np.nan)
                         split_y = np.zeros((n_cells, 4, n_b))
                         split_c = np.zeros((n_cells, 3, n_b))
+                    assert split_y is not None and split_c is not None  # made with split_x
                     split_x[k] = np.where(part, float(edges_m[k]) + a, np.nan)
                     split_y[k] = y_a
                     split_c[k] = ctrl_b

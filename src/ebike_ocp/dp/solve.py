@@ -27,6 +27,7 @@ from ebike_ocp.dp.transitions import integrate_segment
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import MeshInputs, Road, default_scheme, mesh_inputs
 from ebike_ocp.model import mean_assist_factor, motor_model, rider_model
+from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan.assist_modes import add_assist_modes
@@ -67,7 +68,8 @@ REFERENCE_SPEED_MPS = 8.0  # the first pass's reference: a steady ride (29 km/h)
 # Forward pass
 
 
-def _apply(dec: Decision, e: np.ndarray, dt: float, dx: float, p: Params, e_hi: float):
+def _apply(dec: Decision, e: np.ndarray, dt: float, dx: float, p: Params, e_hi: float
+           ) -> tuple[np.ndarray, np.ndarray]:
     """Motor power and brake force for the 'effort' e (motor power up to ``e_hi``, continued
     below the regeneration limit by the brake; for 'coast and brake', the brake alone)."""
     scale = dt / dx  # brake power -> brake force
@@ -103,7 +105,7 @@ def _shoot(
     e_lo = -(0.0 if dec.coast else p.motor.p_regen_max_w) - lim.brake_max_n / scale
     e0 = dec.p_em_w - dec.brake_w
     if e0 > 0.0:  # the decision's mean assist, as a command
-        c_mean = float(mean_assist_factor(float(y0[1]), dec.v_target_mps, p.motor))
+        c_mean = float(mean_assist_factor(float(y0[1]), dec.v_target_mps, motor_section(p)))
         e0 = min(e0 / c_mean, e_hi) if c_mean > 0.0 else 0.0
 
     def run(e: np.ndarray) -> np.ndarray:
@@ -139,7 +141,8 @@ def _shoot(
     return float(p_em[0]), float(brake[0]), best_y
 
 
-def _substeps(road, x0: float, x1: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _substeps(road: Road, x0: float, x1: float, n: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """RK4 steps over [x0, x1]: n uniform ones, split at the road's cell edges inside."""
     inner = road.edges_m[(road.edges_m > x0 + 1e-9) & (road.edges_m < x1 - 1e-9)]
     edges = np.unique(np.concatenate([np.linspace(x0, x1, n + 1), inner]))
@@ -156,7 +159,7 @@ def forward(
     p: Params,
     progress: Progress = _noop,
     road: Road | None = None,
-) -> dict[str, np.ndarray]:
+) -> dict[str, Any]:
     """Ride the route from the initial state, choosing each segment's control from the value
     function at the actual state and integrating the model over the segment, on ``road``
     (default ``mesh.road()``, the NLP's collocation cells when the mesh has them, else the

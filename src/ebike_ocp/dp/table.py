@@ -238,7 +238,7 @@ class DPTable:
             "settings": self.settings.to_dict(),
             "route": self.route,
         }
-        arrays = {
+        arrays: dict[str, Any] = {
             "value_s": np.asarray(self.value_s, dtype=np.float32),
             "v_mps": self.grid.v,
             "sof": self.grid.sof,

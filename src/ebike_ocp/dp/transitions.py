@@ -25,10 +25,12 @@ adjusting the motor power (or brake) so that the segment ends at the chosen v1.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ebike_ocp.model import (
     drive_force_n,
@@ -38,6 +40,7 @@ from ebike_ocp.model import (
     resistance_force_n,
     rider_model,
 )
+from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CadenceFn
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.params import Params
@@ -244,7 +247,7 @@ def candidates(
     sof1, ok_rider = rider_step(pr, sof0, dt, cad, p, elapsed_s)
     p_wheel = wheel_power_needed_w(v0, v1, dt, grade, headwind, dx_m, p)
     p_em, brake_w, ok_motor = motor_split(
-        p_wheel, pr, p, assist_factor=mean_assist_factor(v0, v1, p.motor))
+        p_wheel, pr, p, assist_factor=mean_assist_factor(v0, v1, motor_section(p)))
     coast = np.zeros(pr.shape, dtype=bool)
     coast[:, -1] = True
     p_em = np.where(coast, 0.0, p_em)
@@ -276,12 +279,12 @@ def candidates(
 
 def integrate_segment(
     y0: np.ndarray,
-    p_rider_w: float,
-    p_em_w: np.ndarray,
-    brake_n: np.ndarray,
-    grade: np.ndarray,
-    headwind: np.ndarray,
-    step_m: np.ndarray,
+    p_rider_w: ArrayLike,
+    p_em_w: ArrayLike,
+    brake_n: ArrayLike,
+    grade: Sequence[float] | np.ndarray,
+    headwind: Sequence[float] | np.ndarray,
+    step_m: Sequence[float] | np.ndarray,
     cadence: CadenceFn,
     p: Params,
     *,

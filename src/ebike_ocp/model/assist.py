@@ -23,7 +23,7 @@ the simulator and the checks clip or test with :func:`motor_limit_w` (through
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
@@ -45,12 +45,20 @@ def cutoff_speed_mps(m: Motor) -> float:
     return m.assist_cutoff_kmh / KMH_PER_MPS
 
 
+def motor_section(p: Params) -> Motor:
+    """``p.motor`` as the e-bike rules read it: a :class:`~ebike_ocp.params.Motor`, the one
+    motor section with a cut-off, an assist ratio and modes (for the type checker: the value
+    is ``p.motor`` itself)."""
+    return cast(Motor, p.motor)
+
+
 def full_assist_speed_mps(p: Params) -> float | None:
     """The highest speed with the motor's full assist, m/s: the cut-off less the taper over
     which :func:`assist_speed_factor` fades it; None without a cut-off."""
-    if not has_speed_cutoff(p.motor):
+    m = motor_section(p)
+    if not has_speed_cutoff(m):
         return None
-    return cutoff_speed_mps(p.motor) - p.motor.assist_taper_kmh / KMH_PER_MPS
+    return cutoff_speed_mps(m) - m.assist_taper_kmh / KMH_PER_MPS
 
 
 def _clip01(x: Any) -> Any:
@@ -70,7 +78,7 @@ def assist_speed_factor(v_mps: Any, m: Motor) -> Any:
 
 def assist_power_limit_w(v_mps: Any, p: Params) -> Any:
     """The largest assist power at the wheel at speed ``v_mps``, W: P_mot_max c(v)."""
-    return p.motor.p_motoring_max_w * assist_speed_factor(v_mps, p.motor)
+    return p.motor.p_motoring_max_w * assist_speed_factor(v_mps, motor_section(p))
 
 
 def mean_assist_factor(v0_mps: Any, v1_mps: Any, m: Motor) -> Any:
@@ -113,7 +121,7 @@ def ratio_power_limit_w(p_rider_w: Any, ratio: Any, p: Params) -> Any:
 def ratio_margin_w(p_motoring_w: Any, p_rider_w: Any, ratio: Any, p: Params) -> list[Any]:
     """The assist-ratio constraint as a margin, W (>= 0 where it holds): r eta_g P_rider -
     P_mot, or no margin (an empty list) when the motor is not ratio-limited."""
-    if not limits_ratio(p.motor):
+    if not limits_ratio(motor_section(p)):
         return []
     return [ratio_power_limit_w(p_rider_w, ratio, p) - p_motoring_w]
 
@@ -121,7 +129,7 @@ def ratio_margin_w(p_motoring_w: Any, p_rider_w: Any, ratio: Any, p: Params) -> 
 def motor_limit_w(v_mps: Any, p_rider_w: Any, p: Params, ratio: Any = None) -> np.ndarray:
     """The largest assist power at the wheel, W (numpy): the peak, the speed cut-off at
     ``v_mps`` and the assist ratio (``ratio``; None: :func:`ratio_bound`) together."""
-    r = ratio_bound(p.motor) if ratio is None else ratio
+    r = ratio_bound(motor_section(p)) if ratio is None else ratio
     lim = np.asarray(assist_power_limit_w(np.asarray(v_mps, dtype=float), p), dtype=float)
     if np.all(np.isinf(r)):
         return lim

@@ -170,6 +170,7 @@ class CriticalPowerRider(RiderModel):
     """
 
     name = "critical-power"
+    rider: CpRider  # this model's parameter section (params.CpRider)
     state_meaning = "SOF = 1 - W'bal / W': 0 with W' full, 1 with W' spent (Skiba et al. 2015)"
     affine_in_sof = True
     uses_elapsed_time = True

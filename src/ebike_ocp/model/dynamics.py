@@ -157,8 +157,9 @@ def time_rates(
         dv_dt=dv,
         dsof_dt=(rider.dsof_dt_per_s(sof, p_rider_w, cadence_radps, elapsed_s)
                  if excess_w is None else
-                 rider.dsof_dt_per_s(sof, p_rider_w, cadence_radps, elapsed_s,
-                                     excess_w=excess_w)),
+                 rider.dsof_dt_per_s(  # type: ignore[call-arg]  # only a model that
+                     sof, p_rider_w, cadence_radps, elapsed_s,  # lifts_excess_power takes it
+                     excess_w=excess_w)),
         dsoc_dt=motor_model(p).dsoc_dt_per_s(p_batt_w),
     )
 

@@ -8,7 +8,7 @@ is the state the optimisers carry (0 = fresh, 1 = maximally fatigued).
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -68,7 +68,7 @@ def sustainable_pedal_force_n(cadence_radps: float, p: Params, rider: Rider | No
     At the limit F = F_max = c F_max_iso with c = 1 - omega/omega_max, and the fatigue is in
     equilibrium: (k c / MVC) F_max_iso^2 + R F_max_iso - R MVC = 0.
     """
-    rider = p.rider if rider is None else rider
+    rider = cast(Rider, p.rider) if rider is None else rider
     k, r, mvc = rider.fatigue_k_per_s, rider.recovery_r_per_s, rider.mvc_n
     c = 1.0 - cadence_radps / rider.omega_max_radps
     a = k * c / mvc
@@ -103,6 +103,7 @@ class ForceFatigueRider(RiderModel):
     (Eqs. 2-4) and the force-cadence limit (Eq. 5). Its dSOF/dt is affine in SOF."""
 
     name = "force-fatigue"
+    rider: Rider  # this model's parameter section (params.Rider)
     state_meaning = (
         "SOF = (MVC - F_max_iso) / (MVC - F_th_iso): 0 with the full isometric force MVC, 1 at "
         "the threshold force F_th_iso the rider can hold indefinitely (Eq. 4)"

@@ -31,7 +31,7 @@ from ebike_ocp.model.battery import (
     dsoc_dt_per_s,
     energy_capacity_j,
 )
-from ebike_ocp.params import Params
+from ebike_ocp.params import Motor, Params
 
 
 class MotorModel(ABC):
@@ -129,6 +129,7 @@ class HubMotor(MotorModel):
     the speed and the rider's effort."""
 
     name = "hub"
+    section: Motor  # the hub model's parameter section (params.Motor)
 
     def motoring_limit_w(self, v_mps: Any, p_rider_w: Any) -> Any:
         """The peak power; with an e-bike class's rules (``model.assist``: cut-off, assist

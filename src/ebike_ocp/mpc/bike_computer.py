@@ -43,6 +43,7 @@ class BikeComputer:
                                       factor_levels=None)
         self.cad_floor = float(ctx.cadence.cadence(self.nominal.limits.v_min_mps))
         self._metered = False  # a plant feeds the power meter's readings (measure)
+        # (the ignore below: the inner strategy is any Strategy; its protocol has no reset)
         self.inner.reset(ctx)  # type: ignore[attr-defined]
 
     def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
@@ -56,6 +57,7 @@ class BikeComputer:
         omega = obs.cadence_radps
         seen = dataclasses.replace(obs, sof=min(sof, 1.0),
                                    f_max_n=self.estimator.f_max_n(omega), headwind_mps=0.0)
+        # (the ignore below: likewise control: the Strategy protocol does not declare it)
         cmd = self.inner.control(seen)  # type: ignore[attr-defined]
         if self._metered:
             return cmd

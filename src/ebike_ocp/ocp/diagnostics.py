@@ -32,7 +32,7 @@ def constraint_violations(tr: Transcription, raw: dict[str, Any]) -> dict[str, f
 def describe_failure(summary: dict[str, Any], settings: OcpSettings) -> str:
     """One line: IPOPT's status, the most violated constraint group, and a likely cause."""
     by_group: dict[str, float] = summary.get("constraint_violation_by_group", {})
-    worst = max(by_group, key=by_group.get) if by_group else "unknown"
+    worst = max(by_group, key=by_group.__getitem__) if by_group else "unknown"
     msg = (
         f"the solver did not converge (IPOPT: {summary.get('solver_status')}, "
         f"{summary.get('iterations')} iterations); largest violation: {worst} "

@@ -450,9 +450,11 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     n_extra = int(extra.numel())
     n_aux = 0 if aux is None else 1
     x_all = tr.nlp["x"] if aux is None else ca.vertcat(tr.nlp["x"], aux)
-    nlp = {"x": x_all, "p": tr.nlp["p"], "f": f, "g": ca.vertcat(tr.nlp["g"], extra)}
-    opts = {"ipopt": {**settings.ipopt_options(), **(WARM_START if warm is None else warm)},
-            "print_time": False}
+    nlp: dict[str, Any] = {"x": x_all, "p": tr.nlp["p"], "f": f,
+                           "g": ca.vertcat(tr.nlp["g"], extra)}
+    opts: dict[str, Any] = {
+        "ipopt": {**settings.ipopt_options(), **(WARM_START if warm is None else warm)},
+        "print_time": False}
     solver = ca.nlpsol(name, "ipopt", nlp, opts)
     build_s = time.perf_counter() - t0
     p = tr.params

@@ -156,7 +156,8 @@ class ShrinkingHorizonPlanner:
         return self.mesh.nodes_m
 
     # --- bounds and the layout of a tail inside the full vector
-    def _bounds(self, tr: Transcription, x0: np.ndarray, soc_floor: float | None = None):
+    def _bounds(self, tr: Transcription, x0: np.ndarray, soc_floor: float | None = None
+                ) -> tuple[Any, Any, Any, Any]:
         lbx, ubx = variable_bounds(tr, x0, self.settings.soc_final_min)
         floor = self.soc_min if soc_floor is None else soc_floor
         if floor is not None and floor > 0.0:
@@ -218,7 +219,8 @@ class ShrinkingHorizonPlanner:
         return result
 
     @staticmethod
-    def _raw(sol, stats, lbx, ubx, lbg, ubg, solve_time: float) -> dict[str, Any]:
+    def _raw(sol: Any, stats: Any, lbx: Any, ubx: Any, lbg: Any, ubg: Any,
+             solve_time: float) -> dict[str, Any]:
         return {
             "w": np.asarray(sol["x"]).ravel(),
             "g": np.asarray(sol["g"]).ravel(),

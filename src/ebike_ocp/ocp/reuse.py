@@ -27,7 +27,7 @@ import hashlib
 import json
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -206,6 +206,8 @@ class ReusableNlp:
             if uses_time:  # the fixed point, from the neighbour's solution
                 raw, ref = solve_with_time_reference(tr, mesh, x0, self.settings, start.w)
             else:
+                # (the ignore below: a _Solution has the w, lam_x, lam_g a warm start reads;
+                # no common base type)
                 raw = solve_mesh(dataclasses.replace(tr, solver=self.warm_solver), mesh, x0,
                                  self.settings, warm_start=start)  # type: ignore[arg-type]
                 ref = None
@@ -236,7 +238,7 @@ class ReusableNlp:
                         ) -> tuple[Transcription, dict[str, Any], dict[str, Any] | None]:
             res = self.solve(route, params, mesh, warm_start=warm_start)
             first.append(res)
-            return res.transcription, res.raw, res.time_reference
+            return cast(Transcription, res.transcription), res.raw, res.time_reference
 
         result = solve_route(route, params, self.settings, raise_on_failure=False,
                              first_solve=first_solve)

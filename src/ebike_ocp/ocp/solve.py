@@ -100,7 +100,7 @@ def solve_mesh(
     x_initial: np.ndarray,
     settings: OcpSettings,
     *,
-    warm_start: OcpResult | None = None,
+    warm_start: OcpResult | _Warm | None = None,
     guess_w: np.ndarray | None = None,
     secondary: float = 1.0,
     assist_ratio: np.ndarray | None = None,

@@ -34,8 +34,9 @@ from ebike_ocp.model import (
     smooth_cadence_radps,
     time_rates,
 )
+from ebike_ocp.model.assist import motor_section
 from ebike_ocp.ocp.derivatives import windowed_nlp
-from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider
+from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider, RiderParameters
 
 N_STATES = 3  # v, SOF, SOC
 OBJECTIVE_UNIT_S = 10.0  # travel time in units of 10 s keeps IPOPT's multipliers near one
@@ -88,7 +89,8 @@ ROAD_EXTRA = 3
 def default_assist_ratio(p: Params, n_intervals: int) -> np.ndarray:
     """The assist ratio of every interval when no per-section modes are given: the motor's
     :func:`~ebike_ocp.model.ratio_bound` (0 where it is inf: then the ratio is not used)."""
-    r = ratio_bound(p.motor) if p.motor.assist_mode != "auto" else p.motor.assist_ratio_max
+    m = motor_section(p)
+    r = ratio_bound(m) if m.assist_mode != "auto" else m.assist_ratio_max
     return np.full(n_intervals, r if np.isfinite(r) else 0.0)
 
 
@@ -99,7 +101,7 @@ def rider_inputs(par: np.ndarray, n_rider: int) -> np.ndarray:
     return np.asarray(par)[-(n_rider + 1) : -1]
 
 
-def rider_factors(rider: Rider | None, nominal: Rider) -> np.ndarray:
+def rider_factors(rider: RiderParameters | None, nominal: RiderParameters) -> np.ndarray:
     """The NLP's rider parameters: ``rider``'s k, R and MVC over ``nominal``'s (None: ones)."""
     fields = type(nominal).identified_fields
     if rider is None:
@@ -411,7 +413,7 @@ def build_transcription(
     *,
     degree: int = 3,
     scheme: str = "radau",
-    ipopt_options: dict | None = None,
+    ipopt_options: dict[str, Any] | None = None,
     rider_parameters: bool = False,
 ) -> Transcription:
     """Build the collocation NLP for ``n_intervals`` intervals of ``dx_m`` metres.

@@ -14,6 +14,8 @@ class _Stats:
 
     def as_dict(self) -> dict[str, Any]:
         """The summary keys and values (JSON-ready)."""
+        # (the ignore below: _Stats is a mixin of dataclasses: fields(self) is right, its stub wants
+        # one)
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
 
 

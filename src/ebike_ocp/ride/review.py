@@ -125,7 +125,7 @@ def review_ride(plan: Plan, track: pd.DataFrame, rec: Recording) -> Review:
                   series=_series(plan, x_first, t_first, power, s1), notes=notes)
 
 
-def _section_row(sec: Section, x_first, t_first, m_first, power, s0: float,  # type: ignore[no-untyped-def]
+def _section_row(sec: Section, x_first, t_first, m_first, power, s0: float,
                  s1: float) -> dict[str, Any]:
     row: dict[str, Any] = {
         "section": sec.index, "kind": sec.kind, "start_m": sec.start_m, "end_m": sec.end_m,
@@ -154,7 +154,7 @@ def _section_row(sec: Section, x_first, t_first, m_first, power, s0: float,  # t
     return row
 
 
-def _totals(table: pd.DataFrame, rec: Recording, moving_cum, offset_m: float, s0: float,  # type: ignore[no-untyped-def]
+def _totals(table: pd.DataFrame, rec: Recording, moving_cum, offset_m: float, s0: float,
             s1: float, plan: Plan, power) -> dict[str, Any]:
     ridden = table[table["ridden"]]
     if ridden.empty:
@@ -182,7 +182,7 @@ def _totals(table: pd.DataFrame, rec: Recording, moving_cum, offset_m: float, s0
     return out
 
 
-def _series(plan: Plan, x_first, t_first, power, s1: float) -> pd.DataFrame:  # type: ignore[no-untyped-def]
+def _series(plan: Plan, x_first, t_first, power, s1: float) -> pd.DataFrame:
     """Plan and ride every :data:`SERIES_STEP_M` along the route (the page's lines)."""
     d = plan.column("distance_m")  # a plan of a route's rest starts where the rest does
     x = d[0] + np.arange(0.0, d[-1] - d[0] + 1e-6, SERIES_STEP_M)

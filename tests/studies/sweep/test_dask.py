@@ -123,7 +123,7 @@ def test_the_same_spec_runs_on_a_separately_started_scheduler_and_worker(
             _stop(p)
 
 
-def _slow_case(task, route=None):  # type: ignore[no-untyped-def]
+def _slow_case(task, route=None):
     """A stand-in for run_case: the first case at once, the others after 8 s."""
     if task.index:
         time.sleep(8.0)
@@ -145,6 +145,7 @@ def test_ctrl_c_cancels_the_cases_in_hand_at_once(monkeypatch: pytest.MonkeyPatc
     with distributed.Client(processes=False, n_workers=1, threads_per_worker=3,
                             dashboard_address=None) as client:
         with pytest.raises(KeyboardInterrupt):
+            # (the ignore below: rows.append takes any row; _run_dask's callback type is narrower)
             engine._run_dask(client, tasks, ["a", "b", "c"], rows.append,  # type: ignore[arg-type]
                              stop=lambda: bool(rows) and time.monotonic() - t0 > 1.0)
         elapsed = time.monotonic() - t0

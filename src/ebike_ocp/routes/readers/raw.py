@@ -48,4 +48,5 @@ class RawTrack:
 
 def float_or_nan(value: object) -> float:
     """``float(value)``, NaN for None."""
+    # (the ignore below: value is any field of a file: float() raises on what it cannot read)
     return float("nan") if value is None else float(value)  # type: ignore[arg-type]
