@@ -16,9 +16,29 @@ class EbikeOcpError(Exception):
 
 
 class InputError(EbikeOcpError, ValueError):
-    """Bad input: a file that cannot be read, a route that cannot be used, an invalid parameter."""
+    """Bad input: a file that cannot be read, a route that cannot be used, an invalid parameter.
+
+    The library says what is wrong in its own terms, never in a command line's: a value that
+    breaks a rule names its field and the value (:meth:`bad_value`: ``goal.effort = 2: must lie
+    in (0, 1]``), and a message about several fields names them (``goal.target_time_s``). The
+    command line says it with its flags instead (``ebike_ocp.cli.flags``).
+    """
 
     exit_code = 2
+
+    def __init__(self, message: str, *, field: str | None = None, shown: str | None = None,
+                 rule: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field  # the field whose value breaks ``rule`` (None: a message)
+        self.shown = shown  # that value as the message shows it
+        self.rule = rule
+
+    @classmethod
+    def bad_value(cls, field: str, value: object, rule: str, *,
+                  shown: str | None = None) -> InputError:
+        """``field = value: rule`` (``shown``: the value as written, default its repr)."""
+        text = repr(value) if shown is None else shown
+        return cls(f"{field} = {text}: {rule}", field=field, shown=text, rule=rule)
 
 
 class InfeasibleError(EbikeOcpError, RuntimeError):

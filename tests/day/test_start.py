@@ -54,7 +54,7 @@ def test_bare_clock_time_is_today_in_the_routes_zone() -> None:
                                   "2027-13-01T07:30", "2027-02-30T07:30", "2027-05-10",
                                   "2027-05-10T07:30+25:00", "2027-05-10T07:30 PDT"])
 def test_bad_starts_are_refused(text: str) -> None:
-    with pytest.raises(InputError, match="--start"):
+    with pytest.raises(InputError, match=r"ride_day\.start"):
         parse_start_spec(text)
 
 

@@ -61,7 +61,7 @@ def test_soc_final_with_target_time(short_climb, fastest) -> None:
 
 @pytest.mark.parametrize("text", ["4:30", "4:60:00", "-1:00:00", "abc", "0:00:00", ""])
 def test_bad_durations(text: str) -> None:
-    with pytest.raises(InputError, match="--target-time"):
+    with pytest.raises(InputError, match=r"goal\.target_time_s"):
         parse_duration(text)
 
 
@@ -70,7 +70,7 @@ def test_goal_options_validated() -> None:
     with pytest.raises(InputError, match="not both"):
         RideGoal.from_options("3:00:00", 0.5, None)
     for bad in (0.0, 1.5, float("nan")):
-        with pytest.raises(InputError, match="--effort"):
+        with pytest.raises(InputError, match=r"goal\.effort"):
             RideGoal.from_options(None, bad, None)
 
 

@@ -58,6 +58,6 @@ def test_mpc_ride_does_not_depend_on_machine_load() -> None:
 
 @pytest.mark.parametrize("bad", [0, -3, 2.5])
 def test_budget_must_be_a_positive_whole_number_of_iterations(bad: object) -> None:
-    with pytest.raises(InputError, match="--budget"):
+    with pytest.raises(InputError, match=r"mpc\.max_iter"):
         # (the ignore below: a wrong type on purpose: the config must refuse it)
         MpcConfig(max_iter=bad)  # type: ignore[arg-type]

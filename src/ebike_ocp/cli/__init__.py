@@ -14,6 +14,7 @@ from typing import Any
 import typer
 from typer.core import TyperCommand, TyperGroup
 
+from ebike_ocp.cli.flags import for_the_user
 from ebike_ocp.errors import EbikeOcpError
 
 #: -h as well as --help on every command.
@@ -163,11 +164,11 @@ def main(argv: list[str] | None = None) -> int:
             code = 130
         except EbikeOcpError as exc:
             if sig.exit_code is None:
-                typer.echo(f"error: {exc}", err=True)
+                typer.echo(f"error: {for_the_user(exc)}", err=True)
                 return exc.exit_code
             if exc.exit_code in (130, 143):
                 # The command handled the interrupt and says what it kept (a sweep's store).
-                typer.echo(f"error: {exc}", err=True)
+                typer.echo(f"error: {for_the_user(exc)}", err=True)
                 return sig.exit_code
             # A solver that was interrupted reports a failure: the signal is the real cause.
             code = sig.exit_code

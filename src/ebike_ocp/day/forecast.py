@@ -93,7 +93,7 @@ class WindForecast:
         first, last = self.window(begin.tzinfo)
         if begin.timestamp() < self.times[0] - 1e-6 or end.timestamp() > self.times[-1] + 1e-6:
             raise InputError(
-                f"--wind {self.source}: the forecast covers {first:%Y-%m-%d %H:%M} to "
+                f"ride_day.wind {self.source}: the forecast covers {first:%Y-%m-%d %H:%M} to "
                 f"{last:%Y-%m-%d %H:%M} ({begin:%z}), the ride {begin:%Y-%m-%d %H:%M} to "
                 f"{end:%Y-%m-%d %H:%M}: it does not cover the ride's hours")
 
@@ -106,7 +106,7 @@ class WindForecast:
         worst = int(np.argmax(near))
         if near[worst] > MAX_PLACE_DISTANCE_M:
             raise InputError(
-                f"--wind {self.source}: km {distance_m[worst] / 1000:.1f} of the route is "
+                f"ride_day.wind {self.source}: km {distance_m[worst] / 1000:.1f} of the route is "
                 f"{near[worst] / 1000:.0f} km from the nearest forecast place (at most "
                 f"{MAX_PLACE_DISTANCE_M / 1000:.0f} km): it does not cover the ride's place")
 
@@ -147,7 +147,7 @@ def _parse_time(text: str, tz: dt.tzinfo, source: str) -> float:
     try:
         t = dt.datetime.fromisoformat(str(text).strip().replace("Z", "+00:00"))
     except ValueError:
-        raise InputError(f"--wind {source}: time {text!r} is not ISO 8601") from None
+        raise InputError(f"ride_day.wind {source}: time {text!r} is not ISO 8601") from None
     if t.tzinfo is None:
         t = t.replace(tzinfo=tz)
     return t.timestamp()
@@ -156,7 +156,7 @@ def _parse_time(text: str, tz: dt.tzinfo, source: str) -> float:
 def _speed_factor(unit: str, source: str) -> float:
     factor = _SPEED_UNITS.get(unit.strip().lower().replace(" ", ""))
     if factor is None:
-        raise InputError(f"--wind {source}: wind speed unit {unit!r} unknown "
+        raise InputError(f"ride_day.wind {source}: wind speed unit {unit!r} unknown "
                          f"(use one of {', '.join(sorted(_SPEED_UNITS))})")
     return factor
 
@@ -167,16 +167,17 @@ def _series(source: str, times: list[float], speed: list, direction: list
     try:
         v, d = np.asarray(speed, dtype=float), np.asarray(direction, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"--wind {source}: wind speed and direction must be numbers") from None
+        raise InputError(f"ride_day.wind {source}: wind speed and direction must be "
+                         "numbers") from None
     if not t.size == v.size == d.size or t.size < 2:
-        raise InputError(f"--wind {source}: needs two or more hours, with one wind speed and "
-                         "direction per hour")
+        raise InputError(f"ride_day.wind {source}: needs two or more hours, with one wind "
+                         "speed and direction per hour")
     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(d))):
-        raise InputError(f"--wind {source}: missing wind values (null) in the forecast")
+        raise InputError(f"ride_day.wind {source}: missing wind values (null) in the forecast")
     if np.any(v < 0.0) or np.any(v > 80.0):
-        raise InputError(f"--wind {source}: wind speeds must lie in 0-80 m/s")
+        raise InputError(f"ride_day.wind {source}: wind speeds must lie in 0-80 m/s")
     if np.any(np.diff(t) <= 0.0):
-        raise InputError(f"--wind {source}: the times must increase")
+        raise InputError(f"ride_day.wind {source}: the times must increase")
     return t, v, d
 
 
@@ -186,19 +187,20 @@ def _open_meteo(obj: dict, source: str) -> tuple[np.ndarray, np.ndarray, np.ndar
         times, speed, direction = (hourly["time"], hourly["wind_speed_10m"],
                                    hourly["wind_direction_10m"])
     except (KeyError, TypeError):
-        raise InputError(f"--wind {source}: not Open-Meteo hourly JSON (needs hourly.time, "
+        raise InputError(f"ride_day.wind {source}: not Open-Meteo hourly JSON (needs hourly.time, "
                          "hourly.wind_speed_10m and hourly.wind_direction_10m)") from None
     factor = _speed_factor(str(units.get("wind_speed_10m", "km/h")), source)
     if str(units.get("wind_direction_10m", "°")).strip() not in ("°", "deg", "degrees"):
-        raise InputError(f"--wind {source}: wind_direction_10m must be in degrees")
+        raise InputError(f"ride_day.wind {source}: wind_direction_10m must be in degrees")
     if str(units.get("time", "iso8601")) != "iso8601":
-        raise InputError(f"--wind {source}: hourly.time must be iso8601 (not unixtime)")
+        raise InputError(f"ride_day.wind {source}: hourly.time must be iso8601 (not unixtime)")
     offset = dt.timezone(dt.timedelta(seconds=int(obj.get("utc_offset_seconds", 0))))
     t, v, d = _series(source, [_parse_time(x, offset, source) for x in times], speed, direction)
     try:
         lat, lon = float(obj["latitude"]), float(obj["longitude"])
     except (KeyError, TypeError, ValueError):
-        raise InputError(f"--wind {source}: the forecast has no latitude / longitude") from None
+        raise InputError(f"ride_day.wind {source}: the forecast has no latitude / "
+                         "longitude") from None
     return t, v * factor, d, lat, lon
 
 
@@ -214,15 +216,16 @@ def read_forecast(path: str | Path, local_zone: str | None = None) -> WindForeca
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
-        raise InputError(f"--wind {path}: cannot read it ({exc.strerror})") from None
+        raise InputError(f"ride_day.wind {path}: cannot read it ({exc.strerror})") from None
     if p.suffix.lower() == ".json" or text.lstrip()[:1] in "[{":
         try:
             obj = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise InputError(f"--wind {source}: not JSON ({exc.msg}, line {exc.lineno})") from None
+            raise InputError(f"ride_day.wind {source}: not JSON ({exc.msg}, line "
+                             f"{exc.lineno})") from None
         series = [_open_meteo(o, source) for o in (obj if isinstance(obj, list) else [obj])]
         if not series:
-            raise InputError(f"--wind {source}: an empty list")
+            raise InputError(f"ride_day.wind {source}: an empty list")
         return _stack(source, series)
     return _read_csv(source, text, ZoneInfo(local_zone) if local_zone else dt.UTC)
 
@@ -230,7 +233,7 @@ def read_forecast(path: str | Path, local_zone: str | None = None) -> WindForeca
 def _stack(source: str, series: list) -> WindForecast:
     t0 = series[0][0]
     if any(s[0].shape != t0.shape or np.any(s[0] != t0) for s in series):
-        raise InputError(f"--wind {source}: the places must share the same hours")
+        raise InputError(f"ride_day.wind {source}: the places must share the same hours")
     east, north = zip(*(components(s[1], s[2]) for s in series), strict=True)
     return WindForecast(source, t0, np.array([s[3] for s in series]),
                         np.array([s[4] for s in series]), np.array(east), np.array(north))
@@ -242,7 +245,8 @@ def _read_csv(source: str, text: str, tz: dt.tzinfo) -> WindForecast:
     cols = set(rows[0]) if rows else set()
     speed_col = next((c for c in ("wind_speed_mps", "wind_speed_kmh") if c in cols), None)
     if not rows or "time" not in cols or speed_col is None or "wind_from_deg" not in cols:
-        raise InputError(f"--wind {source}: a CSV needs the columns time, wind_speed_mps (or "
+        raise InputError(f"ride_day.wind {source}: a CSV needs the columns time, "
+                         "wind_speed_mps (or "
                          "wind_speed_kmh) and wind_from_deg (optionally lat_deg, lon_deg)")
     factor = 1.0 if speed_col == "wind_speed_mps" else 1 / 3.6
     placed = {"lat_deg", "lon_deg"} <= cols
@@ -251,7 +255,7 @@ def _read_csv(source: str, text: str, tz: dt.tzinfo) -> WindForecast:
         try:
             key = (float(r["lat_deg"]), float(r["lon_deg"])) if placed else (math.nan, math.nan)
         except (TypeError, ValueError):
-            raise InputError(f"--wind {source}: lat_deg / lon_deg must be numbers") from None
+            raise InputError(f"ride_day.wind {source}: lat_deg / lon_deg must be numbers") from None
         groups.setdefault(key, []).append(r)
     series = []
     for (lat, lon), rs in groups.items():
@@ -259,7 +263,7 @@ def _read_csv(source: str, text: str, tz: dt.tzinfo) -> WindForecast:
             speed = [float(r[speed_col]) * factor for r in rs]
             direction = [float(r["wind_from_deg"]) for r in rs]
         except (TypeError, ValueError):
-            raise InputError(f"--wind {source}: wind values must be numbers") from None
+            raise InputError(f"ride_day.wind {source}: wind values must be numbers") from None
         t, v, d = _series(source, [_parse_time(r["time"], tz, source) for r in rs], speed,
                           direction)
         series.append((t, v, d, lat, lon))

@@ -66,14 +66,15 @@ def parse_start_spec(text: str) -> StartSpec:
     """
     m = _FORM.match(text.strip())
     if m is None:
-        raise InputError(f"--start must be {START_FORMS} (24-hour clock), got {text!r}")
+        raise InputError.bad_value("ride_day.start", text,
+                                   f"must be {START_FORMS} (24-hour clock)")
     year, month, day, hour, minute, second, offset = m.groups()
     date = None
     if year is not None:
         try:
             date = dt.date(int(year), int(month), int(day))
         except ValueError as exc:
-            raise InputError(f"--start {text!r}: not a date ({exc})") from None
+            raise InputError(f"ride_day.start {text!r}: not a date ({exc})") from None
     clock = dt.time(int(hour), int(minute), int(second or 0))
     return StartSpec(date=date, clock=clock, offset=_offset(offset), text=text)
 
@@ -168,11 +169,11 @@ def resolve_start(spec: StartSpec, position: tuple[float, float] | None,
         return RideStart(t, _offset_name(t.utcoffset() or dt.timedelta()), "offset given")
     if tz is None:
         why = "has no positions" if position is None else "starts where no time zone is known"
-        raise InputError(f"--start {spec.text!r}: the route {why}; give the UTC offset "
+        raise InputError(f"ride_day.start {spec.text!r}: the route {why}; give the UTC offset "
                          "(for example 2027-05-10T07:30+02:00)")
     day = spec.date or today or dt.datetime.now(tz).date()
     t = dt.datetime.combine(day, spec.clock, tzinfo=tz)
     if t.astimezone(dt.UTC).astimezone(tz).replace(tzinfo=None) != t.replace(tzinfo=None):
-        raise InputError(f"--start {spec.text!r}: that clock time does not exist in {zone} "
+        raise InputError(f"ride_day.start {spec.text!r}: that clock time does not exist in {zone} "
                          f"on {day} (the clocks are put forward)")
     return RideStart(t, zone or "", "from the start position (timezonefinder)")

@@ -160,6 +160,6 @@ def check_memory(grid: StateGrid, n_segments: int, settings: DPSettings) -> floa
             f"DP grid too large: {n_segments} segments x {n_v} x {n_sof} x {n_soc} states "
             f"needs about {est:.0f} MB and {time_estimate_s(grid, n_segments, n_sus):.0f} s "
             f"(estimate), more than {origin} ({limit:.0f} MB); "
-            "coarsen --dv/--dsof/--dsoc, increase --dx or raise --max-memory-mb"
+            "coarsen dp.dv_mps/dp.dsof/dp.dsoc, increase dp.dx_m or raise dp.max_memory_mb"
         )
     return est

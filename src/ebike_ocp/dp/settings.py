@@ -109,7 +109,8 @@ class DPSettings:
         if self.soc_final_min is not None and not (
             math.isfinite(self.soc_final_min) and 0.0 <= self.soc_final_min <= 1.0
         ):
-            raise InputError(f"--soc-final must lie between 0 and 1, got {self.soc_final_min:g}")
+            raise InputError.bad_value("dp.soc_final_min", self.soc_final_min,
+                                       "must lie between 0 and 1", shown=f"{self.soc_final_min:g}")
         if self.max_memory_mb is not None and not self.max_memory_mb > 0:
             raise InputError(f"max_memory_mb must be positive, got {self.max_memory_mb!r}")
         if not 1 <= self.forward_substeps <= 1000:

@@ -216,7 +216,7 @@ def forward(
             raise InfeasibleError(
                 f"DP forward pass: the ride stalls between {mesh.nodes_m[i] / 1000:.2f} and "
                 f"{mesh.nodes_m[i + 1] / 1000:.2f} km (the stage's decision cannot be ridden "
-                "on the road); a smaller --dx may help"
+                "on the road); a smaller dp.dx_m may help"
             )
         states[i + 1] = y1
         if i % every == 0:

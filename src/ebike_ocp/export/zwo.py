@@ -22,7 +22,7 @@ def reference_ftp_w(sheet: CueSheet, ftp_w: float | None = None) -> tuple[int, s
     """(FTP W, where it came from) for the workout's relative powers."""
     if ftp_w is not None:
         if not (np.isfinite(ftp_w) and ftp_w > 0):
-            raise InputError(f"--ftp must be a positive number of watts, got {ftp_w!r}")
+            raise InputError.bad_value("export.ftp_w", ftp_w, "must be a positive number of watts")
         return round(ftp_w), "given"
     if sheet.threshold is not None:
         return round(sheet.threshold[0]), f"the rider's {sheet.threshold[1]}"

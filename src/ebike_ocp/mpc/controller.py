@@ -128,7 +128,8 @@ class MpcConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.replan_every_m) and self.replan_every_m > 0):
-            raise InputError(f"--replan-every must be positive, got {self.replan_every_m:g}")
+            raise InputError.bad_value("mpc.replan_every_m", self.replan_every_m,
+                                       "must be positive", shown=f"{self.replan_every_m:g}")
         if not 0.0 < self.rider_margin <= 1.0:
             raise InputError(f"rider_margin must lie in (0, 1], got {self.rider_margin:g}")
         if self.max_wall_time_s is not None and not (
@@ -136,8 +137,9 @@ class MpcConfig:
         ):
             raise InputError(f"max_wall_time_s must be positive, got {self.max_wall_time_s:g}")
         if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
-            raise InputError(f"--budget (IPOPT iterations per re-plan) must be a positive "
-                             f"whole number, got {self.max_iter!r}")
+            raise InputError.bad_value("mpc.max_iter", self.max_iter,
+                                       "(IPOPT iterations per re-plan) must be a positive "
+                                       "whole number")
 
 
 class MpcStrategy:

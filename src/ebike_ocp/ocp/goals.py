@@ -122,7 +122,7 @@ def solve_goal(route: Route, params: Params, settings: OcpSettings | None, goal:
     t_min = fastest.plan.travel_time_s
     if goal.target_time_s < t_min * (1.0 - TARGET_TIME_TOL_REL):
         raise InfeasibleError(
-            f"--target-time {format_duration(goal.target_time_s)} is faster than the fastest "
+            f"goal.target_time_s {format_duration(goal.target_time_s)} is faster than the fastest "
             f"possible ride on {route.name} with this bike and rider: "
             f"{format_duration(t_min)} ({t_min:.0f} s, locally optimal NLP)"
         )
@@ -360,7 +360,7 @@ def _explain_target_time_with_caps(route: Route, params: Params, settings: OcpSe
     t_min = fastest.plan.travel_time_s
     if t_min > goal.target_time_s * (1.0 + TARGET_TIME_TOL_REL):
         raise InfeasibleError(
-            f"--target-time {format_duration(goal.target_time_s)} cannot be made within "
+            f"goal.target_time_s {format_duration(goal.target_time_s)} cannot be made within "
             f"{goal.intensity.describe()} on {route.name}: the fastest ride within them takes "
             f"{format_duration(t_min)} ({t_min:.0f} s, locally optimal NLP)")
 

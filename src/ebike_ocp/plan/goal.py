@@ -52,17 +52,18 @@ class IntensityGoal:
     def __post_init__(self) -> None:
         if self.if_max is not None and not (math.isfinite(self.if_max)
                                             and 0.0 < self.if_max <= 1.5):
-            raise InputError(f"--target-if must lie in (0, 1.5], got {self.if_max!r}")
+            raise InputError.bad_value("goal.intensity.if_max", self.if_max, "must lie in (0, 1.5]")
         if self.tss_max is not None and not (math.isfinite(self.tss_max)
                                              and 0.0 < self.tss_max <= 2000.0):
-            raise InputError(f"--target-tss must lie in (0, 2000], got {self.tss_max!r}")
+            raise InputError.bad_value("goal.intensity.tss_max", self.tss_max,
+                                       "must lie in (0, 2000]")
         if self.easy_start_s is not None and not (math.isfinite(self.easy_start_s)
                                                   and self.easy_start_s > 0.0):
-            raise InputError(f"--easy-start must be a positive duration, got "
-                             f"{self.easy_start_s!r}")
+            raise InputError.bad_value("goal.intensity.easy_start_s", self.easy_start_s,
+                                       "must be a positive duration")
         if not (math.isfinite(self.easy_start_share) and 0.0 < self.easy_start_share <= 1.5):
-            raise InputError(f"--easy-start-share must lie in (0, 1.5], got "
-                             f"{self.easy_start_share!r}")
+            raise InputError.bad_value("goal.intensity.easy_start_share", self.easy_start_share,
+                                       "must lie in (0, 1.5]")
 
     @property
     def active(self) -> bool:
@@ -96,23 +97,25 @@ class RideGoal:
 
     def __post_init__(self) -> None:
         if self.intensity is not None and self.intensity.active and self.kind == "effort":
-            raise InputError("--target-if, --target-tss and --easy-start bound the ride as "
-                             "--effort does: give them with the fastest ride or --target-time, "
-                             "not with --effort")
+            raise InputError("goal.intensity.if_max, goal.intensity.tss_max and "
+                             "goal.intensity.easy_start_s bound the ride as goal.effort does: "
+                             "give them with the fastest ride or goal.target_time_s, not with "
+                             "goal.effort")
         if self.kind not in GOALS:
             raise InputError(f"goal must be one of {', '.join(GOALS)}, got {self.kind!r}")
         if self.kind == "target-time":
             t = self.target_time_s
             if t is None or not (math.isfinite(t) and t > 0.0):
-                raise InputError(f"--target-time must be a positive duration, got {t!r}")
+                raise InputError.bad_value("goal.target_time_s", t, "must be a positive duration")
         if self.kind == "effort":
             e = self.effort
             if e is None or not (math.isfinite(e) and 0.0 < e <= 1.0):
-                raise InputError(f"--effort must lie in (0, 1], got {e!r}")
+                raise InputError.bad_value("goal.effort", e, "must lie in (0, 1]")
         if self.soc_final is not None and not (
             math.isfinite(self.soc_final) and 0.0 <= self.soc_final <= 1.0
         ):
-            raise InputError(f"--soc-final must lie between 0 and 1, got {self.soc_final:g}")
+            raise InputError.bad_value("goal.soc_final", self.soc_final,
+                                       "must lie between 0 and 1", shown=f"{self.soc_final:g}")
 
     @classmethod
     def from_options(cls, target_time: str | None, effort: float | None,
@@ -122,13 +125,14 @@ class RideGoal:
         """The goal of the command-line options (at most one of target time and effort; the
         intensity bounds with either of the others)."""
         if target_time is not None and effort is not None:
-            raise InputError("give --target-time or --effort, not both")
+            raise InputError("give goal.target_time_s or goal.effort, not both")
         if easy_start_share is not None and easy_start is None:
-            raise InputError("--easy-start-share applies only with --easy-start")
+            raise InputError("goal.intensity.easy_start_share applies only with "
+                             "goal.intensity.easy_start_s")
         caps = IntensityGoal(
             if_max=target_if, tss_max=target_tss,
             easy_start_s=None if easy_start is None else parse_duration(
-                easy_start, option="--easy-start", short=True),
+                easy_start, option="goal.intensity.easy_start_s", short=True),
             easy_start_share=EASY_START_SHARE if easy_start_share is None else easy_start_share)
         caps_or_none = caps if caps.active else None
         if target_time is not None:
@@ -271,7 +275,8 @@ _DURATION = re.compile(r"^(\d+):([0-5]\d):([0-5]\d)$")
 _SHORT_DURATION = re.compile(r"^(\d+):([0-5]\d)$")
 
 
-def parse_duration(text: str, *, option: str = "--target-time", short: bool = False) -> float:
+def parse_duration(text: str, *, option: str = "goal.target_time_s",
+                   short: bool = False) -> float:
     """'H:MM:SS' (and with ``short`` 'H:MM') -> seconds; InputError naming the value
     otherwise."""
     t = str(text).strip()
@@ -282,10 +287,10 @@ def parse_duration(text: str, *, option: str = "--target-time", short: bool = Fa
         h, mi, s = int(m2.group(1)), int(m2.group(2)), 0
     else:
         form = "H:MM or H:MM:SS (e.g. 0:45)" if short else "H:MM:SS (e.g. 4:30:00)"
-        raise InputError(f"{option} must be {form}, got {text!r}")
+        raise InputError.bad_value(option, text, f"must be {form}")
     total = 3600.0 * h + 60.0 * mi + s
     if total <= 0.0:
-        raise InputError(f"{option} must be a positive duration, got {text!r}")
+        raise InputError.bad_value(option, text, "must be a positive duration")
     return total
 
 
@@ -296,7 +301,8 @@ def intensity_ftp_w(p: Any) -> float:
 
     ftp = rider_ftp_w(p)
     if ftp is None:
-        raise InputError("--target-if, --target-tss and --easy-start need a rider with an FTP "
+        raise InputError("goal.intensity.if_max, goal.intensity.tss_max and "
+                         "goal.intensity.easy_start_s need a rider with an FTP "
                          "(a power-duration curve); this rider model states none")
     return ftp[0]
 

@@ -96,7 +96,7 @@ def params_for_mass(p: Params, mass_kg: float) -> Params:
     """``p`` with the rider's mass set so that rider and bike weigh ``mass_kg``."""
     rider_kg = mass_kg - p.bike.mass_kg
     if not rider_kg > 0.0:
-        raise InputError(f"--mass {mass_kg:g} kg is not more than the bike's "
+        raise InputError(f"fit_drag.mass_kg {mass_kg:g} kg is not more than the bike's "
                          f"{p.bike.mass_kg:g} kg (it is rider and bike together)")
     return p.replace(rider={"mass_kg": rider_kg})
 

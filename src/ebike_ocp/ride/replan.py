@@ -214,14 +214,14 @@ def ride_state(route: Route, p: Params, rec: Recording, soc: float | None = None
     notes = list(rec.notes)
     if soc is not None:
         if not 0.0 <= soc <= 1.0:
-            raise InputError(f"--soc {soc:g}: the state of charge lies in [0, 1]")
+            raise InputError(f"replan.soc {soc:g}: the state of charge lies in [0, 1]")
         soc_value, soc_source = float(soc), "--soc"
     elif rec.battery_soc is not None and np.isfinite(rec.battery_soc).any():
         soc_value = float(rec.battery_soc[np.isfinite(rec.battery_soc)][-1])
         soc_source = "the ride file (its last ebike_battery_level)"
     else:
         raise InputError(f"{rec.path}: the ride records no battery state of charge; give "
-                         "--soc X (0-1)")
+                         "replan.soc X (0-1)")
     grid, power, speed = _power_1s(rec)
     dt = np.diff(rec.time_s)
     moving_s = float(np.sum(np.where(np.diff(rec.distance_m) >= MOVING_MPS * dt, dt, 0.0)))

@@ -41,11 +41,12 @@ def simulate_strategy(
 
     if name == "plan":
         if plan is None:
-            raise InputError("--strategy plan needs --plan DIR_OR_CSV (an optimize or dp output)")
+            raise InputError("simulate.strategy plan needs simulate.plan DIR_OR_CSV (an optimize "
+                             "or dp output)")
         to_follow = plan if isinstance(plan, Plan) else Plan.read(plan)
         return simulate(route, params, PlanFollower(to_follow), settings)
     if plan is not None:
-        raise InputError(f"--plan is only used with --strategy plan, not {name}")
+        raise InputError(f"simulate.plan is only used with simulate.strategy plan, not {name}")
     if name == "aggressive":
         return simulate(route, params, AggressiveStrategy(), settings)
     if name == "conservative":

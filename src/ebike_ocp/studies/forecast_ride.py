@@ -41,7 +41,7 @@ def check_forecast_covers(route: Route, forecast: WindForecast, start: RideStart
     after the start (the finish is checked against each round's plan)."""
     if route.lat_deg is None or route.lon_deg is None:
         if forecast.placed:
-            raise InputError(f"--wind {forecast.source}: the route has no positions, so a "
+            raise InputError(f"ride_day.wind {forecast.source}: the route has no positions, so a "
                              "forecast by place cannot be put on it (use a CSV without "
                              "lat_deg / lon_deg)")
     else:

@@ -72,7 +72,8 @@ class PlanFollower:
             if unknown:
                 raise InputError(
                     f"the plan's assist modes {', '.join(unknown)} are not modes of this bike "
-                    f"({ctx.params.ebike}: {', '.join(sorted(known))}); ride it with its --ebike"
+                    f"({ctx.params.ebike}: {', '.join(sorted(known))}); ride it with its "
+                    "params.ebike"
                 )
         length = ctx.total_distance_m
         if abs(self.x[-1] - length) > max(1.0, 1e-3 * length):
