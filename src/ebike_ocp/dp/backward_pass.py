@@ -192,7 +192,6 @@ class StageSolver:
         v0, v1 = grid.v[:, None], grid.v[None, :]
         self.factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, motor_section(p))
         self.threads = _ThreadChoice(settings.threads)
-        self.stages_run = 0
 
     def band(self, i: int) -> int:
         return 0 if self.bands is None else int(self.bands[0][i])
@@ -234,7 +233,6 @@ class StageSolver:
         t_k = time.perf_counter()
         backward_stage(v_next, tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0, out)
         self.threads.record(time.perf_counter() - t_k)
-        self.stages_run += 1
         return out
 
 

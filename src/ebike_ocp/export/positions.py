@@ -43,10 +43,6 @@ class Track:
         return (float(np.interp(distance_m, self.distance_m, self.lat_deg)),
                 float(np.interp(distance_m, self.distance_m, self.lon_deg)))
 
-    def index_at(self, distance_m: float) -> int:
-        """Index of the track point nearest a distance, m."""
-        return int(np.argmin(np.abs(self.distance_m - distance_m)))
-
 
 def read_track(plan_dir: str | Path) -> pd.DataFrame | None:
     """``track.csv`` of a plan folder, or None when there is none.

@@ -45,7 +45,6 @@ class DPTableStrategy:
         self._segment = -1
         self._t_decided = -math.inf
         self._dec: Any = None
-        self.failed_lookups = 0
 
     def measure(self, f_delivered_n: float, f_requested_n: float, cadence_radps: float) -> None:
         self.estimator.measure(f_delivered_n, f_requested_n, cadence_radps,
@@ -64,7 +63,6 @@ class DPTableStrategy:
                                        min(sof, 1.0), obs.soc)
             except (IndexError, ValueError):
                 self._dec = None
-            self.failed_lookups += self._dec is None
         omega = max(obs.cadence_radps, self.cad_floor)
         f_cap = rider_force_limit_n(self.rider_margin * self.estimator.f_max_n(omega), omega,
                                     self.nominal)

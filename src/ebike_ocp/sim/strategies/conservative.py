@@ -69,7 +69,6 @@ class ConservativeStrategy:
     def __init__(self, config: ConservativeConfig | None = None) -> None:
         self.config = config or ConservativeConfig()
         self.rest_until = -1.0
-        self.rests = 0
 
     def reset(self, ctx: StrategyContext) -> None:
         self.ctx = ctx
@@ -78,7 +77,6 @@ class ConservativeStrategy:
         self.v_max = cfg.v_max_mps if cfg.v_max_mps is not None else p.limits.v_max_mps
         self.v_stall = cfg.stall_v_mps if cfg.stall_v_mps is not None else p.limits.v_min_mps
         self.rest_until = -1.0
-        self.rests = 0
 
     def demand_force_n(self, obs: Observation) -> float:
         """Eq. 9: m dv/dt + F_aero + F_road with dv/dt = (v_max - v) / tau."""
@@ -113,7 +111,6 @@ class ConservativeStrategy:
             res = float(resistance_force_n(obs.v_mps, obs.grade, obs.headwind_mps, p))
             if drive <= res:
                 self.rest_until = obs.t_s + self.config.rest_s
-                self.rests += 1
                 return Command(f_rider_n=0.0, p_em_w=0.0, brake_n=p.limits.brake_max_n,
                                rest=True, mode="rest")
         return Command(f_rider_n=f_rider, p_em_w=p_em, mode="ride")

@@ -78,7 +78,6 @@ class _WorkerState:
     def __init__(self) -> None:
         self.routes: OrderedDict[tuple[str, float, float], Route] = OrderedDict()
         self.nlps = NlpCache()
-        self.cases_run = 0
 
     def route(self, task: CaseTask) -> Route:
         src = task.route
@@ -250,14 +249,8 @@ def run_case(task: CaseTask, route: RouteSource | None = None) -> dict[str, Any]
     except CaseTimeLimit:
         row.update(status=STATUS_TIME_LIMIT,
                    reason=f"stopped at the time limit of {task.time_limit_s:g} s")
-    _STATE.cases_run += 1
     row["case_time_s"] = time.perf_counter() - t0
     # CPU time of the case's thread: unlike wall time, not inflated by other load
     row["cpu_time_s"] = time.thread_time() - cpu0
     return row
 
-
-def worker_stats() -> dict[str, int]:
-    """How much this process has done and cached (for tests and the benchmark)."""
-    return {"cases_run": _STATE.cases_run, "nlps_built": len(_STATE.nlps),
-            "routes_loaded": len(_STATE.routes)}
