@@ -65,6 +65,19 @@ class IntegrationCheck:
         }
 
 
+def _steps(x: np.ndarray, step_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                  np.ndarray]:
+    """Each segment between the nodes ``x`` in steps of at most ``step_m`` (a refined mesh has
+    segments of very different lengths), all steps in one flat list: the steps per segment,
+    and each step's segment, its index inside the segment and its length."""
+    n_steps = np.maximum(1, np.ceil(np.diff(x) / step_m - 1e-9).astype(int))
+    seg = np.repeat(np.arange(len(x) - 1), n_steps)
+    first = np.concatenate([[0], np.cumsum(n_steps)[:-1]])
+    k_in = np.arange(len(seg)) - first[seg]
+    h_step = np.diff(x)[seg] / n_steps[seg]
+    return n_steps, seg, k_in, h_step
+
+
 def integrate_plan(
     plan: Plan,
     params: Params,
@@ -99,14 +112,7 @@ def integrate_plan(
     t = plan.table
     x = t["distance_m"].to_numpy(float)
     pr, pem, fb = (t[c].to_numpy(float) for c in ("p_rider_w", "p_em_w", "brake_n"))
-    n_seg = len(x) - 1
-    # Each segment in steps of at most step_m (a refined mesh has segments of very different
-    # lengths), all steps in one flat list: segment index, length, grade and headwind.
-    n_steps = np.maximum(1, np.ceil(np.diff(x) / step_m - 1e-9).astype(int))
-    seg = np.repeat(np.arange(n_seg), n_steps)
-    first = np.concatenate([[0], np.cumsum(n_steps)[:-1]])
-    k_in = np.arange(len(seg)) - first[seg]
-    h_step = np.diff(x)[seg] / n_steps[seg]
+    n_steps, seg, k_in, h_step = _steps(x, step_m)
     if road is not None:
         grade, headwind = road.at(x[seg] + (k_in + 0.5) * h_step)
     else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -91,6 +92,23 @@ def stage_progress(prefix: str = "") -> Iterator:
     with bar:
         yield update
 
+# The DP's own options (the grid, the drivetrain, the table)
+_Dx = Annotated[float, typer.Option(
+    "--dx", help="Stage length, metres (the DP's own; finer than the NLP's 125 m mesh).")]
+_Dv = Annotated[float, typer.Option("--dv", help="Speed grid spacing, m/s (at most).")]
+_Dsof = Annotated[float, typer.Option("--dsof", help="SOF grid spacing (at most).")]
+_Dsoc = Annotated[float, typer.Option("--dsoc", help="SOC grid spacing (at most).")]
+_DpRider = Annotated[float, typer.Option(
+    "--dp-rider", help="Rider-power grid spacing, W (plus the powers around the sustainable "
+                       "one and the fatigue limit).")]
+_Drivetrain = Annotated[str, typer.Option(
+    "--drivetrain", help="Cadence model: smooth (as the NLP) or gears.")]
+_SaveTable = Annotated[Path, typer.Option(
+    "--save-table", help="Also write the value function (npz) for feedback use.")]
+_MaxMemory = Annotated[float, typer.Option(
+    "--max-memory-mb", help="Refuse a grid whose memory estimate exceeds this, MB (default: "
+                            "80 % of the memory available).")]
+
 
 @app.command()
 def dp(
@@ -98,31 +116,16 @@ def dp(
     params_file: ParamsOption = None,
     ebike: EbikeOption = None,
     rider: RiderOption = None,
-    dx: float = typer.Option(
-        DPSettings().dx_m, "--dx",
-        help="Stage length, metres (the DP's own; finer than the NLP's 125 m mesh)."),
-    dv: float = typer.Option(DPSettings().dv_mps, "--dv",
-                             help="Speed grid spacing, m/s (at most)."),
-    dsof: float = typer.Option(DPSettings().dsof, "--dsof", help="SOF grid spacing (at most)."),
-    dsoc: float = typer.Option(DPSettings().dsoc, "--dsoc", help="SOC grid spacing (at most)."),
-    dp_rider: float = typer.Option(
-        DPSettings().dp_rider_w, "--dp-rider",
-        help="Rider-power grid spacing, W (plus the powers around the sustainable one and "
-             "the fatigue limit)."
-    ),
-    drivetrain: str = typer.Option(
-        "smooth", "--drivetrain", help="Cadence model: smooth (as the NLP) or gears."
-    ),
+    dx: _Dx = DPSettings().dx_m,
+    dv: _Dv = DPSettings().dv_mps,
+    dsof: _Dsof = DPSettings().dsof,
+    dsoc: _Dsoc = DPSettings().dsoc,
+    dp_rider: _DpRider = DPSettings().dp_rider_w,
+    drivetrain: _Drivetrain = "smooth",
     soc_final: SocFinalOption = None,
     out: OutOption = Path("out"),
-    save_table: Path = typer.Option(
-        None, "--save-table", help="Also write the value function (npz) for feedback use."
-    ),
-    max_memory_mb: float = typer.Option(
-        None, "--max-memory-mb",
-        help="Refuse a grid whose memory estimate exceeds this, MB (default: 80 % of the "
-             "memory available).",
-    ),
+    save_table: _SaveTable = None,
+    max_memory_mb: _MaxMemory = None,
     export: ExportOption = None,
     start: StartOption = None,
     wind: WindOption = None,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -34,42 +35,50 @@ from ebike_ocp.io.atomic import result_set
 from ebike_ocp.io.provenance import provenance
 from ebike_ocp.ocp.budget import check_nlp_budget
 
+# mpc's own options
+_Scenario = Annotated[str, typer.Option(
+    "--scenario", help="Disturbance: none, rider-weak, rider-strong, rider-mvc-low, power-bias, "
+                       "headwind, tailwind, gusty, battery-aged, or a TOML file.")]
+_ReplanEvery = Annotated[float, typer.Option(
+    "--replan-every", help="Re-plan spacing, m.")]
+_Dx = Annotated[float, typer.Option(
+    "--dx", help="The MPC's mesh step, m.")]
+_Budget = Annotated[int, typer.Option(
+    "--budget", help="Budget of one re-plan in IPOPT iterations (not seconds: the same scenario "
+                     "gives the same ride on any machine).")]
+_Drivetrain = Annotated[str, typer.Option(
+    "--drivetrain", help="Plant drivetrain: gears|smooth.")]
+_Compare = Annotated[bool, typer.Option(
+    "--compare", help="Also ride the open-loop first plan, the DP table and the rule-based "
+                      "strategies.")]
+_NoDp = Annotated[bool, typer.Option(
+    "--no-dp", help="With --compare: leave the DP table out.")]
+_EstimateWind = Annotated[bool, typer.Option(
+    "--estimate-wind/--no-estimate-wind", help="Estimate the headwind from the power balance and "
+                                               "plan with it (experimental: faster rides in wind, "
+                                               "slower re-plans under a tailwind).")]
+_Identify = Annotated[bool, typer.Option(
+    "--identify/--no-identify", help="Identify the rider's k, R, MVC on the road and plan for him "
+                                     "(--no-identify: the paper's SOF estimator with the nominal "
+                                     "rider only).")]
+
 
 @app.command()
 def mpc(
     route: RouteArgument = None,
-    scenario: str = typer.Option(
-        "none", "--scenario",
-        help="Disturbance: none, rider-weak, rider-strong, rider-mvc-low, power-bias, headwind, "
-             "tailwind, gusty, battery-aged, or a TOML file.",
-    ),
-    replan_every: float = typer.Option(1000.0, "--replan-every", help="Re-plan spacing, m."),
-    dx: float = typer.Option(125.0, "--dx", help="The MPC's mesh step, m."),
-    budget: int = typer.Option(
-        80, "--budget",
-        help="Budget of one re-plan in IPOPT iterations (not seconds: the same scenario gives "
-             "the same ride on any machine).",
-    ),
+    scenario: _Scenario = "none",
+    replan_every: _ReplanEvery = 1000.0,
+    dx: _Dx = 125.0,
+    budget: _Budget = 80,
     params_file: ParamsOption = None,
     ebike: EbikeOption = None,
     rider: RiderOption = None,
-    drivetrain: str = typer.Option("gears", "--drivetrain", help="Plant drivetrain: gears|smooth."),
+    drivetrain: _Drivetrain = "gears",
     dt: DtOption = 0.5,
-    compare: bool = typer.Option(
-        False, "--compare",
-        help="Also ride the open-loop first plan, the DP table and the rule-based strategies.",
-    ),
-    no_dp: bool = typer.Option(False, "--no-dp", help="With --compare: leave the DP table out."),
-    estimate_wind: bool = typer.Option(
-        False, "--estimate-wind/--no-estimate-wind",
-        help="Estimate the headwind from the power balance and plan with it (experimental: "
-             "faster rides in wind, slower re-plans under a tailwind).",
-    ),
-    identify: bool = typer.Option(
-        True, "--identify/--no-identify",
-        help="Identify the rider's k, R, MVC on the road and plan for him (--no-identify: the "
-             "paper's SOF estimator with the nominal rider only).",
-    ),
+    compare: _Compare = False,
+    no_dp: _NoDp = False,
+    estimate_wind: _EstimateWind = False,
+    identify: _Identify = True,
     start: StartOption = None,
     wind: WindOption = None,
     out: OutOption = Path("out"),

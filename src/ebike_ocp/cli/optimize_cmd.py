@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
@@ -37,59 +37,74 @@ from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.settings import OcpSettings
 
+# optimize's own options
+_TargetTime = Annotated[str, typer.Option(
+    "--target-time", help="Goal: the least rider effort (work) finishing within H:MM:SS (exit 3 "
+                          "with the fastest time if it cannot be made).")]
+_Effort = Annotated[float, typer.Option(
+    "--effort", help="Goal: the fastest ride using at most this fraction (0-1] of the rider's "
+                     "capacity (W' use <= X and mean power <= X of his power for the ride's "
+                     "duration; docs/goals.md).")]
+_TargetIf = Annotated[float, typer.Option(
+    "--target-if", help="Bound: intensity factor NP / FTP at most X (with the fastest ride or "
+                        "--target-time).")]
+_TargetTss = Annotated[float, typer.Option(
+    "--target-tss", help="Bound: training stress score at most N (100 x hours x IF^2).")]
+_EasyStart = Annotated[str, typer.Option(
+    "--easy-start", help="Bound: the first H:MM of the ride at most --easy-start-share x FTP.")]
+_EasyStartShare = Annotated[float, typer.Option(
+    "--easy-start-share", help="The easy start's share of FTP (default 0.75, the top of the "
+                               "endurance zone).")]
+_AssistMode = Annotated[str, typer.Option(
+    "--assist-mode", help="For a bike with assist modes: a mode name for the whole ride, or "
+                          "auto (a mode per section).")]
+_Dx = Annotated[float, typer.Option(
+    "--dx", help="Mesh step, metres.")]
+_Degree = Annotated[int, typer.Option(
+    "--degree", help="Collocation points per interval.")]
+_Scheme = Annotated[str, typer.Option(
+    "--scheme", help="radau or legendre.")]
+_MaxMemoryMb = Annotated[float, typer.Option(
+    "--max-memory-mb", help="Refuse an NLP whose memory estimate exceeds this, MB.")]
+_Accurate = Annotated[bool, typer.Option(
+    "--accurate", help="Refine the mesh wherever a held control's ride ends off the plan's speed, "
+                       "from a uniform first mesh, and measure what the secondary criterion costs "
+                       "(the last 0.2 % of travel time, at many times the cost).")]
+_FromRide = Annotated[Path, typer.Option(
+    "--from-ride", help="A partial ride (GPX or FIT with positions) of this route: plan the rest "
+                        "from where it ends, the rider's fatigue from its power (fresh without), "
+                        "the plan's distances the route's.")]
+_Soc = Annotated[float, typer.Option(
+    "--soc", help="The battery's state of charge (0-1) at the start: with --from-ride, where the "
+                  "ride ends (default the file's).")]
+
 
 @app.command()
 def optimize(
     route: RouteArgument = None,
     params_file: ParamsOption = None,
     ebike: EbikeOption = None,
-    target_time: str = typer.Option(
-        None, "--target-time", help="Goal: the least rider effort (work) finishing within "
-        "H:MM:SS (exit 3 with the fastest time if it cannot be made)."),
-    effort: float = typer.Option(
-        None, "--effort", help="Goal: the fastest ride using at most this fraction (0-1] of "
-        "the rider's capacity (W' use <= X and mean power <= X of his power for the ride's "
-        "duration; docs/goals.md)."),
-    target_if: float = typer.Option(
-        None, "--target-if", help="Bound: intensity factor NP / FTP at most X (with the "
-        "fastest ride or --target-time)."),
-    target_tss: float = typer.Option(
-        None, "--target-tss", help="Bound: training stress score at most N (100 x hours x "
-        "IF^2)."),
-    easy_start: str = typer.Option(
-        None, "--easy-start", help="Bound: the first H:MM of the ride at most "
-        "--easy-start-share x FTP."),
-    easy_start_share: float = typer.Option(
-        None, "--easy-start-share", help="The easy start's share of FTP (default 0.75, the "
-        "top of the endurance zone)."),
-    assist_mode: str = typer.Option(
-        None, "--assist-mode", help="For a bike with assist modes: a mode name for the whole "
-        "ride, or auto (a mode per section)."),
+    target_time: _TargetTime = None,
+    effort: _Effort = None,
+    target_if: _TargetIf = None,
+    target_tss: _TargetTss = None,
+    easy_start: _EasyStart = None,
+    easy_start_share: _EasyStartShare = None,
+    assist_mode: _AssistMode = None,
     rider: RiderOption = None,
-    dx: float = typer.Option(125.0, "--dx", help="Mesh step, metres."),
+    dx: _Dx = 125.0,
     soc_final: SocFinalOption = None,
-    degree: int = typer.Option(2, "--degree", help="Collocation points per interval."),
-    scheme: str = typer.Option("radau", "--scheme", help="radau or legendre."),
+    degree: _Degree = 2,
+    scheme: _Scheme = "radau",
     out: OutOption = Path("out"),
-    max_memory_mb: float = typer.Option(
-        DEFAULT_MAX_MEMORY_MB, "--max-memory-mb",
-        help="Refuse an NLP whose memory estimate exceeds this, MB.",
-    ),
+    max_memory_mb: _MaxMemoryMb = DEFAULT_MAX_MEMORY_MB,
     export: ExportOption = None,
     start: StartOption = None,
     wind: WindOption = None,
     force: ForceOption = False,
-    accurate: bool = typer.Option(
-        False, "--accurate", help="Refine the mesh wherever a held control's ride ends off "
-        "the plan's speed, from a uniform first mesh, and measure what the secondary "
-        "criterion costs (the last 0.2 % of travel time, at many times the cost)."),
-    from_ride: Path = typer.Option(
-        None, "--from-ride", help="A partial ride (GPX or FIT with positions) of this route: "
-        "plan the rest from where it ends, the rider's fatigue from its power (fresh "
-        "without), the plan's distances the route's."),
-    soc: float = typer.Option(
-        None, "--soc", help="The battery's state of charge (0-1) at the start: with "
-        "--from-ride, where the ride ends (default the file's)."),
+    accurate: _Accurate = False,
+    from_ride: _FromRide = None,
+    soc: _Soc = None,
     quiet: QuietOption = False,
 ) -> None:
     """Solve for the ride goal (default the fastest ride); write plan.csv, summary.json and
@@ -111,14 +126,7 @@ def optimize(
             params = params.replace(motor={"assist_mode": assist_mode})
         echo_bike_and_goal(params, goal)
         typer.echo(rider_spec.headline())
-        rte = resolve_route(route)
-        ride = None
-        if from_ride is not None:
-            from ebike_ocp.cli.from_ride import rest_from_ride
-
-            whole, (rte, params, ride) = rte, rest_from_ride(rte, params, from_ride, soc)
-        elif soc is not None:
-            params = params.replace(initial={"soc": soc})
+        rte, params, ride, whole = _start_from(resolve_route(route), params, from_ride, soc)
         from ebike_ocp.cli.ride_day import (
             attach_ride_day,
             echo_ride_day,
@@ -150,6 +158,21 @@ def optimize(
     _report(s, ride)
     echo_ride_day(day_lines)
     typer.echo(echo_written([rs.final(p) for p in paths.values()]))
+
+
+def _start_from(rte: Any, params: Any, from_ride: Path | None, soc: float | None
+                ) -> tuple[Any, Any, Any, Any]:
+    """What to plan: (the route, the parameters, the partial ride, the whole route). With
+    --from-ride the rest of the route from where the ride ends, its rider's fatigue and SOC;
+    else the route, with --soc the battery's state of charge at the start."""
+    if from_ride is not None:
+        from ebike_ocp.cli.from_ride import rest_from_ride
+
+        rest, params, ride = rest_from_ride(rte, params, from_ride, soc)
+        return rest, params, ride, rte
+    if soc is not None:
+        params = params.replace(initial={"soc": soc})
+    return rte, params, None, rte
 
 
 def _report(s: dict, ride: Any = None) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -59,7 +60,6 @@ def simulate(
     """Simulate one strategy; write plan.csv, summary.json and plan.png into OUT."""
     set_quiet(quiet)
     from ebike_ocp.plan.goal import strategy_goal
-    from ebike_ocp.support.durations import format_duration
 
     check_export_options(export, start)
     check_output_folder(out, f"sim:{strategy}", force=force, reads=plan)
@@ -103,6 +103,15 @@ def simulate(
         day_lines = wind_lines(result.plan) + attach_ride_day(result.plan, windy, ride_start)
         paths = write_plan_outputs(result.plan, rs.dir, route=rte)
         paths.update(export_into(rs.dir, export))
+    _echo_ride(s)
+    echo_ride_day(day_lines)
+    typer.echo(echo_written([rs.final(p) for p in paths.values()]))
+
+
+def _echo_ride(s: dict[str, Any]) -> None:
+    """The simulated ride's summary in three lines."""
+    from ebike_ocp.support.durations import format_duration
+
     typer.echo(
         f"{s['route']}: {s['route_distance_m'] / 1000:.1f} km, {s['climbing_m']:.0f} m climbing; "
         f"strategy {s['strategy']} ({s['drivetrain_model']}, dt {s['dt_s']:g} s)"
@@ -116,5 +125,3 @@ def simulate(
         f"{s['battery_energy_wh']:.0f} Wh  rider {s['rider_work_wh']:.0f} Wh  "
         f"clipped steps {s['clipped_steps']}"
     )
-    echo_ride_day(day_lines)
-    typer.echo(echo_written([rs.final(p) for p in paths.values()]))

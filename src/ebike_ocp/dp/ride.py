@@ -174,6 +174,25 @@ def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np
             np.where(coast, np.maximum(-p_wheel, 0.0) * dt / h_m, brake_n))
 
 
+def _within_battery(y: np.ndarray, y1: np.ndarray, cmd: np.ndarray, brake: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the battery runs empty inside the cell (from ``y`` to ``y1``), less assist; where
+    it runs full, less regeneration, and the brake takes the rest: (where either happens,
+    the motor command, the brake force)."""
+    empty = (y1[3] < 0.0) & (cmd > 0.0)
+    full = (y1[3] > 1.0) & (cmd < 0.0)
+    if not np.any(empty | full):
+        return empty | full, cmd, brake
+    with np.errstate(divide="ignore", invalid="ignore"):
+        drop = y[3] - y1[3]
+        scale_e = np.where(drop > 0, np.maximum(0.0, y[3] - 1e-7) / drop, 0.0)
+        rise = y1[3] - y[3]
+        scale_f = np.where(rise > 0, np.maximum(0.0, 1.0 - 1e-7 - y[3]) / rise, 0.0)
+    new = np.where(empty, cmd * scale_e, np.where(full, cmd * scale_f, cmd))
+    brake = brake + np.where(full, (new - cmd) / np.maximum(0.5 * (y[1] + y1[1]), 1e-3), 0.0)
+    return empty | full, new, brake
+
+
 def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
                edges_m: np.ndarray, grade: np.ndarray, wind: np.ndarray, substeps: int,
                cadence: CadenceFn, p: Params) -> StageRides:
@@ -211,24 +230,13 @@ def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
         w = np.full(substeps, wind[k])
         y1, work = integrate_segment(y, pr, cmd, brake, g, w, steps, cadence, p,
                                      v_cap_mps=v_top)
-        # the battery runs empty inside the cell: less assist; full: less regeneration, and
-        # the brake takes the rest
-        empty = (y1[3] < 0.0) & (cmd > 0.0)
-        full = (y1[3] > 1.0) & (cmd < 0.0)
-        if np.any(empty | full):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                drop = y[3] - y1[3]
-                scale_e = np.where(drop > 0, np.maximum(0.0, y[3] - 1e-7) / drop, 0.0)
-                rise = y1[3] - y[3]
-                scale_f = np.where(rise > 0, np.maximum(0.0, 1.0 - 1e-7 - y[3]) / rise, 0.0)
-            new = np.where(empty, cmd * scale_e, np.where(full, cmd * scale_f, cmd))
-            brake = brake + np.where(full, (new - cmd) / np.maximum(0.5 * (y[1] + y1[1]), 1e-3),
-                                     0.0)
-            cmd = new
+        limited, cmd_b, brake_b = _within_battery(y, y1, cmd, brake)
+        if np.any(limited):
+            cmd, brake = cmd_b, brake_b
             y1, work = integrate_segment(y, pr, cmd, brake, g, w, steps, cadence, p,
                                          v_cap_mps=v_top)
             # a held way's corrected controls hold for the rest of its stage
-            held = np.where(is_held & (empty | full), np.stack([pr, cmd, brake]), held)
+            held = np.where(is_held & limited, np.stack([pr, cmd, brake]), held)
         ctrl = np.stack([pr, cmd, brake])
         if np.any(work > 0.0):  # the limiter braked in the cell: split it where the cap binds
             cut = _split_at_cap(y, ctrl, coast, work > 0.0, h, substeps, float(grade[k]),

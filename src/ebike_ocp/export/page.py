@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import html
 import json
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -97,6 +99,57 @@ def _nice_range(values: list[np.ndarray]) -> tuple[float, float]:
     return lo - pad, hi + pad
 
 
+def _profile_parts(sheet: CueSheet, ranges: dict[str, tuple[float, float]],
+                   px: Callable[[np.ndarray], np.ndarray], plot_w: float,
+                   length: float) -> list[str]:
+    """The profile's decorations: the sections' shading, the panels with their titles and
+    ticks, and the km marks."""
+    parts = []
+    for s in sheet.sections:
+        x0, x1 = px(np.array([s.start_m, s.end_m]))
+        parts.append(
+            f'<rect class="band {s.kind}" data-section="{s.index}" x="{x0:.1f}" y="0" '
+            f'width="{max(x1 - x0, 0.5):.1f}" height="{PROF_H - 18:.0f}"/>')
+    for key, title, top, h in PANELS:
+        lo, hi = ranges[key]
+        parts.append(f'<rect class="panel" x="{PROF_LEFT}" y="{top}" width="{plot_w}" '
+                     f'height="{h}"/>')
+        parts.append(f'<text class="title" x="{PROF_LEFT}" y="{top - 3}">'
+                     f'{html.escape(title)}</text>')
+        parts.append(f'<text class="tick" x="{PROF_LEFT - 4}" y="{top + 9}">{hi:.0f}</text>')
+        parts.append(f'<text class="tick" x="{PROF_LEFT - 4}" y="{top + h}">{lo:.0f}</text>')
+    step_km = max(1, round(length / 1000.0 / 10.0 / 5.0) * 5) if length > 20000 else max(
+        1, round(length / 1000.0 / 10.0))
+    for km in range(0, int(length / 1000.0) + 1, step_km):
+        xk = float(px(np.array([km * 1000.0]))[0])
+        parts.append(f'<text class="km" x="{xk:.1f}" y="{PROF_H - 4}">{km}</text>')
+    return parts
+
+
+def _page_data(plan: Any, d: np.ndarray, x: np.ndarray, series: dict[str, np.ndarray],
+               rows_xy: Any, projection: Any, section_of_row: list[int],
+               plot_w: float) -> dict[str, Any]:
+    """The rows' figures the page's script reads (its JSON payload)."""
+    data = {
+        "km": [round(float(v) / 1000.0, 3) for v in d],
+        "x": _fmt(x),
+        "elevation_m": _fmt(series["elevation"]),
+        "rider_w": [round(float(v)) for v in series["rider"]],
+        "motor_w": [round(float(v)) for v in series["motor"]],
+        "speed_kmh": _fmt(series["speed"]),
+        "soc_pct": _fmt(series["soc"]),
+        "sof_pct": _fmt(series["sof"]),
+        "time": [format_duration(float(t)) for t in plan.column("time_s")],
+        "map_x": rows_xy[0] if rows_xy else None,
+        "map_y": rows_xy[1] if rows_xy else None,
+        "section_of_row": section_of_row,
+        "profile": {"left": PROF_LEFT, "width": plot_w},
+        "projection": projection,
+        "tile_url": TILE_URL,
+    }
+    return data
+
+
 def plan_page(sheet: CueSheet) -> str:
     """The page's HTML text. The map needs positions; without them the page says so."""
     plan = sheet.plan
@@ -139,25 +192,7 @@ def plan_page(sheet: CueSheet) -> str:
     map_svg, rows_xy, projection = _map_svg(sheet, track)
 
     # --- profile decorations: panels, axes, section shading
-    parts = []
-    for s in sheet.sections:
-        x0, x1 = px(np.array([s.start_m, s.end_m]))
-        parts.append(
-            f'<rect class="band {s.kind}" data-section="{s.index}" x="{x0:.1f}" y="0" '
-            f'width="{max(x1 - x0, 0.5):.1f}" height="{PROF_H - 18:.0f}"/>')
-    for key, title, top, h in PANELS:
-        lo, hi = ranges[key]
-        parts.append(f'<rect class="panel" x="{PROF_LEFT}" y="{top}" width="{plot_w}" '
-                     f'height="{h}"/>')
-        parts.append(f'<text class="title" x="{PROF_LEFT}" y="{top - 3}">'
-                     f'{html.escape(title)}</text>')
-        parts.append(f'<text class="tick" x="{PROF_LEFT - 4}" y="{top + 9}">{hi:.0f}</text>')
-        parts.append(f'<text class="tick" x="{PROF_LEFT - 4}" y="{top + h}">{lo:.0f}</text>')
-    step_km = max(1, round(length / 1000.0 / 10.0 / 5.0) * 5) if length > 20000 else max(
-        1, round(length / 1000.0 / 10.0))
-    for km in range(0, int(length / 1000.0) + 1, step_km):
-        xk = float(px(np.array([km * 1000.0]))[0])
-        parts.append(f'<text class="km" x="{xk:.1f}" y="{PROF_H - 4}">{km}</text>')
+    parts = _profile_parts(sheet, ranges, px, plot_w, length)
     profile_svg = f"""<svg id="profile" viewBox="0 0 {PROF_W:.0f} {PROF_H:.0f}"
  role="img" aria-label="elevation profile with power, speed, SOC and SOF">
 {"".join(parts)}
@@ -171,23 +206,8 @@ def plan_page(sheet: CueSheet) -> str:
 <rect id="profile-hit" x="{PROF_LEFT}" y="0" width="{plot_w}" height="{PROF_H - 18:.0f}"/>
 </svg>"""
 
-    data = {
-        "km": [round(float(v) / 1000.0, 3) for v in d],
-        "x": _fmt(x),
-        "elevation_m": _fmt(series["elevation"]),
-        "rider_w": [round(float(v)) for v in series["rider"]],
-        "motor_w": [round(float(v)) for v in series["motor"]],
-        "speed_kmh": _fmt(series["speed"]),
-        "soc_pct": _fmt(series["soc"]),
-        "sof_pct": _fmt(series["sof"]),
-        "time": [format_duration(float(t)) for t in plan.column("time_s")],
-        "map_x": rows_xy[0] if rows_xy else None,
-        "map_y": rows_xy[1] if rows_xy else None,
-        "section_of_row": _section_of_rows(sheet, d.size),
-        "profile": {"left": PROF_LEFT, "width": plot_w},
-        "projection": projection,
-        "tile_url": TILE_URL,
-    }
+    data = _page_data(plan, d, x, series, rows_xy, projection, _section_of_rows(sheet, d.size),
+                      plot_w)
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     return _TEMPLATE.format(
         title=html.escape(f"Plan: {sheet.title}"),

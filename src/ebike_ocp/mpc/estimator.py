@@ -146,12 +146,7 @@ class SofEstimator:
             ratio = f / r
             prev, self._prev_ratio = self._prev_ratio, ratio
             if r < self.learn_below * f_max[self._best]:
-                # far below the limit: the rider's execution, nothing about his strength
-                a = max(self.EXEC_EMA, 1.0 / (self.exec_samples + 1))
-                dev = ratio - self.exec_mean
-                self.exec_mean += a * dev
-                self.exec_var = (1.0 - a) * (self.exec_var + a * dev * dev)
-                self.exec_samples += 1
+                self._learn_execution(ratio)
             else:
                 std_learned = math.sqrt(self.exec_var)
                 noisy = std_learned > 10.0 * self.exec_std_min
@@ -205,6 +200,15 @@ class SofEstimator:
             self.log_lik += np.log(self._below_factor(f, f_max) + 1e-300)
         self.log_lik -= self.log_lik.max()  # keep the numbers small; only differences count
         self._best = int(np.argmax(self.log_prior + self.log_lik))
+
+    def _learn_execution(self, ratio: float) -> None:
+        """A delivery far below the limit: the rider's execution (delivered over requested:
+        its running mean and variance), nothing about his strength."""
+        a = max(self.EXEC_EMA, 1.0 / (self.exec_samples + 1))
+        dev = ratio - self.exec_mean
+        self.exec_mean += a * dev
+        self.exec_var = (1.0 - a) * (self.exec_var + a * dev * dev)
+        self.exec_samples += 1
 
     def _below_factor(self, f: float, f_max: np.ndarray) -> np.ndarray:
         """How possible it is that a rider with limit ``f_max`` delivered ``f``: one up to a

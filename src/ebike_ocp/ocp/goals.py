@@ -253,6 +253,28 @@ def _secant_target(target: float, under: tuple[float, float] | None,
     return under[0] + min(max(frac, 0.05), 0.95) * (over[0] - under[0])
 
 
+def _target_time_rows(tr: Transcription, goal: RideGoal, g: Any, lb: np.ndarray,
+                      ub: np.ndarray) -> tuple[Any, Any, np.ndarray, np.ndarray]:
+    """The target-time goal's objective (rider work, and a small penalty on motor use) and
+    its travel-time row before the rows ``g`` (bounds ``lb``, ``ub``)."""
+    assert goal.target_time_s is not None
+    total_time, work = time_and_work(tr)
+    U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
+    f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
+    return (f, ca.vertcat(total_time, g), np.append(-np.inf, lb),
+            np.append(goal.target_time_s, ub))
+
+
+def _calibrated(eff: IntensityGoal, caps: IntensityGoal,
+                brackets: dict[str, list[tuple[float, float] | None]]) -> IntensityGoal:
+    """The rows' targets moved by the secant on the last plans' figures (:func:`_secant_target`
+    for each bound the goal has)."""
+    return dataclasses.replace(
+        eff, **{key: _secant_target(getattr(caps, key), *brackets[key], margin)
+                for key, margin in (("if_max", 0.998), ("tss_max", 0.996))
+                if getattr(caps, key) is not None})
+
+
 def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: RideGoal,
                     base: OcpResult) -> OcpResult:
     """The goal's plan (``base``, already solved without its intensity bounds) with the bounds
@@ -281,12 +303,7 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
         n_passes += 1
         g, t_aux, lb, ub = _intensity_rows(tr, eff, ftp, window)
         if goal.kind == "target-time":
-            assert goal.target_time_s is not None
-            total_time, work = time_and_work(tr)
-            U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
-            f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
-            g = ca.vertcat(total_time, g)
-            lb, ub = np.append(-np.inf, lb), np.append(goal.target_time_s, ub)
+            f, g, lb, ub = _target_time_rows(tr, goal, g, lb, ub)
             secondary, passes = 0.0, 1
         else:
             f, secondary, passes = tr.nlp["f"], 1.0, TIME_REFERENCE_MAX_PASSES
@@ -317,10 +334,7 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
             result = result if rep["ok"] or kept is None else kept
             break
         start, calibrations = kept or result, calibrations + 1
-        eff = dataclasses.replace(
-            eff, **{key: _secant_target(getattr(caps, key), *brackets[key], margin)
-                    for key, margin in (("if_max", 0.998), ("tss_max", 0.996))
-                    if getattr(caps, key) is not None})
+        eff = _calibrated(eff, caps, brackets)
     else:  # the passes ran out while the window moved or a calibration overshot
         if kept is not None and not intensity_report(caps, result.plan.table, ftp)["ok"]:
             result = kept

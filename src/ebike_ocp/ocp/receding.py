@@ -293,19 +293,8 @@ class ShrinkingHorizonPlanner:
         solve_time = time.perf_counter() - t0
         stats = solver.stats()
         sub = self._raw(sol, stats, lbx, ubx, lbg, ubg, solve_time)
-        # the whole route's vectors: the part before the tail from the last solution
-        w = self._from_tail(tail, base.w, sub["w"])
-        lam_x = self._from_tail(tail, base.lam_x, sub["lam_x"])
-        n_head = full.n_g * tail.offset
-        lam_g = np.concatenate([base.lam_g[:n_head], sub["lam_g"]])
-        flbx, fubx, flbg, fubg = self._bounds(full, self.last.w[:N_STATES] * full.scaling.state)
-        flbg[: n_head + tr.n_g * k] = -np.inf
-        fubg[: n_head + tr.n_g * k] = np.inf
-        flbx[: N_STATES + full.n_w * node] = -np.inf
-        fubx[: N_STATES + full.n_w * node] = np.inf
-        g = np.concatenate([np.zeros(n_head), sub["g"]])
-        raw = {**sub, "w": w, "lam_x": lam_x, "lam_g": lam_g, "g": g,
-               "lbx": flbx, "ubx": fubx, "lbg": flbg, "ubg": fubg}
+        raw = self._whole_route(tail, base, sub, k, node)
+        w, lam_x, lam_g = raw["w"], raw["lam_x"], raw["lam_g"]
         params = (self.params if rider is None
                   else dataclasses.replace(self.params, rider=rider))
         mesh = self.mesh
@@ -319,18 +308,45 @@ class ShrinkingHorizonPlanner:
         # ridden part frozen), and its cost (in the plan's summary)
         result = OcpResult(plan, w, lam_x, lam_g, full, mesh, node=node,
                            n_intervals_solved=tail.n)
+        self._remember(result, inputs)
+        result.recovery = solver is tail.recovery
+        return result
+
+    def _whole_route(self, tail: Any, base: OcpResult, sub: dict[str, Any], k: int,
+                     node: int) -> dict[str, Any]:
+        """The whole route's vectors of a tail's solution ``sub`` (tail node ``k``, route
+        node ``node``): the part before the tail from ``base``, the bounds of the ridden
+        part open."""
+        full = self.transcription
+        assert self.last is not None
+        tr = tail.tr
+        w = self._from_tail(tail, base.w, sub["w"])
+        lam_x = self._from_tail(tail, base.lam_x, sub["lam_x"])
+        n_head = full.n_g * tail.offset
+        lam_g = np.concatenate([base.lam_g[:n_head], sub["lam_g"]])
+        flbx, fubx, flbg, fubg = self._bounds(full, self.last.w[:N_STATES] * full.scaling.state)
+        flbg[: n_head + tr.n_g * k] = -np.inf
+        fubg[: n_head + tr.n_g * k] = np.inf
+        flbx[: N_STATES + full.n_w * node] = -np.inf
+        fubx[: N_STATES + full.n_w * node] = np.inf
+        g = np.concatenate([np.zeros(n_head), sub["g"]])
+        return {**sub, "w": w, "lam_x": lam_x, "lam_g": lam_g, "g": g,
+                "lbx": flbx, "ubx": fubx, "lbg": flbg, "ubg": fubg}
+
+    def _remember(self, result: OcpResult, inputs: np.ndarray) -> None:
+        """Keep a converged re-plan as the last good one and the warm start; a resumable
+        failure with finite vectors as the warm start only; else warm-start from the last
+        good one again."""
         if result.converged:
             self.last = self.warm = result
             self._last_inputs = self._warm_inputs = inputs
         elif (result.solver_status in RESUMABLE
-              and all(np.isfinite(a).all() for a in (w, lam_x, lam_g))):
+              and all(np.isfinite(a).all() for a in (result.w, result.lam_x, result.lam_g))):
             self.warm = result
             self._warm_inputs = inputs
         else:
             self.warm = self.last
             self._warm_inputs = self._last_inputs
-        result.recovery = solver is tail.recovery
-        return result
 
     def _far_from_warm(self, inputs: np.ndarray) -> bool:
         """Is the warm start a poor one: the last re-plan stopped short, or the rider's

@@ -16,13 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.params.components import Rider
+from ebike_ocp.params.components import RIDER_PARAMETER_CLASSES, Rider
 from ebike_ocp.params.cp_rider import CpRider
 from ebike_ocp.params.parameter_set import Params
 
 CRITICAL_POWER = "critical-power"  # the rider model names of model/rider.py's registry
 FORCE_FATIGUE = "force-fatigue"
-RIDER_MODELS = (CRITICAL_POWER, FORCE_FATIGUE)
 
 # FTP -> CP. FTP is defined as the highest power held for about an hour (Allen & Coggan,
 # "Training and Racing with a Power Meter", 2nd ed. 2010), which is what CP approximates; the
@@ -246,10 +245,9 @@ def rider_from_mapping(data: Mapping[str, Any], *, origin: str, default_name: st
     model = data.get("model", CRITICAL_POWER)
     if isinstance(model, str):
         model = model.replace("_", "-")
-    if model not in RIDER_MODELS:
-        raise InputError(
-            f"{origin}: rider.model must be one of {', '.join(RIDER_MODELS)}, got {model!r}"
-        )
+    if model not in RIDER_PARAMETER_CLASSES:  # the registry of rider parameter sections
+        raise InputError(f"{origin}: rider.model must be one of "
+                         f"{', '.join(sorted(RIDER_PARAMETER_CLASSES))}, got {model!r}")
     base_name = data.get("base", DEFAULT_RIDER)
     base = RIDER_PRESETS.get(base_name) if isinstance(base_name, str) else None
     if base is None or base.cp is None:

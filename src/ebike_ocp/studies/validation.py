@@ -34,6 +34,39 @@ DP_DX = DPSettings().dx_m
 Log = Callable[[str], None]
 
 
+def _nlp_row(plan: Plan, wall: float, *, in_table: bool) -> dict[str, Any]:
+    """A row of the NLP's table: its mesh, status, travel time, iterations and wall time."""
+    s = plan.summary
+    return {
+        "dx_m": s["dx_m"],
+        "n_intervals": s["n_intervals"],
+        "status": s["status"],
+        "travel_time_s": plan.travel_time_s,
+        "iterations": s["iterations"],
+        "time_s": wall,
+        "in_table": in_table,
+    }
+
+
+def _dp_row(label: str, plan: Plan, nlp_ref: Plan) -> dict[str, Any]:
+    """A row of the DP's table: its grid, travel time and gap to the NLP's, time, memory."""
+    s = plan.summary
+    g = s["grid"]
+    return {
+        "grid": label,
+        "dv_mps": g["dv_mps"],
+        "dsof": g["dsof"],
+        "dsoc": g["dsoc"],
+        "states": f"{g['n_v']} x {g['n_sof']} x {g['n_soc']}",
+        "travel_time_s": plan.travel_time_s,
+        "gap": (plan.travel_time_s - nlp_ref.travel_time_s) / nlp_ref.travel_time_s,
+        "value_s": s["dp_value_s"],
+        "solve_time_s": s["solve_time_s"],
+        "memory_mb": s["dp_traced_peak_mb"],
+        "value_function_mb": s["value_function_mb"],
+    }
+
+
 def run_validation(
     route: Route,
     params: Params,
@@ -58,18 +91,7 @@ def run_validation(
         nlp_res = solve_route(route, params, OcpSettings(dx_m=dx))
         plan = nlp_res.plan
         wall = time.perf_counter() - t0
-        s = plan.summary
-        nlp_rows.append(
-            {
-                "dx_m": s["dx_m"],
-                "n_intervals": s["n_intervals"],
-                "status": s["status"],
-                "travel_time_s": plan.travel_time_s,
-                "iterations": s["iterations"],
-                "time_s": wall,
-                "in_table": dx in nlp_dx,
-            }
-        )
+        nlp_rows.append(_nlp_row(plan, wall, in_table=dx in nlp_dx))
         if dx == dx_m:
             nlp_ref = plan
     assert nlp_ref is not None
@@ -82,23 +104,7 @@ def run_validation(
         settings = DPSettings(dx_m=dp_dx_m, dv_mps=dv, dsof=dsof, dsoc=dsoc)
         progress = dp_progress(label) if dp_progress else None
         res = solve_route_dp(route, params, settings, progress=progress)
-        s = res.plan.summary
-        g = s["grid"]
-        dp_rows.append(
-            {
-                "grid": label,
-                "dv_mps": g["dv_mps"],
-                "dsof": g["dsof"],
-                "dsoc": g["dsoc"],
-                "states": f"{g['n_v']} x {g['n_sof']} x {g['n_soc']}",
-                "travel_time_s": res.plan.travel_time_s,
-                "gap": (res.plan.travel_time_s - nlp_ref.travel_time_s) / nlp_ref.travel_time_s,
-                "value_s": s["dp_value_s"],
-                "solve_time_s": s["solve_time_s"],
-                "memory_mb": s["dp_traced_peak_mb"],
-                "value_function_mb": s["value_function_mb"],
-            }
-        )
+        dp_rows.append(_dp_row(label, res.plan, nlp_ref))
         if label == "paper" or dp_ref is None:
             dp_ref = res.plan
         del res
