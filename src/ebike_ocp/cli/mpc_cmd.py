@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -87,90 +87,115 @@ def mpc(
 ) -> None:
     """Closed-loop MPC ride; write plan.csv (trace), summary.json, replans.csv and figures."""
     set_quiet(quiet)
-    from rich.progress import TextColumn
-
     from ebike_ocp.plan.goal import RideGoal
-    from ebike_ocp.support.durations import format_duration
 
     check_output_folder(out, "mpc", force=force)
     with result_set(out, command="mpc") as rs:
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
         rte = resolve_route(route)
-        from ebike_ocp.cli.ride_day import (
-            attach_ride_day,
-            echo_ride_day,
-            in_the_wind,
-            ride_day_inputs,
-            wind_lines,
-        )
-        from ebike_ocp.metrics.intensity import attach_intensity
+        from ebike_ocp.cli.ride_day import echo_ride_day, ride_day_inputs
         ride_start, forecast = ride_day_inputs(rte, start, wind, params)
         if forecast is not None and compare:
             raise InputError("--wind goes with the MPC's own ride, not yet with --compare")
         # the controller (CasADi) once the route and the parameters are read
         from ebike_ocp.mpc import MpcConfig, load_scenario
-        from ebike_ocp.report.mpc import write_comparison_outputs, write_mpc_outputs
         from ebike_ocp.sim import SimSettings
-        from ebike_ocp.studies.closed_loop import compare_closed_loop, run_mpc
 
         cfg = MpcConfig(dx_m=dx, replan_every_m=replan_every, max_iter=budget,
                         identify_rider=identify, estimate_wind=estimate_wind)
         settings = SimSettings(dt_s=dt, drivetrain=drivetrain)
         sc = load_scenario(scenario)
         check_speed_floor(rte, params)
-        if not replan_every < rte.total_distance_m:
-            raise InputError(
-                f"--replan-every {replan_every:g} m is not shorter than the route "
-                f"({rte.total_distance_m:.0f} m): the MPC would never re-plan"
-            )
-        if not dx < rte.total_distance_m:
-            raise InputError(
-                f"--dx {dx:g} m is not shorter than the route ({rte.total_distance_m:.0f} m)"
-            )
-        check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
+        _check_spacing(rte, replan_every, dx)
         length_km = rte.total_distance_m / 1000.0
         goal = RideGoal()  # the MPC re-plans the fastest ride from where the rider is
         echo_bike_and_goal(params, goal)
         typer.echo(rider_spec.headline())
         typer.echo(f"{rte.name}: {length_km:.1f} km, {rte.climbing_m:.0f} m climbing; "
                    f"scenario {sc.name}: {sc.description}")
-        with progress_bar(TextColumn("{task.completed:.1f}/{task.total:.1f} km"),
-                          transient=True) as bar:
-            task = bar.add_task("MPC ride", total=length_km)
-            last = [0.0]
+        run, comp, day_lines, paths = _ride(rte, params, rider_spec, goal, sc, cfg, settings,
+                                            compare=compare, no_dp=no_dp, forecast=forecast,
+                                            ride_start=ride_start, out_dir=rs.dir)
+    _echo_run(run.summary)
+    echo_ride_day(day_lines)
+    if compare:
+        _echo_comparison(comp)
+    typer.echo(echo_written([rs.final(p) for p in paths.values()]))
 
-            def step(x_m: float) -> None:
-                if x_m - last[0] >= 200.0 or x_m >= rte.total_distance_m - 1.0:
-                    last[0] = x_m
-                    bar.update(task, completed=x_m / 1000.0)
 
-            if compare:
-                def stage(name: str) -> None:
-                    bar.update(task, description=f"comparison: {name}")
+def _ride(rte: Any, params: Any, rider_spec: Any, goal: Any, sc: Any, cfg: Any, settings: Any,
+          *, compare: bool, no_dp: bool, forecast: Any, ride_start: Any, out_dir: Path
+          ) -> tuple[Any, Any, list[str], dict[str, Path]]:
+    """The closed-loop ride (with --compare, and the other strategies) under a progress bar,
+    its files written into ``out_dir``: (the MPC run, the comparison or None, the ride day's
+    lines, the files)."""
+    from rich.progress import TextColumn
 
-                comp = compare_closed_loop(rte, params, sc, cfg, settings, dp=not no_dp,
-                                           progress=stage, mpc_progress=step)
-                run = comp.mpc
-                run.summary["goal"] = goal.to_dict()
-                attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
-                attach_intensity(run.summary, run.trace.table["time_s"].to_numpy(),
-                                 run.trace.table["p_rider_w"].to_numpy())
-                run.summary["reproduce"] = provenance(rte.source)
-                day_lines = attach_ride_day(run.trace, rte, ride_start)
-                paths = write_comparison_outputs(comp, rs.dir)
-            else:
-                run, windy = in_the_wind(
-                    rte, forecast, ride_start, params,
-                    lambda r: run_mpc(r, params, sc, cfg, settings, progress=step),
-                    lambda res: res.trace, times="the MPC ride's own")
-                run.summary["goal"] = goal.to_dict()
-                attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
-                attach_intensity(run.summary, run.trace.table["time_s"].to_numpy(),
-                                 run.trace.table["p_rider_w"].to_numpy())
-                run.summary["reproduce"] = provenance(rte.source)
-                day_lines = wind_lines(run.trace) + attach_ride_day(run.trace, windy, ride_start)
-                paths = write_mpc_outputs(run, rs.dir)
-    s = run.summary
+    from ebike_ocp.cli.ride_day import attach_ride_day, in_the_wind, wind_lines
+    from ebike_ocp.report.mpc import write_comparison_outputs, write_mpc_outputs
+    from ebike_ocp.studies.closed_loop import compare_closed_loop, run_mpc
+
+    comp = None
+    with progress_bar(TextColumn("{task.completed:.1f}/{task.total:.1f} km"),
+                      transient=True) as bar:
+        task = bar.add_task("MPC ride", total=rte.total_distance_m / 1000.0)
+        last = [0.0]
+
+        def step(x_m: float) -> None:
+            if x_m - last[0] >= 200.0 or x_m >= rte.total_distance_m - 1.0:
+                last[0] = x_m
+                bar.update(task, completed=x_m / 1000.0)
+
+        if compare:
+            def stage(name: str) -> None:
+                bar.update(task, description=f"comparison: {name}")
+
+            comp = compare_closed_loop(rte, params, sc, cfg, settings, dp=not no_dp,
+                                       progress=stage, mpc_progress=step)
+            run = comp.mpc
+            _annotate(run, goal, rider_spec, params, rte)
+            day_lines = attach_ride_day(run.trace, rte, ride_start)
+            paths = write_comparison_outputs(comp, out_dir)
+        else:
+            run, windy = in_the_wind(
+                rte, forecast, ride_start, params,
+                lambda r: run_mpc(r, params, sc, cfg, settings, progress=step),
+                lambda res: res.trace, times="the MPC ride's own")
+            _annotate(run, goal, rider_spec, params, rte)
+            day_lines = wind_lines(run.trace) + attach_ride_day(run.trace, windy, ride_start)
+            paths = write_mpc_outputs(run, out_dir)
+    return run, comp, day_lines, paths
+
+
+def _check_spacing(rte: Any, replan_every: float, dx: float) -> None:
+    """--replan-every and --dx shorter than the route, and the NLP within its budget."""
+    if not replan_every < rte.total_distance_m:
+        raise InputError(
+            f"--replan-every {replan_every:g} m is not shorter than the route "
+            f"({rte.total_distance_m:.0f} m): the MPC would never re-plan"
+        )
+    if not dx < rte.total_distance_m:
+        raise InputError(
+            f"--dx {dx:g} m is not shorter than the route ({rte.total_distance_m:.0f} m)"
+        )
+    check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
+
+
+def _annotate(run: Any, goal: Any, rider_spec: Any, params: Any, rte: Any) -> None:
+    """The MPC run's summary with its goal, rider, intensity and how to reproduce it."""
+    from ebike_ocp.metrics.intensity import attach_intensity
+
+    run.summary["goal"] = goal.to_dict()
+    attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
+    attach_intensity(run.summary, run.trace.table["time_s"].to_numpy(),
+                     run.trace.table["p_rider_w"].to_numpy())
+    run.summary["reproduce"] = provenance(rte.source)
+
+
+def _echo_run(s: dict[str, Any]) -> None:
+    """The closed-loop ride's summary ``s``: status and times, re-plans, breaches, messages."""
+    from ebike_ocp.support.durations import format_duration
+
     typer.echo(
         f"status {s['status']}  travel time {format_duration(s['travel_time_s'])}  "
         f"(first plan {format_duration(s['first_plan_time_s'])})  "
@@ -190,13 +215,16 @@ def mpc(
                f"{', '.join(f'{k} x {v:.3f}' for k, v in fac.items())}")
     for msg in s["messages"]:
         typer.echo(f"  {msg}")
-    echo_ride_day(day_lines)
-    if compare:
-        df = comp.table()
-        for _, r in df.iterrows():
-            typer.echo(f"  {r.strategy:<13} {r.status:<15} {format_duration(r.travel_time_s)}  "
-                       f"{r.vs_open_loop_pct:+6.1f} %  over-asked {int(r.rider_overask_steps):>5}"
-                       f"  battery empty {r.battery_empty_time_s:5.0f} s")
-        for n in comp.notes:
-            typer.echo(f"  note: {n}")
-    typer.echo(echo_written([rs.final(p) for p in paths.values()]))
+
+
+def _echo_comparison(comp: Any) -> None:
+    """The comparison's table, a line a strategy, and its notes."""
+    from ebike_ocp.support.durations import format_duration
+
+    df = comp.table()
+    for _, r in df.iterrows():
+        typer.echo(f"  {r.strategy:<13} {r.status:<15} {format_duration(r.travel_time_s)}  "
+                   f"{r.vs_open_loop_pct:+6.1f} %  over-asked {int(r.rider_overask_steps):>5}"
+                   f"  battery empty {r.battery_empty_time_s:5.0f} s")
+    for n in comp.notes:
+        typer.echo(f"  note: {n}")

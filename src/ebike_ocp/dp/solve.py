@@ -7,7 +7,7 @@ import resource
 import time
 import tracemalloc
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,6 +37,9 @@ from ebike_ocp.plan.stats import DpStats
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 STAGES = ("prepare", "backward", "forward")
 #: The road of the forward pass: the route at this resolution, m (what checks audit on).
@@ -338,6 +341,74 @@ def solve_mesh_dp(
         raise ValueError("the DP needs a uniform mesh")
 
     t0 = time.perf_counter()
+    res = _solve_passes(mesh, grid, settings, params, progress, road, route_name)
+    t2 = time.perf_counter()
+    ride, value, t1 = res.ride, res.value, res.backward_end_s
+
+    x_rows, states, controls, elevation, grade, headwind = _ride_rows(mesh, ride)
+    t, v, sof, soc = states.T
+    p_rider, p_em, brake = controls.T
+    p_command = np.maximum(p_em, 0.0)
+    # the command, as the drive delivers it at each row's speed (an e-bike's cut-off)
+    p_em = np.where(p_em > 0.0, p_em * motor_model(params).command_fade(v[:-1]), p_em)
+    cadence = CADENCE_MODELS[settings.drivetrain]
+    plan_table = make_plan_table(
+        distance_m=x_rows,
+        elevation_m=elevation,
+        grade=grade,
+        time_s=t,
+        v_mps=v,
+        sof=sof,
+        soc=soc,
+        p_rider_w=p_rider,
+        p_em_w=p_em,
+        brake_n=brake,
+        cadence_radps=cadence(v[:-1], params),
+        params=params,
+        headwind_mps=headwind,
+    )
+    dp_stats = DpStats(
+        solver="grid dynamic programming (numba)",
+        dp_value_s=res.v_start,
+        grid=grid.describe(),
+        transitions_per_stage=grid.n_states * len(grid.v) * (
+            len(grid.p_rider) + len(settings.sustained_offsets_w) + 2),
+        solve_time_s=t2 - t0,
+        backward_time_s=t1 - t0,
+        forward_time_s=t2 - t1,
+        kernel_threads=value.solver.threads.chosen or value.solver.threads.current,
+        memory_estimate_mb=estimate,
+        value_function_mb=value.whole_nbytes / 2**20,
+        dp_traced_peak_mb=res.traced_peak / 2**20,
+        peak_memory_mb=_peak_rss_mb(),
+    )
+    summary = _dp_summary(mesh, params, settings, res, dp_stats, plan_table, states, road,
+                          route_name=route_name, climbing_m=climbing_m)
+    plan = add_assist_modes(Plan(table=plan_table, summary=summary), params,
+                            command_w=p_command)
+    return DPResult(plan=plan, table=res.table, mesh=mesh)
+
+
+@dataclass
+class _Passes:
+    """The DP's last pass (backward, then forward) and how the passes went: each pass rides
+    on the previous pass's times for the long-ride decline."""
+
+    value: ValueStore
+    traced_peak: int  # bytes traced by tracemalloc in the backward pass
+    table: DPTable
+    v_start: float  # the value function at the initial state, s
+    ride: dict[str, Any]  # the forward pass
+    uses_time: bool
+    passes: int
+    mismatch: float  # the CP mismatch between the last two passes' times, W
+    backward_end_s: float  # perf_counter at the end of the last backward pass
+
+
+def _solve_passes(mesh: MeshInputs, grid: StateGrid, settings: DPSettings, params: Params,
+                  progress: Progress, road: Road | None, route_name: str) -> _Passes:
+    """Backward and forward passes until the rider's times agree with the reference the
+    backward pass assumed (one pass for a rider without a long-ride decline)."""
     uses_time = rider_model(params).uses_elapsed_time
     # A first reference for the long-ride decline: a steady ride at REFERENCE_SPEED_MPS; then
     # each pass rides on the previous pass's times (docs/model.md).
@@ -345,7 +416,6 @@ def solve_mesh_dp(
     reference = mesh.nodes_m[1:] / REFERENCE_SPEED_MPS if uses_time else None
     passes = 0
     mismatch = np.inf
-    t1 = t0
     while True:
         passes += 1
         tracemalloc.start()
@@ -383,8 +453,12 @@ def solve_mesh_dp(
         if mismatch <= TIME_REFERENCE_TOL_W or passes >= TIME_REFERENCE_MAX_PASSES:
             break
         reference = times
-    t2 = time.perf_counter()
+    return _Passes(value, traced_peak, table, v_start, ride, uses_time, passes, mismatch, t1)
 
+
+def _ride_rows(mesh: MeshInputs, ride: dict[str, Any]) -> tuple[np.ndarray, ...]:
+    """The plan's rows of the forward ride: (distances, states, controls, elevation, grade,
+    headwind); the mesh's nodes, or the road's cells where the ride rode cells."""
     states, controls = ride["states"], ride["controls"]
     x_rows, elevation, grade, headwind = (mesh.nodes_m, mesh.elevation_m, mesh.grade,
                                           mesh.headwind_mps)
@@ -397,42 +471,16 @@ def solve_mesh_dp(
         # the road's elevation at the cell edges: its grades (rise over run) summed
         rise = np.cumsum(grade * np.diff(x_rows))
         elevation = mesh.elevation_m[0] + np.concatenate([[0.0], rise])
-    t, v, sof, soc = states.T
-    p_rider, p_em, brake = controls.T
-    p_command = np.maximum(p_em, 0.0)
-    # the command, as the drive delivers it at each row's speed (an e-bike's cut-off)
-    p_em = np.where(p_em > 0.0, p_em * motor_model(params).command_fade(v[:-1]), p_em)
-    cadence = CADENCE_MODELS[settings.drivetrain]
-    plan_table = make_plan_table(
-        distance_m=x_rows,
-        elevation_m=elevation,
-        grade=grade,
-        time_s=t,
-        v_mps=v,
-        sof=sof,
-        soc=soc,
-        p_rider_w=p_rider,
-        p_em_w=p_em,
-        brake_n=brake,
-        cadence_radps=cadence(v[:-1], params),
-        params=params,
-        headwind_mps=headwind,
-    )
-    dp_stats = DpStats(
-        solver="grid dynamic programming (numba)",
-        dp_value_s=v_start,
-        grid=grid.describe(),
-        transitions_per_stage=grid.n_states * len(grid.v) * (
-            len(grid.p_rider) + len(settings.sustained_offsets_w) + 2),
-        solve_time_s=t2 - t0,
-        backward_time_s=t1 - t0,
-        forward_time_s=t2 - t1,
-        kernel_threads=value.solver.threads.chosen or value.solver.threads.current,
-        memory_estimate_mb=estimate,
-        value_function_mb=value.whole_nbytes / 2**20,
-        dp_traced_peak_mb=traced_peak / 2**20,
-        peak_memory_mb=_peak_rss_mb(),
-    )
+    return x_rows, states, controls, elevation, grade, headwind
+
+
+def _dp_summary(mesh: MeshInputs, params: Params, settings: DPSettings, res: _Passes,
+                dp_stats: DpStats, plan_table: pd.DataFrame, states: np.ndarray,
+                road: Road | None, *, route_name: str, climbing_m: float) -> dict[str, Any]:
+    """The DP plan's summary: its status, stats, ride figures (of the rows' ``states``),
+    settings and parameters."""
+    ride = res.ride
+    t, _, sof, soc = states.T
     summary: dict[str, Any] = {
         "method": "dp",
         # a global search over the grid: optimal for the discretised problem only
@@ -446,8 +494,8 @@ def solve_mesh_dp(
         "climbing_m": float(climbing_m),
         "route": route_name,
         "dx_m": mesh.dx_m,
-        "n_intervals": n,
-        "n_rows": len(x_rows),
+        "n_intervals": mesh.n_intervals,
+        "n_rows": len(states),
         "forward_law": settings.forward_law,
         # how many stages the forward pass rode each way (dp/ride.py)
         "forward_stages_by_way": ride["stages_by_way"],
@@ -468,17 +516,15 @@ def solve_mesh_dp(
         "battery_used_wh": battery_used_wh(plan_table, params),
         "params": params.to_dict(),
     }
-    if uses_time:
+    if res.uses_time:
         summary["elapsed_time_reference"] = {
             "method": (f"each stage's rider at the previous pass's time (first pass: a steady "
                        f"{REFERENCE_SPEED_MPS * 3.6:.0f} km/h), CP in {DECLINE_BAND_W} W bands"),
-            "passes": passes,
-            "max_cp_mismatch_w": mismatch,
-            "converged": bool(mismatch <= TIME_REFERENCE_TOL_W),
+            "passes": res.passes,
+            "max_cp_mismatch_w": res.mismatch,
+            "converged": bool(res.mismatch <= TIME_REFERENCE_TOL_W),
         }
-    plan = add_assist_modes(Plan(table=plan_table, summary=summary), params,
-                            command_w=p_command)
-    return DPResult(plan=plan, table=table, mesh=mesh)
+    return summary
 
 
 def solve_route_dp(

@@ -269,10 +269,12 @@ def _calibrated(eff: IntensityGoal, caps: IntensityGoal,
                 brackets: dict[str, list[tuple[float, float] | None]]) -> IntensityGoal:
     """The rows' targets moved by the secant on the last plans' figures (:func:`_secant_target`
     for each bound the goal has)."""
-    return dataclasses.replace(
-        eff, **{key: _secant_target(getattr(caps, key), *brackets[key], margin)
-                for key, margin in (("if_max", 0.998), ("tss_max", 0.996))
-                if getattr(caps, key) is not None})
+    targets = {}
+    for key, margin in (("if_max", 0.998), ("tss_max", 0.996)):
+        if getattr(caps, key) is not None:
+            under, over = brackets[key]
+            targets[key] = _secant_target(getattr(caps, key), under, over, margin)
+    return dataclasses.replace(eff, **targets)
 
 
 def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: RideGoal,
@@ -338,6 +340,19 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
     else:  # the passes ran out while the window moved or a calibration overshot
         if kept is not None and not intensity_report(caps, result.plan.table, ftp)["ok"]:
             result = kept
+    return _intensity_result(route, params, settings, goal, base, result,
+                             calibrations=calibrations, n_passes=n_passes)
+
+
+def _intensity_result(route: Route, params: Params, settings: OcpSettings, goal: RideGoal,
+                      base: OcpResult, result: OcpResult, *, calibrations: int,
+                      n_passes: int) -> OcpResult:
+    """The intensity goal's plan ``result`` with its summary completed (the first pass's
+    figures from ``base``, the passes, the intensity report); InfeasibleError (naming the
+    bounds) if it did not converge."""
+    caps = goal.intensity
+    assert caps is not None
+    ftp = intensity_ftp_w(params)
     s = result.plan.summary
     s["intensity_calibrations"] = calibrations
     f0 = base.plan.summary

@@ -602,6 +602,15 @@ def make_plan(
         constraint_violation_by_group=violations,
         max_simultaneous_motor_generator_w=float(np.max(np.minimum(p_mot, p_gen))),
     )
+    summary = _nlp_summary(tr, mesh, route, settings, p, status, nlp_stats, table)
+    return add_assist_modes(Plan(table=table, summary=summary), p, command_w=p_command)
+
+
+def _nlp_summary(tr: Transcription, mesh: MeshInputs, route: Route, settings: OcpSettings,
+                 p: Params, status: str, nlp_stats: NlpStats, table: Any) -> dict[str, Any]:
+    """The NLP plan's summary: its status and stats, the ride's figures (of the plan's
+    ``table``), the goal, the secondary criterion's prices and the parameters."""
+    time_s, sof, soc = (table[c].to_numpy(float) for c in ("time_s", "sof", "soc"))
     summary: dict[str, Any] = {
         "method": "nlp",
         "status": status,
@@ -638,4 +647,4 @@ def make_plan(
         },
         "params": p.to_dict(),
     }
-    return add_assist_modes(Plan(table=table, summary=summary), p, command_w=p_command)
+    return summary

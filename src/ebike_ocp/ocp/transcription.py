@@ -406,6 +406,31 @@ def secondary_objective(p: Params, soc_final: Any, rider_work_j: Any, brake_work
             - BATTERY_ENERGY_PRICE_S_PER_WH * e_wh * soc_final) / OBJECTIVE_UNIT_S
 
 
+def _constraint_groups(p: Params, d: int, radau: bool
+                       ) -> tuple[tuple[tuple[str, slice], ...], int]:
+    """The named groups of an interval's constraint rows (slices of its block) and the
+    block's row count, for ``d`` collocation points (Radau: no continuity rows)."""
+    n_coll, n_force = N_STATES * d, d + 1
+    n_motor = 2 * (d + 1) if motor_model(p).limits_depend_on_state else 0
+    n_ratio = len(motor_model(p).command_margins_w(0.0, 0.0, 0.0))
+    n_lift = 1 if rider_model(p).lifts_excess_power else 0
+    n_margin = n_force + n_motor + n_ratio + n_lift
+    n_cont = 0 if radau else N_STATES
+    groups = (
+        ("collocation", slice(0, n_coll)),
+        ("rider force limit F_rider <= F_max", slice(n_coll, n_coll + n_force)),
+        ("continuity", slice(n_coll + n_margin, n_coll + n_margin + n_cont)),
+    ) + ((("motor limits (speed, rider power)", slice(n_coll + n_force, n_coll + n_force
+                                                          + n_motor)),) if n_motor else ()) + (
+        (("motor assist ratio P_mot <= r eta_g P_rider",
+          slice(n_coll + n_force + n_motor, n_coll + n_force + n_motor + n_ratio)),)
+        if n_ratio else ()) + (
+        (("rider excess power e >= P_rider - P_c",
+          slice(n_coll + n_margin - n_lift, n_coll + n_margin)),) if n_lift else ())
+    n_g = n_coll + n_margin + n_cont
+    return groups, n_g
+
+
 def build_transcription(
     p: Params,
     n_intervals: int,
@@ -442,24 +467,7 @@ def build_transcription(
     PAR = ca.reshape(par[:n_road], 2 * d + ROAD_EXTRA, N)
     RIDER = ca.repmat(par[n_road : n_road + n_rider], 1, N)
 
-    n_coll, n_force = N_STATES * d, d + 1
-    n_motor = 2 * (d + 1) if motor_model(p).limits_depend_on_state else 0
-    n_ratio = len(motor_model(p).command_margins_w(0.0, 0.0, 0.0))
-    n_lift = 1 if rider_model(p).lifts_excess_power else 0
-    n_margin = n_force + n_motor + n_ratio + n_lift
-    n_cont = 0 if radau else N_STATES
-    groups = (
-        ("collocation", slice(0, n_coll)),
-        ("rider force limit F_rider <= F_max", slice(n_coll, n_coll + n_force)),
-        ("continuity", slice(n_coll + n_margin, n_coll + n_margin + n_cont)),
-    ) + ((("motor limits (speed, rider power)", slice(n_coll + n_force, n_coll + n_force
-                                                          + n_motor)),) if n_motor else ()) + (
-        (("motor assist ratio P_mot <= r eta_g P_rider",
-          slice(n_coll + n_force + n_motor, n_coll + n_force + n_motor + n_ratio)),)
-        if n_ratio else ()) + (
-        (("rider excess power e >= P_rider - P_c",
-          slice(n_coll + n_margin - n_lift, n_coll + n_margin)),) if n_lift else ())
-    n_g = n_coll + n_margin + n_cont
+    groups, n_g = _constraint_groups(p, d, radau)
     # weighted by an NLP parameter (1: on; 0: the time alone, to measure what it costs)
     secondary_weight = par[n_road + n_rider]
     # Each interval's constraints and share of the objective depend only on its window of w:

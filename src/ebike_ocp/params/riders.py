@@ -286,6 +286,27 @@ def rider_from_mapping(data: Mapping[str, Any], *, origin: str, default_name: st
         if key in _CP_FIELDS:
             values[key] = value
             sources.setdefault(key, file_sources.get(key, "rider file"))
+    defaulted = _from_base(base, values, sources)
+    if defaulted:
+        notes.append(f"{', '.join(defaulted)} not given: taken from the {base.name} preset")
+    # Let CpRider check every field and relation; its messages name the field and value.
+    cp_rider = _make_cp_rider(values, origin)
+    if model == FORCE_FATIGUE:
+        from ebike_ocp.riders.calibration import calibrate_force_fatigue  # (riders imports params)
+
+        calib = calibrate_force_fatigue(cp_rider, Rider())
+        notes.append(calib.describe())
+        return RiderSpec(name=name, model=FORCE_FATIGUE, cp=None, force_fatigue=calib.rider,
+                         sources=sources, notes=tuple(notes))
+    return RiderSpec(name=name, model=CRITICAL_POWER, cp=cp_rider, sources=sources,
+                     notes=tuple(notes))
+
+
+def _from_base(base: RiderSpec, values: dict[str, Any], sources: dict[str, str]) -> list[str]:
+    """The fields a rider file left out, from the ``base`` preset into ``values`` (with their
+    ``sources``): W' and P_max as they are, the declines in proportion to CP. Returns the
+    fields taken."""
+    assert base.cp is not None
     defaulted = [f for f in ("w_prime_j", "p_max_w") if f not in values]
     for f in defaulted:
         values[f] = getattr(base.cp, f)
@@ -300,19 +321,7 @@ def rider_from_mapping(data: Mapping[str, Any], *, origin: str, default_name: st
         defaulted.append(f)
         sources[f] = (f"not in the file: {frac:.3f} x CP as in the {base.name} preset "
                       f"({base.sources.get(f, '')})")
-    if defaulted:
-        notes.append(f"{', '.join(defaulted)} not given: taken from the {base.name} preset")
-    # Let CpRider check every field and relation; its messages name the field and value.
-    cp_rider = _make_cp_rider(values, origin)
-    if model == FORCE_FATIGUE:
-        from ebike_ocp.riders.calibration import calibrate_force_fatigue  # (riders imports params)
-
-        calib = calibrate_force_fatigue(cp_rider, Rider())
-        notes.append(calib.describe())
-        return RiderSpec(name=name, model=FORCE_FATIGUE, cp=None, force_fatigue=calib.rider,
-                         sources=sources, notes=tuple(notes))
-    return RiderSpec(name=name, model=CRITICAL_POWER, cp=cp_rider, sources=sources,
-                     notes=tuple(notes))
+    return defaulted
 
 
 def _strings(origin: str, key: str, value: Any) -> list[str]:

@@ -186,9 +186,7 @@ def simulate(
     """
     s = settings or SimSettings()
     p = params
-    rider, motor, lim = rider_model(p), motor_model(p), p.limits
     cad = CadenceTable(p, s.drivetrain)
-    look = UniformRoadLookup(Road.from_route(route, p, step_m=None))
     length = route.total_distance_m
     n_rows = max(1, math.ceil(length / s.sample_m - 1e-9))
     nodes = np.linspace(0.0, length, n_rows + 1)
@@ -201,84 +199,21 @@ def simulate(
             route=route if strategy.sees_route else None,
         )
     )
-    v_floor = lim.v_min_mps
-    cad_floor = cad.cadence(v_floor)
+    decide = _Decider(route, p, strategy, cad, headwind_offset_mps)
 
     t, x, v = 0.0, 0.0, float(p.initial.v_mps)
     sof, soc = float(p.initial.sof), float(p.initial.soc)
-    counters = {
-        "steps": 0,
-        "rider_clipped_steps": 0,
-        "rider_force_clipped_steps": 0,
-        "rider_power_clipped_steps": 0,
-        "motor_clipped_steps": 0,
-        "battery_limited_steps": 0,
-        "speed_limit_brake_steps": 0,
-        "stops": 0,
-        "forced_rests": 0,
-    }
-    energy = {
-        "rider_work_j": 0.0,
-        "motor_work_j": 0.0,
-        "motor_assist_j": 0.0,
-        "motor_regen_j": 0.0,
-        "battery_terminal_j": 0.0,
-        "battery_discharged_j": 0.0,
-        "battery_charged_j": 0.0,
-        "battery_chemical_j": 0.0,
-        "battery_loss_j": 0.0,
-        "brake_j": 0.0,
-        "resistance_j": 0.0,
-    }
-    log: dict[str, list[Any]] = {
-        k: []
-        for k in (
-            "time_s", "distance_m", "v_mps", "sof", "soc", "grade", "p_rider_w", "f_rider_n",
-            "f_max_n", "cadence_radps", "p_em_w", "p_batt_w", "brake_n", "dt_s", "mode",
-            "rider_clipped", "motor_clipped",
-        )
-    }
+    counters = dict.fromkeys(_COUNTERS, 0)
+    energy = dict.fromkeys(_ENERGIES, 0.0)
+    log: dict[str, list[Any]] = {k: [] for k in _LOG_COLUMNS}
     rows: list[tuple[float, ...]] = []
-    rest_time = 0.0
-    rider_rest_time = 0.0
-    stall_time = 0.0
+    stalls = _Stalls(s, counters)
     next_node = 0
     status = FINISHED
-    stuck_time = 0.0
-    forced_rest_until = -1.0
-
-    def decide(t: float, x: float, v: float, sof: float, soc: float) -> _Decision:
-        """Ask the strategy and clip its command; return the forces to hold and what was done."""
-        i = look.index(x)
-        grade, hw = look.grade[i], look.headwind[i]
-        if headwind_offset_mps is not None:
-            hw += float(headwind_offset_mps(t, x))
-        omega = cad.cadence(v)
-        g = cad.gear_ratio(v)
-        f_max = float(rider.max_pedal_force_n(sof, omega, t))
-        cmd = strategy.control(
-            Observation(t, x, v, sof, soc, grade, hw, omega, g, f_max,
-                        route if strategy.sees_route else None)
-        )
-        if cmd.f_rider_n is not None:
-            f_req = float(cmd.f_rider_n)
-        elif cmd.p_rider_w is not None and cmd.p_rider_w > 0.0:
-            f_req = float(pedal_force_n(float(cmd.p_rider_w), max(omega, cad_floor), p))
-        else:
-            f_req = 0.0
-        if t < forced_rest_until:
-            f_req, cmd = 0.0, Command(p_em_w=0.0, rest=True, mode="forced rest")
-        ratio = None if not cmd.assist_mode else mode_ratio(p.motor, cmd.assist_mode)
-        act = clip_actuators(f_req, cmd.p_em_w, f_max, omega, v, soc, p, motor,
-                             assist_ratio=ratio)
-        brake = max(float(cmd.brake_n), 0.0)
-        return _Decision(Action(act.f_rider_n, act.p_em_w, brake, grade, hw), omega, f_max,
-                         act.force_clipped, act.power_clipped, act.motor_clipped,
-                         bool(cmd.rest), cmd.mode)
 
     plant = BikePlant(p, cad)
     books = _Books(counters, energy, log, p)
-    decision = decide(t, x, v, sof, soc)
+    decision = decide(t, x, v, sof, soc, stalls.forced_rest_until)
     while True:
         action, omega = decision.action, decision.cadence_radps
         f_rider, pem, brake = action.f_rider_n, action.p_em_w, action.brake_n
@@ -288,51 +223,142 @@ def simulate(
             next_node += 1
         if x >= length - 1e-3:
             break
-        if t >= s.max_time_s or stall_time >= s.max_stall_s:
+        if t >= s.max_time_s or stalls.stall_time >= s.max_stall_s:
             status = DID_NOT_FINISH
             break
         state = RideState(t, x, v, sof, soc)
         dt = plant.landing_step_s(state, action, s.dt_s, nodes[min(next_node, n_rows)])
         out = plant.step(state, action, dt)
         books.record(state, action, out, decision)
-        # --- stops, stalls and rests
         v_new = out.state.v_mps
-        if v > 0.0 and v_new <= 0.0:
-            counters["stops"] += 1
-        if v_new <= 0.0 and v <= 0.0:
-            rest_time += dt
-            stall_time += dt
-            if t >= forced_rest_until and (f_rider > 0.0 or out.p_em_w > 0.0):
-                stuck_time += dt
-                if stuck_time >= s.stall_detect_s:
-                    forced_rest_until = t + dt + s.stall_rest_s
-                    counters["forced_rests"] += 1
-                    stuck_time = 0.0
-        else:
-            stall_time = 0.0
-            stuck_time = 0.0
-        if decision.rest or f_rider <= 0.0:
-            rider_rest_time += dt
+        stalls.record(t, dt, v, v_new, f_rider, out.p_em_w, decision.rest)
         # --- advance (snapped onto the output node the step was shortened to land on)
         t, x = out.state.t_s, out.state.x_m
         if abs(x - nodes[min(next_node, n_rows)]) < 1e-3:
             x = float(nodes[min(next_node, n_rows)])
         v, sof, soc = v_new, out.state.sof, out.state.soc
-        decision = decide(t, x, v, sof, soc)
+        decision = decide(t, x, v, sof, soc, stalls.forced_rest_until)
 
     log_df = pd.DataFrame(log)
+    stats = _sim_stats(route, p, strategy, s, log_df, counters, energy, stalls, soc)
+    plan = _make_plan(rows, route, p, strategy, status, t, x, stats)
+    plan.summary["final_soc"] = float(soc)  # the end state (a rider who gave up: where they are)
+    plan.summary["final_sof"] = float(sof)
+    return SimResult(plan=plan, log=log_df, counters=counters, stats=stats)
+
+
+# the ride's counters, energies (J) and step log columns
+_COUNTERS = (
+    "steps", "rider_clipped_steps", "rider_force_clipped_steps", "rider_power_clipped_steps",
+    "motor_clipped_steps", "battery_limited_steps", "speed_limit_brake_steps", "stops",
+    "forced_rests",
+)
+_ENERGIES = (
+    "rider_work_j", "motor_work_j", "motor_assist_j", "motor_regen_j", "battery_terminal_j",
+    "battery_discharged_j", "battery_charged_j", "battery_chemical_j", "battery_loss_j",
+    "brake_j", "resistance_j",
+)
+_LOG_COLUMNS = (
+    "time_s", "distance_m", "v_mps", "sof", "soc", "grade", "p_rider_w", "f_rider_n",
+    "f_max_n", "cadence_radps", "p_em_w", "p_batt_w", "brake_n", "dt_s", "mode",
+    "rider_clipped", "motor_clipped",
+)
+
+
+@dataclass
+class _Stalls:
+    """Stops, stalls and rests so far: the time at rest (the bicycle standing), the rider's
+    rest time, the current stall (standing with force asked for) and the forced rest a stall
+    of ``settings.stall_detect_s`` starts (``settings.stall_rest_s`` long)."""
+
+    settings: SimSettings
+    counters: dict[str, int]
+    rest_time: float = 0.0
+    rider_rest_time: float = 0.0
+    stall_time: float = 0.0
+    stuck_time: float = 0.0
+    forced_rest_until: float = -1.0
+
+    def record(self, t: float, dt: float, v: float, v_new: float, f_rider: float,
+               p_em_w: float, rest: bool) -> None:
+        """Book a step of ``dt`` from time ``t`` and speed ``v`` to speed ``v_new``."""
+        s = self.settings
+        if v > 0.0 and v_new <= 0.0:
+            self.counters["stops"] += 1
+        if v_new <= 0.0 and v <= 0.0:
+            self.rest_time += dt
+            self.stall_time += dt
+            if t >= self.forced_rest_until and (f_rider > 0.0 or p_em_w > 0.0):
+                self.stuck_time += dt
+                if self.stuck_time >= s.stall_detect_s:
+                    self.forced_rest_until = t + dt + s.stall_rest_s
+                    self.counters["forced_rests"] += 1
+                    self.stuck_time = 0.0
+        else:
+            self.stall_time = 0.0
+            self.stuck_time = 0.0
+        if rest or f_rider <= 0.0:
+            self.rider_rest_time += dt
+
+
+class _Decider:
+    """Asks the strategy and clips its command: the forces to hold and what was done."""
+
+    def __init__(self, route: Route, p: Params, strategy: Strategy, cad: CadenceTable,
+                 headwind_offset_mps: Callable[[float, float], float] | None) -> None:
+        self.route, self.p, self.strategy, self.cad = route, p, strategy, cad
+        self.headwind_offset_mps = headwind_offset_mps
+        self.rider, self.motor = rider_model(p), motor_model(p)
+        self.look = UniformRoadLookup(Road.from_route(route, p, step_m=None))
+        self.cad_floor = cad.cadence(p.limits.v_min_mps)
+
+    def __call__(self, t: float, x: float, v: float, sof: float, soc: float,
+                 forced_rest_until: float) -> _Decision:
+        p, cad, look, strategy = self.p, self.cad, self.look, self.strategy
+        i = look.index(x)
+        grade, hw = look.grade[i], look.headwind[i]
+        if self.headwind_offset_mps is not None:
+            hw += float(self.headwind_offset_mps(t, x))
+        omega = cad.cadence(v)
+        g = cad.gear_ratio(v)
+        f_max = float(self.rider.max_pedal_force_n(sof, omega, t))
+        cmd = strategy.control(
+            Observation(t, x, v, sof, soc, grade, hw, omega, g, f_max,
+                        self.route if strategy.sees_route else None)
+        )
+        if cmd.f_rider_n is not None:
+            f_req = float(cmd.f_rider_n)
+        elif cmd.p_rider_w is not None and cmd.p_rider_w > 0.0:
+            f_req = float(pedal_force_n(float(cmd.p_rider_w), max(omega, self.cad_floor), p))
+        else:
+            f_req = 0.0
+        if t < forced_rest_until:
+            f_req, cmd = 0.0, Command(p_em_w=0.0, rest=True, mode="forced rest")
+        ratio = None if not cmd.assist_mode else mode_ratio(p.motor, cmd.assist_mode)
+        act = clip_actuators(f_req, cmd.p_em_w, f_max, omega, v, soc, p, self.motor,
+                             assist_ratio=ratio)
+        brake = max(float(cmd.brake_n), 0.0)
+        return _Decision(Action(act.f_rider_n, act.p_em_w, brake, grade, hw), omega, f_max,
+                         act.force_clipped, act.power_clipped, act.motor_clipped,
+                         bool(cmd.rest), cmd.mode)
+
+
+def _sim_stats(route: Route, p: Params, strategy: Strategy, s: SimSettings,
+               log_df: pd.DataFrame, counters: dict[str, int], energy: dict[str, float],
+               stalls: _Stalls, soc: float) -> SimStats:
+    """The ride's figures: counters, energies in Wh, the energy account's residual."""
     from ebike_ocp.sim.energy import energy_account
 
     acct = energy_account(log_df, p, soc_final=soc)
     wh = {k.replace("_j", "_wh"): v / J_PER_WH for k, v in energy.items()}
-    stats = SimStats(
+    return SimStats(
         strategy=strategy.name,
         dt_s=s.dt_s,
         sample_m=s.sample_m,
         drivetrain_model=s.drivetrain,
         stops=counters["stops"],
-        rest_time_s=float(rest_time),
-        rider_rest_time_s=float(rider_rest_time),
+        rest_time_s=float(stalls.rest_time),
+        rider_rest_time_s=float(stalls.rider_rest_time),
         clipped_steps=counters["rider_clipped_steps"] + counters["motor_clipped_steps"],
         counters=dict(counters),
         energy_wh=wh,
@@ -341,10 +367,6 @@ def simulate(
         energy_residual_rel=acct.battery_residual_rel,
         route_distance_m=route.total_distance_m,
     )
-    plan = _make_plan(rows, route, p, strategy, status, t, x, stats)
-    plan.summary["final_soc"] = float(soc)  # the end state (a rider who gave up: where they are)
-    plan.summary["final_sof"] = float(sof)
-    return SimResult(plan=plan, log=log_df, counters=counters, stats=stats)
 
 
 @dataclass(frozen=True)

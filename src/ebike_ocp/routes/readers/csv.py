@@ -46,6 +46,48 @@ def read_csv(path: Path) -> RawTrack:
         InputError: no header, missing columns, an empty / non-numeric / NaN cell, a short row,
             a latitude or longitude out of range, or a distance that does not strictly increase.
     """
+    first, rows = _table_rows(path)
+    header = [h.strip().lower() for h in rows[0]]
+    i_dist, i_ele, i_lat, i_lon = _columns(header, path)
+
+    used = [(i_dist, header[i_dist] if i_dist is not None else ""), (i_ele, header[i_ele])]
+    if i_lat is not None and i_lon is not None:
+        used += [(i_lat, header[i_lat]), (i_lon, header[i_lon])]
+    columns = _cells(rows, first, used, path)
+    n = len(columns[i_ele])
+    if n < 2:
+        raise InputError(f"{path}: fewer than two data rows ({n})")
+
+    data_lines = [first + 1 + k for k, row in enumerate(rows[1:], start=1)
+                  if any(cell.strip() for cell in row)]
+    distance = None
+    if i_dist is not None:
+        distance = _distance(columns[i_dist], header[i_dist], data_lines, path)
+    lat = lon = None
+    if i_lat is not None and i_lon is not None:
+        lat = np.asarray(columns[i_lat], dtype=np.float64)
+        lon = np.asarray(columns[i_lon], dtype=np.float64)
+        for name, arr, limit in ((header[i_lat], lat, 90.0), (header[i_lon], lon, 180.0)):
+            out = np.flatnonzero(np.abs(arr) > limit)
+            if out.size:
+                j = int(out[0])
+                raise InputError(
+                    f"{path}: line {data_lines[j]}: {name} {arr[j]:g} is outside ±{limit:g}°"
+                )
+    return RawTrack(
+        elevation_m=np.asarray(columns[i_ele], dtype=np.float64),
+        lat_deg=lat,
+        lon_deg=lon,
+        distance_m=distance,
+        part=np.zeros(n, dtype=np.int64),
+        part_kind="table",
+        distance_is_authoritative=distance is not None,
+    )
+
+
+def _table_rows(path: Path) -> tuple[int, list[list[str]]]:
+    """The file's rows from its header on, split at the delimiter the header uses, and the
+    header's index among the file's lines (comments and blank lines before it skipped)."""
     try:
         with path.open(encoding="utf-8-sig", newline="") as fh:
             lines = fh.read().splitlines()
@@ -66,9 +108,12 @@ def read_csv(path: Path) -> RawTrack:
             delimiter = ";"
         elif "\t" in header_line:
             delimiter = "\t"
-    rows = list(csv.reader(lines[first:], delimiter=delimiter))
-    header = [h.strip().lower() for h in rows[0]]
+    return first, list(csv.reader(lines[first:], delimiter=delimiter))
 
+
+def _columns(header: list[str], path: Path) -> tuple[int | None, int, int | None, int | None]:
+    """The indices of the distance, elevation, latitude and longitude columns (None where
+    there is none); an error where the table lacks what a route needs."""
     i_dist = _find(header, tuple(_DISTANCE), path)
     i_ele = _find(header, _ELEVATION, path)
     i_lat = _find(header, _LAT, path)
@@ -85,10 +130,13 @@ def read_csv(path: Path) -> RawTrack:
             f"{path}: needs a distance_m or distance_km column, or lat and lon columns"
             f" (header: {', '.join(header)})"
         )
+    return i_dist, i_ele, i_lat, i_lon
 
-    used = [(i_dist, header[i_dist] if i_dist is not None else ""), (i_ele, header[i_ele])]
-    if i_lat is not None and i_lon is not None:
-        used += [(i_lat, header[i_lat]), (i_lon, header[i_lon])]
+
+def _cells(rows: list[list[str]], first: int, used: list[tuple[int | None, str]],
+           path: Path) -> dict[int, list[float]]:
+    """The numbers of the ``used`` columns (index, name) in the data rows (blank rows skipped),
+    each cell checked to be a finite number."""
     columns: dict[int, list[float]] = {i: [] for i, _ in used if i is not None}
     for k, row in enumerate(rows[1:], start=1):
         line_no = first + 1 + k
@@ -110,50 +158,27 @@ def read_csv(path: Path) -> RawTrack:
             if not math.isfinite(value):
                 raise InputError(f"{path}: line {line_no}: {name} is {cell!r}, not a number")
             columns[i].append(value)
-    n = len(columns[i_ele])
-    if n < 2:
-        raise InputError(f"{path}: fewer than two data rows ({n})")
+    return columns
 
-    data_lines = [first + 1 + k for k, row in enumerate(rows[1:], start=1)
-                  if any(cell.strip() for cell in row)]
-    distance = None
-    if i_dist is not None:
-        with np.errstate(over="ignore"):
-            distance = np.asarray(columns[i_dist], dtype=np.float64) * _DISTANCE[header[i_dist]]
-        huge = np.flatnonzero(~np.isfinite(distance))
-        if huge.size:
-            j = int(huge[0])
-            raise InputError(
-                f"{path}: line {data_lines[j]}: {header[i_dist]} {columns[i_dist][j]:g} is too "
-                f"large"
-            )
-        bad = np.flatnonzero(np.diff(distance) <= 0.0)
-        if bad.size:
-            j = int(bad[0]) + 1
-            raise InputError(
-                f"{path}: line {data_lines[j]}: {header[i_dist]} {columns[i_dist][j]:g} does not"
-                f" increase (previous row {columns[i_dist][j - 1]:g})"
-            )
-    lat = lon = None
-    if i_lat is not None and i_lon is not None:
-        lat = np.asarray(columns[i_lat], dtype=np.float64)
-        lon = np.asarray(columns[i_lon], dtype=np.float64)
-        for name, arr, limit in ((header[i_lat], lat, 90.0), (header[i_lon], lon, 180.0)):
-            out = np.flatnonzero(np.abs(arr) > limit)
-            if out.size:
-                j = int(out[0])
-                raise InputError(
-                    f"{path}: line {data_lines[j]}: {name} {arr[j]:g} is outside ±{limit:g}°"
-                )
-    return RawTrack(
-        elevation_m=np.asarray(columns[i_ele], dtype=np.float64),
-        lat_deg=lat,
-        lon_deg=lon,
-        distance_m=distance,
-        part=np.zeros(n, dtype=np.int64),
-        part_kind="table",
-        distance_is_authoritative=distance is not None,
-    )
+
+def _distance(values: list[float], name: str, data_lines: list[int], path: Path) -> np.ndarray:
+    """The distance column in metres, checked finite and strictly increasing."""
+    with np.errstate(over="ignore"):
+        distance = np.asarray(values, dtype=np.float64) * _DISTANCE[name]
+    huge = np.flatnonzero(~np.isfinite(distance))
+    if huge.size:
+        j = int(huge[0])
+        raise InputError(
+            f"{path}: line {data_lines[j]}: {name} {values[j]:g} is too large"
+        )
+    bad = np.flatnonzero(np.diff(distance) <= 0.0)
+    if bad.size:
+        j = int(bad[0]) + 1
+        raise InputError(
+            f"{path}: line {data_lines[j]}: {name} {values[j]:g} does not"
+            f" increase (previous row {values[j - 1]:g})"
+        )
+    return distance
 
 
 def write_csv(

@@ -56,19 +56,10 @@ def _float(value: object) -> float:
     return float(value) if isinstance(value, int | float) else float("nan")
 
 
-def read_fit(path: Path, *, cycling_only: bool = True) -> RawTrack:
-    """Read the record messages of a FIT activity in file order.
-
-    Positions are semicircles (converted to degrees); elevation is ``enhanced_altitude`` or
-    else ``altitude``. With ``cycling_only`` and a multisport file whose session messages give
-    the sport and time span of each part, only the records inside the cycling session(s) are
-    kept; otherwise the whole file. The choice is stated in the notes. Records without a position
-    are skipped (noted) when at least two have one; a file with no positions uses the recorded
-    ``distance``.
-
-    Raises:
-        InputError: a truncated or corrupt FIT file, or fewer than two usable records.
-    """
+def _decode(path: Path) -> tuple[list[dt.datetime | None], list[float], list[float],
+                                 list[float], list[float], list[_Session], list[str]]:
+    """The record messages' times, positions (degrees), elevations and distances, the session
+    messages, and the decoder's warnings."""
     times: list[dt.datetime | None] = []
     lat: list[float] = []
     lon: list[float] = []
@@ -102,15 +93,15 @@ def read_fit(path: Path, *, cycling_only: bool = True) -> RawTrack:
     except OSError as exc:
         raise InputError(f"{path}: cannot read file ({exc.strerror})") from exc
 
-    n = len(lat)
-    if n < 2:
-        raise InputError(f"{path}: fewer than two record messages ({n})")
-    lat_a, lon_a = np.asarray(lat), np.asarray(lon)
-    ele_a, dist_a = np.asarray(ele), np.asarray(dist)
-    keep = np.ones(n, dtype=bool)
-    part = np.zeros(n, dtype=np.int64)
-    notes: list[str] = [f"FIT decoder: {w}" for w in dict.fromkeys(fit_warnings)][:3]
+    return times, lat, lon, ele, dist, sessions, fit_warnings
 
+
+def _choose_sessions(times: list[dt.datetime | None], dist_a: np.ndarray,
+                     sessions: list[_Session], cycling_only: bool, keep: np.ndarray,
+                     part: np.ndarray, notes: list[str]) -> None:
+    """Which records to keep (``keep``, and their session in ``part``, both set in place): with
+    ``cycling_only`` in a multisport file the cycling sessions', else all; the choice noted."""
+    n = len(times)
     sports = [s.sport for s in sessions]
     cycling = [s for s in sessions if s.sport in CYCLING_SPORTS and s.start and s.end]
     multisport = len(set(sports)) > 1
@@ -141,6 +132,32 @@ def read_fit(path: Path, *, cycling_only: bool = True) -> RawTrack:
         notes.append(f"used the whole FIT file (sessions: {', '.join(sports)})")
     else:
         notes.append("used the whole FIT file (no session messages say which sport)")
+
+
+def read_fit(path: Path, *, cycling_only: bool = True) -> RawTrack:
+    """Read the record messages of a FIT activity in file order.
+
+    Positions are semicircles (converted to degrees); elevation is ``enhanced_altitude`` or
+    else ``altitude``. With ``cycling_only`` and a multisport file whose session messages give
+    the sport and time span of each part, only the records inside the cycling session(s) are
+    kept; otherwise the whole file. The choice is stated in the notes. Records without a position
+    are skipped (noted) when at least two have one; a file with no positions uses the recorded
+    ``distance``.
+
+    Raises:
+        InputError: a truncated or corrupt FIT file, or fewer than two usable records.
+    """
+    times, lat, lon, ele, dist, sessions, fit_warnings = _decode(path)
+    n = len(lat)
+    if n < 2:
+        raise InputError(f"{path}: fewer than two record messages ({n})")
+    lat_a, lon_a = np.asarray(lat), np.asarray(lon)
+    ele_a, dist_a = np.asarray(ele), np.asarray(dist)
+    keep = np.ones(n, dtype=bool)
+    part = np.zeros(n, dtype=np.int64)
+    notes: list[str] = [f"FIT decoder: {w}" for w in dict.fromkeys(fit_warnings)][:3]
+
+    _choose_sessions(times, dist_a, sessions, cycling_only, keep, part, notes)
 
     has_pos = keep & np.isfinite(lat_a) & np.isfinite(lon_a)
     if has_pos.sum() >= 2:
