@@ -65,7 +65,7 @@ def test_validate_command(tmp_path):
 def test_validation_says_plainly_whether_the_dp_beats_the_nlp():
     """The verdict: 'NOT the best plan' when the DP is faster than the NLP by more than its
     grid error (the change between its two finest grids), 'locally optimal' otherwise."""
-    from ebike_ocp.studies.results import Validation
+    from ebike_ocp.plan.results import Validation
     from ebike_ocp.studies.validation import grid_error, optimality_verdict
 
     def val(gap: float) -> Validation:

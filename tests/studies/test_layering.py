@@ -21,7 +21,7 @@ def _run(imports: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_reports_and_result_types_load_no_method() -> None:
-    done = _run("ebike_ocp.report, ebike_ocp.report.mpc, ebike_ocp.studies.results")
+    done = _run("ebike_ocp.report, ebike_ocp.report.mpc, ebike_ocp.plan.results")
     assert done.returncode == 0, done.stdout + done.stderr
 
 

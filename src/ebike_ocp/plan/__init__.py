@@ -2,7 +2,8 @@
 
 ``plan.plan`` (the :class:`~ebike_ocp.plan.plan.Plan` type and its files' text), ``plan.status``
 (how a method's run ended), ``plan.stats`` (each method's statistics), ``plan.table`` (the
-per-node table from states and controls), ``plan.assist_modes`` (the display mode per section)
-and ``plan.goal`` (what a plan optimises). Import the modules themselves: this package imports
+per-node table from states and controls), ``plan.assist_modes`` (the display mode per section),
+``plan.goal`` (what a plan optimises) and ``plan.results`` (what the studies return: the
+validation, the closed-loop runs). Import the modules themselves: this package imports
 nothing, so that the status vocabulary loads no pandas.
 """

@@ -1,7 +1,7 @@
 """Files of an MPC ride and of a closed-loop comparison: trace, summary, figures, Markdown.
 
 Renders what :mod:`ebike_ocp.studies.closed_loop` returns (the types of
-:mod:`ebike_ocp.studies.results`); runs nothing."""
+:mod:`ebike_ocp.plan.results`); runs nothing."""
 
 from __future__ import annotations
 
@@ -19,9 +19,9 @@ from matplotlib.figure import Figure
 
 from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic
 from ebike_ocp.plan.plan import plan_csv_text
+from ebike_ocp.plan.results import ClosedLoopComparison, MpcRun
 from ebike_ocp.plan.status import status_label
 from ebike_ocp.report.figures import save_figure
-from ebike_ocp.studies.results import ClosedLoopComparison, MpcRun
 from ebike_ocp.support.durations import format_duration
 
 

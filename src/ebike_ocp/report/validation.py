@@ -1,5 +1,5 @@
 """The DP-vs-NLP validation report: renders what :func:`ebike_ocp.studies.validation.
-run_validation` returns (a :class:`~ebike_ocp.studies.results.Validation`):
+run_validation` returns (a :class:`~ebike_ocp.plan.results.Validation`):
 :func:`write_validation` writes ``report.md``, its figures and a self-contained
 ``report.html`` (figures inlined). Runs nothing.
 """
@@ -14,9 +14,9 @@ from typing import Any
 
 from ebike_ocp.io.atomic import write_text_atomic
 from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.results import Validation
 from ebike_ocp.plan.status import status_label
 from ebike_ocp.report.figures import MPS_TO_KMH, plt, save_figure
-from ebike_ocp.studies.results import Validation
 from ebike_ocp.support.durations import format_duration
 
 # --------------------------------------------------------------------------------------------

@@ -4,6 +4,6 @@ disturbance scenario, sensitivity, the sweep). ``ebike_ocp.report`` renders what
 and runs nothing; the CLI calls them.
 
 Import the modules themselves (``ebike_ocp.studies.validation`` ...): this package imports
-nothing, so that ``ebike_ocp.studies.results`` (the data types a report renders) loads no
-solver.
+nothing. The data types they return are ``ebike_ocp.plan.results``, so that a report renders
+them without importing a study.
 """

@@ -20,6 +20,7 @@ from ebike_ocp.mpc.plant import PlantRider
 from ebike_ocp.mpc.scenarios import Scenario
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.results import ClosedLoopComparison, MpcRun, Ride
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import (
     AggressiveStrategy,
@@ -30,7 +31,6 @@ from ebike_ocp.sim import (
     Strategy,
     simulate,
 )
-from ebike_ocp.studies.results import ClosedLoopComparison, MpcRun, Ride
 
 SOC_EMPTY = 1e-3
 Progress = Callable[[float], None]  # called with the position, m

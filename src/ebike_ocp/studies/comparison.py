@@ -28,6 +28,7 @@ from ebike_ocp.mpc.bike_computer import BikeComputer
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.results import hmm
 from ebike_ocp.plan.stats import SimStats
 from ebike_ocp.plan.status import Status
 from ebike_ocp.routes import Route
@@ -42,7 +43,6 @@ from ebike_ocp.sim.strategies import (
     PlanFollower,
     calibrate_even_assist,
 )
-from ebike_ocp.studies.results import hmm
 
 RunFn = Callable[[dict[str, Plan]], Plan]
 

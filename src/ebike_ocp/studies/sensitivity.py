@@ -9,11 +9,11 @@ from collections.abc import Callable
 from typing import Any
 
 from ebike_ocp.params import Params, load_params
+from ebike_ocp.plan.results import hmm
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import AggressiveConfig, SimSettings, simulate
 from ebike_ocp.sim.strategies import AggressiveStrategy
 from ebike_ocp.studies.comparison import NamedRun, nlp_run, run_comparison, strategy_runs
-from ebike_ocp.studies.results import hmm
 
 Variant = tuple[str, Params, SimSettings, AggressiveConfig]
 

@@ -1,6 +1,6 @@
 """The DP-vs-NLP validation study: both methods on one route, grid convergence of the DP,
 mesh refinement of the NLP, and both plans re-checked by the independent fine integration.
-Returns a :class:`~ebike_ocp.studies.results.Validation`; ``report.validation`` renders it.
+Returns a :class:`~ebike_ocp.plan.results.Validation`; ``report.validation`` renders it.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
+from ebike_ocp.plan.results import Validation
 from ebike_ocp.routes import Route
-from ebike_ocp.studies.results import Validation
 
 #: The DP grids of the convergence table: (label, dv m/s, dSOF, dSOC).
 DP_GRIDS: tuple[tuple[str, float, float, float], ...] = (
