@@ -12,10 +12,7 @@ import typer
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
     attach_rider,
-    check_speed_floor,
-    echo_bike_and_goal,
-    resolve_rider_params,
-    resolve_route,
+    fastest_ride_inputs,
 )
 from ebike_ocp.cli.feedback import progress_bar, set_quiet
 from ebike_ocp.cli.options import (
@@ -77,11 +74,7 @@ def compare(
     if not 1.0 <= dx <= 5000.0:
         raise InputError(f"--dx must lie between 1 and 5000 m, got {dx:g}")
     with result_set(out, command="compare") as rs:
-        params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-        echo_bike_and_goal(params, RideGoal())
-        typer.echo(rider_spec.headline())
-        rte = resolve_route(route)
-        check_speed_floor(rte, params)
+        params, rider_spec, rte = fastest_ride_inputs(params_file, rider, ebike, route)
         check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
         # the methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report import write_comparison

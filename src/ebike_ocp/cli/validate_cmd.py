@@ -9,11 +9,8 @@ import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
-    check_speed_floor,
-    echo_bike_and_goal,
     echo_written,
-    resolve_rider_params,
-    resolve_route,
+    fastest_ride_inputs,
 )
 from ebike_ocp.cli.dp_cmd import announce_kernel_compilation, stage_progress
 from ebike_ocp.cli.feedback import set_quiet
@@ -42,7 +39,6 @@ def validate(
 ) -> None:
     """Validate the NLP against the DP; write report.md, report.html and figures into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.plan.goal import RideGoal
     from ebike_ocp.support.durations import format_duration
 
     if Path(fig_dir).is_absolute() or ".." in Path(fig_dir).parts:
@@ -50,11 +46,7 @@ def validate(
     if not name.strip() or "/" in name or name.startswith("."):
         raise InputError(f"--name must be a plain file name, got {name!r}")
     with result_set(out, command="validate") as rs:
-        params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-        echo_bike_and_goal(params, RideGoal())
-        typer.echo(rider_spec.headline())
-        rte = resolve_route(route)
-        check_speed_floor(rte, params)
+        params, _, rte = fastest_ride_inputs(params_file, rider, ebike, route)
         # both methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report.validation import summary_rows, write_validation
         from ebike_ocp.studies.validation import run_validation

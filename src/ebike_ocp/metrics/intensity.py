@@ -24,19 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ebike_ocp.riders.mmp import record_energy_j
+
 NP_WINDOW_S = 30  # Coggan's rolling window for normalised power
 
 
 def _per_second_w(time_s: np.ndarray, power_w: np.ndarray) -> np.ndarray:
     """Each whole second's mean power, W, of a piecewise-constant record (the last partial
     second dropped)."""
-    t = np.asarray(time_s, dtype=float)
-    p = np.asarray(power_w, dtype=float)
-    if p.size == t.size:
-        p = p[:-1]
-    if p.size != t.size - 1 or t.size < 2:
-        raise ValueError("time_s needs one more entry than power_w (or the same number)")
-    energy = np.concatenate([[0.0], np.cumsum(p * np.diff(t))])
+    t, energy = record_energy_j(time_s, power_w)
     n = int(np.floor(t[-1] - t[0] + 1e-9))
     if n < 1:
         return np.array([])

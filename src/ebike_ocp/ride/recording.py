@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.io.reading import read_input_bytes
 from ebike_ocp.routes.geo import step_distances_m
 
 #: FIT positions are in semicircles: 2^31 of them make 180 degrees.
@@ -104,12 +105,7 @@ def read_recording(path: str | Path) -> Recording:
     kind = path.suffix.lower()
     if kind not in (".gpx", ".fit"):
         raise InputError(f"{path}: not a GPX or FIT ride file (by its name)")
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"ride file {path} does not exist") from None
-    except OSError as exc:
-        raise InputError(f"cannot read ride file {path}: {exc.strerror}") from None
+    data = read_input_bytes(path, "ride file")
     cols, laps = _read_fit(path, data) if kind == ".fit" else _read_gpx(path, data)
     return _assemble(path, cols, laps)
 

@@ -33,6 +33,7 @@ import fitdecode
 import numpy as np
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.io.reading import read_input_bytes
 
 MAX_HOLD_S = 5.0  # a sample's power stands for the next seconds up to this gap
 # Below this speed a bicycle is stopped (3.6 km/h, walking pace; Strava and GoldenCheetah use
@@ -85,12 +86,7 @@ class Activity:
 
 
 def _open_bytes(path: Path) -> bytes:
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"activity file {path} does not exist") from None
-    except OSError as exc:
-        raise InputError(f"cannot read activity file {path}: {exc.strerror}") from None
+    data = read_input_bytes(path, "activity file")
     if path.suffix.lower() == ".gz":
         try:
             data = gzip.decompress(data)

@@ -14,6 +14,19 @@ def duration_grid_s(longest_s: float, shortest_s: float = 5.0, per_decade: int =
     return grid[(grid >= 1.0) & (grid <= np.floor(longest_s))]
 
 
+def record_energy_j(time_s: np.ndarray, power_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The times, s, and the energy done by each of them, J, of a piecewise-constant power
+    record: ``power_w[i]`` held from ``time_s[i]`` to ``time_s[i + 1]`` (``time_s`` has one more
+    entry than ``power_w``, or as many, the last power then unused)."""
+    t = np.asarray(time_s, dtype=float)
+    p = np.asarray(power_w, dtype=float)
+    if p.size == t.size:
+        p = p[:-1]
+    if p.size != t.size - 1 or t.size < 2:
+        raise ValueError("time_s needs one more entry than power_w (or the same number)")
+    return t, np.concatenate([[0.0], np.cumsum(p * np.diff(t))])
+
+
 def mean_maximal_power_w(
     time_s: np.ndarray, power_w: np.ndarray, durations_s: np.ndarray, *, step_s: float = 1.0
 ) -> np.ndarray:
@@ -24,13 +37,7 @@ def mean_maximal_power_w(
     integrated exactly and windows start every ``step_s`` seconds, so a plan's intervals of
     any length are handled alike; a window longer than the record gets NaN.
     """
-    t = np.asarray(time_s, dtype=float)
-    p = np.asarray(power_w, dtype=float)
-    if p.size == t.size:
-        p = p[:-1]
-    if p.size != t.size - 1 or t.size < 2:
-        raise ValueError("time_s needs one more entry than power_w (or the same number)")
-    energy = np.concatenate([[0.0], np.cumsum(p * np.diff(t))])  # J at each time_s
+    t, energy = record_energy_j(time_s, power_w)  # J at each time_s
     span = t[-1] - t[0]
     starts = np.arange(t[0], t[-1] + 1e-9, step_s)
     e_start = np.interp(starts, t, energy)

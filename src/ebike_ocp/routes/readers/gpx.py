@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
 import gpxpy
 import gpxpy.gpx
@@ -35,33 +36,15 @@ def read_gpx(path: Path) -> RawTrack:
         message = " ".join(str(exc).split()) or type(exc).__name__
         raise InputError(f"{path}: malformed GPX ({message})") from exc
 
-    lat: list[float] = []
-    lon: list[float] = []
-    ele: list[float] = []
-    part: list[int] = []
     notes: list[str] = []
-    n_parts = 0
-    for track in gpx.tracks:
-        for segment in track.segments:
-            if not segment.points:
-                continue
-            for p in segment.points:
-                lat.append(float(p.latitude))
-                lon.append(float(p.longitude))
-                ele.append(float_or_nan(p.elevation))
-                part.append(n_parts)
-            n_parts += 1
+    segments = [seg.points for track in gpx.tracks for seg in track.segments if seg.points]
+    lat, lon, ele, part = _points(segments)
+    n_parts = len(segments)
     kind = "track segment"
     if not lat:
-        for route in gpx.routes:
-            if not route.points:
-                continue
-            for p in route.points:
-                lat.append(float(p.latitude))
-                lon.append(float(p.longitude))
-                ele.append(float_or_nan(p.elevation))
-                part.append(n_parts)
-            n_parts += 1
+        routes = [route.points for route in gpx.routes if route.points]
+        lat, lon, ele, part = _points(routes)
+        n_parts = len(routes)
         kind = "route"
         if lat:
             notes.append(f"no track points: used the {len(lat)} points of {n_parts} route(s)")
@@ -82,3 +65,19 @@ def read_gpx(path: Path) -> RawTrack:
         part_kind=kind,
         notes=notes,
     )
+
+
+def _points(parts: list[list[Any]]) -> tuple[list[float], list[float], list[float], list[int]]:
+    """The latitudes, longitudes and elevations of the points of ``parts`` (track segments or
+    routes) in file order, and each point's part number."""
+    lat: list[float] = []
+    lon: list[float] = []
+    ele: list[float] = []
+    part: list[int] = []
+    for k, points in enumerate(parts):
+        for p in points:
+            lat.append(float(p.latitude))
+            lon.append(float(p.longitude))
+            ele.append(float_or_nan(p.elevation))
+            part.append(k)
+    return lat, lon, ele, part
