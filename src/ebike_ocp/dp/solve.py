@@ -33,7 +33,7 @@ from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.plan.plan import Plan
-from ebike_ocp.plan.stats import DpStats
+from ebike_ocp.plan.stats import DpStats, RideFigures
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
@@ -487,12 +487,8 @@ def _dp_summary(mesh: MeshInputs, params: Params, settings: DPSettings, res: _Pa
         "status": Status.OPTIMAL_ON_GRID.value,
         "optimality": Status.OPTIMAL_ON_GRID.label,
         **dp_stats.as_dict(),
-        "travel_time_s": float(t[-1]),
-        "final_soc": float(soc[-1]),
-        "max_sof": float(np.max(sof)),
-        "distance_m": float(mesh.nodes_m[-1]),
-        "climbing_m": float(climbing_m),
-        "route": route_name,
+        **RideFigures.of(t, sof, soc, distance_m=mesh.nodes_m[-1], climbing_m=climbing_m,
+                         route=route_name).as_dict(),
         "dx_m": mesh.dx_m,
         "n_intervals": mesh.n_intervals,
         "n_rows": len(states),

@@ -42,7 +42,7 @@ from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.plan.plan import Plan
-from ebike_ocp.plan.stats import NlpStats
+from ebike_ocp.plan.stats import NlpStats, RideFigures
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
@@ -620,12 +620,8 @@ def _nlp_summary(tr: Transcription, mesh: MeshInputs, route: Route, settings: Oc
                        "locally optimal (to IPOPT's acceptable tolerance)"
                        if status == Status.ACCEPTABLE.value else status),
         **nlp_stats.as_dict(),
-        "travel_time_s": float(time_s[-1]),
-        "final_soc": float(soc[-1]),
-        "max_sof": float(np.max(sof)),
-        "distance_m": float(mesh.nodes_m[-1]),
-        "climbing_m": float(route.climbing_m),
-        "route": route.name,
+        **RideFigures.of(time_s, sof, soc, distance_m=mesh.nodes_m[-1],
+                         climbing_m=route.climbing_m, route=route.name).as_dict(),
         "dx_m": mesh.dx_m,
         "n_intervals": mesh.n_intervals,
         "collocation": {"scheme": tr.scheme.scheme, "degree": tr.scheme.degree},

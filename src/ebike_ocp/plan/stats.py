@@ -20,6 +20,28 @@ class _Stats:
 
 
 @dataclass(frozen=True)
+class RideFigures(_Stats):
+    """What every method's plan says of its ride (keys of every ``summary.json``: NLP, DP,
+    simulator, MPC): the travel time, s; the final SOC and the highest SOF; how far the ride
+    got, m; the route's climbing, m, and its name."""
+
+    travel_time_s: float
+    final_soc: float
+    max_sof: float
+    distance_m: float
+    climbing_m: float
+    route: str
+
+    @classmethod
+    def of(cls, time_s: Any, sof: Any, soc: Any, *, distance_m: float, climbing_m: float,
+           route: str) -> RideFigures:
+        """The figures of the rows' times, SOF and SOC (arrays, the ride's end last)."""
+        return cls(travel_time_s=float(time_s[-1]), final_soc=float(soc[-1]),
+                   max_sof=float(sof.max()), distance_m=float(distance_m),
+                   climbing_m=float(climbing_m), route=route)
+
+
+@dataclass(frozen=True)
 class NlpStats(_Stats):
     """What one IPOPT run reports (keys of ``summary.json`` of ``ebike-ocp optimize``)."""
 

@@ -48,7 +48,7 @@ from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.params.components import DRIVETRAIN_MODELS
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.plan import Plan
-from ebike_ocp.plan.stats import SimStats
+from ebike_ocp.plan.stats import RideFigures, SimStats
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
@@ -464,12 +464,9 @@ def _make_plan(
     summary: dict[str, Any] = {
         "method": f"sim:{strategy.name}",
         "status": status,
-        "travel_time_s": float(t_end),
-        "final_soc": float(table["soc"].iloc[-1]),
-        "max_sof": float(table["sof"].max()),
-        "distance_m": float(x_end),
-        "climbing_m": float(route.climbing_m),
-        "route": route.name,
+        **RideFigures(travel_time_s=float(t_end), final_soc=float(table["soc"].iloc[-1]),
+                      max_sof=float(table["sof"].max()), distance_m=float(x_end),
+                      climbing_m=float(route.climbing_m), route=route.name).as_dict(),
         **stats.as_dict(),
         "strategy_settings": _describe(strategy),
         "ebike": ebike_summary(p),
