@@ -107,7 +107,7 @@ def test_sigint_inside_ipopt_is_not_reported_as_a_failed_solve(
     # The flag is touched when the transcription is built: the signal lands in IPOPT, which
     # CasADi turns into a failed solve ("NonIpopt_Exception_Thrown"); that must stay 130.
     out = tmp_path / "out"
-    res = _interrupt(["optimize", str(short_route), "--dx", "5", "--out", str(out)],
+    res = _interrupt(["optimize", str(short_route), "--dx", "2", "--accurate", "--out", str(out)],
                      tmp_path / "flag", signal.SIGINT, 0.5,
                      target="ebike_ocp.ocp.solve:build_transcription")
     assert res.returncode == 130, res.stderr

@@ -7,29 +7,43 @@ the checks.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
+# Scalars take the math module's path: the simulator and the bike computer's estimator call
+# these millions of times per ride on Python floats, where numpy's ufunc dispatch is ~20x
+# slower (the century's comparison spent 30 of its 250 profiled seconds here). Same values.
+_SCALARS = (float, np.float64)
 
 
 def is_symbolic(*xs: Any) -> bool:
     """True if any argument is a CasADi matrix (SX, MX or DM)."""
-    return any(isinstance(x, _CASADI_TYPES) for x in xs)
+    for x in xs:
+        if isinstance(x, _CASADI_TYPES):
+            return True
+    return False
 
 
 def sqrt(x: Any) -> Any:
+    if type(x) in _SCALARS and x >= 0.0:
+        return math.sqrt(x)
     return ca.sqrt(x) if is_symbolic(x) else np.sqrt(x)
 
 
 def cos(x: Any) -> Any:
+    if type(x) in _SCALARS and math.isfinite(x):
+        return math.cos(x)
     return ca.cos(x) if is_symbolic(x) else np.cos(x)
 
 
 def fmax(a: Any, b: Any) -> Any:
     """Elementwise max (not differentiable at a = b)."""
+    if type(a) in _SCALARS and type(b) in _SCALARS and a == a and b == b:  # not NaN
+        return a if a >= b else b
     return ca.fmax(a, b) if is_symbolic(a, b) else np.maximum(a, b)
 
 
@@ -44,10 +58,14 @@ def smooth_min(a: Any, b: Any, width: float) -> Any:
 
 
 def exp(x: Any) -> Any:
+    if type(x) in _SCALARS and -700.0 < x < 700.0:
+        return math.exp(x)
     return ca.exp(x) if is_symbolic(x) else np.exp(x)
 
 
 def log(x: Any) -> Any:
+    if type(x) in _SCALARS and x > 0.0 and x != math.inf:
+        return math.log(x)
     return ca.log(x) if is_symbolic(x) else np.log(x)
 
 

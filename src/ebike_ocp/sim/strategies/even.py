@@ -19,6 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ebike_ocp.model import drive_power_w, resistance_force_n, rider_model, rider_power_for_wheel_w
+from ebike_ocp.model.battery import energy_capacity_j
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.simulator import (
@@ -79,6 +80,40 @@ class EvenPacingStrategy:
         return Command(p_rider_w=p_r, p_em_w=p_em, mode="limit")
 
 
+ASSIST_TOL_W = 1.0  # the calibrated assist within this of the smallest that empties the battery
+
+
+def _next_assist(lo: float, hi: float, left: list[tuple[float, float]],
+                 soc_per_w: float) -> float:
+    """The next assist to ride, W, inside (lo, hi). ``left``: (assist, final SOC over the
+    tolerance) of the rides that had energy left; ``soc_per_w``: how much final SOC a watt
+    of assist costs, estimated from the unassisted ride's time. The final SOC falls about
+    linearly with the assist until the battery empties before the finish (and stays at
+    zero above), so the root is extrapolated from the last ride with energy left (the
+    estimate's slope after one ride, the secant after two) and aimed just past it, or just
+    short of it once the bracket's upper end is that close, so that the bracket closes;
+    bisection if the aim leaves the bracket."""
+    a1, e1 = left[-1]
+    slope = soc_per_w
+    if len(left) >= 2:
+        a0, e0 = left[-2]
+        if e0 > e1 and a1 > a0:
+            slope = (e0 - e1) / (a1 - a0)
+    root = a1 + e1 / slope
+    step = 0.4 * ASSIST_TOL_W
+    aim = root + step if root + step < hi else root - step
+    return aim if lo < aim < hi else 0.5 * (lo + hi)
+
+
+def _root_beyond(left: list[tuple[float, float]], p_top: float) -> bool:
+    """True if the secant through the last two rides with energy left reaches zero only past
+    ``p_top`` (or the final SOC no longer falls with the assist)."""
+    if len(left) < 2:
+        return False
+    (a0, e0), (a1, e1) = left[-2], left[-1]
+    return e1 >= e0 or a1 + e1 * (a1 - a0) / (e0 - e1) >= p_top
+
+
 def calibrate_even_assist(
     route: Route,
     params: Params,
@@ -91,30 +126,47 @@ def calibrate_even_assist(
 ) -> tuple[EvenConfig, SimResult]:
     """The constant assist that leaves the battery just empty (SOC <= soc_tol) at the finish.
 
-    Bisection on [0, P_mot_max] for the smallest assist whose ride ends with SOC <= soc_tol (a
-    larger one empties the battery before the finish and rides the end unassisted). Returns the
-    config and the ride with it. ``wrap``: what the strategy rides with (e.g. a bike
-    computer's view, :class:`ebike_ocp.mpc.bike_computer.BikeComputer`).
+    The smallest assist on [0, P_mot_max], within :data:`ASSIST_TOL_W`, whose ride ends with
+    SOC <= soc_tol (a larger one empties the battery before the finish and rides the end
+    unassisted): a bracketed search that extrapolates the final SOC from the rides with
+    energy left (:func:`_next_assist`; on the century 5-6 rides where bisection took 11).
+    Returns the config and the ride with it. ``wrap``: what the strategy rides with (e.g. a
+    bike computer's view, :class:`ebike_ocp.mpc.bike_computer.BikeComputer`).
     """
     base = config or EvenConfig()
     p_top = params.motor.p_motoring_max_w
 
-    def ride(pa: float) -> SimResult:
+    def ride(pa: float) -> tuple[SimResult, float]:
         cfg = dataclasses.replace(base, p_assist_w=pa)
         strategy: Strategy = EvenPacingStrategy(cfg)
-        return simulate(route, params, wrap(strategy) if wrap else strategy, settings)
+        res = simulate(route, params, wrap(strategy) if wrap else strategy, settings)
+        return res, res.plan.summary["final_soc"] - soc_tol
 
-    best = ride(p_top)
-    if best.plan.summary["final_soc"] > soc_tol:  # even full assist leaves energy over
-        return dataclasses.replace(base, p_assist_w=p_top), best
-    lo, hi = 0.0, p_top
+    unassisted, excess = ride(0.0)
+    if excess <= 0.0:  # nothing to spend
+        return dataclasses.replace(base, p_assist_w=0.0), unassisted
+    # SOC per watt of assist held over the unassisted ride's time, drawn at the motor's
+    # efficiency: a slight overestimate (assist shortens the ride), so the first aim falls short
+    soc_per_w = unassisted.plan.travel_time_s / (
+        energy_capacity_j(params) * params.motor.efficiency)
+    lo, hi, best = 0.0, p_top, None
+    left = [(0.0, excess)]
     for _ in range(max_iter):
-        mid = 0.5 * (lo + hi)
-        res = ride(mid)
-        if res.plan.summary["final_soc"] > soc_tol:
-            lo = mid
-        else:
-            hi, best = mid, res
-        if hi - lo < 1.0:
+        if hi - lo < ASSIST_TOL_W:
             break
+        pa = _next_assist(lo, hi, left, soc_per_w)
+        if best is None and _root_beyond(left, p_top):
+            pa = p_top  # the extrapolation says full assist leaves energy over: ride it
+        res, excess = ride(pa)
+        if excess > 0.0 and pa == p_top:
+            return dataclasses.replace(base, p_assist_w=p_top), res
+        if excess > 0.0:
+            lo = pa
+            left.append((pa, excess))
+        else:
+            hi, best = pa, res
+    if best is None:  # no ride emptied the battery: full assist, if it leaves energy over
+        best, excess = ride(p_top)
+        if excess > 0.0:
+            return dataclasses.replace(base, p_assist_w=p_top), best
     return dataclasses.replace(base, p_assist_w=hi), best
