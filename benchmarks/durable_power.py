@@ -1,8 +1,7 @@
 """The presets' power-duration curves at 1, 4, 8, 12 and 24 h, before and after durable long-ride
 power (model/fatigue_decline.py), against what real riders hold (issue 23, item 2).
 
-Until the late term is wired into model/critical_power.py (docs/model.md, "Durable long-ride
-power"), this script applies that two-line wiring itself; once it is in, it only reads the curve.
+"Before" is the same rider with B = 0 (OmPD's term alone); "after" is the model as it runs.
 Run: ``python benchmarks/durable_power.py`` (instant).
 """
 
@@ -11,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 
 from ebike_ocp.model import critical_power as cpm
-from ebike_ocp.model.fatigue_decline import late_cp_drop_w, late_decline_w
 from ebike_ocp.params.riders import RIDER_PRESETS
 
 H = 3600.0
@@ -19,18 +17,6 @@ HOURS = (1, 4, 8, 12, 24)
 LITERATURE = ("1 h: FTP (= CP here); 4 h: 100-mile TT about 0.85 FTP; 5 h: Ironman bike legs "
               "0.70-0.75 FTP (submaximal, a marathon follows); 12 h solo about 0.67; 24 h record "
               "about 0.66 (issue 23)")
-
-
-def wire() -> bool:
-    """Apply the wiring unless it is in; True if this script applied it."""
-    r = RIDER_PRESETS["trained-amateur"].cp
-    off = dataclasses.replace(r, late_decline_w=0.0)
-    if abs(float(cpm.cp_at_time_w(24 * H, r)) - float(cpm.cp_at_time_w(24 * H, off))) > 1.0:
-        return False
-    d, c = cpm.pd_decline_w, cpm.cp_at_time_w
-    cpm.pd_decline_w = lambda t, r: d(t, r) + late_decline_w(t, r)
-    cpm.cp_at_time_w = lambda t, r: c(t, r) - late_cp_drop_w(t, r)
-    return True
 
 
 def row(name: str, r: object, cp: float) -> str:
@@ -50,8 +36,6 @@ def hours_at(r: object, frac: float, cp: float) -> float:
 
 
 if __name__ == "__main__":
-    applied = wire()
-    print(f"(wiring {'applied by this script' if applied else 'already in the model'})")
     print("| rider | " + " | ".join(f"{h} h (x CP)" for h in HOURS) + " |")
     print("|---|" + "---|" * len(HOURS))
     for name in ("recreational", "trained-amateur", "elite"):

@@ -1,12 +1,11 @@
 """Durable long-ride power (issue 23, item 2): the late decline of model/fatigue_decline.py, its
-numpy and CasADi evaluations, and the presets' and fitted riders' curves once it is wired into
-the CP rider (``wired``: applies the wiring docs/model.md describes unless it is already in)."""
+numpy and CasADi evaluations, its wiring into the CP rider, and the presets' and fitted riders'
+curves."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterator
 
 import casadi as ca
 import numpy as np
@@ -23,24 +22,20 @@ H = 3600.0
 TA = RIDER_PRESETS["trained-amateur"].cp
 
 
-def is_wired() -> bool:
-    """True when the CP rider's CP(t) already holds the late term."""
+def test_the_cp_rider_carries_the_late_term() -> None:
+    """model/critical_power.py adds it to both long-ride functions, with the running-mean
+    relation between them."""
     off = dataclasses.replace(TA, late_decline_w=0.0)
-    return bool(abs(float(cpm.cp_at_time_w(24 * H, TA)) - float(cpm.cp_at_time_w(24 * H, off)))
-                > 1.0)
-
-
-@pytest.fixture
-def wired(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
-    """The CP rider with the late decline: the two-line wiring of docs/model.md, applied here
-    until the lead makes it in model/critical_power.py (then this is a no-op)."""
-    if not is_wired():
-        ompd_decline, ompd_cp = cpm.pd_decline_w, cpm.cp_at_time_w
-        monkeypatch.setattr(cpm, "pd_decline_w",
-                            lambda t, r: ompd_decline(t, r) + late_decline_w(t, r))
-        monkeypatch.setattr(cpm, "cp_at_time_w",
-                            lambda t, r: ompd_cp(t, r) - late_cp_drop_w(t, r))
-    yield
+    for T in (H, 8 * H, 24 * H):
+        assert float(cpm.cp_at_time_w(T, off) - cpm.cp_at_time_w(T, TA)) == pytest.approx(
+            float(late_cp_drop_w(T, TA)), rel=1e-12)
+        assert float(cpm.pd_decline_w(T, TA) - cpm.pd_decline_w(T, off)) == pytest.approx(
+            float(late_decline_w(T, TA)), rel=1e-12)
+    t = np.linspace(0.0, 24 * H, 200001)
+    cp = np.asarray(cpm.cp_at_time_w(t, TA))
+    mean = np.concatenate([[cp[0]], np.cumsum(0.5 * (cp[1:] + cp[:-1]) * np.diff(t))[:] / t[1:]])
+    assert mean[-1] == pytest.approx(float(cpm.mean_cp_w(24 * H, TA)), rel=1e-6)
+    assert np.all(np.diff(cp) <= 1e-12)  # CP(t) nonincreasing
 
 
 def test_the_mean_decline_is_the_running_mean_of_the_cp_drop() -> None:
@@ -77,7 +72,6 @@ def test_casadi_and_numpy_agree() -> None:
         assert c == pytest.approx(late_cp_drop_w(T, TA), rel=1e-12)
 
 
-@pytest.mark.usefixtures("wired")
 @pytest.mark.parametrize("name", ["recreational", "trained-amateur", "elite"])
 def test_every_preset_holds_at_most_78_pct_at_8_h_and_67_pct_at_24_h(name: str) -> None:
     r = RIDER_PRESETS[name].cp
@@ -90,7 +84,6 @@ def test_every_preset_holds_at_most_78_pct_at_8_h_and_67_pct_at_24_h(name: str) 
     assert pd[8] >= 0.65
 
 
-@pytest.mark.usefixtures("wired")
 def test_a_rider_file_without_the_term_scales_it_with_cp() -> None:
     spec = rider_from_mapping({"mass_kg": 70, "cp_w": 400}, origin="t", default_name="t")
     assert spec.cp is not None
@@ -108,7 +101,6 @@ def test_the_late_term_is_validated() -> None:
         CpRider(late_decline_time_s=60.0)
 
 
-@pytest.mark.usefixtures("wired")
 def test_rider_show_json_prints_cp_and_the_curve_from_1_s_to_24_h(
         capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["rider", "show", "elite", "--json"]) == 0

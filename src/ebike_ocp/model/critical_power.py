@@ -29,6 +29,11 @@ paper's force-fatigue state, so the state vector (v, SOF, SOC) does not change.
 
   so that (1/T) int_0^T CP(t) dt = CP - D(T) exactly. Elapsed time t is the time since the
   start of the ride (docs/model.md says why elapsed time and not work done).
+* Durable long-ride power: OmPD's term falls too slowly past 4-5 h, so a second, bounded drop
+  of CP(t) (:mod:`model.fatigue_decline`, B ``late_decline_w`` on the time scale
+  ``late_decline_time_s``) is added to both: D(T) += D2(T), CP(t) -= c(t), with the same
+  running-mean relation. Everything below (the curve, W' balance, available power, the NLP's
+  elapsed-time reference, the DP and the simulator) goes through these two functions.
 
 All functions take numbers, numpy arrays or CasADi symbols (through :mod:`model.backend`).
 """
@@ -41,6 +46,7 @@ import numpy as np
 
 from ebike_ocp.model.backend import exp, is_symbolic, log, smooth_pos
 from ebike_ocp.model.drivetrain import pedal_force_n
+from ebike_ocp.model.fatigue_decline import late_cp_drop_w, late_decline_w
 from ebike_ocp.model.rider import RiderModel, register_rider_model
 
 if TYPE_CHECKING:
@@ -57,15 +63,19 @@ def _q(t_s: Any, r: CpRider) -> Any:
 
 
 def pd_decline_w(duration_s: Any, r: CpRider) -> Any:
-    """D(T), W: how much the long-ride term lowers the power sustainable for ``duration_s``
-    (OmPD's A ln(T / TCPmax) for T > TCPmax, with its kink rounded)."""
-    return r.decline_w * log(1.0 + _q(duration_s, r)) / DECLINE_SHARPNESS
+    """D(T), W: how much the long-ride terms lower the power sustainable for ``duration_s``
+    (OmPD's A ln(T / TCPmax) for T > TCPmax, with its kink rounded, plus the late drop of
+    durable long-ride power, :func:`model.fatigue_decline.late_decline_w`)."""
+    return (r.decline_w * log(1.0 + _q(duration_s, r)) / DECLINE_SHARPNESS
+            + late_decline_w(duration_s, r))
 
 
 def cp_at_time_w(t_s: Any, r: CpRider) -> Any:
-    """CP(t), W: the critical power after ``t_s`` seconds of riding (nonincreasing in t)."""
+    """CP(t), W: the critical power after ``t_s`` seconds of riding (nonincreasing in t):
+    CP - d/dt [t D(t)] for both long-ride terms of :func:`pd_decline_w`."""
     q = _q(t_s, r)
-    return r.cp_w - r.decline_w * (log(1.0 + q) / DECLINE_SHARPNESS + q / (1.0 + q))
+    return (r.cp_w - r.decline_w * (log(1.0 + q) / DECLINE_SHARPNESS + q / (1.0 + q))
+            - late_cp_drop_w(t_s, r))
 
 
 def mean_cp_w(duration_s: Any, r: CpRider) -> Any:

@@ -23,8 +23,8 @@ so that the running mean of CP(t) falls by D2(T) on top of OmPD's term: the same
 (docs/model.md) still holds. c starts quadratically (c(1 h) = 0.045 B for tau = 3 h), so the 20-min
 to 1-h power a rider tests (CP, FTP) is unchanged to within 1 %.
 
-*Wiring* (the lead's: ``model/critical_power.py`` is not this module's to edit): the rider's
-CP(t) and decline add this module's terms,
+*Wiring* (in ``model/critical_power.py``): the rider's CP(t) and decline add this module's
+terms,
 
     pd_decline_w(T, r)  = <OmPD term> + late_decline_w(T, r)
     cp_at_time_w(t, r)  = <CP - OmPD drop> - late_cp_drop_w(t, r)

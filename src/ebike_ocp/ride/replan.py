@@ -37,6 +37,11 @@ from ebike_ocp.errors import InputError
 from ebike_ocp.model import rider_model, smooth_cadence_radps
 from ebike_ocp.model.critical_power import cp_at_time_w
 from ebike_ocp.params import Params
+from ebike_ocp.params.cp_rider import (
+    LATE_DECLINE_TIME_S,
+    MAX_DECLINE_PER_CP,
+    MAX_LATE_DECLINE_PER_CP,
+)
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.ride.align import align_ride
 from ebike_ocp.ride.recording import Recording
@@ -150,7 +155,8 @@ def sof_series(p: Params, time_s: np.ndarray, power_w: np.ndarray,
 
 def continue_decline(p: Params, elapsed_s: float, horizon_s: float) -> tuple[Params, dict]:
     """``p`` with the critical-power rider refitted so that its CP(t) equals the original's
-    CP(elapsed_s + t) for t in [0, horizon_s]: (CP, A, onset) by least squares, within the
+    CP(elapsed_s + t) for t in [0, horizon_s]: (CP, A, onset, B, tau) of both long-ride terms
+    (OmPD's and the late drop of durable long-ride power) by least squares, within the
     parameters' ranges. Returns the new parameters and what was fitted (the largest error, W).
     Riders without a long-ride decline are returned unchanged (and None)."""
     from scipy.optimize import least_squares
@@ -158,44 +164,56 @@ def continue_decline(p: Params, elapsed_s: float, horizon_s: float) -> tuple[Par
     r = p.rider
     if not rider_model(p).uses_elapsed_time:
         return p, {}
-    if not all(hasattr(r, f) for f in ("cp_w", "decline_w", "decline_onset_s")):
+    if not all(hasattr(r, f) for f in _DECLINE_FIELDS[:3]):
         raise InputError(f"rider model {r.model!r}: its long-ride decline cannot be continued "
                          "from a partial ride")
     t = np.linspace(0.0, horizon_s, 400)
     target = np.asarray(cp_at_time_w(elapsed_s + t, r), dtype=float)
+    b0 = float(getattr(r, "late_decline_w", 0.0))
+    tau0 = float(getattr(r, "late_decline_time_s", LATE_DECLINE_TIME_S))
 
     def rider_with(x: np.ndarray) -> Any:
-        return dataclasses.replace(r, cp_w=float(x[0]), decline_w=float(x[1]),
-                                   decline_onset_s=float(x[2]))
+        return SimpleNamespace(**dict(zip(_DECLINE_FIELDS, (float(v) for v in x), strict=True)))
 
     def resid(x: np.ndarray) -> np.ndarray:
         return np.asarray(cp_at_time_w(t, rider_with(x)), dtype=float) - target
 
-    x0 = np.array([target[0], max(float(r.decline_w), 1e-3), max(0.5 * horizon_s, 600.0)])
-    lo, hi = np.array([30.0, 0.0, 60.0]), np.array([700.0, 200.0, 36000.0])
-    fit = least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi), x_scale=[10.0, 5.0, 600.0])
+    # A and B within the validator's shares of the new CP (about target[0] = CP(elapsed))
+    a_hi = max(0.97 * MAX_DECLINE_PER_CP * float(target[0]), 1e-3)
+    b_hi = max(0.97 * MAX_LATE_DECLINE_PER_CP * float(target[0]), 1e-3)
+    x0 = np.array([target[0], min(max(float(r.decline_w), 1e-3), 0.5 * a_hi),
+                   max(0.5 * horizon_s, 600.0), min(max(b0, 1e-3), 0.5 * b_hi),
+                   max(tau0 - elapsed_s, 3600.0)])
+    lo = np.array([30.0, 0.0, 60.0, 0.0, 1800.0])
+    hi = np.array([700.0, a_hi, 36000.0, b_hi, 86400.0])
+    fit = least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi),
+                        x_scale=[10.0, 5.0, 600.0, 5.0, 1800.0])
     err = float(np.max(np.abs(resid(fit.x))))
-    new = p.replace(rider={"cp_w": float(fit.x[0]), "decline_w": float(fit.x[1]),
-                           "decline_onset_s": float(fit.x[2])})
+    new = p.replace(rider=dict(zip(_DECLINE_FIELDS, (float(v) for v in fit.x), strict=True)))
     return new, {
         "elapsed_s": elapsed_s, "horizon_s": horizon_s,
         "cp_w": float(r.cp_w), "decline_w": float(r.decline_w),
         "decline_onset_s": float(r.decline_onset_s),
+        "late_decline_w": b0, "late_decline_time_s": tau0,
         "fitted_cp_w": float(fit.x[0]), "fitted_decline_w": float(fit.x[1]),
         "fitted_decline_onset_s": float(fit.x[2]),
+        "fitted_late_decline_w": float(fit.x[3]), "fitted_late_decline_time_s": float(fit.x[4]),
         "cp_at_ride_end_w": float(target[0]), "cp_at_horizon_w": float(target[-1]),
         "max_cp_error_w": err,
     }
+
+
+_DECLINE_FIELDS = ("cp_w", "decline_w", "decline_onset_s", "late_decline_w",
+                   "late_decline_time_s")
 
 
 def decline_error_w(decline: dict[str, Any], duration_s: float) -> float:
     """The refitted rider's largest CP(t) error over the first ``duration_s`` of the rest,
     W (the fit's own figure is over its horizon)."""
     t = np.linspace(0.0, duration_s, 400)
-    given = SimpleNamespace(cp_w=decline["cp_w"], decline_w=decline["decline_w"],
-                            decline_onset_s=decline["decline_onset_s"])
-    fitted = SimpleNamespace(cp_w=decline["fitted_cp_w"], decline_w=decline["fitted_decline_w"],
-                             decline_onset_s=decline["fitted_decline_onset_s"])
+    given = SimpleNamespace(**{f: decline[f] for f in _DECLINE_FIELDS if f in decline})
+    fitted = SimpleNamespace(**{f: decline["fitted_" + f] for f in _DECLINE_FIELDS
+                                if "fitted_" + f in decline})
     return float(np.max(np.abs(cp_at_time_w(t, fitted)
                                - cp_at_time_w(decline["elapsed_s"] + t, given))))
 
