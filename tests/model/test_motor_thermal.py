@@ -60,3 +60,23 @@ def test_a_plan_above_the_rating_gets_its_trace_and_a_statement() -> None:
     cool = {"params": {"motor": {"p_rated_w": 250.0}}}
     attach_motor_heat(table.assign(p_em_w=200.0), cool)
     assert cool["motor_temp_max_c"] < 75.0 and "statement" not in cool["motor_heat"]
+
+
+def test_every_class_has_sourced_thermal_figures_and_they_are_validated() -> None:
+    from ebike_ocp.model.motor_thermal import heat_can_bind
+    from ebike_ocp.params import Params
+    from ebike_ocp.params.ebike import EBIKE_CLASSES
+
+    for name, c in EBIKE_CLASSES.items():
+        for f in ("thermal_ambient_c", "thermal_derate_start_c", "thermal_cutoff_c",
+                  "thermal_time_constant_s"):
+            assert c.sources[f"motor.{f}"], (name, f)
+        assert "assumption" in c.sources["motor.thermal_time_constant_s"]
+        # the heat can bind only where the peak is above the continuous rating
+        assert heat_can_bind(c.motor) == (c.motor.p_motoring_max_w > c.motor.p_rated_w)
+    assert heat_can_bind(EBIKE_CLASSES["eu-pedelec"].motor)
+    assert not heat_can_bind(EBIKE_CLASSES["paper"].motor)
+    with pytest.raises(InputError, match="thermal_derate_start_c"):
+        Params().replace(motor={"thermal_derate_start_c": 90.0})
+    with pytest.raises(InputError, match="thermal_time_constant_s"):
+        Params().replace(motor={"thermal_time_constant_s": 0.0})

@@ -12,10 +12,12 @@ between the derate onset and the cut-off:
 
     P_em <= P_peak x derate(T),   derate(T) = clip((T_cut - T) / (T_cut - T_derate), 0, 1)
 
-The state enters no method yet: ``temperature_series_c`` evaluates it on a plan's motor power
-(plan.csv's ``motor_temp_c``), and the NLP, the DP and the simulator need it as a state (the
-lead's wiring: docs/model.md, "Motor heat"). Functions take numbers, numpy arrays or CasADi
-symbols (through :mod:`model.backend`) except the series (numpy).
+The state is carried by the NLP (a fourth state T_m, ``ocp.transcription``, for a motor whose
+heat can bind: :func:`heat_can_bind`) and the simulator (:func:`temp_step_c` per step, the
+derate on the motor's available power); the DP does not carry it and says so
+(``motor_heat.NOT_MODELLED``). ``temperature_series_c`` evaluates it on any plan's motor power
+(plan.csv's ``motor_temp_c``). Functions take numbers, numpy arrays or CasADi symbols (through
+:mod:`model.backend`) except the series and the step (numpy).
 """
 
 from __future__ import annotations
@@ -25,7 +27,20 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.model.backend import fmax, smooth_pos
+from ebike_ocp.params.components import Motor
 from ebike_ocp.params.motor_thermal import MotorThermal
+
+
+def heat_can_bind(m: Motor) -> bool:
+    """True if the motor's heat can ever derate it: its peak is above its continuous rating.
+    (From ambient, power at most the rating keeps the windings below the derate onset, which
+    the rating settles at: the thermal state then changes nothing and no method carries it.)"""
+    return bool(m.p_motoring_max_w > m.p_rated_w and m.p_motoring_max_w > 0.0)
+
+
+def thermal_of(m: Motor) -> MotorThermal:
+    """The thermal model of motor section ``m``."""
+    return MotorThermal.of(m)
 
 
 def steady_temperature_c(p_em_w: Any, p_rated_w: float, th: MotorThermal) -> Any:
@@ -49,6 +64,22 @@ def derate_factor(temp_c: Any, th: MotorThermal) -> Any:
     t = np.asarray(temp_c, dtype=float)
     out = np.clip((th.cutoff_c - t) / (th.cutoff_c - th.derate_start_c), 0.0, 1.0)
     return out if out.ndim else float(out)
+
+
+def derate_margin_w(temp_c: Any, p_em_w: Any, p_peak_w: float, th: MotorThermal) -> Any:
+    """>= 0 where the drive allows ``p_em_w`` at ``temp_c``: P_peak (T_cut - T) / (T_cut -
+    T_derate) - P_em, W. With the box bound P_em <= P_peak it is the linear derate exactly
+    (the looser of the two below the onset); CasADi-ready (no clip)."""
+    span = th.cutoff_c - th.derate_start_c
+    return p_peak_w * (th.cutoff_c - temp_c) / span - p_em_w
+
+
+def temp_step_c(temp_c: float, p_em_w: float, dt_s: float, p_rated_w: float,
+                th: MotorThermal) -> float:
+    """The winding temperature after ``dt_s`` s at motor power ``p_em_w`` held, degC (the
+    exact exponential step of the linear ODE)."""
+    target = float(steady_temperature_c(float(p_em_w), p_rated_w, th))
+    return target + (float(temp_c) - target) * float(np.exp(-dt_s / th.time_constant_s))
 
 
 def temperature_series_c(time_s: np.ndarray, p_em_w: np.ndarray, p_rated_w: float,

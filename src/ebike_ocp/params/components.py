@@ -261,8 +261,29 @@ class Motor(MotorParameters):
         800.0,
         "assumption: the paper gives only the 800 W limit, taken as the rating",
         lo=0.0, lo_open=True, hi=20000.0,
-        doc="continuous rated power (the regulated figure); the model has no motor "
-        "temperature, so the plan reports its mean assist against it",
+        doc="continuous rated power (the regulated figure): held indefinitely, the windings "
+        "settle at thermal_derate_start_c (model.motor_thermal)",
+    )
+    # The motor's heat (model/motor_thermal.py): one thermal node over the ambient air. It can
+    # bind only where the peak is above the rating (model.motor_thermal.heat_can_bind).
+    thermal_ambient_c: float = param(
+        25.0, "assumption: a mild day's air, 25 degC", lo=-40.0, hi=50.0,
+        doc="air temperature around the motor; the windings start at it, degC",
+    )
+    thermal_derate_start_c: float = param(
+        75.0, "an open e-bike firmware cuts the motor current linearly from 75 degC winding "
+        "temperature (issue 23)", lo=0.0, hi=250.0,
+        doc="winding temperature at which the drive starts to derate its power, degC",
+    )
+    thermal_cutoff_c: float = param(
+        85.0, "the same firmware's zero current at 85 degC (issue 23)", lo=0.0, hi=250.0,
+        doc="winding temperature at which the derate reaches zero power, degC",
+    )
+    thermal_time_constant_s: float = param(
+        1200.0, "assumption: 20 min, a small geared hub or mid-drive's winding-to-air time "
+        "constant (the order Grin Technologies' motor simulator models for hub motors; no "
+        "e-bike maker publishes it)", lo=60.0, hi=36000.0,
+        doc="time constant of the windings' temperature, s",
     )
     assist_cutoff_kmh: float = param(
         math.inf, "paper: the research bike assists at any speed (inf: no cut-off)",

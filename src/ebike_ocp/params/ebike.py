@@ -84,6 +84,32 @@ STROMER = (
 CELLS_36V = "assumption: 10s4p 18650 pack at ~55 mOhm per cell (10 x 0.055 / 4 = 0.14 Ohm)"
 CELLS_48V = "assumption: 13s4p 18650 pack at ~55 mOhm per cell (13 x 0.055 / 4 = 0.18 Ohm)"
 CELLS_48V_5P = "assumption: 13s5p 18650 pack at ~55 mOhm per cell (13 x 0.055 / 5 = 0.14 Ohm)"
+# The motor's heat (params.components.Motor's thermal_* fields; model/motor_thermal.py).
+FIRMWARE_DERATE = ("an open e-bike firmware cuts the motor current linearly from 75 degC winding "
+                   "temperature (issue 23)")
+FIRMWARE_CUTOFF = "the same firmware's zero current at 85 degC (issue 23)"
+AMBIENT = "assumption: a mild day's air, 25 degC"
+
+
+def _thermal(tau_s: float, tau_src: str) -> dict[str, tuple[Any, str]]:
+    """A drive's thermal figures: the firmware's derate thresholds and its time constant."""
+    return {
+        "thermal_ambient_c": (25.0, AMBIENT),
+        "thermal_derate_start_c": (75.0, FIRMWARE_DERATE + "; taken for every class "
+                                   "(assumption: makers do not publish theirs)"),
+        "thermal_cutoff_c": (85.0, FIRMWARE_CUTOFF),
+        "thermal_time_constant_s": (tau_s, tau_src),
+    }
+
+
+MID_DRIVE_TAU = ("assumption: 20 min, a ~3 kg mid-drive's winding-to-air time constant (the "
+                 "order Grin Technologies' motor simulator models for small geared hubs; no "
+                 "maker publishes it)")
+GEARED_HUB_TAU = ("assumption: 20 min, a small geared hub's winding-to-air time constant (the "
+                  "order Grin Technologies' motor simulator models; not published)")
+DIRECT_HUB_TAU = ("assumption: 40 min, a heavier direct-drive hub (more copper and iron to "
+                  "heat; the order Grin Technologies' simulator models for direct-drive hubs)")
+
 MID_DRIVE_EFF = "assumption: a mid-drive motor with its controller, ~80 % (not published)"
 HUB_EFF = "assumption: a hub motor with its controller, ~85 % (as the paper's bike)"
 TAPER = (
@@ -134,6 +160,7 @@ def _pedelec_modes(cutoff_kmh: float, cutoff_src: str) -> dict[str, tuple[Any, s
         "assist_mode_names": (("eco", "tour", "sport", "turbo"), BOSCH_MODES),
         "assist_mode_ratios": ((0.6, 1.4, 2.4, 3.4), BOSCH_MODES),
         "assist_mode": ("", "choice: a free split up to assist_ratio_max"),
+        **_thermal(1200.0, MID_DRIVE_TAU),
     }
 
 
@@ -178,6 +205,7 @@ def _us_class(n: int) -> EbikeClass:
             "assist_ratio_max": (math.inf, "throttle: a free split of rider and motor power"),
             **_no_modes("the throttle sets the power; Rad's pedal-assist levels are speeds, "
                         "not ratios"),
+            **_thermal(1200.0, GEARED_HUB_TAU),
         }
         battery = {
             "open_circuit_voltage_v": (48.0, RAD),
@@ -224,6 +252,7 @@ def _build() -> dict[str, EbikeClass]:
             "pedal_required": (True, EU_L1EB + " (pedal assisted)"),
             "assist_ratio_max": (4.0, EU_L1EB),
             **_no_modes("Stromer does not publish its three levels as ratios"),
+            **_thermal(2400.0, DIRECT_HUB_TAU),
         },
         {
             "open_circuit_voltage_v": (48.0, STROMER),

@@ -3,28 +3,24 @@
 A drive's continuous rating is the power it delivers indefinitely without overheating; above
 it the windings heat, and the controller derates the current as they do (one open firmware cuts
 current linearly from 75 to 85 degC: issue 23). The equations are in
-:mod:`ebike_ocp.model.motor_thermal`. Every figure but the thresholds is an **assumption**
-(no e-bike maker publishes its motors' thermal time constants): marked so in its source.
+:mod:`ebike_ocp.model.motor_thermal`. The figures are the motor section's ``thermal_*`` fields
+(``params.components.Motor``; each e-bike class sets its own, with sources, in
+``params.ebike``). Every figure but the thresholds is an **assumption** (no e-bike maker
+publishes its motors' thermal time constants): marked so in its source.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.params.components import Motor
 
-SOURCES = {
-    "ambient_c": "assumption: a mild day's air, 25 degC",
-    "derate_start_c": "issue 23: an open e-bike firmware cuts the motor current linearly from "
-                      "75 degC (winding temperature) ...",
-    "cutoff_c": "... to zero at 85 degC (issue 23)",
-    "time_constant_s": "assumption: 20 min, a small geared mid-drive or hub motor's winding-to-"
-                       "air time constant (the order of the values Grin Technologies' motor "
-                       "simulator models for hub motors; no e-bike maker publishes it)",
-    "rating_rise_k": "assumption: the continuous rating is the power held indefinitely with the "
-                     "windings at the derate onset (rise = derate_start_c - ambient_c)",
-}
+# MotorThermal's figures as fields of the motor section (sourced there, overridable from TOML)
+FIELDS = {"ambient_c": "thermal_ambient_c", "derate_start_c": "thermal_derate_start_c",
+          "cutoff_c": "thermal_cutoff_c", "time_constant_s": "thermal_time_constant_s"}
 
 
 @dataclass(frozen=True)
@@ -51,6 +47,11 @@ class MotorThermal:
             raise InputError(f"motor thermal time_constant_s must be > 0, got "
                              f"{self.time_constant_s:g}")
 
+    @classmethod
+    def of(cls, m: Motor) -> MotorThermal:
+        """The thermal model of motor section ``m`` (its ``thermal_*`` fields)."""
+        return cls(**{k: float(getattr(m, f)) for k, f in FIELDS.items()})
+
     @property
     def rating_rise_k(self) -> float:
         """The steady temperature rise at the continuous rating, K."""
@@ -62,4 +63,18 @@ class MotorThermal:
                 "rating_rise_k": self.rating_rise_k}
 
 
-DEFAULT_MOTOR_THERMAL = MotorThermal()
+DEFAULT_MOTOR_THERMAL = MotorThermal.of(Motor())
+
+
+def sources() -> dict[str, str]:
+    """Where each figure of the default motor comes from (an e-bike class's own sources are
+    in ``EbikeClass.sources``)."""
+    own = {f.name: f.metadata["source"] for f in dataclasses.fields(Motor)}
+    src = {k: own[f] for k, f in FIELDS.items()}
+    src["rating_rise_k"] = ("assumption: the continuous rating is the power held indefinitely "
+                            "with the windings at the derate onset (rise = derate_start_c - "
+                            "ambient_c)")
+    return src
+
+
+SOURCES = sources()

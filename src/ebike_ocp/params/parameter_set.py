@@ -179,6 +179,12 @@ def validate(p: Params) -> None:
 
 def _validate_motor(m: Motor) -> None:
     """The relations between the e-bike fields of the motor (see ``model.motor``)."""
+    if not m.thermal_ambient_c < m.thermal_derate_start_c < m.thermal_cutoff_c:
+        raise InputError(
+            "parameter motor.thermal_ambient_c, thermal_derate_start_c and thermal_cutoff_c "
+            f"must rise, got {m.thermal_ambient_c:g}, {m.thermal_derate_start_c:g}, "
+            f"{m.thermal_cutoff_c:g} degC"
+        )
     names, ratios = m.assist_mode_names, m.assist_mode_ratios
     if len(names) != len(ratios):
         raise InputError(

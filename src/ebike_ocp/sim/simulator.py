@@ -44,6 +44,7 @@ from ebike_ocp.model import (
     rider_model,
 )
 from ebike_ocp.model.actuators import clip_actuators
+from ebike_ocp.model.motor_thermal import derate_factor, temp_step_c, thermal_of
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.params.components import DRIVETRAIN_MODELS
 from ebike_ocp.plan.assist_modes import add_assist_modes
@@ -199,11 +200,11 @@ def simulate(
             route=route if strategy.sees_route else None,
         )
     )
-    decide = _Decider(route, p, strategy, cad, headwind_offset_mps)
+    counters = dict.fromkeys(_COUNTERS, 0)
+    decide = _Decider(route, p, strategy, cad, headwind_offset_mps, counters)
 
     t, x, v = 0.0, 0.0, float(p.initial.v_mps)
     sof, soc = float(p.initial.sof), float(p.initial.soc)
-    counters = dict.fromkeys(_COUNTERS, 0)
     energy = dict.fromkeys(_ENERGIES, 0.0)
     log: dict[str, list[Any]] = {k: [] for k in _LOG_COLUMNS}
     rows: list[tuple[float, ...]] = []
@@ -219,7 +220,7 @@ def simulate(
         f_rider, pem, brake = action.f_rider_n, action.p_em_w, action.brake_n
         if next_node <= n_rows and x >= nodes[next_node] - 1e-3:
             rows.append((nodes[next_node], t, v, sof, soc, crank_power_w(f_rider, omega, p),
-                         motor_power_delivered_w(pem, v, p), brake, omega))
+                         motor_power_delivered_w(pem, v, p), brake, omega, decide.temp_c))
             next_node += 1
         if x >= length - 1e-3:
             break
@@ -237,6 +238,7 @@ def simulate(
         if abs(x - nodes[min(next_node, n_rows)]) < 1e-3:
             x = float(nodes[min(next_node, n_rows)])
         v, sof, soc = v_new, out.state.sof, out.state.soc
+        decide.heat(out.p_em_mid_w, dt)
         decision = decide(t, x, v, sof, soc, stalls.forced_rest_until)
 
     log_df = pd.DataFrame(log)
@@ -250,8 +252,8 @@ def simulate(
 # the ride's counters, energies (J) and step log columns
 _COUNTERS = (
     "steps", "rider_clipped_steps", "rider_force_clipped_steps", "rider_power_clipped_steps",
-    "motor_clipped_steps", "battery_limited_steps", "speed_limit_brake_steps", "stops",
-    "forced_rests",
+    "motor_clipped_steps", "motor_derated_steps", "battery_limited_steps",
+    "speed_limit_brake_steps", "stops", "forced_rests",
 )
 _ENERGIES = (
     "rider_work_j", "motor_work_j", "motor_assist_j", "motor_regen_j", "battery_terminal_j",
@@ -302,15 +304,26 @@ class _Stalls:
 
 
 class _Decider:
-    """Asks the strategy and clips its command: the forces to hold and what was done."""
+    """Asks the strategy and clips its command: the forces to hold and what was done. It
+    carries the motor's windings (model.motor_thermal): the drive derates its power as they
+    heat."""
 
     def __init__(self, route: Route, p: Params, strategy: Strategy, cad: CadenceTable,
-                 headwind_offset_mps: Callable[[float, float], float] | None) -> None:
+                 headwind_offset_mps: Callable[[float, float], float] | None,
+                 counters: dict[str, int]) -> None:
         self.route, self.p, self.strategy, self.cad = route, p, strategy, cad
         self.headwind_offset_mps = headwind_offset_mps
+        self.counters = counters
         self.rider, self.motor = rider_model(p), motor_model(p)
         self.look = UniformRoadLookup(Road.from_route(route, p, step_m=None))
         self.cad_floor = cad.cadence(p.limits.v_min_mps)
+        self.thermal = thermal_of(p.motor)
+        self.temp_c = float(self.thermal.ambient_c)
+
+    def heat(self, p_em_w: float, dt: float) -> None:
+        """Step the windings' temperature over ``dt`` at the delivered motor power (exact)."""
+        self.temp_c = float(temp_step_c(self.temp_c, p_em_w, dt, self.p.motor.p_rated_w,
+                                        self.thermal))
 
     def __call__(self, t: float, x: float, v: float, sof: float, soc: float,
                  forced_rest_until: float) -> _Decision:
@@ -335,11 +348,18 @@ class _Decider:
         if t < forced_rest_until:
             f_req, cmd = 0.0, Command(p_em_w=0.0, rest=True, mode="forced rest")
         ratio = None if not cmd.assist_mode else mode_ratio(p.motor, cmd.assist_mode)
-        act = clip_actuators(f_req, cmd.p_em_w, f_max, omega, v, soc, p, self.motor,
+        # the drive's thermal derate caps the motor's power (its peak x the derate factor)
+        cap = float(derate_factor(self.temp_c, self.thermal)) * p.motor.p_motoring_max_w
+        p_em_req = float(cmd.p_em_w)
+        derated = p_em_req > cap + 1e-6 and cap < p.motor.p_motoring_max_w
+        if derated:
+            self.counters["motor_derated_steps"] += 1
+            p_em_req = cap
+        act = clip_actuators(f_req, p_em_req, f_max, omega, v, soc, p, self.motor,
                              assist_ratio=ratio)
         brake = max(float(cmd.brake_n), 0.0)
         return _Decision(Action(act.f_rider_n, act.p_em_w, brake, grade, hw), omega, f_max,
-                         act.force_clipped, act.power_clipped, act.motor_clipped,
+                         act.force_clipped, act.power_clipped, act.motor_clipped or derated,
                          bool(cmd.rest), cmd.mode)
 
 
@@ -461,6 +481,7 @@ def _make_plan(
         cadence_radps=arr[:, 8],
         params=p,
     )
+    table["motor_temp_c"] = arr[:, 9]  # the motor's windings, ridden (model.motor_thermal)
     summary: dict[str, Any] = {
         "method": f"sim:{strategy.name}",
         "status": status,
@@ -471,6 +492,10 @@ def _make_plan(
         "strategy_settings": _describe(strategy),
         "ebike": ebike_summary(p),
         "params": p.to_dict(),
+        "motor_heat_how": ("ridden by the simulator: the windings' temperature stepped exactly "
+                           "each step on the delivered motor power, and the drive's power "
+                           "capped at its peak x the linear derate factor (counters' "
+                           "motor_derated_steps)"),
     }
     return add_assist_modes(Plan(table=table, summary=summary), p)
 
