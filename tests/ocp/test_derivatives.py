@@ -10,11 +10,13 @@ import pytest
 from ebike_ocp.model import rider_model
 from ebike_ocp.ocp.derivatives import _gather
 from ebike_ocp.ocp.transcription import build_transcription
-from ebike_ocp.params import Params
+from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import load_rider
 
 
 def _params(rider: str) -> Params:
+    if rider == "eu-pedelec":  # the motor's temperature as a fourth state (issue 23, item 4)
+        return with_ebike(load_rider("trained-amateur").apply(Params()), "eu-pedelec")
     return load_rider(rider).apply(Params()) if rider != "paper" else Params()
 
 
@@ -35,6 +37,8 @@ def _reference(tr, name: str) -> ca.Function:
     ("paper", "radau", False),
     ("trained-amateur", "radau", False),
     ("trained-amateur", "legendre", True),
+    ("eu-pedelec", "radau", False),
+    ("eu-pedelec", "legendre", True),
 ])
 def test_windowed_derivatives_equal_casadis(rider: str, scheme: str,
                                             rider_parameters: bool) -> None:
@@ -57,9 +61,11 @@ def test_windowed_derivatives_equal_casadis(rider: str, scheme: str,
         for a, b in zip(ours, ref, strict=True):
             np.testing.assert_allclose(np.asarray(ca.densify(a)), np.asarray(ca.densify(b)),
                                        rtol=1e-9, atol=1e-9, err_msg=name)
-    # both rider models are covered: the paper's and the critical-power one (its lifted kink)
-    assert rider_model(p).name == {"paper": "force-fatigue",
-                                   "trained-amateur": "critical-power"}[rider]
+    # both rider models are covered: the paper's and the critical-power one (its lifted kink),
+    # and both state layouts (with the motor's temperature: 4 states)
+    assert rider_model(p).name == {"paper": "force-fatigue", "trained-amateur": "critical-power",
+                                   "eu-pedelec": "critical-power"}[rider]
+    assert tr.n_states == (4 if rider == "eu-pedelec" else 3)
 
 
 def test_gather_sums_the_overlaps() -> None:

@@ -209,3 +209,12 @@ def _report(s: dict) -> None:
         f"solve {s['solve_time_s']:.2f} s (backward {s['backward_time_s']:.2f} s, forward "
         f"{s['forward_time_s']:.2f} s)  peak memory {s['peak_memory_mb']:.0f} MB"
     )
+    heat = s.get("motor_heat")
+    if heat is not None and not heat.get("modelled", False):
+        # the DP's grid is (v, SOF, SOC): the motor's temperature is not a state of it
+        typer.echo(
+            f"motor heat: not modelled by the DP (no temperature state in its grid); "
+            f"evaluated on the plan: {s['motor_temp_max_c']:.0f} degC at most"
+            + (f", above the drive's derate onset ({s['motor_temp_limit_c']:.0f} degC) for "
+               f"{heat['time_above_derate_s'] / 60:.0f} min: the drive would derate it"
+               if heat.get("exceeds_derate") else ""))

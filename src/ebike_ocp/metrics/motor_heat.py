@@ -27,6 +27,10 @@ from ebike_ocp.params.motor_thermal import (
 NOT_MODELLED = ("not modelled by the method: the temperature is evaluated on the plan's motor "
                 "power afterwards (the method does not carry it, nor derate the motor)")
 
+CANNOT_BIND = ("evaluated on the plan's motor power afterwards; no method needs it as a state: the "
+               "motor's peak ({peak:.0f} W) is at most its continuous rating ({rated:.0f} W), so "
+               "from ambient its windings stay below the derate onset")
+
 
 def motor_heat(time_s: np.ndarray, p_em_w: np.ndarray, p_rated_w: float,
                th: MotorThermal = DEFAULT_MOTOR_THERMAL, *, temp_c: np.ndarray | None = None,
@@ -88,5 +92,8 @@ def attach_motor_heat(table: Any, summary: dict) -> Any:
     temp, info = motor_heat(table["time_s"].to_numpy(), table["p_em_w"].to_numpy(), rated,
                             thermal_from_dict(motor), temp_c=own,
                             how=how or "modelled by the method")
+    peak = motor.get("p_motoring_max_w", np.inf)
+    if own is None and peak <= rated:
+        info["motor_heat"]["how"] = CANNOT_BIND.format(peak=peak, rated=rated)
     summary.update(info)
     return table.assign(motor_temp_c=np.round(temp, 3))

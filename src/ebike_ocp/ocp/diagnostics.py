@@ -10,7 +10,7 @@ if TYPE_CHECKING:
     from ebike_ocp.ocp.settings import OcpSettings
     from ebike_ocp.ocp.transcription import Transcription
 
-from ebike_ocp.ocp.transcription import N_STATES, STATE_NAMES
+from ebike_ocp.ocp.transcription import STATE_NAMES
 
 
 def constraint_violations(tr: Transcription, raw: dict[str, Any]) -> dict[str, float]:
@@ -19,8 +19,8 @@ def constraint_violations(tr: Transcription, raw: dict[str, Any]) -> dict[str, f
     viol = np.maximum(np.maximum(lbg - g, g - ubg), 0.0).reshape(tr.n_intervals, tr.n_g)
     out: dict[str, float] = {}
     coll_rows = tr.g_groups[0][1]
-    coll = viol[:, coll_rows].reshape(tr.n_intervals, -1, N_STATES)
-    for k, name in enumerate(STATE_NAMES):
+    coll = viol[:, coll_rows].reshape(tr.n_intervals, -1, tr.n_states)
+    for k, name in enumerate(STATE_NAMES[: tr.n_states]):
         out[f"{name} dynamics (collocation)"] = float(coll[:, :, k].max(initial=0.0))
     for name, rows in tr.g_groups[1:]:
         out[name] = float(viol[:, rows].max(initial=0.0))

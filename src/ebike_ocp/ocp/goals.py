@@ -44,7 +44,6 @@ from ebike_ocp.ocp.solve import (
 from ebike_ocp.ocp.transcription import (
     MOTOR_USE_PENALTY,
     N_CONTROLS,
-    N_STATES,
     ROAD_EXTRA,
     Transcription,
     build_transcription,
@@ -86,17 +85,17 @@ def interval_time_and_power(tr: Transcription) -> tuple[ca.MX, ca.MX]:
     """Each interval's travel time, s, and rider power, W (1 x N rows of the NLP's
     variables): the quadrature of 1/v the time objective uses, and the interval's control."""
     w = tr.nlp["x"]
-    N, d = tr.n_intervals, tr.scheme.degree
-    W = ca.reshape(w[N_STATES:], tr.n_w, N)
-    XC = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :]
-    end_rows = slice(N_CONTROLS + N_STATES * d, N_CONTROLS + N_STATES * (d + 1))
-    ends = XC[N_STATES * (d - 1) :, :] if tr.radau else W[end_rows, :]
-    X0 = ca.horzcat(w[:N_STATES], ends[:, : N - 1])
+    N, d, ns = tr.n_intervals, tr.scheme.degree, tr.n_states
+    W = ca.reshape(w[ns:], tr.n_w, N)
+    XC = W[N_CONTROLS : N_CONTROLS + ns * d, :]
+    end_rows = slice(N_CONTROLS + ns * d, N_CONTROLS + ns * (d + 1))
+    ends = XC[ns * (d - 1) :, :] if tr.radau else W[end_rows, :]
+    X0 = ca.horzcat(w[:ns], ends[:, : N - 1])
     v_scale = tr.scaling.state[0]
     # each interval's length is an NLP parameter (a refined mesh is not uniform)
     n_par = 2 * d + ROAD_EXTRA
     H = ca.reshape(tr.nlp["p"][: n_par * N], n_par, N)[2 * d, :]
-    dt = travel_time_s(X0[0, :] * v_scale, XC[0 : N_STATES * d : N_STATES, :] * v_scale,
+    dt = travel_time_s(X0[0, :] * v_scale, XC[0 : ns * d : ns, :] * v_scale,
                        tr.scheme, H)
     p_rider = W[0, :] * tr.scaling.control[0]
     return dt, p_rider
@@ -259,7 +258,7 @@ def _target_time_rows(tr: Transcription, goal: RideGoal, g: Any, lb: np.ndarray,
     its travel-time row before the rows ``g`` (bounds ``lb``, ``ub``)."""
     assert goal.target_time_s is not None
     total_time, work = time_and_work(tr)
-    U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
+    U = ca.reshape(tr.nlp["x"][tr.n_states:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
     f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
     return (f, ca.vertcat(total_time, g), np.append(-np.inf, lb),
             np.append(goal.target_time_s, ub))
@@ -453,7 +452,7 @@ def _least_effort_on(route: Route, settings: OcpSettings, goal: RideGoal, start:
     assert goal.target_time_s is not None
     tr = start.transcription
     total_time, work = time_and_work(tr)
-    U = ca.reshape(tr.nlp["x"][N_STATES:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
+    U = ca.reshape(tr.nlp["x"][tr.n_states:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
     f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
     # a rider with a long-ride decline: CP(t) at the start's times (one pass: a ride to a
     # target time rides below the rider's limits, where the decline seldom binds)

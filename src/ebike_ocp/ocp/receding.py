@@ -33,7 +33,6 @@ from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.solve import OcpResult, interval_ref_times_s, make_plan
 from ebike_ocp.ocp.transcription import (
     N_CONTROLS,
-    N_STATES,
     Transcription,
     build_transcription,
     constraint_bounds,
@@ -162,11 +161,12 @@ class ShrinkingHorizonPlanner:
         floor = self.soc_min if soc_floor is None else soc_floor
         if floor is not None and floor > 0.0:
             d = tr.scheme.degree
-            soc_idx = [N_CONTROLS + N_STATES * j + 2 for j in range(d)]
+            ns = tr.n_states
+            soc_idx = [N_CONTROLS + ns * j + 2 for j in range(d)]
             if not tr.radau:
-                soc_idx.append(N_CONTROLS + N_STATES * d + 2)
+                soc_idx.append(N_CONTROLS + ns * d + 2)
             for i in soc_idx:
-                sl = slice(N_STATES + i, None, tr.n_w)
+                sl = slice(ns + i, None, tr.n_w)
                 lbx[sl] = np.maximum(lbx[sl], floor / tr.scaling.state[2])
         lbg, ubg = constraint_bounds(tr)
         return lbx, ubx, lbg, ubg
@@ -176,14 +176,14 @@ class ShrinkingHorizonPlanner:
         if tail.offset == 0:
             return full.copy()
         head = full[tr.node_state_slice(tail.offset)]
-        return np.concatenate([head, full[N_STATES + tr.n_w * tail.offset:]])
+        return np.concatenate([head, full[tr.n_states + tr.n_w * tail.offset:]])
 
     def _from_tail(self, tail: _Tail, base: np.ndarray, sub: np.ndarray) -> np.ndarray:
         tr = self.transcription
         out = base.copy()
         if tail.offset == 0:
             return sub.copy()
-        out[N_STATES + tr.n_w * tail.offset:] = sub[N_STATES:]
+        out[tr.n_states + tr.n_w * tail.offset:] = sub[tr.n_states:]
         return out
 
     def initial_plan(self) -> OcpResult:
@@ -264,14 +264,16 @@ class ShrinkingHorizonPlanner:
         lam_g0 = base.lam_g[full.n_g * tail.offset:]
         # a measured SOC below the reserve: the reserve starts from it
         floor = None if self.soc_min is None else min(self.soc_min, float(x[2]))
-        lbx, ubx, lbg, ubg = self._bounds(tr, w0[:N_STATES] * tr.scaling.state, floor)
+        lbx, ubx, lbg, ubg = self._bounds(tr, w0[:tr.n_states] * tr.scaling.state, floor)
         if k > 0:
-            frozen = slice(N_STATES, tr.block_slice(k - 1).stop)
+            frozen = slice(tr.n_states, tr.block_slice(k - 1).stop)
             lbx[frozen] = w0[frozen]
             ubx[frozen] = w0[frozen]
             lbg[: tr.n_g * k] = -np.inf
             ubg[: tr.n_g * k] = np.inf
         sl = tr.node_state_slice(k)
+        if x.size < tr.n_states:  # the motor's temperature is not measured: the plan's there
+            x = np.append(x, w0[sl][x.size:] * tr.scaling.state[x.size:])
         xs = x / tr.scaling.state
         lbx[sl] = xs
         ubx[sl] = xs
@@ -324,11 +326,12 @@ class ShrinkingHorizonPlanner:
         lam_x = self._from_tail(tail, base.lam_x, sub["lam_x"])
         n_head = full.n_g * tail.offset
         lam_g = np.concatenate([base.lam_g[:n_head], sub["lam_g"]])
-        flbx, fubx, flbg, fubg = self._bounds(full, self.last.w[:N_STATES] * full.scaling.state)
+        flbx, fubx, flbg, fubg = self._bounds(full,
+                                              self.last.w[:full.n_states] * full.scaling.state)
         flbg[: n_head + tr.n_g * k] = -np.inf
         fubg[: n_head + tr.n_g * k] = np.inf
-        flbx[: N_STATES + full.n_w * node] = -np.inf
-        fubx[: N_STATES + full.n_w * node] = np.inf
+        flbx[: full.n_states + full.n_w * node] = -np.inf
+        fubx[: full.n_states + full.n_w * node] = np.inf
         g = np.concatenate([np.zeros(n_head), sub["g"]])
         return {**sub, "w": w, "lam_x": lam_x, "lam_g": lam_g, "g": g,
                 "lbx": flbx, "ubx": fubx, "lbg": flbg, "ubg": fubg}

@@ -120,8 +120,8 @@ def transfer_solution(tr_old: Transcription, mesh_old: MeshInputs, w_old: np.nda
                             (mesh_old.nodes_m[:-1, None]
                              + mesh_old.h_m[:, None] * tau_old).ravel()])
     x_pts, keep = np.unique(x_pts, return_index=True)
-    vals = np.hstack([old["nodes"][:, :1],
-                      old["collocation"].transpose(0, 2, 1).reshape(3, -1)])[:, keep]
+    coll_old = old["collocation"].transpose(0, 2, 1).reshape(tr_old.n_states, -1)
+    vals = np.hstack([old["nodes"][:, :1], coll_old])[:, keep]
     nodes = mesh_new.nodes_m
     x_coll = nodes[:-1, None] + mesh_new.h_m[:, None] * tr_new.scheme.tau[1:]  # (N, d)
     states = np.vstack([np.interp(nodes, x_pts, v) for v in vals])
@@ -177,14 +177,14 @@ def transfer_duals(tr_old: Transcription, mesh_old: MeshInputs, lam_x_old: np.nd
     (the final-SOC bound is a point condition, not a density) are kept as they are.
     """
     d = tr_old.scheme.degree
-    ns = 3  # states
+    ns = tr_old.n_states  # states (v, SOF, SOC and T_m if carried)
     n_coll = ns * d
     B = np.asarray(tr_old.scheme.B[1:], dtype=float)
     owner = _owners(mesh_old, mesh_new)
     ratio = mesh_new.h_m / mesh_old.h_m[owner]
     G_old = np.asarray(lam_g_old, float).reshape(mesh_old.n_intervals, tr_old.n_g)
     G_new = G_old[owner].copy()
-    # collocation rows: row j * 3 + s is state s at collocation point j
+    # collocation rows: row j * ns + s is state s at collocation point j
     x_old = mesh_old.nodes_m[:-1, None] + mesh_old.h_m[:, None] * tr_old.scheme.tau[1:]
     x_new = mesh_new.nodes_m[:-1, None] + mesh_new.h_m[:, None] * tr_new.scheme.tau[1:]
     coll_old = G_old[:, :n_coll].reshape(-1, d, ns) / B[None, :, None]

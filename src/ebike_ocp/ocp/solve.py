@@ -35,6 +35,7 @@ from ebike_ocp.ocp.transcription import (
     Transcription,
     build_transcription,
     constraint_bounds,
+    motor_heat_columns,
     travel_time_s,
     variable_bounds,
 )
@@ -563,7 +564,7 @@ def make_plan(
     identified rider)."""
     p = tr.params if params is None else params
     parts = tr.unpack(raw["w"])
-    v, sof, soc = parts["nodes"]
+    v, sof, soc = parts["nodes"][:3]
     p_rider, p_mot, p_gen, brake = parts["controls"][:4]
     # what the motor delivers at each row's speed (the command faded by an assist cut-off)
     p_command = p_mot
@@ -586,6 +587,9 @@ def make_plan(
         params=p,
         headwind_mps=mesh.headwind_mps,
     )
+    heat = motor_heat_columns(tr, parts)
+    if heat:
+        table = table.assign(motor_temp_c=heat.pop("motor_temp_c"))
     stats = raw["stats"]
     return_status = str(stats.get("return_status", "unknown"))
     status = ipopt.status_of(return_status)
@@ -602,7 +606,7 @@ def make_plan(
         constraint_violation_by_group=violations,
         max_simultaneous_motor_generator_w=float(np.max(np.minimum(p_mot, p_gen))),
     )
-    summary = _nlp_summary(tr, mesh, route, settings, p, status, nlp_stats, table)
+    summary = {**_nlp_summary(tr, mesh, route, settings, p, status, nlp_stats, table), **heat}
     return add_assist_modes(Plan(table=table, summary=summary), p, command_w=p_command)
 
 

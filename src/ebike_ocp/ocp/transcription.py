@@ -35,10 +35,21 @@ from ebike_ocp.model import (
     time_rates,
 )
 from ebike_ocp.model.assist import motor_section
+from ebike_ocp.model.motor_thermal import (
+    derate_margin_w,
+    dtemp_dt_k_per_s,
+    heat_can_bind,
+    thermal_of,
+)
 from ebike_ocp.ocp.derivatives import windowed_nlp
 from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider, RiderParameters
 
-N_STATES = 3  # v, SOF, SOC
+N_STATES = 3  # v, SOF, SOC: the states of every NLP
+# ... and the motor's winding temperature T_m (degC), a fourth state only for a motor whose heat
+# can bind (model.motor_thermal.heat_can_bind: its peak above its continuous rating): elsewhere
+# the NLP, and the plan, are exactly as without it.
+TEMP_ROW = 3
+TEMP_SCALE_C = 100.0
 OBJECTIVE_UNIT_S = 10.0  # travel time in units of 10 s keeps IPOPT's multipliers near one
 # P_rider, P_motoring, P_generating, F_brake (P_EM = P_mot - P_gen), and the rider's lifted
 # excess power e >= max(P_rider - P_c, 0) (a rider model with a kink in its fatigue rate,
@@ -65,7 +76,21 @@ RIDER_WORK_PRICE_S_PER_KJ = 0.002
 # assisting against the brake then pays twice, and where regeneration could take the energy
 # braking it away pays as well as losing it from the battery.
 BRAKE_WORK_PRICE_S_PER_WH = 0.01
-STATE_NAMES = ("speed", "SOF", "SOC")
+STATE_NAMES = ("speed", "SOF", "SOC", "motor temperature")
+
+
+def n_states(p: Params) -> int:
+    """The NLP's states for ``p``: (v, SOF, SOC), and T_m where the motor's heat can bind."""
+    return N_STATES + 1 if heat_can_bind(p.motor) else N_STATES
+
+
+def full_initial_state(p: Params, x_initial: np.ndarray) -> np.ndarray:
+    """``x_initial`` (v, SOF, SOC) with the windings at ambient appended where the NLP has
+    T_m (a 4-entry state is kept as it is)."""
+    x = np.asarray(x_initial, dtype=float).ravel()
+    if x.size == N_STATES and n_states(p) > N_STATES:
+        x = np.append(x, p.motor.thermal_ambient_c)
+    return x
 # The paper rider's fatigue parameters that are NLP parameters, as factors of the nominal
 # values (another rider model has its own ``identified_fields``: see n_rider_parameters).
 RIDER_PARAMETERS = RIDER_FATIGUE_FIELDS
@@ -121,7 +146,7 @@ class Scaling:
     def for_params(cls, p: Params) -> Scaling:
         p_em_ref = max(p.motor.p_motoring_max_w, p.motor.p_regen_max_w, 1.0)
         return cls(
-            state=np.array([10.0, 1.0, 1.0]),
+            state=np.array([10.0, 1.0, 1.0, TEMP_SCALE_C][: n_states(p)]),
             control=np.array([p.rider.p_max_w, p_em_ref, p_em_ref, 100.0, p.rider.p_max_w]),
         )
 
@@ -150,6 +175,7 @@ class Transcription:
     rider_parameters: bool = False  # the rider's k, R, MVC are NLP parameters
     #: nlpsol's jac_g and hess_lag, assembled from one interval's (ocp.derivatives)
     derivatives: dict[str, Any] = field(default_factory=dict)
+    n_states: int = N_STATES  # 4 with the motor's temperature (:func:`n_states`)
 
     def make_solver(self, ipopt_options: dict[str, Any]) -> ca.Function:
         """Another IPOPT instance on the same NLP (e.g. with warm-start options); no rebuild
@@ -189,42 +215,45 @@ class Transcription:
 
     def block_slice(self, interval: int) -> slice:
         """The scaled decision variables of one interval's block."""
-        start = N_STATES + self.n_w * interval
+        start = self.n_states + self.n_w * interval
         return slice(start, start + self.n_w)
 
     def node_state_slice(self, node: int) -> slice:
         """The scaled variables holding the state at ``node`` (0 .. N)."""
+        ns = self.n_states
         if node == 0:
-            return slice(0, N_STATES)
+            return slice(0, ns)
         d = self.scheme.degree
-        offset = N_CONTROLS + N_STATES * (d - 1) if self.radau else N_CONTROLS + N_STATES * d
-        start = N_STATES + self.n_w * (node - 1) + offset
-        return slice(start, start + N_STATES)
+        offset = N_CONTROLS + ns * (d - 1) if self.radau else N_CONTROLS + ns * d
+        start = ns + self.n_w * (node - 1) + offset
+        return slice(start, start + ns)
 
     @property
     def n_variables(self) -> int:
-        return N_STATES + self.n_w * self.n_intervals
+        return self.n_states + self.n_w * self.n_intervals
 
     @property
     def radau(self) -> bool:
         return self.scheme.scheme == "radau"
 
     def _blocks(self, w: np.ndarray) -> np.ndarray:
-        return np.asarray(w, dtype=float).ravel()[N_STATES:].reshape(self.n_intervals, self.n_w).T
+        return (np.asarray(w, dtype=float).ravel()[self.n_states:]
+                .reshape(self.n_intervals, self.n_w).T)
 
     def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
-        """Physical states at nodes (3 x N+1), at collocation points (3 x d x N), and the
-        controls (5 x N: P_rider, P_motoring, P_generating, F_b, the lifted excess power)."""
-        N, d = self.n_intervals, self.scheme.degree
+        """Physical states at nodes (n_states x N+1: v, SOF, SOC and T_m if carried), at
+        collocation points (n_states x d x N), and the controls (5 x N: P_rider,
+        P_motoring, P_generating, F_b, the lifted excess power)."""
+        N, d, ns = self.n_intervals, self.scheme.degree, self.n_states
         w = np.asarray(w, dtype=float).ravel()
         W = self._blocks(w)
         xs = self.scaling.state
         controls = W[0:N_CONTROLS, :] * self.scaling.control[:, None]
-        coll = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :].reshape(d, N_STATES, N)
+        coll = W[N_CONTROLS : N_CONTROLS + ns * d, :].reshape(d, ns, N)
         coll = coll.transpose(1, 0, 2) * xs[:, None, None]
         ends = (coll[:, -1, :] if self.radau else
-                W[N_CONTROLS + N_STATES * d : N_CONTROLS + N_STATES * (d + 1), :] * xs[:, None])
-        nodes = np.hstack([w[:N_STATES, None] * xs[:, None], ends])
+                W[N_CONTROLS + ns * d : N_CONTROLS + ns * (d + 1), :] * xs[:, None])
+        nodes = np.hstack([w[:ns, None] * xs[:, None], ends])
         return {"nodes": nodes, "controls": controls, "collocation": coll}
 
     def pack(self, nodes: np.ndarray, controls: np.ndarray, coll: np.ndarray) -> np.ndarray:
@@ -239,16 +268,35 @@ class Transcription:
             )
         if controls.shape[0] == 4:
             controls = np.vstack([controls, initial_excess_w(self.params, controls[0])])
-        N, d = self.n_intervals, self.scheme.degree
+        N, d, ns = self.n_intervals, self.scheme.degree, self.n_states
+        if nodes.shape[0] < ns:  # a guess without T_m: the windings at ambient throughout
+            amb = self.params.motor.thermal_ambient_c
+            nodes = np.vstack([nodes, np.full((1, nodes.shape[1]), amb)])
+            coll = np.concatenate([coll, np.full((1, *coll.shape[1:]), amb)], axis=0)
         xs, us = self.scaling.state, self.scaling.control
         W = np.empty((self.n_w, N))
         W[0:N_CONTROLS] = controls / us[:, None]
-        W[N_CONTROLS : N_CONTROLS + N_STATES * d] = (
-            (coll / xs[:, None, None]).transpose(1, 0, 2).reshape(d * N_STATES, N)
+        W[N_CONTROLS : N_CONTROLS + ns * d] = (
+            (coll / xs[:, None, None]).transpose(1, 0, 2).reshape(d * ns, N)
         )
         if not self.radau:
-            W[N_CONTROLS + N_STATES * d :] = nodes[:, 1:] / xs[:, None]
+            W[N_CONTROLS + ns * d :] = nodes[:, 1:] / xs[:, None]
         return np.concatenate([nodes[:, 0] / xs, W.T.ravel()])
+
+
+def motor_heat_columns(tr: Transcription, parts: dict[str, np.ndarray]) -> dict[str, Any]:
+    """plan.csv's ``motor_temp_c`` (at the nodes) and how the NLP modelled it, for an NLP that
+    carries T_m (``tr.unpack``'s ``parts``); {} for one that does not (``motor_heat`` then
+    evaluates the heat on the plan afterwards and says so)."""
+    if tr.n_states <= N_STATES:
+        return {}
+    return {
+        "motor_temp_c": parts["nodes"][TEMP_ROW],
+        "motor_heat_how": (
+            "a state of the NLP: T_m with dT/dt = (T_amb + dT_r (P_assist / P_rated)^2 - T_m) "
+            "/ tau at every collocation point, and the drive's linear derate P_assist <= "
+            "P_peak (T_cut - T_m) / (T_cut - T_derate) a path constraint (model.motor_thermal)"),
+    }
 
 
 def initial_excess_w(p: Params, p_rider_w: np.ndarray) -> np.ndarray:
@@ -268,11 +316,14 @@ def _interval_function(
     ``rider_parameters`` False the ``rider`` input is ignored and ``p.rider`` is built in (its
     constants fold, which makes the derivatives about 20 % cheaper)."""
     d = scheme.degree
+    ns = n_states(p)
+    heat = ns > N_STATES  # the motor's temperature is a state (model.motor_thermal)
+    thermal = thermal_of(p.motor)
     xs = ca.DM(scaling.state)
     us = ca.DM(scaling.control)
-    x0 = ca.SX.sym("x0", N_STATES)
+    x0 = ca.SX.sym("x0", ns)
     u = ca.SX.sym("u", N_CONTROLS)
-    xc = ca.SX.sym("xc", N_STATES * d)
+    xc = ca.SX.sym("xc", ns * d)
     # grade at each collocation point, headwind, length, assist ratio, the reference elapsed
     # time (s)
     par = ca.SX.sym("par", 2 * d + ROAD_EXTRA)
@@ -289,12 +340,13 @@ def _interval_function(
     excess = up[EXCESS_ROW] if lift else None
     motor = motor_model(p)
 
-    points = [x0] + [xc[N_STATES * j : N_STATES * (j + 1)] for j in range(d)]
+    points = [x0] + [xc[ns * j : ns * (j + 1)] for j in range(d)]
     phys = [pt * xs for pt in points]
 
     coll_res = []
     force_margin = []
     motor_margin = []  # only for a motor whose limits depend on speed or rider power
+    heat_margin = []  # only with T_m: the drive's derate P_assist <= P_peak (T_cut - T) / 10 K
     for j in range(d + 1):
         v, sof, soc = phys[j][0], phys[j][1], phys[j][2]
         cadence = smooth_cadence_radps(v, p)
@@ -305,18 +357,25 @@ def _interval_function(
         if motor.limits_depend_on_state:
             motor_margin.append((motor.motoring_limit_w(v, p_rider) - p_mot) / us[1])
             motor_margin.append((motor.regen_limit_w(v) - p_gen) / us[2])
+        # the motoring control is a command the drive may fade with speed (an assist cut-off)
+        p_assist = p_mot * motor.command_fade(v)
+        if heat:
+            heat_margin.append(derate_margin_w(phys[j][TEMP_ROW], p_assist,
+                                               p.motor.p_motoring_max_w, thermal) / us[1])
         if j == 0:
             continue
         grade, headwind = par[j - 1], par[d + j - 1]
-        # the motoring control is a command the drive may fade with speed (an assist cut-off)
-        p_assist = p_mot * motor.command_fade(v)
         p_em = p_assist - p_gen
         p_batt = motor.battery_power_split_w(p_assist, p_gen)
         rates = time_rates(
             v, sof, soc, p_rider, p_em, brake, cadence, grade, headwind, p, p_batt_w=p_batt,
             rider=rider, elapsed_s=elapsed, excess_w=excess,
         )
-        f_x = ca.vertcat(*per_metre(rates, v))  # d/dx, physical
+        f_x = per_metre(rates, v)  # d/dx, physical
+        if heat:  # the windings heat with the delivered assist (p_assist >= 0: no smoothing)
+            f_x = (*f_x, dtemp_dt_k_per_s(phys[j][TEMP_ROW], p_assist, p.motor.p_rated_w,
+                                          thermal) / v)
+        f_x = ca.vertcat(*f_x)
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
         coll_res.append(h * f_x / xs - xp)
     x_end = sum(scheme.D[r] * points[r] for r in range(d + 1))
@@ -329,7 +388,7 @@ def _interval_function(
     # the lift's epigraph: e >= P - P_c (e >= 0 is its bound)
     lift_margin = [(excess - rider.excess_power_w(p_rider, elapsed)) / us[0]] if lift else []
     outputs = ca.cse([ca.vertcat(*coll_res), x_end,
-                      ca.vertcat(*force_margin, *motor_margin, *lift_margin)])
+                      ca.vertcat(*force_margin, *motor_margin, *lift_margin, *heat_margin)])
     return ca.Function(
         "interval",
         [x0, u, xc, par, rf],
@@ -348,20 +407,21 @@ def _window_function(p: Params, scheme: CollocationScheme, scaling: Scaling,
     ``Transcription.g_groups``; ``f``: the travel time, the motor-use and excess-power prices
     and the secondary criterion's rider and brake work (its battery term is the NLP's)."""
     d = scheme.degree
-    z = ca.SX.sym("z", N_STATES + n_w)
+    ns = n_states(p)
+    z = ca.SX.sym("z", ns + n_w)
     par = ca.SX.sym("par", 2 * d + ROAD_EXTRA)
     rf = ca.SX.sym("rider", n_rider)
     secondary = ca.SX.sym("secondary")
-    n_xc = N_STATES * d
-    x0, u = z[:N_STATES], z[N_STATES : N_STATES + N_CONTROLS]
-    xc = z[N_STATES + N_CONTROLS : N_STATES + N_CONTROLS + n_xc]
+    n_xc = ns * d
+    x0, u = z[:ns], z[ns : ns + N_CONTROLS]
+    xc = z[ns + N_CONTROLS : ns + N_CONTROLS + n_xc]
     coll, x_end, margin = interval(x0, u, xc, par, rf)
     g = [coll, margin]
     if scheme.scheme != "radau":
-        g.append(z[N_STATES + N_CONTROLS + n_xc :] - x_end)
+        g.append(z[ns + N_CONTROLS + n_xc :] - x_end)
     h = par[2 * d + LENGTH_ROW]
     v_scale, us = scaling.state[0], scaling.control
-    dt = travel_time_s(x0[0] * v_scale, xc[0:n_xc:N_STATES] * v_scale, scheme, h)
+    dt = travel_time_s(x0[0] * v_scale, xc[0:n_xc:ns] * v_scale, scheme, h)
     # Motoring and generating at once only burns battery energy, but where that costs nothing
     # (a full battery on a descent, where the brake would do as well) the tie is left open.
     # A tiny price on motor use settles it, so P_EM = P_mot - P_gen has one side zero.
@@ -410,12 +470,14 @@ def _constraint_groups(p: Params, d: int, radau: bool
                        ) -> tuple[tuple[tuple[str, slice], ...], int]:
     """The named groups of an interval's constraint rows (slices of its block) and the
     block's row count, for ``d`` collocation points (Radau: no continuity rows)."""
-    n_coll, n_force = N_STATES * d, d + 1
+    ns = n_states(p)
+    n_coll, n_force = ns * d, d + 1
     n_motor = 2 * (d + 1) if motor_model(p).limits_depend_on_state else 0
     n_ratio = len(motor_model(p).command_margins_w(0.0, 0.0, 0.0))
     n_lift = 1 if rider_model(p).lifts_excess_power else 0
-    n_margin = n_force + n_motor + n_ratio + n_lift
-    n_cont = 0 if radau else N_STATES
+    n_heat = d + 1 if ns > N_STATES else 0
+    n_margin = n_force + n_motor + n_ratio + n_lift + n_heat
+    n_cont = 0 if radau else ns
     groups = (
         ("collocation", slice(0, n_coll)),
         ("rider force limit F_rider <= F_max", slice(n_coll, n_coll + n_force)),
@@ -426,7 +488,10 @@ def _constraint_groups(p: Params, d: int, radau: bool
           slice(n_coll + n_force + n_motor, n_coll + n_force + n_motor + n_ratio)),)
         if n_ratio else ()) + (
         (("rider excess power e >= P_rider - P_c",
-          slice(n_coll + n_margin - n_lift, n_coll + n_margin)),) if n_lift else ())
+          slice(n_coll + n_margin - n_heat - n_lift, n_coll + n_margin - n_heat)),)
+        if n_lift else ()) + (
+        (("motor thermal derate P_assist <= P_peak (T_cut - T_m) / (T_cut - T_derate)",
+          slice(n_coll + n_margin - n_heat, n_coll + n_margin)),) if n_heat else ())
     n_g = n_coll + n_margin + n_cont
     return groups, n_g
 
@@ -453,16 +518,17 @@ def build_transcription(
     N, d = n_intervals, degree
     interval = _interval_function(p, sch, scaling, rider_parameters)
     radau = sch.scheme == "radau"
-    n_w = N_CONTROLS + N_STATES * d + (0 if radau else N_STATES)
+    ns = n_states(p)
+    n_w = N_CONTROLS + ns * d + (0 if radau else ns)
 
-    w = ca.MX.sym("w", N_STATES + n_w * N)
+    w = ca.MX.sym("w", ns + n_w * N)
     n_rider = n_rider_parameters(p)
     n_road = (2 * d + ROAD_EXTRA) * N  # per interval: grades, headwinds, length, ratio, time
     par = ca.MX.sym("par", n_road + n_rider + 1)  # ... and the secondary criterion's weight
-    x_start = w[:N_STATES]
-    W = ca.reshape(w[N_STATES:], n_w, N)
-    XC = W[N_CONTROLS : N_CONTROLS + N_STATES * d, :]
-    ends = XC[N_STATES * (d - 1) :, :] if radau else W[N_CONTROLS + N_STATES * d :, :]
+    x_start = w[:ns]
+    W = ca.reshape(w[ns:], n_w, N)
+    XC = W[N_CONTROLS : N_CONTROLS + ns * d, :]
+    ends = XC[ns * (d - 1) :, :] if radau else W[N_CONTROLS + ns * d :, :]
     X0 = ca.horzcat(x_start, ends[:, : N - 1])
     PAR = ca.reshape(par[:n_road], 2 * d + ROAD_EXTRA, N)
     RIDER = ca.repmat(par[n_road : n_road + n_rider], 1, N)
@@ -494,6 +560,7 @@ def build_transcription(
         nlp=nlp,
         rider_parameters=rider_parameters,
         derivatives=derivatives,
+        n_states=ns,
     )
 
 
@@ -518,8 +585,8 @@ def variable_bounds(
     p = tr.params
     d = tr.scheme.degree
     lim = p.limits
-    x_lo = np.array([lim.v_min_mps, 0.0, 0.0])
-    x_hi = np.array([lim.v_max_mps, sof_max, 1.0])
+    x_lo = np.array([lim.v_min_mps, 0.0, 0.0, p.motor.thermal_ambient_c - 50.0][: tr.n_states])
+    x_hi = np.array([lim.v_max_mps, sof_max, 1.0, p.motor.thermal_cutoff_c][: tr.n_states])
     u_lo = np.zeros(N_CONTROLS)
     e_hi = p.rider.p_max_w if rider_model(p).lifts_excess_power else 0.0
     u_hi = np.array(
@@ -530,9 +597,10 @@ def variable_bounds(
     n_ends = 0 if tr.radau else 1
     blk_lo = np.concatenate([u_lo / us, np.tile(x_lo / xs, d + n_ends)])
     blk_hi = np.concatenate([u_hi / us, np.tile(x_hi / xs, d + n_ends)])
-    x0 = np.asarray(x_initial, dtype=float) / xs
+    x0 = full_initial_state(p, x_initial) / xs
     lbx = np.concatenate([x0, np.tile(blk_lo, tr.n_intervals)])
     ubx = np.concatenate([x0, np.tile(blk_hi, tr.n_intervals)])
-    if soc_final_min is not None:
-        lbx[-1] = max(lbx[-1], soc_final_min)
+    if soc_final_min is not None:  # the final node's SOC (T_m, if carried, comes after it)
+        k = tr.n_variables - tr.n_states + 2
+        lbx[k] = max(lbx[k], soc_final_min)
     return lbx, ubx
