@@ -15,8 +15,11 @@ from ebike_ocp.params.riders import load_rider
 
 
 def _params(rider: str) -> Params:
-    if rider == "eu-pedelec":  # the motor's temperature as a fourth state (issue 23, item 4)
-        return with_ebike(load_rider("trained-amateur").apply(Params()), "eu-pedelec")
+    if rider.startswith("eu-pedelec"):  # the motor's temperature as a state (issue 23, item 4)
+        p = with_ebike(load_rider("trained-amateur").apply(Params()), "eu-pedelec")
+        if rider.endswith("steps"):  # ... and the lag of rider power (item 5): 5 states
+            p = p.replace(limits={"rider_step_max_w": 50.0, "climb_min_power_w": 50.0})
+        return p
     return load_rider(rider).apply(Params()) if rider != "paper" else Params()
 
 
@@ -39,6 +42,8 @@ def _reference(tr, name: str) -> ca.Function:
     ("trained-amateur", "legendre", True),
     ("eu-pedelec", "radau", False),
     ("eu-pedelec", "legendre", True),
+    ("eu-pedelec-steps", "radau", True),
+    ("eu-pedelec-steps", "legendre", False),
 ])
 def test_windowed_derivatives_equal_casadis(rider: str, scheme: str,
                                             rider_parameters: bool) -> None:
@@ -63,9 +68,8 @@ def test_windowed_derivatives_equal_casadis(rider: str, scheme: str,
                                        rtol=1e-9, atol=1e-9, err_msg=name)
     # both rider models are covered: the paper's and the critical-power one (its lifted kink),
     # and both state layouts (with the motor's temperature: 4 states)
-    assert rider_model(p).name == {"paper": "force-fatigue", "trained-amateur": "critical-power",
-                                   "eu-pedelec": "critical-power"}[rider]
-    assert tr.n_states == (4 if rider == "eu-pedelec" else 3)
+    assert rider_model(p).name == ("force-fatigue" if rider == "paper" else "critical-power")
+    assert tr.n_states == {"eu-pedelec": 4, "eu-pedelec-steps": 5}.get(rider, 3)
 
 
 def test_gather_sums_the_overlaps() -> None:

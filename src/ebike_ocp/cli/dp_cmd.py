@@ -209,6 +209,10 @@ def _report(s: dict) -> None:
         f"solve {s['solve_time_s']:.2f} s (backward {s['backward_time_s']:.2f} s, forward "
         f"{s['forward_time_s']:.2f} s)  peak memory {s['peak_memory_mb']:.0f} MB"
     )
+    steps = s.get("rider_power_steps")
+    if steps is not None and steps.get("limited"):
+        typer.echo(f"rider power steps: {steps['how']} ({steps['jumps_over_step']} jumps over "
+                   f"{steps['step_w']:.0f} W at steady grade in this plan)")
     heat = s.get("motor_heat")
     if heat is not None and not heat.get("modelled", False):
         # the DP's grid is (v, SOF, SOC): the motor's temperature is not a state of it

@@ -182,13 +182,16 @@ def _check_spacing(rte: Any, replan_every: float, dx: float) -> None:
 
 
 def _annotate(run: Any, goal: Any, rider_spec: Any, params: Any, rte: Any) -> None:
-    """The MPC run's summary with its goal, rider, intensity and how to reproduce it."""
+    """The MPC run's summary with its goal, rider, intensity, rider-power steps and how to
+    reproduce it."""
+    from ebike_ocp.metrics.followable import attach_rider_power_steps
     from ebike_ocp.metrics.intensity import attach_intensity
 
     run.summary["goal"] = goal.to_dict()
     attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
     attach_intensity(run.summary, run.trace.table["time_s"].to_numpy(),
                      run.trace.table["p_rider_w"].to_numpy())
+    attach_rider_power_steps(run.trace.table, run.summary, params)
     run.summary["reproduce"] = provenance(rte.source)
 
 

@@ -26,6 +26,7 @@ from ebike_ocp.dp.table import Decision, DPTable
 from ebike_ocp.dp.transitions import integrate_segment
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import MeshInputs, Road, default_scheme, mesh_inputs
+from ebike_ocp.metrics.followable import is_limited, step_excess_w
 from ebike_ocp.model import mean_assist_factor, motor_model, rider_model
 from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
@@ -184,10 +185,15 @@ def forward(
     cells = CellRows()  # the ride's rows: road cells of tracked stages, held stages whole
     ways = dict.fromkeys(WAYS, 0)  # stages ridden each way
     lookahead = settings.forward_law == "best"
+    # a plan a rider can follow (ebike_ocp.metrics.followable): the value function knows no previous
+    # rider power, so the limits choose among its candidate rides of each stage
+    follow = lookahead and is_limited(p)
+    n_candidates = max(settings.forward_candidates, 8) if follow else settings.forward_candidates
+    last: tuple[float, float, float] | None = None  # the last row: P_rider, P_EM, grade
     for i in range(n):
         _t, v, sof, soc = states[i]
         decs = table.decisions(i, v, min(max(sof, 0.0), 1.0), min(max(soc, 0.0), 1.0),
-                               settings.forward_candidates if lookahead else 1)
+                               n_candidates if lookahead else 1)
         if not decs:
             raise InfeasibleError(
                 f"DP forward pass: no feasible control at {mesh.nodes_m[i] / 1000:.2f} km "
@@ -206,8 +212,14 @@ def forward(
             rides = _ride_ways(states[i], decs, i, mesh, road, settings, cadence, p)
             b = 0
             if rides.y_end.shape[1] > 1:
-                b = int(np.argmin(_lookahead_s(table, i + 1, rides.y_end)))
+                cost = _lookahead_s(table, i + 1, rides.y_end)
+                if follow:
+                    cost = _followable_cost(cost, rides, last, states[i], p)
+                b = int(np.argmin(cost))
             stage_rows = rides.rows(b)
+            if follow:
+                c = stage_rows.controls[-1]
+                last = (float(c[0]), float(c[1]), float(stage_rows.grade[-1]))
             cells.extend(stage_rows)
             y1, extra = rides.y_end[:, b], float(rides.limiter_j[b])
             ctrl = np.array(stage_rows.controls)
@@ -229,6 +241,26 @@ def forward(
     out["cells"] = cells
     out["stages_by_way"] = ways
     return out
+
+
+def _followable_cost(cost: np.ndarray, rides: StageRides,
+                     last: tuple[float, float, float] | None, y0: np.ndarray,
+                     p: Params) -> np.ndarray:
+    """The candidate rides' time to go, the ones within the followable limits first (the least
+    excess, when none is: :func:`ebike_ocp.metrics.followable.step_excess_w`, from the last row)."""
+    excess = np.empty(cost.size)
+    for b in range(cost.size):
+        r = rides.rows(b)
+        ctrl = np.array(r.controls, dtype=float).reshape(-1, 3)
+        v_start = [float(y0[1])] + [float(s[1]) for s in r.states[:-1]]
+        if last is not None:
+            pr, pm = np.r_[last[0], ctrl[:, 0]], np.r_[last[1], ctrl[:, 1]]
+            g, v = np.r_[last[2], r.grade], np.r_[v_start[0], v_start]
+        else:
+            pr, pm, g, v = ctrl[:, 0], ctrl[:, 1], np.array(r.grade), np.array(v_start)
+        excess[b] = step_excess_w(p, pr, pm, g, v)
+    ok = excess <= 1e-6
+    return np.where(ok, cost, np.inf) if ok.any() else excess
 
 
 def _ride_ways(y0: np.ndarray, decs: list[Decision], i: int, mesh: MeshInputs, road: Road,

@@ -10,7 +10,7 @@ if TYPE_CHECKING:
     from ebike_ocp.ocp.settings import OcpSettings
     from ebike_ocp.ocp.transcription import Transcription
 
-from ebike_ocp.ocp.transcription import STATE_NAMES
+from ebike_ocp.ocp.transcription import state_names
 
 
 def constraint_violations(tr: Transcription, raw: dict[str, Any]) -> dict[str, float]:
@@ -20,7 +20,7 @@ def constraint_violations(tr: Transcription, raw: dict[str, Any]) -> dict[str, f
     out: dict[str, float] = {}
     coll_rows = tr.g_groups[0][1]
     coll = viol[:, coll_rows].reshape(tr.n_intervals, -1, tr.n_states)
-    for k, name in enumerate(STATE_NAMES[: tr.n_states]):
+    for k, name in enumerate(state_names(tr.params)):
         out[f"{name} dynamics (collocation)"] = float(coll[:, :, k].max(initial=0.0))
     for name, rows in tr.g_groups[1:]:
         out[name] = float(viol[:, rows].max(initial=0.0))

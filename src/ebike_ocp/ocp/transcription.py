@@ -50,6 +50,14 @@ N_STATES = 3  # v, SOF, SOC: the states of every NLP
 # the NLP, and the plan, are exactly as without it.
 TEMP_ROW = 3
 TEMP_SCALE_C = 100.0
+# ... and the rider power of the interval before (a lag state, after T_m if both), only where the
+# plan's rider power may change by at most ``limits.rider_step_max_w`` between neighbouring
+# intervals of steady grade (issue 23, item 5): each interval's window then holds the power it
+# changes from, so the step limit stays within one window (ocp.derivatives).
+STEP_GRADE_CHANGE = 0.01  # a grade change of 1 point or more frees the step (the road asks)
+CLIMB_GRADE = 0.02  # a climb, for limits.climb_min_power_w
+FREE_STEP_W = 1e4  # the step limit where it does not apply
+STEP_TOL_W = 0.05
 OBJECTIVE_UNIT_S = 10.0  # travel time in units of 10 s keeps IPOPT's multipliers near one
 # P_rider, P_motoring, P_generating, F_brake (P_EM = P_mot - P_gen), and the rider's lifted
 # excess power e >= max(P_rider - P_c, 0) (a rider model with a kink in its fatigue rate,
@@ -79,18 +87,68 @@ BRAKE_WORK_PRICE_S_PER_WH = 0.01
 STATE_NAMES = ("speed", "SOF", "SOC", "motor temperature")
 
 
+def has_step_limit(p: Params) -> bool:
+    """True if the plan's rider power changes by at most ``limits.rider_step_max_w``."""
+    return bool(np.isfinite(p.limits.rider_step_max_w))
+
+
+def state_rows(p: Params) -> dict[str, int]:
+    """The row of each optional state: ``temp`` (T_m, where the motor's heat can bind) and
+    ``lag`` (the previous interval's rider power, with a step limit); absent: not carried."""
+    rows: dict[str, int] = {}
+    if heat_can_bind(p.motor):
+        rows["temp"] = N_STATES
+    if has_step_limit(p):
+        rows["lag"] = N_STATES + len(rows)
+    return rows
+
+
 def n_states(p: Params) -> int:
-    """The NLP's states for ``p``: (v, SOF, SOC), and T_m where the motor's heat can bind."""
-    return N_STATES + 1 if heat_can_bind(p.motor) else N_STATES
+    """The NLP's states for ``p``: (v, SOF, SOC), T_m where the motor's heat can bind, and the
+    previous interval's rider power where the rider's power steps are limited."""
+    return N_STATES + len(state_rows(p))
+
+
+def state_names(p: Params) -> tuple[str, ...]:
+    """The NLP's states' names, in their order."""
+    extra = {"temp": "motor temperature", "lag": "previous rider power"}
+    return STATE_NAMES[:N_STATES] + tuple(extra[k] for k in state_rows(p))
 
 
 def full_initial_state(p: Params, x_initial: np.ndarray) -> np.ndarray:
     """``x_initial`` (v, SOF, SOC) with the windings at ambient appended where the NLP has
-    T_m (a 4-entry state is kept as it is)."""
+    T_m, and a lag of 0 W (its bounds free it at the start) where it has one; a state that
+    already has every entry is kept as it is."""
     x = np.asarray(x_initial, dtype=float).ravel()
-    if x.size == N_STATES and n_states(p) > N_STATES:
-        x = np.append(x, p.motor.thermal_ambient_c)
+    if x.size == N_STATES:
+        rows = state_rows(p)
+        if "temp" in rows:
+            x = np.append(x, p.motor.thermal_ambient_c)
+        if "lag" in rows:
+            x = np.append(x, 0.0)
     return x
+
+
+def step_and_floor_w(p: Params, grades: np.ndarray, weights: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each interval's rider-power step limit from the interval before, W, its grade change
+    from it where that is STEP_GRADE_CHANGE or more (0 elsewhere), and its least rider + motor
+    power, W (on a climb, grade over CLIMB_GRADE). The NLP allows a step of the limit plus
+    m g v |grade change| (what the road's change asks of the power at speed v): the limit
+    alone where the grade changes by less than a point. Without a limit the step is
+    FREE_STEP_W. An interval's grade is the quadrature of its collocation points' grades
+    (``weights``: the scheme's B; None: their mean), which is the rise over its length, the
+    plan's row grade, to the quadrature's order."""
+    gp = np.asarray(grades, dtype=float)
+    w = np.full(gp.shape[1], 1.0 / gp.shape[1]) if weights is None else np.asarray(weights)
+    g = gp @ (w / w.sum())
+    dg = np.abs(np.diff(g, prepend=g[:1]))
+    # the limit less IPOPT's tolerance, so that the plan's steps are within it, not at it
+    step_max = (p.limits.rider_step_max_w - STEP_TOL_W) if has_step_limit(p) else FREE_STEP_W
+    step = np.full(g.size, step_max)
+    grade_step = np.where(dg < STEP_GRADE_CHANGE, 0.0, dg)
+    floor = np.where(g > CLIMB_GRADE, p.limits.climb_min_power_w, 0.0)
+    return step, floor, grade_step
 # The paper rider's fatigue parameters that are NLP parameters, as factors of the nominal
 # values (another rider model has its own ``identified_fields``: see n_rider_parameters).
 RIDER_PARAMETERS = RIDER_FATIGUE_FIELDS
@@ -108,7 +166,10 @@ N_RIDER_PARAMETERS = n_rider_parameters(Params())  # the paper's rider: k, R, MV
 # model.assist) and the reference elapsed time since the start (a critical-power rider's
 # long-ride decline; ocp.solve.interval_ref_times_s). The rows after the 2 d road points:
 LENGTH_ROW, RATIO_ROW, ELAPSED_ROW = 0, 1, 2
-ROAD_EXTRA = 3
+# ... and the largest rider-power step from the interval before and the least rider + motor
+# power (a plan a rider can follow: step_and_floor_w)
+STEP_ROW, FLOOR_ROW, GRADE_STEP_ROW = 3, 4, 5
+ROAD_EXTRA = 6
 
 
 def default_assist_ratio(p: Params, n_intervals: int) -> np.ndarray:
@@ -145,8 +206,9 @@ class Scaling:
     @classmethod
     def for_params(cls, p: Params) -> Scaling:
         p_em_ref = max(p.motor.p_motoring_max_w, p.motor.p_regen_max_w, 1.0)
+        extra = {"temp": TEMP_SCALE_C, "lag": p.rider.p_max_w}
         return cls(
-            state=np.array([10.0, 1.0, 1.0, TEMP_SCALE_C][: n_states(p)]),
+            state=np.array([10.0, 1.0, 1.0, *(extra[k] for k in state_rows(p))]),
             control=np.array([p.rider.p_max_w, p_em_ref, p_em_ref, 100.0, p.rider.p_max_w]),
         )
 
@@ -168,7 +230,7 @@ class Transcription:
     solver: ca.Function
     n_w: int  # variables per interval block
     n_g: int  # constraints per interval
-    g_groups: tuple[tuple[str, slice], ...]  # name and rows (within one interval's block)
+    g_groups: tuple[tuple[str, slice | np.ndarray], ...]  # name, rows in a block
     build_time_s: float
     params: Params
     nlp: dict[str, ca.MX]
@@ -209,7 +271,9 @@ class Transcription:
         ratio = default_assist_ratio(self.params, n) if assist_ratio is None else assist_ratio
         ratio = np.asarray(ratio, dtype=float).reshape(n, 1)
         elapsed = np.zeros(n) if elapsed_s is None else np.asarray(elapsed_s, float).reshape(n)
-        route = np.hstack([grades, winds, h[:, None], ratio, elapsed[:, None]]).ravel()
+        step, floor, grade_step = step_and_floor_w(self.params, grades, self.scheme.B[1:])
+        route = np.hstack([grades, winds, h[:, None], ratio, elapsed[:, None], step[:, None],
+                           floor[:, None], grade_step[:, None]]).ravel()
         return np.concatenate([route, rider_factors(rider, self.params.rider),
                                [force_limit_factor, secondary]])
 
@@ -235,6 +299,23 @@ class Transcription:
     @property
     def radau(self) -> bool:
         return self.scheme.scheme == "radau"
+
+    def _pad_guess(self, nodes: np.ndarray, controls: np.ndarray,
+                   coll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A guess's optional states: the windings at ambient throughout, the lag the rider
+        power of the interval before (its own at the start)."""
+        rows = state_rows(self.params)
+        extra_n, extra_c = [], []
+        if "temp" in rows:
+            amb = self.params.motor.thermal_ambient_c
+            extra_n.append(np.full(nodes.shape[1], amb))
+            extra_c.append(np.full(coll.shape[1:], amb))
+        if "lag" in rows:
+            pr = np.asarray(controls[0], dtype=float)
+            extra_n.append(np.concatenate([pr[:1], pr]))
+            extra_c.append(np.broadcast_to(pr[None, :], coll.shape[1:]).copy())
+        return (np.vstack([nodes, *extra_n]),
+                np.concatenate([coll, np.stack(extra_c)], axis=0))
 
     def _blocks(self, w: np.ndarray) -> np.ndarray:
         return (np.asarray(w, dtype=float).ravel()[self.n_states:]
@@ -269,10 +350,8 @@ class Transcription:
         if controls.shape[0] == 4:
             controls = np.vstack([controls, initial_excess_w(self.params, controls[0])])
         N, d, ns = self.n_intervals, self.scheme.degree, self.n_states
-        if nodes.shape[0] < ns:  # a guess without T_m: the windings at ambient throughout
-            amb = self.params.motor.thermal_ambient_c
-            nodes = np.vstack([nodes, np.full((1, nodes.shape[1]), amb)])
-            coll = np.concatenate([coll, np.full((1, *coll.shape[1:]), amb)], axis=0)
+        if nodes.shape[0] < ns:  # a guess of (v, SOF, SOC) only
+            nodes, coll = self._pad_guess(nodes, controls, coll)
         xs, us = self.scaling.state, self.scaling.control
         W = np.empty((self.n_w, N))
         W[0:N_CONTROLS] = controls / us[:, None]
@@ -288,10 +367,10 @@ def motor_heat_columns(tr: Transcription, parts: dict[str, np.ndarray]) -> dict[
     """plan.csv's ``motor_temp_c`` (at the nodes) and how the NLP modelled it, for an NLP that
     carries T_m (``tr.unpack``'s ``parts``); {} for one that does not (``motor_heat`` then
     evaluates the heat on the plan afterwards and says so)."""
-    if tr.n_states <= N_STATES:
+    if "temp" not in state_rows(tr.params):
         return {}
     return {
-        "motor_temp_c": parts["nodes"][TEMP_ROW],
+        "motor_temp_c": parts["nodes"][state_rows(tr.params)["temp"]],
         "motor_heat_how": (
             "a state of the NLP: T_m with dT/dt = (T_amb + dT_r (P_assist / P_rated)^2 - T_m) "
             "/ tau at every collocation point, and the drive's linear derate P_assist <= "
@@ -317,7 +396,10 @@ def _interval_function(
     constants fold, which makes the derivatives about 20 % cheaper)."""
     d = scheme.degree
     ns = n_states(p)
-    heat = ns > N_STATES  # the motor's temperature is a state (model.motor_thermal)
+    rows = state_rows(p)
+    heat = "temp" in rows  # the motor's temperature is a state (model.motor_thermal)
+    temp_row = rows.get("temp", TEMP_ROW)
+    lag_row = rows.get("lag")  # the previous interval's rider power (a step limit)
     thermal = thermal_of(p.motor)
     xs = ca.DM(scaling.state)
     us = ca.DM(scaling.control)
@@ -360,8 +442,10 @@ def _interval_function(
         # the motoring control is a command the drive may fade with speed (an assist cut-off)
         p_assist = p_mot * motor.command_fade(v)
         if heat:
-            heat_margin.append(derate_margin_w(phys[j][TEMP_ROW], p_assist,
+            heat_margin.append(derate_margin_w(phys[j][temp_row], p_assist,
                                                p.motor.p_motoring_max_w, thermal) / us[1])
+        if j == 0 and p.limits.climb_min_power_w > 0.0:  # no coasting on a climb
+            heat_margin.append((p_rider + p_assist - par[2 * d + FLOOR_ROW]) / us[0])
         if j == 0:
             continue
         grade, headwind = par[j - 1], par[d + j - 1]
@@ -373,12 +457,25 @@ def _interval_function(
         )
         f_x = per_metre(rates, v)  # d/dx, physical
         if heat:  # the windings heat with the delivered assist (p_assist >= 0: no smoothing)
-            f_x = (*f_x, dtemp_dt_k_per_s(phys[j][TEMP_ROW], p_assist, p.motor.p_rated_w,
+            f_x = (*f_x, dtemp_dt_k_per_s(phys[j][temp_row], p_assist, p.motor.p_rated_w,
                                           thermal) / v)
+        if lag_row is not None:
+            f_x = (*f_x, 0.0 * v)  # a placeholder: the lag's rows are algebraic (below)
         f_x = ca.vertcat(*f_x)
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
-        coll_res.append(h * f_x / xs - xp)
+        res = h * f_x / xs - xp
+        if lag_row is not None:  # the lag holds this interval's rider power at every point
+            res[lag_row] = points[j][lag_row] - p_rider / xs[lag_row]
+        coll_res.append(res)
     x_end = sum(scheme.D[r] * points[r] for r in range(d + 1))
+    if lag_row is not None:  # ... and so at the interval's end (Legendre extrapolates)
+        x_end[lag_row] = p_rider / xs[lag_row]
+    step_margin = []
+    if lag_row is not None:  # |P_rider - the interval before's| <= the step limit
+        weight_n = p.total_mass_kg * p.environment.gravity_mps2
+        step = par[2 * d + STEP_ROW] + weight_n * phys[0][0] * par[2 * d + GRADE_STEP_ROW]
+        change = p_rider - phys[0][lag_row]
+        step_margin = [(step - change) / us[0], (step + change) / us[0]]
     # The model's functions recompute the rider's derived constants (F_th_iso, ...) at every
     # use; with k, R, MVC symbolic that would be done at every point and in every derivative,
     # so common subexpressions are merged once here.
@@ -388,7 +485,8 @@ def _interval_function(
     # the lift's epigraph: e >= P - P_c (e >= 0 is its bound)
     lift_margin = [(excess - rider.excess_power_w(p_rider, elapsed)) / us[0]] if lift else []
     outputs = ca.cse([ca.vertcat(*coll_res), x_end,
-                      ca.vertcat(*force_margin, *motor_margin, *lift_margin, *heat_margin)])
+                      ca.vertcat(*force_margin, *motor_margin, *lift_margin, *heat_margin,
+                                 *step_margin)])
     return ca.Function(
         "interval",
         [x0, u, xc, par, rf],
@@ -467,16 +565,19 @@ def secondary_objective(p: Params, soc_final: Any, rider_work_j: Any, brake_work
 
 
 def _constraint_groups(p: Params, d: int, radau: bool
-                       ) -> tuple[tuple[tuple[str, slice], ...], int]:
-    """The named groups of an interval's constraint rows (slices of its block) and the
-    block's row count, for ``d`` collocation points (Radau: no continuity rows)."""
+                       ) -> tuple[tuple[tuple[str, slice | np.ndarray], ...], int]:
+    """The named groups of an interval's constraint rows (slices or indices of its block) and
+    the block's row count, for ``d`` collocation points (Radau: no continuity rows)."""
     ns = n_states(p)
     n_coll, n_force = ns * d, d + 1
     n_motor = 2 * (d + 1) if motor_model(p).limits_depend_on_state else 0
     n_ratio = len(motor_model(p).command_margins_w(0.0, 0.0, 0.0))
     n_lift = 1 if rider_model(p).lifts_excess_power else 0
-    n_heat = d + 1 if ns > N_STATES else 0
-    n_margin = n_force + n_motor + n_ratio + n_lift + n_heat
+    rows = state_rows(p)
+    n_heat = d + 1 if "temp" in rows else 0
+    n_floor = 1 if p.limits.climb_min_power_w > 0.0 else 0
+    n_step = 2 if "lag" in rows else 0
+    n_margin = n_force + n_motor + n_ratio + n_lift + n_heat + n_floor + n_step
     n_cont = 0 if radau else ns
     groups = (
         ("collocation", slice(0, n_coll)),
@@ -488,10 +589,23 @@ def _constraint_groups(p: Params, d: int, radau: bool
           slice(n_coll + n_force + n_motor, n_coll + n_force + n_motor + n_ratio)),)
         if n_ratio else ()) + (
         (("rider excess power e >= P_rider - P_c",
-          slice(n_coll + n_margin - n_heat - n_lift, n_coll + n_margin - n_heat)),)
-        if n_lift else ()) + (
-        (("motor thermal derate P_assist <= P_peak (T_cut - T_m) / (T_cut - T_derate)",
-          slice(n_coll + n_margin - n_heat, n_coll + n_margin)),) if n_heat else ())
+          slice(n_coll + n_force + n_motor + n_ratio,
+                n_coll + n_force + n_motor + n_ratio + n_lift)),)
+        if n_lift else ())
+    # the rows after the lift's: the derate at each point (j = 0 first), the climb's floor
+    # after the first point's derate, the step limit last
+    at = n_coll + n_force + n_motor + n_ratio + n_lift
+    heat_rows = [at + k + (1 if (k > 0 and n_floor) else 0) for k in range(n_heat)]
+    floor_rows = [at + (1 if n_heat else 0)] if n_floor else []
+    if heat_rows:
+        groups += (("motor thermal derate P_assist <= P_peak (T_cut - T_m) / (T_cut - T_derate)",
+                    np.array(heat_rows)),)
+    if floor_rows:
+        groups += (("climb floor P_rider + P_assist >= limits.climb_min_power_w",
+                    np.array(floor_rows)),)
+    if n_step:
+        groups += (("rider power step |P_rider - P_rider before| <= limits.rider_step_max_w",
+                    slice(n_coll + n_margin - n_step, n_coll + n_margin)),)
     n_g = n_coll + n_margin + n_cont
     return groups, n_g
 
@@ -585,8 +699,11 @@ def variable_bounds(
     p = tr.params
     d = tr.scheme.degree
     lim = p.limits
-    x_lo = np.array([lim.v_min_mps, 0.0, 0.0, p.motor.thermal_ambient_c - 50.0][: tr.n_states])
-    x_hi = np.array([lim.v_max_mps, sof_max, 1.0, p.motor.thermal_cutoff_c][: tr.n_states])
+    rows = state_rows(p)
+    lo_extra = {"temp": p.motor.thermal_ambient_c - 50.0, "lag": 0.0}
+    hi_extra = {"temp": p.motor.thermal_cutoff_c, "lag": p.rider.p_max_w}
+    x_lo = np.array([lim.v_min_mps, 0.0, 0.0, *(lo_extra[k] for k in rows)])
+    x_hi = np.array([lim.v_max_mps, sof_max, 1.0, *(hi_extra[k] for k in rows)])
     u_lo = np.zeros(N_CONTROLS)
     e_hi = p.rider.p_max_w if rider_model(p).lifts_excess_power else 0.0
     u_hi = np.array(
@@ -600,6 +717,8 @@ def variable_bounds(
     x0 = full_initial_state(p, x_initial) / xs
     lbx = np.concatenate([x0, np.tile(blk_lo, tr.n_intervals)])
     ubx = np.concatenate([x0, np.tile(blk_hi, tr.n_intervals)])
+    if "lag" in rows:  # the power before the start is free: the first interval's is not bound
+        lbx[rows["lag"]], ubx[rows["lag"]] = 0.0, p.rider.p_max_w / xs[rows["lag"]]
     if soc_final_min is not None:  # the final node's SOC (T_m, if carried, comes after it)
         k = tr.n_variables - tr.n_states + 2
         lbx[k] = max(lbx[k], soc_final_min)

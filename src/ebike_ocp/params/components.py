@@ -352,6 +352,21 @@ class Limits:
     )
     brake_max_n: float = param(2000.0, "assumption: more than any descent here needs", lo=0.0,
                                hi=50000.0)
+    # A plan a rider can follow (issue 23, item 5; docs/model.md, "A plan a rider can follow"):
+    # the NLP's rider power changes by at most this between neighbouring intervals where the
+    # grade changes by less than 1 point, and on a climb (over 2 %) rider and motor together
+    # deliver at least climb_min_power_w. inf / 0: off (the plan the optimum gives).
+    rider_step_max_w: float = param(
+        math.inf, "choice: inf, no limit (the fastest plan); issue 23 asks for 50 W between "
+        "neighbouring rows for a plan a rider can follow", lo=1.0, hi=2000.0,
+        allow_inf=True,
+        doc="largest change of rider power between neighbouring intervals of steady grade, W",
+    )
+    climb_min_power_w: float = param(
+        0.0, "choice: 0, none; issue 23 asks that rider and motor never both drop to zero on a "
+        "climb", lo=0.0, hi=1000.0,
+        doc="least rider + motor power on a climb steeper than 2 %, W",
+    )
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ebike_ocp.io.atomic import write_text_atomic
 from ebike_ocp.io.provenance import provenance
+from ebike_ocp.metrics.followable import attach_rider_power_steps
 from ebike_ocp.metrics.intensity import attach_intensity
 from ebike_ocp.metrics.motor_heat import attach_motor_heat
 from ebike_ocp.plan.plan import Plan
@@ -32,6 +33,8 @@ def write_plan_outputs(
                          plan.table["p_rider_w"].to_numpy())
     # the motor's temperature on the plan (evaluated, not modelled: ebike_ocp.metrics.motor_heat)
     plan = dataclasses.replace(plan, table=attach_motor_heat(plan.table, plan.summary))
+    # can a rider follow it: its rider-power steps (ebike_ocp.metrics.followable)
+    attach_rider_power_steps(plan.table, plan.summary)
     if route is not None:
         plan = dataclasses.replace(plan, table=add_positions(plan.table, route),
                                    summary={**plan.summary, "reproduce": provenance(route.source)})

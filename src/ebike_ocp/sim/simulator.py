@@ -32,6 +32,7 @@ import pandas as pd
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.mesh.road import Road, UniformRoadLookup
+from ebike_ocp.metrics.followable import CLIMB_GRADE, allowed_step_w, is_limited, limits_of
 from ebike_ocp.model import (
     battery_chemical_power_w,
     battery_loss_w,
@@ -201,7 +202,7 @@ def simulate(
         )
     )
     counters = dict.fromkeys(_COUNTERS, 0)
-    decide = _Decider(route, p, strategy, cad, headwind_offset_mps, counters)
+    decide = _Decider(route, p, strategy, cad, headwind_offset_mps, counters, nodes)
 
     t, x, v = 0.0, 0.0, float(p.initial.v_mps)
     sof, soc = float(p.initial.sof), float(p.initial.soc)
@@ -219,8 +220,10 @@ def simulate(
         action, omega = decision.action, decision.cadence_radps
         f_rider, pem, brake = action.f_rider_n, action.p_em_w, action.brake_n
         if next_node <= n_rows and x >= nodes[next_node] - 1e-3:
-            rows.append((nodes[next_node], t, v, sof, soc, crank_power_w(f_rider, omega, p),
+            p_row = float(crank_power_w(f_rider, omega, p))
+            rows.append((nodes[next_node], t, v, sof, soc, p_row,
                          motor_power_delivered_w(pem, v, p), brake, omega, decide.temp_c))
+            decide.follow.reached(min(next_node, n_rows - 1), p_row)
             next_node += 1
         if x >= length - 1e-3:
             break
@@ -252,7 +255,8 @@ def simulate(
 # the ride's counters, energies (J) and step log columns
 _COUNTERS = (
     "steps", "rider_clipped_steps", "rider_force_clipped_steps", "rider_power_clipped_steps",
-    "motor_clipped_steps", "motor_derated_steps", "battery_limited_steps",
+    "motor_clipped_steps", "motor_derated_steps", "rider_step_limited_steps",
+    "battery_limited_steps",
     "speed_limit_brake_steps", "stops", "forced_rests",
 )
 _ENERGIES = (
@@ -310,7 +314,7 @@ class _Decider:
 
     def __init__(self, route: Route, p: Params, strategy: Strategy, cad: CadenceTable,
                  headwind_offset_mps: Callable[[float, float], float] | None,
-                 counters: dict[str, int]) -> None:
+                 counters: dict[str, int], nodes: np.ndarray) -> None:
         self.route, self.p, self.strategy, self.cad = route, p, strategy, cad
         self.headwind_offset_mps = headwind_offset_mps
         self.counters = counters
@@ -319,6 +323,7 @@ class _Decider:
         self.cad_floor = cad.cadence(p.limits.v_min_mps)
         self.thermal = thermal_of(p.motor)
         self.temp_c = float(self.thermal.ambient_c)
+        self.follow = _Follow(p, route, nodes, counters)
 
     def heat(self, p_em_w: float, dt: float) -> None:
         """Step the windings' temperature over ``dt`` at the delivered motor power (exact)."""
@@ -345,6 +350,9 @@ class _Decider:
             f_req = float(pedal_force_n(float(cmd.p_rider_w), max(omega, self.cad_floor), p))
         else:
             f_req = 0.0
+        if self.follow.on and v > p.limits.v_min_mps:
+            f_req = self.follow.force_n(f_req, float(cmd.p_em_w), v, x,
+                                        max(omega, self.cad_floor))
         if t < forced_rest_until:
             f_req, cmd = 0.0, Command(p_em_w=0.0, rest=True, mode="forced rest")
         ratio = None if not cmd.assist_mode else mode_ratio(p.motor, cmd.assist_mode)
@@ -361,6 +369,45 @@ class _Decider:
         return _Decision(Action(act.f_rider_n, act.p_em_w, brake, grade, hw), omega, f_max,
                          act.force_clipped, act.power_clipped, act.motor_clipped or derated,
                          bool(cmd.rest), cmd.mode)
+
+
+class _Follow:
+    """A plan a rider can follow (``metrics.followable``): the rider's power changes from
+    one row to the next by at most ``limits.rider_step_max_w`` (plus what a grade change of a
+    point or more asks), and rider + motor deliver at least ``limits.climb_min_power_w`` on a
+    climb, whatever the strategy asks (``rider_step_limited_steps`` counts the steps changed).
+    Off (``on`` False) without the limits."""
+
+    def __init__(self, p: Params, route: Route, nodes: np.ndarray,
+                 counters: dict[str, int]) -> None:
+        self.p, self.nodes, self.counters = p, nodes, counters
+        self.on = is_limited(p)
+        self.row_grades = route.segment_grades(nodes) if self.on else np.zeros(len(nodes))
+        self.last_row, self.last_p_w = -1, math.nan
+
+    def reached(self, row: int, p_rider_w: float) -> None:
+        """The ride reached ``row`` with the rider at ``p_rider_w``."""
+        self.last_row, self.last_p_w = row, p_rider_w
+
+    def force_n(self, f_req: float, p_em_w: float, v: float, x: float, omega: float) -> float:
+        """The pedal force ``f_req`` at cadence ``omega`` with the limits: its power within
+        the allowed step of the last row's and, on a climb, at least the floor less the
+        motor's."""
+        p = self.p
+        p_req = float(crank_power_w(f_req, omega, p))
+        r = min(int(np.searchsorted(self.nodes, x + 1e-6, side="right")) - 1,
+                len(self.nodes) - 2)
+        step_max, floor = limits_of(p)
+        p_new = p_req
+        if math.isfinite(step_max) and self.last_row >= 0:
+            dg = float(self.row_grades[r] - self.row_grades[self.last_row])
+            allowed = float(allowed_step_w(p, v, dg))
+            p_new = min(max(p_req, self.last_p_w - allowed), self.last_p_w + allowed)
+        if floor > 0.0 and self.row_grades[r] > CLIMB_GRADE:
+            p_new = max(p_new, floor - max(p_em_w, 0.0))
+        if p_new != p_req:
+            self.counters["rider_step_limited_steps"] += 1
+        return float(pedal_force_n(p_new, omega, p)) if p_new > 0.0 else 0.0
 
 
 def _sim_stats(route: Route, p: Params, strategy: Strategy, s: SimSettings,
