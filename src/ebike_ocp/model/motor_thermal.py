@@ -27,20 +27,26 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.model.backend import fmax, smooth_pos
-from ebike_ocp.params.components import Motor
+from ebike_ocp.params.components import Motor, MotorParameters
 from ebike_ocp.params.motor_thermal import MotorThermal
 
 
-def heat_can_bind(m: Motor) -> bool:
+def heat_can_bind(m: MotorParameters) -> bool:
     """True if the motor's heat can ever derate it: its peak is above its continuous rating.
     (From ambient, power at most the rating keeps the windings below the derate onset, which
-    the rating settles at: the thermal state then changes nothing and no method carries it.)"""
-    return bool(m.p_motoring_max_w > m.p_rated_w and m.p_motoring_max_w > 0.0)
+    the rating settles at: the thermal state then changes nothing and no method carries it.)
+    A motor section without a rating (not a :class:`Motor`) never derates."""
+    return bool(m.p_motoring_max_w > rated_power_w(m) and m.p_motoring_max_w > 0.0)
 
 
-def thermal_of(m: Motor) -> MotorThermal:
-    """The thermal model of motor section ``m``."""
-    return MotorThermal.of(m)
+def rated_power_w(m: MotorParameters) -> float:
+    """The continuous rating of motor section ``m``, W (its peak where it has no rating)."""
+    return float(m.p_rated_w) if isinstance(m, Motor) else float(m.p_motoring_max_w)
+
+
+def thermal_of(m: MotorParameters) -> MotorThermal:
+    """The thermal model of motor section ``m`` (the defaults for a section without one)."""
+    return MotorThermal.of(m) if isinstance(m, Motor) else MotorThermal()
 
 
 def steady_temperature_c(p_em_w: Any, p_rated_w: float, th: MotorThermal) -> Any:

@@ -39,6 +39,7 @@ from ebike_ocp.model.motor_thermal import (
     derate_margin_w,
     dtemp_dt_k_per_s,
     heat_can_bind,
+    rated_power_w,
     thermal_of,
 )
 from ebike_ocp.ocp.derivatives import windowed_nlp
@@ -123,7 +124,7 @@ def full_initial_state(p: Params, x_initial: np.ndarray) -> np.ndarray:
     if x.size == N_STATES:
         rows = state_rows(p)
         if "temp" in rows:
-            x = np.append(x, p.motor.thermal_ambient_c)
+            x = np.append(x, thermal_of(p.motor).ambient_c)
         if "lag" in rows:
             x = np.append(x, 0.0)
     return x
@@ -307,7 +308,7 @@ class Transcription:
         rows = state_rows(self.params)
         extra_n, extra_c = [], []
         if "temp" in rows:
-            amb = self.params.motor.thermal_ambient_c
+            amb = thermal_of(self.params.motor).ambient_c
             extra_n.append(np.full(nodes.shape[1], amb))
             extra_c.append(np.full(coll.shape[1:], amb))
         if "lag" in rows:
@@ -455,19 +456,19 @@ def _interval_function(
             v, sof, soc, p_rider, p_em, brake, cadence, grade, headwind, p, p_batt_w=p_batt,
             rider=rider, elapsed_s=elapsed, excess_w=excess,
         )
-        f_x = per_metre(rates, v)  # d/dx, physical
+        rates_x: list[Any] = list(per_metre(rates, v))  # d/dx, physical
         if heat:  # the windings heat with the delivered assist (p_assist >= 0: no smoothing)
-            f_x = (*f_x, dtemp_dt_k_per_s(phys[j][temp_row], p_assist, p.motor.p_rated_w,
-                                          thermal) / v)
+            rates_x.append(dtemp_dt_k_per_s(phys[j][temp_row], p_assist, rated_power_w(p.motor),
+                                            thermal) / v)
         if lag_row is not None:
-            f_x = (*f_x, 0.0 * v)  # a placeholder: the lag's rows are algebraic (below)
-        f_x = ca.vertcat(*f_x)
+            rates_x.append(0.0 * v)  # a placeholder: the lag's rows are algebraic (below)
+        f_x = ca.vertcat(*rates_x)
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
-        res = h * f_x / xs - xp
+        res: Any = h * f_x / xs - xp
         if lag_row is not None:  # the lag holds this interval's rider power at every point
             res[lag_row] = points[j][lag_row] - p_rider / xs[lag_row]
         coll_res.append(res)
-    x_end = sum(scheme.D[r] * points[r] for r in range(d + 1))
+    x_end: Any = sum(scheme.D[r] * points[r] for r in range(d + 1))
     if lag_row is not None:  # ... and so at the interval's end (Legendre extrapolates)
         x_end[lag_row] = p_rider / xs[lag_row]
     step_margin = []
@@ -579,7 +580,7 @@ def _constraint_groups(p: Params, d: int, radau: bool
     n_step = 2 if "lag" in rows else 0
     n_margin = n_force + n_motor + n_ratio + n_lift + n_heat + n_floor + n_step
     n_cont = 0 if radau else ns
-    groups = (
+    groups: tuple[tuple[str, slice | np.ndarray], ...] = (
         ("collocation", slice(0, n_coll)),
         ("rider force limit F_rider <= F_max", slice(n_coll, n_coll + n_force)),
         ("continuity", slice(n_coll + n_margin, n_coll + n_margin + n_cont)),
@@ -700,8 +701,8 @@ def variable_bounds(
     d = tr.scheme.degree
     lim = p.limits
     rows = state_rows(p)
-    lo_extra = {"temp": p.motor.thermal_ambient_c - 50.0, "lag": 0.0}
-    hi_extra = {"temp": p.motor.thermal_cutoff_c, "lag": p.rider.p_max_w}
+    lo_extra = {"temp": thermal_of(p.motor).ambient_c - 50.0, "lag": 0.0}
+    hi_extra = {"temp": thermal_of(p.motor).cutoff_c, "lag": p.rider.p_max_w}
     x_lo = np.array([lim.v_min_mps, 0.0, 0.0, *(lo_extra[k] for k in rows)])
     x_hi = np.array([lim.v_max_mps, sof_max, 1.0, *(hi_extra[k] for k in rows)])
     u_lo = np.zeros(N_CONTROLS)
