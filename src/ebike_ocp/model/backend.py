@@ -22,7 +22,8 @@ _SCALARS = (float, np.float64)
 
 def is_symbolic(*xs: Any) -> bool:
     """True if any argument is a CasADi matrix (SX, MX or DM)."""
-    for x in xs:
+    # a loop, not any(...): no generator on the simulator's hot path
+    for x in xs:  # noqa: SIM110
         if isinstance(x, _CASADI_TYPES):
             return True
     return False
