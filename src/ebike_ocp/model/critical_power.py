@@ -40,6 +40,7 @@ All functions take numbers, numpy arrays or CasADi symbols (through :mod:`model.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -56,6 +57,11 @@ if TYPE_CHECKING:
 # polynomial, defined and smooth at t = 0. w = 0.25 rounds the kink over about a factor of two
 # in duration around TCPmax and moves the curve by at most 0.17 A (at TCPmax itself).
 DECLINE_SHARPNESS = 4
+
+
+def _all_scalars(*xs: Any) -> bool:
+    """True if every argument is a Python or numpy float, an int or None."""
+    return all(x is None or type(x) in (float, int, np.float64) for x in xs)
 
 
 def _q(t_s: Any, r: CpRider) -> Any:
@@ -207,9 +213,14 @@ class CriticalPowerRider(RiderModel):
         by the peak force of the linear torque-cadence relation, F0 = 4 P_max / (l omega_0).
         Without the cap the force of a power limit is infinite at zero cadence (a standstill
         on a steep ramp); the cap binds only below ~1/4 of omega_0 at full power."""
-        cad = np.asarray(cadence_radps, dtype=float)
         f_peak = 4.0 * self.rider.p_max_w / (self.p.bike.crank_length_m
                                              * self.rider.max_cadence_radps)
+        if _all_scalars(sof, cadence_radps, elapsed_s):  # the simulator's steps: no numpy
+            p_scalar = float(self.max_crank_power_w(sof, cadence_radps, elapsed_s))
+            f_scalar = (p_scalar / (self.p.bike.crank_length_m * cadence_radps)
+                        if cadence_radps > 1e-9 else math.inf)
+            return min(f_scalar, f_peak)
+        cad = np.asarray(cadence_radps, dtype=float)
         p_avail = np.asarray(self.max_crank_power_w(sof, cadence_radps, elapsed_s), dtype=float)
         with np.errstate(divide="ignore", invalid="ignore"):
             f_power = np.where(cad > 1e-9, p_avail / (self.p.bike.crank_length_m
