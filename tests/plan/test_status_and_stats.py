@@ -94,3 +94,61 @@ def test_a_ride_reports_typed_simulator_statistics(climb_route, paper_params) ->
     json.dumps(st_.as_dict())
     # a summary that is not a ride's has no simulator statistics
     assert SimStats.from_summary({"method": "nlp", "status": "locally_optimal"}) is None
+
+
+def test_every_method_carries_the_common_typed_summary(paper_params, tmp_path) -> None:
+    """The NLP, the DP, the simulator and the MPC build their summary through one typed
+    PlanSummary: each summary.json holds the common section (method, status, the ride's
+    figures) under the same key set, and reads back into its sections with its settings apart
+    from what the run computed."""
+    import numpy as np
+
+    from ebike_ocp.dp import DPSettings, solve_route_dp
+    from ebike_ocp.mpc.controller import MpcConfig
+    from ebike_ocp.mpc.scenarios import SCENARIOS
+    from ebike_ocp.ocp import OcpSettings, solve_route
+    from ebike_ocp.plan.stats import SimStats
+    from ebike_ocp.plan.summary import (
+        COMMON_KEYS,
+        SETTINGS_KEYS,
+        CommonFigures,
+        PlanSummary,
+        write_summary,
+    )
+    from ebike_ocp.routes import Route
+    from ebike_ocp.sim import AggressiveStrategy, SimSettings, simulate
+    from ebike_ocp.studies.closed_loop import run_mpc
+
+    x = np.linspace(0.0, 6000.0, 121)
+    route = Route.from_profile(x, 40.0 * np.sin(x / 900.0) + 0.02 * x, name="synthetic-6km")
+    p = paper_params
+    summaries = {
+        "nlp": solve_route(route, p, OcpSettings(dx_m=250.0)).plan.summary,
+        "dp": solve_route_dp(route, p, DPSettings(dv_mps=0.88, dsof=0.084,
+                                                  dsoc=0.048)).plan.summary,
+        "sim:aggressive": simulate(route, p, AggressiveStrategy(),
+                                   SimSettings(dt_s=1.0)).plan.summary,
+        "mpc": run_mpc(route, p, SCENARIOS["headwind"],
+                       MpcConfig(dx_m=250.0, max_wall_time_s=3600.0),
+                       SimSettings(dt_s=1.0)).summary,
+    }
+    commons = {m: CommonFigures.from_summary(s) for m, s in summaries.items()}
+    for method, common in commons.items():
+        assert common is not None, method
+        assert common.method == method and common.ride.route == "synthetic-6km"
+        assert set(common.as_dict()) == set(COMMON_KEYS)
+        assert common.as_dict() == {k: summaries[method][k] for k in COMMON_KEYS}
+        # every method says which e-bike and parameters it ran with, as a setting
+        read = PlanSummary.from_dict(summaries[method], SimStats)
+        assert {"ebike", "params"} <= set(read.settings) <= SETTINGS_KEYS
+        assert read.to_dict() == summaries[method]  # the sections are the whole summary
+        assert not set(read.figures) & SETTINGS_KEYS
+    assert PlanSummary.from_dict(summaries["mpc"], SimStats).stats is not None
+    assert PlanSummary.from_dict(summaries["nlp"], SimStats).stats is None
+    # one serialiser: what it writes reads back as the same summary
+    path = write_summary(tmp_path / "summary.json", PlanSummary.from_dict(summaries["nlp"]))
+    assert json.loads(path.read_text()) == json.loads(json.dumps(summaries["nlp"]))
+    with pytest.raises(ValueError, match="common keys"):
+        PlanSummary.from_dict({"method": "nlp"})
+    with pytest.raises(ValueError, match="two sections"):
+        PlanSummary(PlanSummary.from_dict(summaries["nlp"]).common, settings={"status": "x"})

@@ -36,6 +36,7 @@ from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import DpStats, RideFigures
 from ebike_ocp.plan.status import Status
+from ebike_ocp.plan.summary import CommonFigures, PlanSummary
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 
@@ -513,22 +514,28 @@ def _dp_summary(mesh: MeshInputs, params: Params, settings: DPSettings, res: _Pa
     settings and parameters."""
     ride = res.ride
     t, _, sof, soc = states.T
-    summary: dict[str, Any] = {
-        "method": "dp",
+    common = CommonFigures(
+        "dp",
         # a global search over the grid: optimal for the discretised problem only
-        "status": Status.OPTIMAL_ON_GRID.value,
+        Status.OPTIMAL_ON_GRID.value,
+        RideFigures.of(t, sof, soc, distance_m=mesh.nodes_m[-1], climbing_m=climbing_m,
+                       route=route_name))
+    chosen: dict[str, Any] = {
+        "forward_law": settings.forward_law,
+        "soc_final_min": settings.soc_final_min,
+        "drivetrain_model": settings.drivetrain,
+        "settings": settings.to_dict(),
+        "ebike": ebike_summary(params),
+        "goal": RideGoal(soc_final=settings.soc_final_min).to_dict(),
+        "params": params.to_dict(),
+    }
+    figures: dict[str, Any] = {
         "optimality": Status.OPTIMAL_ON_GRID.label,
-        **dp_stats.as_dict(),
-        **RideFigures.of(t, sof, soc, distance_m=mesh.nodes_m[-1], climbing_m=climbing_m,
-                         route=route_name).as_dict(),
         "dx_m": mesh.dx_m,
         "n_intervals": mesh.n_intervals,
         "n_rows": len(states),
-        "forward_law": settings.forward_law,
         # how many stages the forward pass rode each way (dp/ride.py)
         "forward_stages_by_way": ride["stages_by_way"],
-        "soc_final_min": settings.soc_final_min,
-        "drivetrain_model": settings.drivetrain,
         "limiter_brake_energy_wh": ride["limiter_brake_j"] / 3600.0,
         # inside a segment (a row) the rider brakes at v_max (checks.along_road_check rides
         # it so)
@@ -537,22 +544,18 @@ def _dp_summary(mesh: MeshInputs, params: Params, settings: DPSettings, res: _Pa
                          "collocation cells" if mesh.cell_edges_m is not None else "segments"),
         "forward_road_step_m": (float(np.max(np.diff(road.edges_m))) if road is not None
                                 else None),
-        "settings": settings.to_dict(),
-        "ebike": ebike_summary(params),
-        "goal": RideGoal(soc_final=settings.soc_final_min).to_dict(),
         "rider_work_wh": rider_work_j(plan_table) / 3600.0,
         "battery_used_wh": battery_used_wh(plan_table, params),
-        "params": params.to_dict(),
     }
     if res.uses_time:
-        summary["elapsed_time_reference"] = {
+        figures["elapsed_time_reference"] = {
             "method": (f"each stage's rider at the previous pass's time (first pass: a steady "
                        f"{REFERENCE_SPEED_MPS * 3.6:.0f} km/h), CP in {DECLINE_BAND_W} W bands"),
             "passes": res.passes,
             "max_cp_mismatch_w": res.mismatch,
             "converged": bool(res.mismatch <= TIME_REFERENCE_TOL_W),
         }
-    return summary
+    return PlanSummary(common, dp_stats, chosen, figures).to_dict()
 
 
 def solve_route_dp(

@@ -45,6 +45,7 @@ from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import NlpStats, RideFigures
 from ebike_ocp.plan.status import Status
+from ebike_ocp.plan.summary import CommonFigures, PlanSummary
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 from ebike_ocp.support import progress
@@ -615,19 +616,10 @@ def _nlp_summary(tr: Transcription, mesh: MeshInputs, route: Route, settings: Oc
     """The NLP plan's summary: its status and stats, the ride's figures (of the plan's
     ``table``), the goal, the secondary criterion's prices and the parameters."""
     time_s, sof, soc = (table[c].to_numpy(float) for c in ("time_s", "sof", "soc"))
-    summary: dict[str, Any] = {
-        "method": "nlp",
-        "status": status,
-        # IPOPT is a local method: its success is a local optimum; only a global method (the
-        # DP on its grid, `ebike-ocp validate`) can say more.
-        "optimality": ("locally optimal" if status == Status.LOCALLY_OPTIMAL.value else
-                       "locally optimal (to IPOPT's acceptable tolerance)"
-                       if status == Status.ACCEPTABLE.value else status),
-        **nlp_stats.as_dict(),
-        **RideFigures.of(time_s, sof, soc, distance_m=mesh.nodes_m[-1],
-                         climbing_m=route.climbing_m, route=route.name).as_dict(),
-        "dx_m": mesh.dx_m,
-        "n_intervals": mesh.n_intervals,
+    common = CommonFigures("nlp", status, RideFigures.of(
+        time_s, sof, soc, distance_m=mesh.nodes_m[-1], climbing_m=route.climbing_m,
+        route=route.name))
+    settings_: dict[str, Any] = {
         "collocation": {"scheme": tr.scheme.scheme, "degree": tr.scheme.degree},
         "soc_final_min": settings.soc_final_min,
         "sof_max": settings.sof_max,
@@ -636,9 +628,6 @@ def _nlp_summary(tr: Transcription, mesh: MeshInputs, route: Route, settings: Oc
         "goal": RideGoal(soc_final=settings.soc_final_min).to_dict() if settings.sof_max >= 1.0
         else RideGoal("effort", effort=settings.sof_max,
                       soc_final=settings.soc_final_min).to_dict(),
-        "rider_work_wh": rider_work_j(table) / 3600.0,
-        "battery_used_wh": battery_used_wh(table, p),
-        **control_figures(table),
         "secondary_criterion": {
             "order": ["travel time", "least battery energy", "least rider work"],
             "battery_energy_price_s_per_wh": BATTERY_ENERGY_PRICE_S_PER_WH,
@@ -647,4 +636,16 @@ def _nlp_summary(tr: Transcription, mesh: MeshInputs, route: Route, settings: Oc
         },
         "params": p.to_dict(),
     }
-    return summary
+    figures: dict[str, Any] = {
+        # IPOPT is a local method: its success is a local optimum; only a global method (the
+        # DP on its grid, `ebike-ocp validate`) can say more.
+        "optimality": ("locally optimal" if status == Status.LOCALLY_OPTIMAL.value else
+                       "locally optimal (to IPOPT's acceptable tolerance)"
+                       if status == Status.ACCEPTABLE.value else status),
+        "dx_m": mesh.dx_m,
+        "n_intervals": mesh.n_intervals,
+        "rider_work_wh": rider_work_j(table) / 3600.0,
+        "battery_used_wh": battery_used_wh(table, p),
+        **control_figures(table),
+    }
+    return PlanSummary(common, nlp_stats, settings_, figures).to_dict()

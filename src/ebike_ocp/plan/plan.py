@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic
+from ebike_ocp.io.atomic import write_text_atomic
 from ebike_ocp.plan.status import MESSAGES, Status
+from ebike_ocp.plan.summary import write_summary
 
 PLAN_COLUMNS: tuple[str, ...] = (
     "distance_m",
@@ -103,7 +104,7 @@ class Plan:
         out = Path(out_dir)
         paths = {"plan": out / "plan.csv", "summary": out / "summary.json"}
         write_text_atomic(paths["plan"], plan_csv_text(self.table))
-        write_json_atomic(paths["summary"], self.summary)
+        write_summary(paths["summary"], self.summary)
         return paths
 
     @classmethod

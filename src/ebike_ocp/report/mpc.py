@@ -21,6 +21,7 @@ from ebike_ocp.io.atomic import write_json_atomic, write_text_atomic
 from ebike_ocp.plan.plan import plan_csv_text
 from ebike_ocp.plan.results import ClosedLoopComparison, MpcRun
 from ebike_ocp.plan.status import status_label
+from ebike_ocp.plan.summary import write_summary
 from ebike_ocp.report.figures import save_figure
 from ebike_ocp.support.durations import format_duration
 
@@ -104,7 +105,7 @@ def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True)
     paths: dict[str, Path] = {"plan": out / "plan.csv", "summary": out / "summary.json",
                               "replans": out / "replans.csv"}
     write_text_atomic(paths["plan"], plan_csv_text(run.trace.table))
-    write_json_atomic(paths["summary"], run.summary)
+    write_summary(paths["summary"], run.summary)
     rec = pd.DataFrame([dataclasses.asdict(r) for r in run.records])
     write_text_atomic(paths["replans"], rec.to_csv(index=False, float_format="%.6g"))
     for key, (fig, path) in figs.items():

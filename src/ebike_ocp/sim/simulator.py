@@ -52,6 +52,7 @@ from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import RideFigures, SimStats
 from ebike_ocp.plan.status import Status
+from ebike_ocp.plan.summary import CommonFigures, PlanSummary
 from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.cadence_table import CadenceTable
@@ -529,21 +530,19 @@ def _make_plan(
         params=p,
     )
     table["motor_temp_c"] = arr[:, 9]  # the motor's windings, ridden (model.motor_thermal)
-    summary: dict[str, Any] = {
-        "method": f"sim:{strategy.name}",
-        "status": status,
-        **RideFigures(travel_time_s=float(t_end), final_soc=float(table["soc"].iloc[-1]),
-                      max_sof=float(table["sof"].max()), distance_m=float(x_end),
-                      climbing_m=float(route.climbing_m), route=route.name).as_dict(),
-        **stats.as_dict(),
-        "strategy_settings": _describe(strategy),
-        "ebike": ebike_summary(p),
-        "params": p.to_dict(),
+    common = CommonFigures(f"sim:{strategy.name}", status, RideFigures(
+        travel_time_s=float(t_end), final_soc=float(table["soc"].iloc[-1]),
+        max_sof=float(table["sof"].max()), distance_m=float(x_end),
+        climbing_m=float(route.climbing_m), route=route.name))
+    chosen = {"strategy_settings": _describe(strategy), "ebike": ebike_summary(p),
+              "params": p.to_dict()}
+    figures = {
         "motor_heat_how": ("ridden by the simulator: the windings' temperature stepped exactly "
                            "each step on the delivered motor power, and the drive's power "
                            "capped at its peak x the linear derate factor (counters' "
                            "motor_derated_steps)"),
     }
+    summary = PlanSummary(common, stats, chosen, figures).to_dict()
     return add_assist_modes(Plan(table=table, summary=summary), p)
 
 

@@ -21,6 +21,8 @@ from ebike_ocp.mpc.scenarios import Scenario
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.results import ClosedLoopComparison, MpcRun, Ride
+from ebike_ocp.plan.stats import SimStats
+from ebike_ocp.plan.summary import PlanSummary
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import (
     AggressiveStrategy,
@@ -167,13 +169,16 @@ def _run_mpc(
     r = ride(route, nominal, scenario, mpc, settings, label="MPC", progress=progress)
     total = time.perf_counter() - t0
     trace = mpc_trace(r, mpc)
-    s = trace.summary
-    s.update({
-        "method": "mpc",
+    ridden = PlanSummary.from_dict(trace.summary, SimStats)
+    chosen = {k: v for k, v in ridden.settings.items() if k != "strategy_settings"}
+    chosen.update({
         "scenario": scenario.to_dict(),
-        "mpc_config": {k: v for k, v in _config_dict(mpc.config).items()},
-        "first_plan_time_s": mpc.first_plan.travel_time_s,
+        "mpc_config": _config_dict(mpc.config),
         "first_plan_dx_m": mpc.config.dx_m,
+    })
+    figures = {
+        **ridden.figures,
+        "first_plan_time_s": mpc.first_plan.travel_time_s,
         "setup_time_s": mpc.setup_time_s,
         "closed_loop_wall_time_s": total,
         "sof_estimator_corrections": mpc.estimator.corrections,
@@ -186,8 +191,10 @@ def _run_mpc(
         "headwind_estimate_mps": None if mpc.wind is None else float(mpc.wind.estimate_mps),
         "breaches": r.breaches,
         **replan_stats(mpc),
-    })
-    s.pop("strategy_settings", None)
+    }
+    common = dataclasses.replace(ridden.common, method="mpc")
+    s = PlanSummary(common, ridden.stats, chosen, figures).to_dict()
+    trace.summary = s
     return MpcRun(r, trace, s, list(mpc.records), list(mpc.plans), mpc.first_plan), mpc
 
 
