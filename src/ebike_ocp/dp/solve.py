@@ -211,22 +211,16 @@ def forward(
             ways["held"] += 1
         else:
             rides = _ride_ways(states[i], decs, i, mesh, road, settings, cadence, p)
-            b = 0
-            if rides.y_end.shape[1] > 1:
-                cost = _lookahead_s(table, i + 1, rides.y_end)
-                if follow:
-                    cost = _followable_cost(cost, rides, last, states[i], p)
-                b = int(np.argmin(cost))
-            stage_rows = rides.rows(b)
+            stage_rows, y1, extra, way = _best_ride(table, i, rides, states[i], p,
+                                                    last if follow else None, follow)
             if follow:
                 c = stage_rows.controls[-1]
                 last = (float(c[0]), float(c[1]), float(stage_rows.grade[-1]))
             cells.extend(stage_rows)
-            y1, extra = rides.y_end[:, b], float(rides.limiter_j[b])
             ctrl = np.array(stage_rows.controls)
             w = np.diff(np.concatenate([[mesh.nodes_m[i]], stage_rows.x_m]))
             controls[i] = ctrl.T @ w / np.sum(w)  # the stage's mean (the rows have their own)
-            ways[rides.ways[b]] += 1
+            ways[way] += 1
         limiter_j += extra
         if not (np.all(np.isfinite(y1)) and y1[1] >= 0.5 * p.limits.v_min_mps):
             raise InfeasibleError(
@@ -242,6 +236,21 @@ def forward(
     out["cells"] = cells
     out["stages_by_way"] = ways
     return out
+
+
+def _best_ride(table: DPTable, i: int, rides: StageRides, y0: np.ndarray, p: Params,
+               last: tuple[float, float, float] | None, follow: bool
+               ) -> tuple[Any, np.ndarray, float, str]:
+    """Of stage ``i``'s candidate rides, the one with the least time plus time to go (with
+    ``follow``, the rider-power step limits' cost from ``last``, the row before): its rows,
+    end state, energy braked away inside the segment (J) and way."""
+    b = 0
+    if rides.y_end.shape[1] > 1:
+        cost = _lookahead_s(table, i + 1, rides.y_end)
+        if follow:
+            cost = _followable_cost(cost, rides, last, y0, p)
+        b = int(np.argmin(cost))
+    return rides.rows(b), rides.y_end[:, b], float(rides.limiter_j[b]), rides.ways[b]
 
 
 def _followable_cost(cost: np.ndarray, rides: StageRides,

@@ -388,6 +388,65 @@ def initial_excess_w(p: Params, p_rider_w: np.ndarray) -> np.ndarray:
     return np.maximum(np.asarray(rider.excess_power_w(np.asarray(p_rider_w, float)), float), 0.0)
 
 
+def _interval_symbols(p: Params, ns: int, d: int) -> tuple[Any, ...]:
+    """One interval's inputs (SX): start state, controls, collocation states, the road's
+    parameters (grade at each collocation point, headwind, length, assist ratio, the
+    reference elapsed time, ...) and the rider's (k, R, MVC over the nominal ones, and the
+    usable fraction of F_max)."""
+    return (ca.SX.sym("x0", ns), ca.SX.sym("u", N_CONTROLS), ca.SX.sym("xc", ns * d),
+            ca.SX.sym("par", 2 * d + ROAD_EXTRA), ca.SX.sym("rider", n_rider_parameters(p)))
+
+
+def _point_margins(p: Params, temp: Any, p_rider: Any, p_assist: Any, floor: Any,
+                   us: Any) -> list[Any]:
+    """A collocation point's scaled margins beyond the rider's and the motor's limits: the
+    drive's derate P_assist <= P_peak (T_cut - T) / (T_cut - T_derate) if the motor's
+    temperature ``temp`` is a state, and (``floor`` given, at the interval's start) no
+    coasting on a climb: P_rider + P_assist >= the floor."""
+    out = []
+    if temp is not None:
+        out.append(derate_margin_w(temp, p_assist, p.motor.p_motoring_max_w,
+                                   thermal_of(p.motor)) / us[1])
+    if floor is not None and p.limits.climb_min_power_w > 0.0:
+        out.append((p_rider + p_assist - floor) / us[0])
+    return out
+
+
+def _rates_per_metre(p: Params, x: Any, road: tuple[Any, Any], controls: tuple[Any, ...],
+                     cadence: Any, rider: Any, elapsed: Any, temp_row: int | None,
+                     lag_row: int | None) -> Any:
+    """d/dx of the physical states at one collocation point: speed, SOF, SOC (the model's
+    time rates over v), the motor's temperature if ``temp_row`` and a 0 placeholder for the
+    rider-power lag if ``lag_row`` (its rows are algebraic). ``road``: grade, headwind;
+    ``controls``: rider power, delivered assist, regeneration, brake, excess power."""
+    p_rider, p_assist, p_gen, brake, excess = controls
+    v, sof, soc = x[0], x[1], x[2]
+    motor = motor_model(p)
+    rates = time_rates(
+        v, sof, soc, p_rider, p_assist - p_gen, brake, cadence, road[0], road[1], p,
+        p_batt_w=motor.battery_power_split_w(p_assist, p_gen), rider=rider, elapsed_s=elapsed,
+        excess_w=excess,
+    )
+    rates_x: list[Any] = list(per_metre(rates, v))
+    if temp_row is not None:  # the windings heat with the delivered assist (>= 0: no smoothing)
+        rates_x.append(dtemp_dt_k_per_s(x[temp_row], p_assist, rated_power_w(p.motor),
+                                        thermal_of(p.motor)) / v)
+    if lag_row is not None:
+        rates_x.append(0.0 * v)
+    return ca.vertcat(*rates_x)
+
+
+def _step_margins(p: Params, extra: Any, x0: Any, p_rider: Any, lag_row: int,
+                  scale_w: Any) -> list[Any]:
+    """|P_rider - the interval before's| <= the step limit, as two scaled margins; the limit
+    (``extra``: the interval's extra parameters) grows by the weight times the speed times
+    the grade change (what a change of grade asks for)."""
+    weight_n = p.total_mass_kg * p.environment.gravity_mps2
+    step = extra[STEP_ROW] + weight_n * x0[0] * extra[GRADE_STEP_ROW]
+    change = p_rider - x0[lag_row]
+    return [(step - change) / scale_w, (step + change) / scale_w]
+
+
 def _interval_function(
     p: Params, scheme: CollocationScheme, scaling: Scaling, rider_parameters: bool
 ) -> ca.Function:
@@ -401,18 +460,10 @@ def _interval_function(
     heat = "temp" in rows  # the motor's temperature is a state (model.motor_thermal)
     temp_row = rows.get("temp", TEMP_ROW)
     lag_row = rows.get("lag")  # the previous interval's rider power (a step limit)
-    thermal = thermal_of(p.motor)
     xs = ca.DM(scaling.state)
     us = ca.DM(scaling.control)
-    x0 = ca.SX.sym("x0", ns)
-    u = ca.SX.sym("u", N_CONTROLS)
-    xc = ca.SX.sym("xc", ns * d)
-    # grade at each collocation point, headwind, length, assist ratio, the reference elapsed
-    # time (s)
-    par = ca.SX.sym("par", 2 * d + ROAD_EXTRA)
+    x0, u, xc, par, rf = _interval_symbols(p, ns, d)
     elapsed = par[2 * d + ELAPSED_ROW]
-    # k, R, MVC over the nominal ones, and the usable fraction of F_max
-    rf = ca.SX.sym("rider", n_rider_parameters(p))
     nominal = rider_model(p)
     rider = nominal.scaled(rf) if rider_parameters else nominal
     h = par[2 * d]
@@ -431,7 +482,7 @@ def _interval_function(
     motor_margin = []  # only for a motor whose limits depend on speed or rider power
     heat_margin = []  # only with T_m: the drive's derate P_assist <= P_peak (T_cut - T) / 10 K
     for j in range(d + 1):
-        v, sof, soc = phys[j][0], phys[j][1], phys[j][2]
+        v, sof = phys[j][0], phys[j][1]
         cadence = smooth_cadence_radps(v, p)
         # P_rider <= the rider's available power (the paper's: l_c omega F_max), written
         # without division so it holds for P_rider = 0.
@@ -442,27 +493,13 @@ def _interval_function(
             motor_margin.append((motor.regen_limit_w(v) - p_gen) / us[2])
         # the motoring control is a command the drive may fade with speed (an assist cut-off)
         p_assist = p_mot * motor.command_fade(v)
-        if heat:
-            heat_margin.append(derate_margin_w(phys[j][temp_row], p_assist,
-                                               p.motor.p_motoring_max_w, thermal) / us[1])
-        if j == 0 and p.limits.climb_min_power_w > 0.0:  # no coasting on a climb
-            heat_margin.append((p_rider + p_assist - par[2 * d + FLOOR_ROW]) / us[0])
+        heat_margin += _point_margins(p, phys[j][temp_row] if heat else None, p_rider, p_assist,
+                                      par[2 * d + FLOOR_ROW] if j == 0 else None, us)
         if j == 0:
             continue
-        grade, headwind = par[j - 1], par[d + j - 1]
-        p_em = p_assist - p_gen
-        p_batt = motor.battery_power_split_w(p_assist, p_gen)
-        rates = time_rates(
-            v, sof, soc, p_rider, p_em, brake, cadence, grade, headwind, p, p_batt_w=p_batt,
-            rider=rider, elapsed_s=elapsed, excess_w=excess,
-        )
-        rates_x: list[Any] = list(per_metre(rates, v))  # d/dx, physical
-        if heat:  # the windings heat with the delivered assist (p_assist >= 0: no smoothing)
-            rates_x.append(dtemp_dt_k_per_s(phys[j][temp_row], p_assist, rated_power_w(p.motor),
-                                            thermal) / v)
-        if lag_row is not None:
-            rates_x.append(0.0 * v)  # a placeholder: the lag's rows are algebraic (below)
-        f_x = ca.vertcat(*rates_x)
+        f_x = _rates_per_metre(p, phys[j], (par[j - 1], par[d + j - 1]),
+                               (p_rider, p_assist, p_gen, brake, excess), cadence, rider,
+                               elapsed, temp_row if heat else None, lag_row)
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
         res: Any = h * f_x / xs - xp
         if lag_row is not None:  # the lag holds this interval's rider power at every point
@@ -471,30 +508,21 @@ def _interval_function(
     x_end: Any = sum(scheme.D[r] * points[r] for r in range(d + 1))
     if lag_row is not None:  # ... and so at the interval's end (Legendre extrapolates)
         x_end[lag_row] = p_rider / xs[lag_row]
-    step_margin = []
-    if lag_row is not None:  # |P_rider - the interval before's| <= the step limit
-        weight_n = p.total_mass_kg * p.environment.gravity_mps2
-        step = par[2 * d + STEP_ROW] + weight_n * phys[0][0] * par[2 * d + GRADE_STEP_ROW]
-        change = p_rider - phys[0][lag_row]
-        step_margin = [(step - change) / us[0], (step + change) / us[0]]
-    # The model's functions recompute the rider's derived constants (F_th_iso, ...) at every
-    # use; with k, R, MVC symbolic that would be done at every point and in every derivative,
-    # so common subexpressions are merged once here.
+    step_margin = ([] if lag_row is None else
+                   _step_margins(p, par[2 * d:], phys[0], p_rider, lag_row, us[0]))
     # the command's limits that depend on the rider's power (an assist ratio), once per interval
     ratio = par[2 * d + RATIO_ROW]
     motor_margin += [g / us[1] for g in motor.command_margins_w(p_mot, p_rider, ratio)]
     # the lift's epigraph: e >= P - P_c (e >= 0 is its bound)
     lift_margin = [(excess - rider.excess_power_w(p_rider, elapsed)) / us[0]] if lift else []
+    # The model's functions recompute the rider's derived constants (F_th_iso, ...) at every
+    # use; with k, R, MVC symbolic that would be done at every point and in every derivative,
+    # so common subexpressions are merged once here.
     outputs = ca.cse([ca.vertcat(*coll_res), x_end,
                       ca.vertcat(*force_margin, *motor_margin, *lift_margin, *heat_margin,
                                  *step_margin)])
-    return ca.Function(
-        "interval",
-        [x0, u, xc, par, rf],
-        outputs,
-        ["x0", "u", "xc", "par", "rider"],
-        ["coll", "x_end", "force_margin"],
-    )
+    return ca.Function("interval", [x0, u, xc, par, rf], outputs,
+                       ["x0", "u", "xc", "par", "rider"], ["coll", "x_end", "force_margin"])
 
 
 def _window_function(p: Params, scheme: CollocationScheme, scaling: Scaling,
