@@ -76,7 +76,7 @@ class RiderSpec:
             return (
                 f"rider: {self.name} (critical power: CP {c.cp_w:.0f} W, W' "
                 f"{c.w_prime_j / 1000:.1f} kJ, P_max {c.p_max_w:.0f} W, {c.mass_kg:.0f} kg, "
-                f"long-ride decline A {c.decline_w:.0f} W)"
+                f"long-ride decline A {c.decline_w:.0f} W, late drop B {c.late_decline_w:.0f} W)"
             )
         return f"rider: {self.name} (the paper's force-fatigue model, Sec. II-B)"
 
