@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ebike_ocp.model import drive_power_w, resistance_force_n, rider_model, rider_power_for_wheel_w
-from ebike_ocp.model.battery import energy_capacity_j
+from ebike_ocp.model.battery import battery_power_w, dsoc_dt_per_s
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.simulator import (
@@ -145,10 +145,10 @@ def calibrate_even_assist(
     unassisted, excess = ride(0.0)
     if excess <= 0.0:  # nothing to spend
         return dataclasses.replace(base, p_assist_w=0.0), unassisted
-    # SOC per watt of assist held over the unassisted ride's time, drawn at the motor's
-    # efficiency: a slight overestimate (assist shortens the ride), so the first aim falls short
-    soc_per_w = unassisted.plan.travel_time_s / (
-        energy_capacity_j(params) * params.motor.efficiency)
+    # SOC per watt of assist held over the unassisted ride's time (the model's battery rate at
+    # 1 W): a slight overestimate (assist shortens the ride), so the first aim falls short
+    soc_per_w = -unassisted.plan.travel_time_s * dsoc_dt_per_s(battery_power_w(1.0, params),
+                                                                params)
     lo, hi, best = 0.0, p_top, None
     left = [(0.0, excess)]
     for _ in range(max_iter):
