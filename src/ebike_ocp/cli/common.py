@@ -77,11 +77,13 @@ EBIKE_HELP = (
 )
 
 
-def echo_bike_and_goal(params: Params, goal: RideGoal | None = None) -> None:
-    """The first lines of a command's output: which bike, and which goal."""
+def echo_inputs(params: Params, goal: RideGoal | str | None, rider: RiderSpec) -> None:
+    """The first lines of a riding command's output: which bike, which goal (a
+    :class:`~ebike_ocp.plan.goal.RideGoal` or its line; None: no line) and which rider."""
     typer.echo(describe_ebike(params))
     if goal is not None:
-        typer.echo(goal.describe())
+        typer.echo(goal if isinstance(goal, str) else goal.describe())
+    typer.echo(rider.headline())
 
 
 RIDER_HELP = (
@@ -113,8 +115,7 @@ def fastest_ride_inputs(params_file: Path | None, rider: str | None, ebike: str 
     from ebike_ocp.plan.goal import RideGoal
 
     params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-    echo_bike_and_goal(params, RideGoal())
-    typer.echo(rider_spec.headline())
+    echo_inputs(params, RideGoal(), rider_spec)
     rte = resolve_route(route)
     check_speed_floor(rte, params)
     return params, rider_spec, rte

@@ -10,17 +10,8 @@ from typing import Annotated
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import (
-    attach_rider,
-    check_speed_floor,
-    echo_bike_and_goal,
-    echo_written,
-    resolve_rider_params,
-    resolve_route,
-)
-from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
+from ebike_ocp.cli.common import echo_inputs, resolve_rider_params, resolve_route
 from ebike_ocp.cli.feedback import is_quiet, notice, progress_bar, set_quiet
-from ebike_ocp.cli.guards import check_output_folder
 from ebike_ocp.cli.options import (
     EbikeOption,
     ExportOption,
@@ -34,6 +25,7 @@ from ebike_ocp.cli.options import (
     StartOption,
     WindOption,
 )
+from ebike_ocp.cli.plan_run import RideDay, check_before_work
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.io.atomic import result_set
 
@@ -136,8 +128,7 @@ def dp(
     set_quiet(quiet)
     from ebike_ocp.plan.goal import RideGoal
 
-    check_export_options(export, start)
-    check_output_folder(out, "dp", force=force)
+    check_before_work(out, "dp", force=force, export=export, start=start)
     settings = DPSettings(
         dx_m=dx, dv_mps=dv, dsof=dsof, dsoc=dsoc, dp_rider_w=dp_rider,
         drivetrain=drivetrain, soc_final_min=soc_final, max_memory_mb=max_memory_mb,
@@ -146,40 +137,21 @@ def dp(
     with result_set(out, extras=extras, extra_options={"table": "--save-table"},
                     command="dp") as rs:
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-        echo_bike_and_goal(params, RideGoal(soc_final=soc_final))
-        typer.echo(rider_spec.headline())
-        rte = resolve_route(route)
-        from ebike_ocp.cli.ride_day import (
-            attach_ride_day,
-            echo_ride_day,
-            in_the_wind,
-            ride_day_inputs,
-            wind_lines,
-        )
-        ride_start, forecast = ride_day_inputs(rte, start, wind, params)
-        check_export_route(rte, export)
-        check_speed_floor(rte, params)
+        echo_inputs(params, RideGoal(soc_final=soc_final), rider_spec)
+        day = RideDay.read(resolve_route(route), params, start, wind, export)
         from ebike_ocp.dp import STAGES, solve_route_dp  # numba: once the inputs are checked
-        from ebike_ocp.report.plan_files import write_plan_outputs
 
         assert set(STAGE_LABELS) == set(STAGES)
         announce_kernel_compilation()
         with stage_progress() as progress:
-            result, windy = in_the_wind(
-                rte, forecast, ride_start, params,
-                lambda r: solve_route_dp(r, params, settings, progress=progress),
+            result, windy = day.ride(
+                params, lambda r: solve_route_dp(r, params, settings, progress=progress),
                 lambda res: res.plan, times="the DP plan's own")
-        plan = result.plan
-        s = plan.summary
-        attach_rider(s, rider_spec, params, s["travel_time_s"])
-        day_lines = wind_lines(plan) + attach_ride_day(plan, windy, ride_start)
-        paths = write_plan_outputs(plan, rs.dir, route=rte)
-        paths.update(export_into(rs.dir, export))
+        files = day.write(result.plan, windy, rs.dir, rider_spec, params)
         if save_table is not None:
-            paths["table"] = result.table.save(rs.extra("table"))
-    _report(s)
-    echo_ride_day(day_lines)
-    typer.echo(echo_written([rs.final(p) for p in paths.values()]))
+            files.paths["table"] = result.table.save(rs.extra("table"))
+    _report(files.summary)
+    files.echo(rs.final)
 
 
 def _report(s: dict) -> None:

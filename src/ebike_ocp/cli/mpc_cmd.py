@@ -11,7 +11,7 @@ from ebike_ocp.cli import app
 from ebike_ocp.cli.common import (
     attach_rider,
     check_speed_floor,
-    echo_bike_and_goal,
+    echo_inputs,
     echo_written,
     resolve_rider_params,
     resolve_route,
@@ -30,6 +30,7 @@ from ebike_ocp.cli.options import (
     StartOption,
     WindOption,
 )
+from ebike_ocp.cli.plan_run import RideDay
 from ebike_ocp.errors import InputError
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.io.provenance import provenance
@@ -92,10 +93,9 @@ def mpc(
     check_output_folder(out, "mpc", force=force)
     with result_set(out, command="mpc") as rs:
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-        rte = resolve_route(route)
-        from ebike_ocp.cli.ride_day import echo_ride_day, ride_day_inputs
-        ride_start, forecast = ride_day_inputs(rte, start, wind, params)
-        if forecast is not None and compare:
+        day = RideDay.read(resolve_route(route), params, start, wind, None, speed_floor=False)
+        rte = day.route
+        if day.forecast is not None and compare:
             raise InputError("--wind goes with the MPC's own ride, not yet with --compare")
         # the controller (CasADi) once the route and the parameters are read
         from ebike_ocp.mpc import MpcConfig, load_scenario
@@ -109,13 +109,13 @@ def mpc(
         _check_spacing(rte, replan_every, dx)
         length_km = rte.total_distance_m / 1000.0
         goal = RideGoal()  # the MPC re-plans the fastest ride from where the rider is
-        echo_bike_and_goal(params, goal)
-        typer.echo(rider_spec.headline())
+        echo_inputs(params, goal, rider_spec)
         typer.echo(f"{rte.name}: {length_km:.1f} km, {rte.climbing_m:.0f} m climbing; "
                    f"scenario {sc.name}: {sc.description}")
-        run, comp, day_lines, paths = _ride(rte, params, rider_spec, goal, sc, cfg, settings,
-                                            compare=compare, no_dp=no_dp, forecast=forecast,
-                                            ride_start=ride_start, out_dir=rs.dir)
+        run, comp, day_lines, paths = _ride(day, params, rider_spec, goal, sc, cfg, settings,
+                                            compare=compare, no_dp=no_dp, out_dir=rs.dir)
+    from ebike_ocp.cli.ride_day import echo_ride_day
+
     _echo_run(run.summary)
     echo_ride_day(day_lines)
     if compare:
@@ -123,19 +123,19 @@ def mpc(
     typer.echo(echo_written([rs.final(p) for p in paths.values()]))
 
 
-def _ride(rte: Any, params: Any, rider_spec: Any, goal: Any, sc: Any, cfg: Any, settings: Any,
-          *, compare: bool, no_dp: bool, forecast: Any, ride_start: Any, out_dir: Path
+def _ride(day: RideDay, params: Any, rider_spec: Any, goal: Any, sc: Any, cfg: Any,
+          settings: Any, *, compare: bool, no_dp: bool, out_dir: Path
           ) -> tuple[Any, Any, list[str], dict[str, Path]]:
     """The closed-loop ride (with --compare, and the other strategies) under a progress bar,
     its files written into ``out_dir``: (the MPC run, the comparison or None, the ride day's
     lines, the files)."""
     from rich.progress import TextColumn
 
-    from ebike_ocp.cli.ride_day import attach_ride_day, in_the_wind, wind_lines
+    from ebike_ocp.cli.ride_day import attach_ride_day, wind_lines
     from ebike_ocp.report.mpc import write_comparison_outputs, write_mpc_outputs
     from ebike_ocp.studies.closed_loop import compare_closed_loop, run_mpc
 
-    comp = None
+    comp, rte, ride_start = None, day.route, day.start
     with progress_bar(TextColumn("{task.completed:.1f}/{task.total:.1f} km"),
                       transient=True) as bar:
         task = bar.add_task("MPC ride", total=rte.total_distance_m / 1000.0)
@@ -157,9 +157,8 @@ def _ride(rte: Any, params: Any, rider_spec: Any, goal: Any, sc: Any, cfg: Any, 
             day_lines = attach_ride_day(run.trace, rte, ride_start)
             paths = write_comparison_outputs(comp, out_dir)
         else:
-            run, windy = in_the_wind(
-                rte, forecast, ride_start, params,
-                lambda r: run_mpc(r, params, sc, cfg, settings, progress=step),
+            run, windy = day.ride(
+                params, lambda r: run_mpc(r, params, sc, cfg, settings, progress=step),
                 lambda res: res.trace, times="the MPC ride's own")
             _annotate(run, goal, rider_spec, params, rte)
             day_lines = wind_lines(run.trace) + attach_ride_day(run.trace, windy, ride_start)

@@ -8,18 +8,8 @@ from typing import Annotated, Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import (
-    attach_rider,
-    check_speed_floor,
-    echo_bike_and_goal,
-    echo_written,
-    intensity_line,
-    resolve_rider_params,
-    resolve_route,
-)
-from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
+from ebike_ocp.cli.common import echo_inputs, intensity_line, resolve_rider_params, resolve_route
 from ebike_ocp.cli.feedback import set_quiet, working
-from ebike_ocp.cli.guards import check_output_folder
 from ebike_ocp.cli.options import (
     EbikeOption,
     ExportOption,
@@ -33,6 +23,7 @@ from ebike_ocp.cli.options import (
     StartOption,
     WindOption,
 )
+from ebike_ocp.cli.plan_run import RideDay, check_before_work
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.settings import OcpSettings
@@ -112,8 +103,7 @@ def optimize(
     set_quiet(quiet)
     from ebike_ocp.plan.goal import RideGoal
 
-    check_export_options(export, start)
-    check_output_folder(out, "nlp", force=force)
+    check_before_work(out, "nlp", force=force, export=export, start=start)
     chosen = {"dx_m": dx, "degree": degree, "scheme": scheme, "soc_final_min": soc_final,
               "max_memory_mb": max_memory_mb}
     settings = OcpSettings.accurate(**chosen) if accurate else OcpSettings(**chosen)
@@ -124,40 +114,23 @@ def optimize(
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
         if assist_mode is not None:
             params = params.replace(motor={"assist_mode": assist_mode})
-        echo_bike_and_goal(params, goal)
-        typer.echo(rider_spec.headline())
+        echo_inputs(params, goal, rider_spec)
         rte, params, ride, whole = _start_from(resolve_route(route), params, from_ride, soc)
-        from ebike_ocp.cli.ride_day import (
-            attach_ride_day,
-            echo_ride_day,
-            in_the_wind,
-            ride_day_inputs,
-            wind_lines,
-        )
-        ride_start, forecast = ride_day_inputs(rte, start, wind, params)
-        check_export_route(rte, export)
-        check_speed_floor(rte, params)
+        day = RideDay.read(rte, params, start, wind, export)
         check_nlp_budget(rte.total_distance_m, settings.dx_m, settings.degree,
                          max_memory_mb=max_memory_mb)
         from ebike_ocp.ocp.goals import solve_goal  # the solver: once the inputs are checked
-        from ebike_ocp.report.plan_files import write_plan_outputs
 
         with working(f"solving the NLP over {rte.name} (IPOPT)"):
             # InfeasibleError in words if the goal cannot be met
-            result, windy = in_the_wind(
-                rte, forecast, ride_start, params,
-                lambda r: solve_goal(r, params, settings, goal), lambda res: res.plan)
+            result, windy = day.ride(params, lambda r: solve_goal(r, params, settings, goal),
+                                     lambda res: res.plan)
         plan = result.plan
         if ride is not None:
             plan, rte = ride.continue_plan(plan, whole), whole
-        s = plan.summary
-        attach_rider(s, rider_spec, params, s["travel_time_s"])
-        day_lines = wind_lines(plan) + attach_ride_day(plan, windy, ride_start)
-        paths = write_plan_outputs(plan, rs.dir, route=rte)
-        paths.update(export_into(rs.dir, export))
-    _report(s, ride)
-    echo_ride_day(day_lines)
-    typer.echo(echo_written([rs.final(p) for p in paths.values()]))
+        files = day.write(plan, windy, rs.dir, rider_spec, params, route=rte)
+    _report(files.summary, ride)
+    files.echo(rs.final)
 
 
 def _start_from(rte: Any, params: Any, from_ride: Path | None, soc: float | None

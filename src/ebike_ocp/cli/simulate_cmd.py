@@ -8,16 +8,8 @@ from typing import Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import (
-    attach_rider,
-    echo_bike_and_goal,
-    echo_written,
-    resolve_rider_params,
-    resolve_route,
-)
-from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
+from ebike_ocp.cli.common import echo_inputs, resolve_rider_params, resolve_route
 from ebike_ocp.cli.feedback import set_quiet, working
-from ebike_ocp.cli.guards import check_output_folder
 from ebike_ocp.cli.options import (
     DtOption,
     EbikeOption,
@@ -31,6 +23,7 @@ from ebike_ocp.cli.options import (
     StartOption,
     WindOption,
 )
+from ebike_ocp.cli.plan_run import RideDay, check_before_work
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.sim.registry import STRATEGY_NAMES
 
@@ -61,8 +54,8 @@ def simulate(
     set_quiet(quiet)
     from ebike_ocp.plan.goal import strategy_goal
 
-    check_export_options(export, start)
-    check_output_folder(out, f"sim:{strategy}", force=force, reads=plan)
+    check_before_work(out, f"sim:{strategy}", force=force, export=export, start=start,
+                      reads=plan)
     with result_set(out, command="simulate") as rs:
         params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
         # the plan to follow is read first: its goal is the ride's, named in the first lines
@@ -73,39 +66,21 @@ def simulate(
             to_follow = Plan.read(plan)
             plan_goal = to_follow.summary.get("goal")
         goal = strategy_goal(strategy, plan_goal)
-        echo_bike_and_goal(params)
-        typer.echo(goal["description"])
-        typer.echo(rider_spec.headline())
-        rte = resolve_route(route)
-        from ebike_ocp.cli.ride_day import (
-            attach_ride_day,
-            echo_ride_day,
-            in_the_wind,
-            ride_day_inputs,
-            wind_lines,
-        )
-        ride_start, forecast = ride_day_inputs(rte, start, wind, params)
-        check_export_route(rte, export)
-        from ebike_ocp.report.plan_files import write_plan_outputs
+        echo_inputs(params, goal["description"], rider_spec)
+        day = RideDay.read(resolve_route(route), params, start, wind, export, speed_floor=False)
         from ebike_ocp.sim import SimSettings, simulate_strategy
 
         settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)
 
-        with working(f"riding {strategy} over {rte.name} in the simulator"):
-            result, windy = in_the_wind(
-                rte, forecast, ride_start, params,
-                lambda r: simulate_strategy(r, params, strategy, plan=to_follow,
-                                            settings=settings),
+        with working(f"riding {strategy} over {day.route.name} in the simulator"):
+            result, windy = day.ride(
+                params, lambda r: simulate_strategy(r, params, strategy, plan=to_follow,
+                                                    settings=settings),
                 lambda res: res.plan, times="the simulated ride's own")
-        s = result.plan.summary
-        s["goal"] = goal
-        attach_rider(s, rider_spec, params, s["travel_time_s"])
-        day_lines = wind_lines(result.plan) + attach_ride_day(result.plan, windy, ride_start)
-        paths = write_plan_outputs(result.plan, rs.dir, route=rte)
-        paths.update(export_into(rs.dir, export))
-    _echo_ride(s)
-    echo_ride_day(day_lines)
-    typer.echo(echo_written([rs.final(p) for p in paths.values()]))
+        result.plan.summary["goal"] = goal
+        files = day.write(result.plan, windy, rs.dir, rider_spec, params)
+    _echo_ride(files.summary)
+    files.echo(rs.final)
 
 
 def _echo_ride(s: dict[str, Any]) -> None:
