@@ -8,6 +8,11 @@ is a bug.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import TypeVar
+
+T = TypeVar("T")
+
 
 class EbikeOcpError(Exception):
     """Base class of the errors a user can cause; its message is one line meant for them."""
@@ -45,3 +50,14 @@ class InfeasibleError(EbikeOcpError, RuntimeError):
     """A problem with no feasible solution, or a solver that did not converge."""
 
     exit_code = 3
+
+
+def named(table: Mapping[str, T], name: str, unknown: str, *,
+          error: type[Exception] = InputError) -> T:
+    """``table[name]``; for a name the table does not hold, ``error(unknown)`` with
+    ``unknown`` formatted with ``name`` and ``known`` (the table's names, comma-separated):
+    ``named(SETS, "x", "unknown set {name!r} (known: {known})")``."""
+    try:
+        return table[name]
+    except KeyError:
+        raise error(unknown.format(name=name, known=", ".join(table))) from None

@@ -17,6 +17,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
+from ebike_ocp.errors import named
 from ebike_ocp.model.assist import (
     assist_speed_factor,
     has_speed_cutoff,
@@ -154,10 +155,6 @@ class HubMotor(MotorModel):
 
 def motor_model(p: Params) -> MotorModel:
     """The motor model of ``p.motor``, bound to ``p``."""
-    try:
-        cls = MOTOR_MODELS[p.motor.model]
-    except KeyError:
-        raise ValueError(
-            f"no motor model {p.motor.model!r} (known: {', '.join(MOTOR_MODELS)})"
-        ) from None
+    cls = named(MOTOR_MODELS, p.motor.model, "no motor model {name!r} (known: {known})",
+                error=ValueError)
     return cls(p)

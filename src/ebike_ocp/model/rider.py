@@ -23,6 +23,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ebike_ocp.errors import named
 from ebike_ocp.model.drivetrain import crank_power_w, pedal_force_n
 from ebike_ocp.params import Params, scaled_rider
 
@@ -221,12 +222,8 @@ def register_rider_model(cls: type[RiderModel]) -> type[RiderModel]:
 def rider_model(p: Params, rider: Any = None) -> RiderModel:
     """The rider model of ``rider`` (default ``p.rider``), bound to ``p``."""
     section = p.rider if rider is None else rider
-    try:
-        cls = RIDER_MODELS[section.model]
-    except KeyError:
-        raise ValueError(
-            f"no rider model {section.model!r} (known: {', '.join(RIDER_MODELS)})"
-        ) from None
+    cls = named(RIDER_MODELS, section.model, "no rider model {name!r} (known: {known})",
+                error=ValueError)
     return cls(p, section)
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ebike_ocp.errors import InputError
+from ebike_ocp.errors import InputError, named
 from ebike_ocp.params.components import Battery, Motor
 from ebike_ocp.params.parameter_set import Params, _apply_overrides
 from ebike_ocp.params.toml_file import read_toml
@@ -271,12 +271,8 @@ EBIKE_CLASSES: dict[str, EbikeClass] = _build()
 
 def get_ebike_class(name: str) -> EbikeClass:
     """A named class; InputError listing the names if unknown."""
-    try:
-        return EBIKE_CLASSES[name]
-    except KeyError:
-        raise InputError(
-            f"unknown e-bike class {name!r} (known: {', '.join(EBIKE_CLASSES)}; or a TOML file)"
-        ) from None
+    return named(EBIKE_CLASSES, name,
+                 "unknown e-bike class {name!r} (known: {known}; or a TOML file)")
 
 
 def load_ebike(spec: str | Path) -> EbikeClass:

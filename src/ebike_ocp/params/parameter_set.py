@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ebike_ocp.errors import InputError
+from ebike_ocp.errors import InputError, named
 from ebike_ocp.params.components import (
     MOTOR_PARAMETER_CLASSES,
     RIDER_PARAMETER_CLASSES,
@@ -281,12 +281,7 @@ PARAMETER_SETS: dict[str, Params] = {
 
 def get_parameter_set(name: str) -> Params:
     """A named parameter set; InputError listing the names if unknown."""
-    try:
-        return PARAMETER_SETS[name]
-    except KeyError:
-        raise InputError(
-            f"unknown parameter set {name!r} (known: {', '.join(PARAMETER_SETS)})"
-        ) from None
+    return named(PARAMETER_SETS, name, "unknown parameter set {name!r} (known: {known})")
 
 
 def load_params(path: str | Path | None = None, *, base: str | Params = "paper") -> Params:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ebike_ocp.errors import InputError
+from ebike_ocp.errors import InputError, named
 from ebike_ocp.params.components import RIDER_PARAMETER_CLASSES, Rider
 from ebike_ocp.params.cp_rider import CpRider
 from ebike_ocp.params.parameter_set import Params
@@ -176,12 +176,9 @@ _FILE_KEYS = {"name", "model", "base", "cp_w", "ftp_w", "ftp_to_cp", "notes", "s
 
 
 def get_rider_preset(name: str) -> RiderSpec:
-    try:
-        return RIDER_PRESETS[name]
-    except KeyError:
-        raise InputError(
-            f"unknown rider {name!r}: neither a preset ({', '.join(RIDER_PRESETS)}) nor a file"
-        ) from None
+    """A rider preset by name; InputError listing the presets if unknown."""
+    return named(RIDER_PRESETS, name,
+                 "unknown rider {name!r}: neither a preset ({known}) nor a file")
 
 
 def load_rider(name_or_file: str | Path | None) -> RiderSpec:
