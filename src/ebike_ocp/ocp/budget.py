@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.support.durations import rough_duration
 
 #: Peak memory per mesh interval at degree 2, kB (measured, see the module docstring).
 KB_PER_INTERVAL_DEGREE2 = 40.0
@@ -46,14 +47,6 @@ def nlp_estimate(n_intervals: int, degree: int) -> tuple[float, float]:
     return memory_mb, time_s
 
 
-def _duration(seconds: float) -> str:
-    if seconds < 120:
-        return f"{seconds:.0f} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.1f} h"
-
-
 def check_nlp_budget(
     length_m: float,
     dx_m: float,
@@ -70,8 +63,8 @@ def check_nlp_budget(
     if max_memory_mb is not None and mem > max_memory_mb:
         raise InputError(
             f"NLP too large: {n:,} intervals (route {length_m / 1000:.1f} km at --dx {dx_m:g} m, "
-            f"degree {degree}) need about {mem:,.0f} MB and {_duration(secs)} (estimate), more "
-            f"than the limit of {max_memory_mb:,.0f} MB; use a larger --dx or {raise_hint}"
+            f"degree {degree}) need about {mem:,.0f} MB and {rough_duration(secs)} (estimate), "
+            f"more than the limit of {max_memory_mb:,.0f} MB; use a larger --dx or {raise_hint}"
         )
     return mem, secs
 

@@ -11,16 +11,9 @@ from matplotlib.figure import Figure
 
 from ebike_ocp.model.critical_power import ompd_power_w, power_duration_w
 from ebike_ocp.riders.fit import RiderFit
+from ebike_ocp.support.durations import rough_duration
 
 _TICKS_S = (5, 15, 60, 300, 1200, 3600, 7200, 14400)
-
-
-def _label(seconds: float) -> str:
-    if seconds < 60:
-        return f"{seconds:.0f} s"
-    if seconds < 3600:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.0f} h"
 
 
 def plot_rider_fit(fit: RiderFit, title: str = "") -> Figure:
@@ -49,5 +42,6 @@ def plot_rider_fit(fit: RiderFit, title: str = "") -> Figure:
     ax_r.set_ylabel("data - model (%)")
     ax_r.set_xlabel("duration")
     ticks = [t for t in _TICKS_S if t <= dense[-1]]
-    ax_r.set_xticks(ticks, [_label(t) for t in ticks])
+    ax_r.set_xticks(ticks, [rough_duration(t, minutes_from=60.0, hours_from=3600.0,
+                                           hour_digits=0) for t in ticks])
     return fig

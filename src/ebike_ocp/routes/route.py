@@ -12,7 +12,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.routes.geo import heading_from_components, wrap_angle_rad
-from ebike_ocp.routes.smoothing import moving_average, positive_rise, uniform_grid
+from ebike_ocp.routes.smoothing import (
+    first_not_increasing,
+    moving_average,
+    positive_rise,
+    uniform_grid,
+)
 
 #: Relative tolerance on the uniformity of the distance grid.
 _UNIFORM_RTOL = 1e-6
@@ -294,13 +299,11 @@ class Route:
                         np.interp(grid, self.distance_m, self.wind_north_mps))
                        if self.wind_east_mps is not None and self.wind_north_mps is not None
                        else (None, None))
-        return Route(
-            name=self.name,
+        return dataclasses.replace(
+            self,
             distance_m=grid,
             elevation_m=self.elevation_at(grid),
             heading_rad=self.heading_at(grid),
-            source=self.source,
-            notes=self.notes,
             lat_deg=lat,
             lon_deg=lon,
             wind_east_mps=east,
@@ -342,9 +345,8 @@ class Route:
             )
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(e))):
             raise InputError(f"profile {name!r}: distance or elevation contains NaN or infinity")
-        bad = np.flatnonzero(np.diff(d) <= 0.0)
-        if bad.size:
-            i = int(bad[0]) + 1
+        i = first_not_increasing(d)
+        if i is not None:
             raise InputError(
                 f"profile {name!r}: distance not strictly increasing at point {i}"
                 f" ({d[i]} m after {d[i - 1]} m)"

@@ -7,6 +7,9 @@ Three operations, applied in this order by the loader:
 * :func:`uniform_grid` / :func:`resample_linear` put the profile on a uniform distance grid.
 * :func:`moving_average` smooths it with a centred moving average of a given length in metres.
   The edges are padded with the end values, so the average never adds climbing.
+
+:func:`first_not_increasing` finds where a distance column stops increasing (the readers and
+:meth:`~ebike_ocp.routes.route.Route.from_profile` refuse a profile there).
 """
 
 from __future__ import annotations
@@ -18,6 +21,13 @@ from numpy.typing import ArrayLike, NDArray
 
 #: Scale factor turning a median absolute deviation into a standard deviation (normal data).
 _MAD_TO_SIGMA = 1.4826
+
+
+def first_not_increasing(values: ArrayLike) -> int | None:
+    """The first index ``i`` with ``values[i] <= values[i - 1]``; None if the values strictly
+    increase."""
+    bad = np.flatnonzero(np.diff(np.asarray(values, dtype=np.float64)) <= 0.0)
+    return int(bad[0]) + 1 if bad.size else None
 
 
 def uniform_grid(length_m: float, step_m: float) -> NDArray[np.float64]:

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.routes.readers.raw import RawTrack
+from ebike_ocp.routes.smoothing import first_not_increasing
 
 _DISTANCE = {"distance_m": 1.0, "distance_km": 1000.0}
 _ELEVATION = ("elevation_m", "elevation", "ele", "altitude_m")
@@ -171,9 +172,8 @@ def _distance(values: list[float], name: str, data_lines: list[int], path: Path)
         raise InputError(
             f"{path}: line {data_lines[j]}: {name} {values[j]:g} is too large"
         )
-    bad = np.flatnonzero(np.diff(distance) <= 0.0)
-    if bad.size:
-        j = int(bad[0]) + 1
+    j = first_not_increasing(distance)
+    if j is not None:
         raise InputError(
             f"{path}: line {data_lines[j]}: {name} {values[j]:g} does not"
             f" increase (previous row {values[j - 1]:g})"
