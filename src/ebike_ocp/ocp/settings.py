@@ -45,6 +45,12 @@ class OcpSettings:
     the uniform mesh's intervals, spread by ``terrain_weights`` = shares of distance, guessed
     riding time and grade change, each between ``terrain_min_dx_m`` and
     ``terrain_max_dx_m``) or "uniform" (``dx_m`` everywhere).
+
+    coarse_start_every: the first mesh's solve starts from the solution of a coarse mesh made
+    of every this many of its nodes (``ocp.solve.coarse_start``: a fifth of the intervals
+    solve in a fraction of the time, and the first mesh then starts near its answer; 1: from
+    the initial guess); coarse_start_mu: IPOPT's first barrier parameter from that start (a
+    primal start: the coarse multipliers do not fit the first mesh's finer structure).
     """
 
     dx_m: float = 125.0
@@ -64,11 +70,20 @@ class OcpSettings:
     terrain_weights: tuple[float, float, float] = (0.25, 0.55, 0.20)
     terrain_min_dx_m: float = 20.0
     terrain_max_dx_m: float = 500.0
-    # 1.25 x the uniform mesh's intervals: on the century 16,120.5 s (+0.10 % of the fully
-    # refined 16,104.3 s) in 217 IPOPT iterations; 1.0 x gave 16,135.8 s (+0.20 %) in 274,
-    # 1.5 x 16,113.5 s in 248, 2.0 x 16,102.5 s in 349 (docs/performance.md)
-    terrain_intervals_per_uniform: float = 1.25
+    # 1.5 x the uniform mesh's intervals. With the durable long-ride power (the rider of
+    # 2026-12-24) the fully refined century (--accurate) is 16,258.2 s; 1.25 x gave 16,286.1 s
+    # (+0.17 %, over the 0.15 % issue 20 allows) in 214 IPOPT iterations, 1.5 x 16,278.5 s
+    # (+0.13 %) in 248, 2.0 x 16,266.7 s (+0.05 %) in 296 and 13 s of CPU (before the coarse
+    # start). Before that rider: 1.0 x +0.20 %, 1.25 x +0.10 %, 2.0 x -0.01 %.
+    terrain_intervals_per_uniform: float = 1.5
     max_memory_mb: float | None = None
+    # On the century's default plan (1,518 first-mesh intervals): from the initial guess 150
+    # IPOPT iterations, 4.2 s of CPU for the first mesh; from every 5th node's solve (304
+    # intervals, 92 iterations, 0.5 s) 96 more, 2.6 s in all. Every 3rd node 3.0 s, 4th 3.2 s,
+    # 6th 3.4 s, 8th 3.7 s; mu_init 1e-4 against 1e-3 (3.3 s), 1e-5 (3.7 s), 1e-6 (3.8 s) and a
+    # primal-dual start with the refinement's options (5.3 s)
+    coarse_start_every: int = 5
+    coarse_start_mu: float = 1e-4
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dx_m) and 1.0 <= self.dx_m <= 5000.0):
@@ -110,6 +125,11 @@ class OcpSettings:
                 and 0.1 <= self.terrain_intervals_per_uniform <= 10.0):
             raise InputError("terrain_intervals_per_uniform must lie in 0.1..10, got "
                              f"{self.terrain_intervals_per_uniform}")
+        if not (isinstance(self.coarse_start_every, int) and 1 <= self.coarse_start_every <= 50):
+            raise InputError("coarse_start_every must be an integer in 1..50, got "
+                             f"{self.coarse_start_every!r}")
+        if not (math.isfinite(self.coarse_start_mu) and 0.0 < self.coarse_start_mu <= 1.0):
+            raise InputError(f"coarse_start_mu must lie in (0, 1], got {self.coarse_start_mu!r}")
         if not (math.isfinite(self.sof_max) and 0.0 < self.sof_max <= 1.0):
             raise InputError(f"--effort must lie in (0, 1], got {self.sof_max:g}")
 
@@ -119,7 +139,7 @@ class OcpSettings:
         speed, and the secondary criterion's cost measured (the default of 2026-12-22: on the
         century 4,945 intervals, 16,104.3 s, over a minute)."""
         return cls(**{"first_mesh": "uniform", "refine_off_speed": True,
-                      "measure_secondary_cost": True, **overrides})
+                      "measure_secondary_cost": True, "coarse_start_every": 1, **overrides})
 
     def ipopt_options(self) -> dict[str, Any]:
         """IPOPT's defaults with this setting's overrides (no rider model's preferences:

@@ -167,11 +167,15 @@ def solve_route(
     x_initial = np.array([init.v_mps, init.sof, init.soc])
     cold, warm = solver_options(params, settings)
     rounds: list[dict[str, Any]] = []
+    start: CoarseStart | None = None
     if first_solve is None:
         mesh = first_mesh(route, params, settings, road)
-        tr = _build(params, settings, mesh.n_intervals, cold)
-        solvers = _Solvers(tr, cold, warm, {"cold": tr.solver})
-        passed = solve_pass(solvers, mesh, x_initial, settings, max_time_passes=1)
+        start = coarse_start(route, params, settings, mesh, x_initial, cold, warm)
+        tr = _build(params, settings, mesh.n_intervals, cold if start is None else start.options)
+        solvers = _Solvers(tr, cold, warm, {"cold" if start is None else "guess": tr.solver},
+                           guess_options=None if start is None else start.options)
+        passed = solve_pass(solvers, mesh, x_initial, settings, max_time_passes=1,
+                            guess=None if start is None else start.on(tr, mesh))
     else:
         mesh = mesh_inputs(route, settings.dx_m, params, scheme)
         tr, raw, info = first_solve(mesh, x_initial)
@@ -182,13 +186,15 @@ def solve_route(
     while True:
         tr = solvers.tr
         plan = make_plan(tr, mesh, passed.raw, route, settings)
-        audit = audit_between_rows(plan, params, road, mesh, settings)
+        audit = audit_between_rows(plan, params, road, mesh, settings,
+                                   near_cap=refinements < NEAR_CAP_ROUNDS)
         rounds.append(_round_record(mesh, plan, passed, audit))
         progress.report("mesh pass", len(rounds), None,
                         f"{mesh.n_intervals} intervals, {passed.iterations} iterations")
         if not plan.converged:
             break
-        fine = (refined_mesh(route, params, mesh, audit.split, road, settings)
+        fine = (refined_mesh(route, params, mesh, audit.split, road, settings,
+                             over=audit.over)
                 if np.any(audit.split) and refinements < settings.refine_rounds else None)
         stopped = (None if fine is None else
                    refinement_budget_stop(mesh.n_intervals, fine.n_intervals, settings))
@@ -209,7 +215,8 @@ def solve_route(
     raw = passed.raw
     if settings.measure_secondary_cost and plan.converged:
         secondary_cost(plan, solvers, mesh, raw, route, x_initial, settings, passed.reference)
-    report_passes(plan, rounds, mesh, passed, stopped)
+    report_passes(plan, rounds, mesh, passed, stopped,
+                  None if first_solve is not None or start is None else start.record)
     result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], solvers.tr, mesh)
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
@@ -250,6 +257,57 @@ def first_mesh(route: Route, params: Params, settings: OcpSettings, road: Road) 
     return mesh_on_nodes(route, nodes, params, scheme)
 
 
+#: The coarse start is skipped on a first mesh of fewer intervals (a short climb: its solve
+#: from the initial guess is already a fraction of a second).
+COARSE_START_MIN_INTERVALS = 200
+
+
+@dataclass(frozen=True)
+class CoarseStart:
+    """A coarse mesh's solution (``w`` on ``tr``, ``mesh``) as the first mesh's starting
+    point, the IPOPT options to start from it, and the pass's record."""
+
+    tr: Transcription
+    mesh: MeshInputs
+    w: np.ndarray
+    options: dict[str, Any]
+    record: dict[str, Any]
+
+    def on(self, tr: Transcription, mesh: MeshInputs) -> np.ndarray:
+        """The solution in the layout of ``tr`` on ``mesh`` (a refinement of the coarse)."""
+        return transfer_solution(self.tr, self.mesh, self.w, tr, mesh)
+
+
+def coarse_start(route: Route, params: Params, settings: OcpSettings, mesh: MeshInputs,
+                 x_initial: np.ndarray, cold: dict[str, Any], warm: dict[str, Any]
+                 ) -> CoarseStart | None:
+    """Solve every ``settings.coarse_start_every``-th node of ``mesh`` (a mesh it refines,
+    so the solution transfers interval by interval) from the initial guess, and return it
+    in ``mesh``'s layout; None where it does not pay (a short route, the setting at 1) or
+    the coarse solve fails (the first mesh then starts from the initial guess)."""
+    k = settings.coarse_start_every
+    if k <= 1 or mesh.n_intervals < COARSE_START_MIN_INTERVALS:
+        return None
+    scheme = collocation_scheme(settings.degree, settings.scheme)
+    idx = np.unique(np.r_[np.arange(0, len(mesh.nodes_m), k), len(mesh.nodes_m) - 1])
+    coarse = mesh_on_nodes(route, mesh.nodes_m[idx], params, scheme)
+    tr = _build(params, settings, coarse.n_intervals, cold)
+    passed = solve_pass(_Solvers(tr, cold, warm, {"cold": tr.solver}), coarse, x_initial,
+                        settings, max_time_passes=1)
+    if not passed.raw["stats"].get("success", False):
+        return None
+    parts = tr.unpack(passed.raw["w"])
+    record = {"n_intervals": coarse.n_intervals, "every_nth_node": k,
+              "travel_time_s": float(np.sum(travel_time_s(
+                  parts["nodes"][0][:-1], parts["collocation"][0], tr.scheme, coarse.h_m))),
+              "iterations": passed.iterations, "solver_status": passed.raw["return_status"],
+              "warm_start": passed.warm_start, "build_time_s": passed.build_time_s,
+              "solve_time_s": passed.raw["solve_time_s"],
+              "round_time_s": passed.build_time_s + passed.raw["solve_time_s"]}
+    return CoarseStart(tr, coarse, passed.raw["w"], {**cold, "mu_init": settings.coarse_start_mu},
+                       record)
+
+
 @dataclass
 class _Solvers:
     """One mesh's transcription and its IPOPT instances (cold, warm), built as needed."""
@@ -258,10 +316,13 @@ class _Solvers:
     cold: dict[str, Any]
     warm: dict[str, Any]
     built: dict[str, Any] = field(default_factory=dict)
+    guess_options: dict[str, Any] | None = None  # a primal start near the answer (coarse)
 
     def get(self, kind: str) -> Transcription:
         if kind not in self.built:
-            self.built[kind] = self.tr.make_solver(self.cold if kind == "cold" else self.warm)
+            options = {"cold": self.cold, "warm": self.warm,
+                       "guess": self.guess_options or self.cold}[kind]
+            self.built[kind] = self.tr.make_solver(options)
         return dataclasses.replace(self.tr, solver=self.built[kind])
 
 
@@ -293,17 +354,27 @@ def _fixed_point_open(passed: _Pass) -> bool:
 
 def solve_pass(solvers: _Solvers, mesh: MeshInputs, x_initial: np.ndarray,
                settings: OcpSettings, start: _Warm | None = None,
-               max_time_passes: int = 1) -> _Pass:
-    """Solve one mesh: from ``start`` (primal-dual) if given, else the initial guess; a warm
-    start that fails is retried primal only with the cold options. For a rider with a
-    long-ride decline, up to ``max_time_passes`` of the elapsed-time fixed point
-    (:func:`solve_with_time_reference`)."""
+               max_time_passes: int = 1, guess: np.ndarray | None = None) -> _Pass:
+    """Solve one mesh: from ``start`` (primal-dual) if given, else from ``guess`` (primal,
+    a coarse mesh's solution, with ``solvers.guess_options``), else the initial guess; a
+    start that fails is retried, a warm one primal only with the cold options, a guess from
+    the initial guess. For a rider with a long-ride decline, up to ``max_time_passes`` of
+    the elapsed-time fixed point (:func:`solve_with_time_reference`)."""
+    kind = "primal-dual" if start is not None else "initial guess"
+    if guess is not None and start is None:
+        raw, info = solve_with_time_reference(solvers.get("guess"), mesh, x_initial, settings,
+                                              guess_w=guess,
+                                              warm_solver=lambda: solvers.get("warm"),
+                                              max_passes=max_time_passes)
+        if raw["stats"].get("success", False):
+            return _Pass(raw, _iterations_of(raw, info), info, solvers.tr.build_time_s,
+                         "coarse mesh (primal)", _reference_of(solvers.tr, mesh, raw["w"]),
+                         fixed_point_run=max_time_passes > 1)
     tr = solvers.get("warm" if start is not None else "cold")
     raw, info = solve_with_time_reference(tr, mesh, x_initial, settings, warm=start,
                                           warm_solver=lambda: solvers.get("warm"),
                                           max_passes=max_time_passes)
     iterations = _iterations_of(raw, info)
-    kind = "primal-dual" if start is not None else "initial guess"
     if start is not None and not raw["stats"].get("success", False):
         first_time = raw["solve_time_s"]
         raw, info = solve_with_time_reference(solvers.get("cold"), mesh, x_initial, settings,
@@ -353,9 +424,18 @@ class Audit:
     max_v_mps: float
 
 
+#: The near-cap end-speed rule refines the first mesh only: a refined mesh is cut again only
+#: where its rows break the cap or assist while braking. On the century's default plan the
+#: rule's second round cut 4 intervals for a third solve of the route (17 IPOPT iterations,
+#: 0.7 s) that gained 0.5 s of 16,277 s; ridden open loop at 1 m the plan's top speed is
+#: +0.14 % of the cap either way (benchmarks/cap_at_1m.py).
+NEAR_CAP_ROUNDS = 1
+
+
 def audit_between_rows(plan: Plan, params: Params, road: Road, mesh: MeshInputs,
-                       settings: OcpSettings) -> Audit:
-    """Ride every interval of ``plan`` on ``road`` (:func:`ride_intervals`) and judge it."""
+                       settings: OcpSettings, *, near_cap: bool = True) -> Audit:
+    """Ride every interval of ``plan`` on ``road`` (:func:`ride_intervals`) and judge it
+    (``near_cap``: end-speed errors near the cap are defects too)."""
     rides = ride_intervals(plan, params, road)
     v_max = params.limits.v_max_mps
     v_tol = v_max * settings.refine_speed_tol
@@ -372,19 +452,32 @@ def audit_between_rows(plan: Plan, params: Params, road: Road, mesh: MeshInputs,
     # ... except near the cap, where an end speed too high carries on over it (an open-loop
     # ride of the whole road, checks.along_road_check, then breaks the cap on a descent).
     v = plan.column("v_mps")
-    near_cap = _leading_up_to(mesh.nodes_m, np.maximum(v[:-1], v[1:])
-                              >= v_max * (1.0 - NEAR_CAP_FRACTION), NEAR_CAP_LOOKBACK_M)
-    defect = over | fights | (off if settings.refine_off_speed else off & near_cap)
+    close = (_leading_up_to(mesh.nodes_m, np.maximum(v[:-1], v[1:])
+                            >= v_max * (1.0 - NEAR_CAP_FRACTION), NEAR_CAP_LOOKBACK_M)
+             if near_cap else np.zeros_like(over))
+    defect = over | fights | (off if settings.refine_off_speed else off & close)
     return Audit(over, off, fights, defect & splittable(mesh, road, settings),
                  float(np.max(rides.max_v_mps)))
 
 
+#: An interval whose ride breaks the cap is cut at every road edge inside it (one grade per
+#: collocation interval), not in ``refine_split`` parts: on the century's default plan the
+#: 8 such intervals of the first mesh (50-100 m) cut in 4 left 3 of their parts over the cap
+#: and a third solve of the whole route (17 IPOPT iterations, 0.7 s) to cut them again.
+OVER_CAP_PARTS = 10_000
+
+
 def refined_mesh(route: Route, params: Params, mesh: MeshInputs, split: np.ndarray,
-                 road: Road, settings: OcpSettings) -> MeshInputs:
+                 road: Road, settings: OcpSettings, over: np.ndarray | None = None
+                 ) -> MeshInputs:
     """``mesh`` with the intervals of ``split`` cut in ``settings.refine_split`` (at road
-    edges)."""
+    edges), those of ``over`` (above the cap between the rows) at every road edge."""
     scheme = collocation_scheme(settings.degree, settings.scheme)
-    nodes = refine_nodes(mesh.nodes_m, split, settings.refine_split, road.edges_m)
+    over = np.zeros_like(split) if over is None else over & split
+    nodes = refine_nodes(mesh.nodes_m, split & ~over, settings.refine_split, road.edges_m)
+    if np.any(over):
+        nodes = np.union1d(nodes, refine_nodes(mesh.nodes_m, over, OVER_CAP_PARTS,
+                                               road.edges_m))
     return mesh_on_nodes(route, nodes, params, scheme)
 
 
@@ -452,20 +545,24 @@ def secondary_cost(plan: Plan, solvers: _Solvers, mesh: MeshInputs, raw: dict[st
 
 
 def report_passes(plan: Plan, rounds: list[dict[str, Any]], mesh: MeshInputs, passed: _Pass,
-                  stopped: str | None) -> None:
-    """The summary's figures of every pass: the refinement's rounds, iterations and times."""
+                  stopped: str | None, coarse: dict[str, Any] | None = None) -> None:
+    """The summary's figures of every pass: the refinement's rounds, iterations and times,
+    with the coarse start's (``coarse_start``) counted in the totals."""
     s = plan.summary
+    if coarse is not None:
+        s["coarse_start"] = coarse
+    extra = [] if coarse is None else [coarse]
     if passed.time_reference is not None:
         s["elapsed_time_reference"] = {**passed.time_reference,
                                        "passes_all_meshes": int(sum(
                                            r.get("time_reference_passes", 1) for r in rounds))}
     s.update(
         mesh_refinement=rounds,
-        iterations_total=int(sum(r["iterations"] for r in rounds))
+        iterations_total=int(sum(r["iterations"] for r in rounds + extra))
         + int(s.get("secondary_cost_iterations", 0)),
         min_dx_m=float(np.min(mesh.h_m)),
-        build_time_total_s=float(sum(r["build_time_s"] for r in rounds)),
-        solve_time_total_s=float(sum(r["solve_time_s"] for r in rounds)),
+        build_time_total_s=float(sum(r["build_time_s"] for r in rounds + extra)),
+        solve_time_total_s=float(sum(r["solve_time_s"] for r in rounds + extra)),
     )
     if stopped is not None:
         s["mesh_refinement_stopped"] = stopped
