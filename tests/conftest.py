@@ -18,6 +18,13 @@ settings.register_profile("explore", derandomize=False, deadline=None, max_examp
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 REPO = Path(__file__).resolve().parents[1]
+
+# The route cache (ebike_ocp.routes.cache) in a folder of the run's own, not the user's
+# ~/.cache: the suite is hermetic, and every CLI the tests start inherits it.
+if "EBIKE_OCP_CACHE_DIR" not in os.environ:
+    import tempfile
+
+    os.environ["EBIKE_OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ebike-ocp-test-cache-")
 SHARED_ROUTES = REPO.parent / "shared" / "routes"
 
 

@@ -20,6 +20,7 @@ from ebike_ocp.routes.smoothing import (
     positive_rise,
     resample_linear,
     uniform_grid,
+    window_samples,
 )
 
 SETTINGS = settings(max_examples=60, deadline=None)
@@ -126,6 +127,20 @@ def test_moving_average(values: list[float], step: float, window: float) -> None
     assert positive_rise(-out) <= positive_rise(-arr) + 1e-6
     assert out.min() >= arr.min() - 1e-9
     assert out.max() <= arr.max() + 1e-9
+
+
+@SETTINGS
+@given(st.lists(st.floats(-1000.0, 5000.0), min_size=2, max_size=3000), st.floats(0.5, 50.0),
+       st.floats(0.0, 1000.0))
+def test_moving_average_is_scipys_uniform_filter(values: list[float], step: float,
+                                                 window: float) -> None:
+    """The running-sum average against SciPy's (the implementation it replaced)."""
+    from scipy.ndimage import uniform_filter1d
+
+    arr = np.asarray(values)
+    size = window_samples(window, step)
+    want = uniform_filter1d(arr, size=size, mode="nearest") if size > 1 else arr
+    np.testing.assert_allclose(moving_average(arr, step, window), want, rtol=0, atol=1e-8)
 
 
 @SETTINGS

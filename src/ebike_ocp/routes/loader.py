@@ -6,21 +6,31 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.routes import cache
 from ebike_ocp.routes.bundled import resolve_route_path
-from ebike_ocp.routes.pipeline import build_route
-from ebike_ocp.routes.readers import RawTrack, read_csv, read_fit, read_gpx, read_tcx
-from ebike_ocp.routes.readers.compressed import inner_name, read_gzipped
 from ebike_ocp.routes.route import Route
 
-#: Readers by lower-case file suffix.
-READERS: dict[str, Callable[[Path], RawTrack]] = {
-    ".gpx": read_gpx,
-    ".csv": read_csv,
-    ".tcx": read_tcx,
-    ".fit": read_fit,
+if TYPE_CHECKING:
+    from ebike_ocp.routes.readers import RawTrack
+
+#: The readers' names in ``ebike_ocp.routes.readers`` by lower-case file suffix (imported
+#: only on a cache miss: a cached route loads without them, :mod:`ebike_ocp.routes.cache`).
+READER_NAMES: dict[str, str] = {
+    ".gpx": "read_gpx",
+    ".csv": "read_csv",
+    ".tcx": "read_tcx",
+    ".fit": "read_fit",
 }
+
+
+def reader_for(suffix: str) -> Callable[[Path], RawTrack]:
+    """The reader of files ending in ``suffix`` (one of :data:`READER_NAMES`)."""
+    from ebike_ocp.routes import readers
+
+    return cast("Callable[[Path], RawTrack]", getattr(readers, READER_NAMES[suffix]))
 
 
 def load_route(
@@ -52,14 +62,42 @@ def load_route(
         )
     file, name = resolve_route_path(path)
     gzipped = file.suffix.lower() == ".gz"
-    suffix = Path(inner_name(file)).suffix.lower() if gzipped else file.suffix.lower()
-    reader = READERS.get(suffix)
-    if reader is None:
+    suffix = Path(file.stem).suffix.lower() if gzipped else file.suffix.lower()
+    if suffix not in READER_NAMES:
         kind = f"{suffix or '(none)'}.gz" if gzipped else (suffix or "(none)")
         raise InputError(
             f"{file}: unsupported route file type {kind!r};"
-            f" supported: {', '.join(sorted(READERS))} (or any of them gzip-compressed, .gz)"
+            f" supported: {', '.join(sorted(READER_NAMES))} (or any of them gzip-compressed, .gz)"
         )
+    key = _key(file, name, float(step_m), float(smoothing_window_m))
+    hit = cache.cached_route(key) if key is not None else None
+    if hit is not None:
+        return hit
+    route = _read(file, suffix, gzipped, name, float(step_m), float(smoothing_window_m))
+    if key is not None:
+        cache.store_route(key, route)
+    return route
+
+
+def _key(file: Path, name: str, step_m: float, smoothing_window_m: float) -> str | None:
+    """The route cache's key for this load, None if the cache is off or the file unreadable
+    (the reader then says why)."""
+    if cache.cache_dir() is None:
+        return None
+    try:
+        return cache.cache_key(file, name=name, step_m=step_m,
+                               smoothing_window_m=smoothing_window_m)
+    except OSError:
+        return None
+
+
+def _read(file: Path, suffix: str, gzipped: bool, name: str, step_m: float,
+          smoothing_window_m: float) -> Route:
+    """Read ``file`` and run the route pipeline on it (no cache)."""
+    from ebike_ocp.routes.pipeline import build_route
+    from ebike_ocp.routes.readers.compressed import read_gzipped
+
+    reader = reader_for(suffix)
     raw = read_gzipped(file, reader) if gzipped else reader(file)
-    return build_route(raw, name=name, source=str(file), step_m=float(step_m),
-                       smoothing_window_m=float(smoothing_window_m))
+    return build_route(raw, name=name, source=str(file), step_m=step_m,
+                       smoothing_window_m=smoothing_window_m)

@@ -81,9 +81,14 @@ def moving_average(values: ArrayLike, step_m: float, window_m: float) -> NDArray
     size = window_samples(window_m, step_m)
     if size <= 1 or arr.size < 2:
         return arr.copy()
-    from scipy.ndimage import uniform_filter1d  # here: a bad route file is refused without SciPy
-
-    return uniform_filter1d(arr, size=size, mode="nearest")
+    # A running sum over the edge-padded profile: scipy.ndimage.uniform_filter1d(mode="nearest")
+    # to rounding, without its 0.13 s import on every route load. The profile is taken about
+    # its first value so the sums stay small against it (no loss of digits on a 4,000 m road).
+    half = size // 2
+    base = arr[0]
+    padded = np.pad(arr - base, half, mode="edge")
+    sums = np.concatenate([[0.0], np.cumsum(padded)])
+    return base + (sums[size:] - sums[:-size]) / size
 
 
 HAMPEL_CHUNK_CELLS = 1_000_000  # window cells per vectorised chunk (8 MB)

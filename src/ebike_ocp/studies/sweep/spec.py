@@ -50,7 +50,7 @@ from typing import Any
 from ebike_ocp.errors import InputError
 from ebike_ocp.params.toml_file import read_toml
 from ebike_ocp.routes.bundled import BUNDLED_ROUTES
-from ebike_ocp.routes.loader import READERS
+from ebike_ocp.routes.loader import READER_NAMES
 from ebike_ocp.studies.sweep.presets import PRESET_AXES
 
 Override = dict[str, Any]  # parameter path -> value
@@ -190,10 +190,10 @@ def _routes(data: Any, root: Path) -> tuple[list[RouteRef], float, float]:
         folder = (root / d).resolve()
         if not folder.is_dir():
             raise _fail("routes.folders", f"{folder} is not a folder")
-        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in READERS)
+        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in READER_NAMES)
         if not files:
             raise _fail("routes.folders", f"{folder} holds no route file "
-                        f"({', '.join(sorted(READERS))})")
+                        f"({', '.join(sorted(READER_NAMES))})")
         refs.extend(RouteRef(p.stem, str(p)) for p in files)
     if not refs:
         raise _fail("[routes]", "names no route")
