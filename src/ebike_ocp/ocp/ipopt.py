@@ -27,6 +27,11 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     # iterations on long routes (the paper's rider).
     "adaptive_mu_globalization": "never-monotone-mode",
     "linear_solver": "mumps",
+    # MUMPS's workspace: 100 % over its own estimate, not IPOPT's default 1000 %. The larger
+    # one is allocated afresh as the mesh grows and faulting its pages in was 0.39 s of
+    # system time of the century's default plan, 0.11 s now (same iterations, +4 MB peak).
+    # Where 100 % is short, IPOPT's MUMPS interface doubles it and factorises again.
+    "mumps_mem_percent": 100,
     # Return a point inside the original bounds (IPOPT relaxes them by ~1e-8 internally).
     "honor_original_bounds": "yes",
     "print_level": 0,
