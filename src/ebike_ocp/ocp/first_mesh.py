@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.mesh import Road
-from ebike_ocp.ocp.initial_guess import initial_guess
+from ebike_ocp.ocp.initial_guess import guess_speeds_mps
 from ebike_ocp.params import Params
 
 
@@ -38,8 +38,7 @@ def terrain_nodes(road: Road, params: Params, n_intervals: int, *, min_dx_m: flo
     edges = road.edges_m
     cell_m = np.diff(edges)
     x0 = np.array([params.initial.v_mps, params.initial.sof, params.initial.soc])
-    states, _ = initial_guess(edges, road.grade, road.headwind_mps, params, x0)
-    v = np.maximum(states[0, 1:], 0.5)
+    v = np.maximum(guess_speeds_mps(edges, road.grade, road.headwind_mps, params, x0), 0.5)
     dgrade = np.abs(np.diff(road.grade, prepend=road.grade[0]))
     parts = (cell_m, cell_m / v, dgrade)
     density = sum(w * x / max(float(np.sum(x)), 1e-12)

@@ -67,6 +67,29 @@ def initial_guess(
     x_initial: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """States at the nodes (3 x N+1) and controls (3 x N), physical units."""
+    v, p_r, p_em, brake, dt, soc = _guess_ride(nodes_m, grade, headwind, p, x_initial)
+    rider = rider_model(p)
+    cadence = smooth_cadence_radps(v, p)
+    sof = np.empty(len(nodes_m))
+    sof[0] = x_initial[1]
+    for i in range(len(dt)):  # an explicit step per interval is plenty for a guess
+        rate = rider.dsof_dt_per_s(sof[i], p_r[i], cadence[i])
+        sof[i + 1] = np.clip(sof[i] + dt[i] * rate, 0, 1)
+    states = np.vstack([np.concatenate([[x_initial[0]], v]), sof, np.clip(soc, 0.0, 1.0)])
+    return states, np.vstack([p_r, p_em, brake])
+
+
+def guess_speeds_mps(nodes_m: np.ndarray, grade: np.ndarray, headwind: np.ndarray, p: Params,
+                     x_initial: np.ndarray) -> np.ndarray:
+    """The initial guess's speed on each interval (N), m/s, without its fatigue state (whose
+    step-by-step integration is most of the guess's time on a road of 15,000 cells)."""
+    return _guess_ride(nodes_m, grade, headwind, p, x_initial)[0]
+
+
+def _guess_ride(nodes_m: np.ndarray, grade: np.ndarray, headwind: np.ndarray, p: Params,
+                x_initial: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The guess's speed, rider power, motor power, brake, time on each interval (N) and
+    SOC at the nodes (N+1)."""
     lim, motor = p.limits, p.motor
     omega = p.drivetrain.preferred_cadence_radps
     rider = rider_model(p)
@@ -107,12 +130,4 @@ def initial_guess(
         else:
             hi = mid
     v, p_em, brake, dt, soc = ride(hi)
-
-    cadence = smooth_cadence_radps(v, p)
-    sof = np.empty(len(nodes_m))
-    sof[0] = x_initial[1]
-    for i in range(len(dt)):  # an explicit step per interval is plenty for a guess
-        rate = rider.dsof_dt_per_s(sof[i], p_r[i], cadence[i])
-        sof[i + 1] = np.clip(sof[i] + dt[i] * rate, 0, 1)
-    states = np.vstack([np.concatenate([[x_initial[0]], v]), sof, np.clip(soc, 0.0, 1.0)])
-    return states, np.vstack([p_r, p_em, brake])
+    return v, p_r, p_em, brake, dt, soc

@@ -16,7 +16,7 @@ from ebike_ocp.model import motor_model, rider_model, smooth_cadence_radps
 from ebike_ocp.ocp import ipopt
 from ebike_ocp.ocp.budget import refinement_budget_stop
 from ebike_ocp.ocp.diagnostics import constraint_violations, describe_failure
-from ebike_ocp.ocp.initial_guess import initial_guess
+from ebike_ocp.ocp.initial_guess import guess_speeds_mps, initial_guess
 from ebike_ocp.ocp.refine import (
     ASSIST_THRESHOLD_W,
     BRAKE_THRESHOLD_N,
@@ -612,8 +612,8 @@ def solve_with_time_reference(
     if start_w is not None:
         reference = interval_ref_times_s(tr, mesh, start_w)
     else:
-        states, _ = initial_guess(mesh.nodes_m, mesh.grade, mesh.headwind_mps, p, x_initial)
-        reference = np.cumsum(np.diff(mesh.nodes_m) / states[0, 1:])
+        v = guess_speeds_mps(mesh.nodes_m, mesh.grade, mesh.headwind_mps, p, x_initial)
+        reference = np.cumsum(np.diff(mesh.nodes_m) / v)
     total_solve = 0.0
     iterations = 0
     raw: dict[str, Any] = {}
