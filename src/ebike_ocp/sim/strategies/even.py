@@ -8,8 +8,9 @@ pedalling while the motor regenerates whatever holding v_max does not need (vari
 rest).
 
 Sizing the constant assist needs the ride's duration; :func:`calibrate_even_assist` finds it by
-riding the route repeatedly (bisection on the assist power until the battery is just empty at the
-finish). That is hindsight no rider has, so it flatters this baseline, never the optimum.
+riding the route repeatedly (a bracketed search on the assist power, steered by the battery
+model's cost of a watt, until the battery is just empty at the finish). That is hindsight no
+rider has, so it flatters this baseline, never the optimum.
 """
 
 from __future__ import annotations
@@ -18,8 +19,15 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ebike_ocp.model import drive_power_w, resistance_force_n, rider_model, rider_power_for_wheel_w
-from ebike_ocp.model.battery import battery_power_w, dsoc_dt_per_s
+import numpy as np
+
+from ebike_ocp.model import (
+    drive_power_w,
+    motor_model,
+    resistance_force_n,
+    rider_model,
+    rider_power_for_wheel_w,
+)
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.simulator import (
@@ -81,37 +89,95 @@ class EvenPacingStrategy:
 
 
 ASSIST_TOL_W = 1.0  # the calibrated assist within this of the smallest that empties the battery
+COARSE_DT_FACTOR = 4.0  # the first estimate's ride: this many times the step (an estimate only)
 
 
-def _next_assist(lo: float, hi: float, left: list[tuple[float, float]],
-                 soc_per_w: float) -> float:
-    """The next assist to ride, W, inside (lo, hi). ``left``: (assist, final SOC over the
-    tolerance) of the rides that had energy left; ``soc_per_w``: how much final SOC a watt
-    of assist costs, estimated from the unassisted ride's time. The final SOC falls about
-    linearly with the assist until the battery empties before the finish (and stays at
-    zero above), so the root is extrapolated from the last ride with energy left (the
-    estimate's slope after one ride, the secant after two) and aimed just past it, or just
-    short of it once the bracket's upper end is that close, so that the bracket closes;
-    bisection if the aim leaves the bracket."""
-    a1, e1 = left[-1]
-    slope = soc_per_w
-    if len(left) >= 2:
-        a0, e0 = left[-2]
-        if e0 > e1 and a1 > a0:
-            slope = (e0 - e1) / (a1 - a0)
-    root = a1 + e1 / slope
+@dataclass(frozen=True)
+class _Ride:
+    """What a calibration ride tells the search: its assist, W; its excess, the final SOC
+    over the tolerance (< 0 for a ride that emptied the battery before the finish: by how
+    much it fell short, extrapolated, see :func:`_ride_of`); and the seconds it held the
+    constant assist (strategy mode "even"), over which a watt more of assist costs SOC."""
+
+    p_assist_w: float
+    excess: float
+    assist_s: float
+
+
+def _soc_cost(params: Params) -> Callable[[float], float]:
+    """u(P): the SOC per second that an assist of P W at the wheel draws (the motor and
+    battery models: losses make it convex); the search is linear in u, not in P."""
+    motor = motor_model(params)
+
+    def u(pa: float) -> float:
+        return -float(motor.dsoc_dt_per_s(motor.battery_power_w(pa)))
+
+    return u
+
+
+def _inverse(u: Callable[[float], float], target: float, p_top: float) -> float:
+    """The assist P in [0, p_top] with u(P) = target (u is increasing), by bisection."""
+    lo, hi = 0.0, p_top
+    if target <= u(lo):
+        return lo
+    if target >= u(hi):
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if u(mid) < target else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _ride_of(res: SimResult, pa: float, soc_tol: float, u: Callable[[float], float]) -> _Ride:
+    """The search's view of a ride at assist ``pa``. A ride that emptied the battery is given
+    a negative excess: the SOC its assist would have drawn, from the step it ran empty to the
+    finish (so the search can interpolate across the root instead of bisecting blind)."""
+    log = res.log
+    even = (log["mode"] == "even").to_numpy()
+    dt = log["dt_s"].to_numpy()
+    excess = res.plan.summary["final_soc"] - soc_tol
+    if excess <= 0.0:
+        soc = log["soc"].to_numpy()
+        empty = np.flatnonzero(soc <= soc_tol)
+        if empty.size:
+            short = float(np.sum(dt[empty[0]:] * even[empty[0]:])) * u(pa)
+            excess = min(excess, -short)
+    return _Ride(pa, float(excess), float(np.sum(dt * even)))
+
+
+SECANT_SPAN_W = 5.0  # two rides on one side of the root this close: their secant is local
+
+
+def _predict_root(rides: list[_Ride], u: Callable[[float], float], p_top: float) -> float:
+    """Where the excess crosses zero, W, linear in u. Between the two rides nearest the root
+    (the secant) if they lie on both sides of it or within :data:`SECANT_SPAN_W` of each
+    other; else from the nearest ride and the model's cost of a watt held over that ride's
+    assisted time (Newton's step with the battery model's slope). Far apart on one side the
+    secant misleads: the ride's time changes with the assist (on the century the rides at 0
+    and 42 W put the root at 94 W, where it is at 70 W; Newton's step from 42 W: 73 W)."""
+    near = sorted(rides, key=lambda r: abs(r.excess))
+    r1 = near[0]
+    if len(near) >= 2:
+        r0 = near[1]
+        du = u(r0.p_assist_w) - u(r1.p_assist_w)
+        local = (r0.excess > 0.0) != (r1.excess > 0.0) or (
+            abs(r0.p_assist_w - r1.p_assist_w) <= SECANT_SPAN_W)
+        if local and du != 0.0 and (r0.excess - r1.excess) / du < 0.0:  # falls with assist
+            return _inverse(u, u(r1.p_assist_w) - r1.excess * du / (r0.excess - r1.excess),
+                            p_top)
+    if r1.assist_s <= 0.0:
+        return p_top
+    return _inverse(u, u(r1.p_assist_w) + r1.excess / r1.assist_s, p_top)
+
+
+def _next_assist(lo: float, hi: float, root: float) -> float:
+    """The next assist to ride, W, inside (lo, hi): just short of the predicted ``root`` if the
+    bracket's upper end is the nearer to it, else just past it, so that the next ride lands on
+    the side the bracket lacks and the bracket closes within :data:`ASSIST_TOL_W`; bisection
+    if the aim leaves the bracket."""
     step = 0.4 * ASSIST_TOL_W
-    aim = root + step if root + step < hi else root - step
+    aim = root - step if hi - root < root - lo else root + step
     return aim if lo < aim < hi else 0.5 * (lo + hi)
-
-
-def _root_beyond(left: list[tuple[float, float]], p_top: float) -> bool:
-    """True if the secant through the last two rides with energy left reaches zero only past
-    ``p_top`` (or the final SOC no longer falls with the assist)."""
-    if len(left) < 2:
-        return False
-    (a0, e0), (a1, e1) = left[-2], left[-1]
-    return e1 >= e0 or a1 + e1 * (a1 - a0) / (e0 - e1) >= p_top
 
 
 def calibrate_even_assist(
@@ -128,45 +194,50 @@ def calibrate_even_assist(
 
     The smallest assist on [0, P_mot_max], within :data:`ASSIST_TOL_W`, whose ride ends with
     SOC <= soc_tol (a larger one empties the battery before the finish and rides the end
-    unassisted): a bracketed search that extrapolates the final SOC from the rides with
-    energy left (:func:`_next_assist`; on the century 5-6 rides where bisection took 11).
+    unassisted): a bracketed search (:func:`_next_assist`) whose rides all use ``settings``.
+    Its first aim comes from an unassisted ride at :data:`COARSE_DT_FACTOR` times the step
+    (an estimate, never part of the bracket), the next from the rides so far
+    (:func:`_predict_root`): on the century 4 rides where bisection took 11.
     Returns the config and the ride with it. ``wrap``: what the strategy rides with (e.g. a
     bike computer's view, :class:`ebike_ocp.mpc.bike_computer.BikeComputer`).
     """
     base = config or EvenConfig()
+    s = settings or SimSettings()
     p_top = params.motor.p_motoring_max_w
+    u = _soc_cost(params)
 
-    def ride(pa: float) -> tuple[SimResult, float]:
+    def ride(pa: float, at: SimSettings = s) -> tuple[SimResult, _Ride]:
         cfg = dataclasses.replace(base, p_assist_w=pa)
         strategy: Strategy = EvenPacingStrategy(cfg)
-        res = simulate(route, params, wrap(strategy) if wrap else strategy, settings)
-        return res, res.plan.summary["final_soc"] - soc_tol
+        res = simulate(route, params, wrap(strategy) if wrap else strategy, at)
+        return res, _ride_of(res, pa, soc_tol, u)
 
-    unassisted, excess = ride(0.0)
-    if excess <= 0.0:  # nothing to spend
-        return dataclasses.replace(base, p_assist_w=0.0), unassisted
-    # SOC per watt of assist held over the unassisted ride's time (the model's battery rate at
-    # 1 W): a slight overestimate (assist shortens the ride), so the first aim falls short
-    soc_per_w = -unassisted.plan.travel_time_s * dsoc_dt_per_s(battery_power_w(1.0, params),
-                                                                params)
+    if params.initial.soc - soc_tol <= 1e-9:
+        # (unassisted, the SOC never falls: a battery fuller than the tolerance needs no ride
+        # to know that it has energy to spend)
+        unassisted, r0 = ride(0.0)
+        if r0.excess <= 0.0:  # nothing to spend
+            return dataclasses.replace(base, p_assist_w=0.0), unassisted
+        rides = [r0]
+    else:
+        coarse = dataclasses.replace(s, dt_s=min(COARSE_DT_FACTOR * s.dt_s, 10.0))
+        rides = [ride(0.0, coarse)[1]]  # an estimate: not in the bracket
     lo, hi, best = 0.0, p_top, None
-    left = [(0.0, excess)]
     for _ in range(max_iter):
         if hi - lo < ASSIST_TOL_W:
             break
-        pa = _next_assist(lo, hi, left, soc_per_w)
-        if best is None and _root_beyond(left, p_top):
-            pa = p_top  # the extrapolation says full assist leaves energy over: ride it
-        res, excess = ride(pa)
-        if excess > 0.0 and pa == p_top:
+        root = _predict_root(rides, u, p_top)
+        pa = p_top if best is None and root >= p_top else _next_assist(lo, hi, root)
+        res, r = ride(pa)
+        if r.excess > 0.0 and pa == p_top:
             return dataclasses.replace(base, p_assist_w=p_top), res
-        if excess > 0.0:
+        rides.append(r)
+        if r.excess > 0.0:
             lo = pa
-            left.append((pa, excess))
         else:
             hi, best = pa, res
     if best is None:  # no ride emptied the battery: full assist, if it leaves energy over
-        best, excess = ride(p_top)
-        if excess > 0.0:
+        best, r = ride(p_top)
+        if r.excess > 0.0:
             return dataclasses.replace(base, p_assist_w=p_top), best
     return dataclasses.replace(base, p_assist_w=hi), best
