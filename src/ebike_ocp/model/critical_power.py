@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ebike_ocp.model.backend import exp, is_symbolic, log, smooth_pos
+from ebike_ocp.model.backend import exp, fmax, is_symbolic, log, smooth_pos
 from ebike_ocp.model.drivetrain import pedal_force_n
 from ebike_ocp.model.fatigue_decline import late_cp_drop_w, late_decline_w
 from ebike_ocp.model.rider import RiderModel, register_rider_model
@@ -61,7 +61,14 @@ DECLINE_SHARPNESS = 4
 
 def _all_scalars(*xs: Any) -> bool:
     """True if every argument is a Python or numpy float, an int or None."""
-    return all(x is None or type(x) in (float, int, np.float64) for x in xs)
+    # a loop, not all(...): no generator on the simulator's hot path
+    for x in xs:  # noqa: SIM110
+        if x is not None and type(x) not in _SCALAR_TYPES:
+            return False
+    return True
+
+
+_SCALAR_TYPES = (float, int, np.float64)
 
 
 def _q(t_s: Any, r: CpRider) -> Any:
@@ -79,9 +86,27 @@ def pd_decline_w(duration_s: Any, r: CpRider) -> Any:
 def cp_at_time_w(t_s: Any, r: CpRider) -> Any:
     """CP(t), W: the critical power after ``t_s`` seconds of riding (nonincreasing in t):
     CP - d/dt [t D(t)] for both long-ride terms of :func:`pd_decline_w`."""
+    scalar = type(t_s) in _SCALAR_TYPES
+    if scalar:  # a simulator's step asks for CP(t) at one or two times, about 7 times
+        last = _CP_LAST.get(id(r))
+        if last is not None and last[0] is r and last[1] == t_s:
+            return last[2]
     q = _q(t_s, r)
-    return (r.cp_w - r.decline_w * (log(1.0 + q) / DECLINE_SHARPNESS + q / (1.0 + q))
-            - late_cp_drop_w(t_s, r))
+    cp = (r.cp_w - r.decline_w * (log(1.0 + q) / DECLINE_SHARPNESS + q / (1.0 + q))
+          - late_cp_drop_w(t_s, r))
+    if scalar and type(cp) in _SCALAR_TYPES:
+        if len(_CP_LAST) >= _CP_RIDERS:
+            _CP_LAST.clear()
+        _CP_LAST[id(r)] = (r, t_s, cp)
+    return cp
+
+
+# The last scalar CP(t) of each rider: id -> (rider, t, CP). The rider is held and compared
+# by identity (a frozen dataclass: its numbers cannot change), so a value is reused only for
+# that rider at that time: the same float as computing it again. A simulated step with a
+# bike computer evaluates CP(t) about 7 times at 2 times for 2 riders (plant, estimator).
+_CP_LAST: dict[int, tuple[Any, float, Any]] = {}
+_CP_RIDERS = 16  # riders kept (then forgotten at once: a memo, not a store)
 
 
 def mean_cp_w(duration_s: Any, r: CpRider) -> Any:
@@ -137,7 +162,7 @@ def dsof_dt_per_s(sof: Any, p_rider_w: Any, t_s: Any, r: CpRider,
     elif is_symbolic(d):
         pos = smooth_pos(d, r.power_smoothing_w)
     else:
-        pos = np.maximum(d, 0.0)
+        pos = fmax(d, 0.0)  # (np.maximum, with a float's own path)
     return (pos * (1.0 - sof) + d * sof) / r.w_prime_j
 
 
@@ -236,6 +261,13 @@ class CriticalPowerRider(RiderModel):
     def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         """P_avail = CP(t) + (P_max - CP(t)) (1 - SOF) inverted; NaN below CP(t), where a
         rider at full effort would be recovering (the limit says nothing there)."""
+        if _all_scalars(p_rider_w, elapsed_s, self.rider.p_max_w):  # a simulator's steps
+            cp_s = cp_at_time_w(self._t(elapsed_s), self.rider)  # (a bank's: an array)
+            if type(cp_s) in _SCALAR_TYPES:
+                excess_s, span = float(p_rider_w) - cp_s, float(self.rider.p_max_w) - cp_s
+                if span != 0.0:
+                    return (min(max(1.0 - excess_s / span, 0.0), 1.0) if excess_s > 0.0
+                            else math.nan)
         cp = np.asarray(cp_at_time_w(self._t(elapsed_s), self.rider), dtype=float)
         excess = np.asarray(p_rider_w, dtype=float) - cp
         sof = 1.0 - excess / (np.asarray(self.rider.p_max_w, dtype=float) - cp)
