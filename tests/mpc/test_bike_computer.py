@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ebike_ocp.mpc import SCENARIOS, MpcConfig, MpcStrategy
 from ebike_ocp.mpc.bike_computer import BikeComputer
@@ -67,3 +68,66 @@ def test_head_unit_baseline_follows_power_targets_without_replanning() -> None:
     r = ride(route, weak, SCENARIOS["none"], mpc, SimSettings(dt_s=1.0))
     assert r.finished and not mpc.records  # never re-planned
     assert r.plan.column("soc").min() >= 0.0
+
+
+def test_the_strategy_is_shown_every_field_of_the_observation_as_it_was() -> None:
+    """The wrapper builds the strategy's view field by field: all but SOF, F_max and the
+    wind are the simulator's (a field added to Observation must be added there too)."""
+    import dataclasses
+
+    from ebike_ocp.sim.simulator import Observation
+
+    class Keep(Spy):
+        def control(self, obs):
+            self.shown = obs
+            return self.inner.control(obs)
+
+    spy = Keep()
+    bc = BikeComputer(spy, Params())
+    simulate(_route(), Params(), bc, SimSettings(dt_s=1.0, max_time_s=1.0))
+    obs = Observation(1.0, 2.0, 3.0, 0.4, 0.5, 0.06, 7.0, 8.0, 9.0, 10.0, None)
+    bc.control(obs)
+    expect = dataclasses.replace(obs, sof=spy.shown.sof, f_max_n=spy.shown.f_max_n,
+                                 headwind_mps=0.0)
+    assert spy.shown == expect and spy.shown.f_max_n != obs.f_max_n
+
+
+def test_one_candidate_is_stepped_on_floats_as_the_model_steps_it() -> None:
+    """The paper's estimator (one candidate) integrates the rider model exactly as the
+    simulator does, and its F_max follows its state (the memo is not stale)."""
+    from ebike_ocp.model import rider_model
+    from ebike_ocp.mpc.estimator import SofEstimator
+
+    p = Params()
+    est = SofEstimator(p.rider, factor_levels=None)
+    m = rider_model(p)
+    omega, sof, t = 8.0, 0.0, 0.0
+    est.advance(t)
+    for k in range(200):
+        f = 400.0 if k < 150 else 50.0
+        est.measure(f, f, omega)
+        f_before = est.f_max_n(omega)
+        assert f_before == est.f_max_n(omega)  # (the memo: the same state)
+        sof = min(max(float(m.sof_step_force(sof, f, omega, 0.5, t)), 0.0), 1.5)
+        t += 0.5
+        assert est.advance(t) == sof
+        assert est.f_max_n(omega) == float(m.max_pedal_force_n(sof, omega, t))
+        assert est.f_max_n(omega) != f_before  # the state moved: F_max is recomputed
+    assert est.sofs.shape == (1,) and est.best_index == 0
+
+
+def test_one_candidate_corrected_at_a_clip_keeps_its_shape() -> None:
+    from ebike_ocp.mpc.estimator import SofEstimator
+
+    p = Params()
+    est = SofEstimator(p.rider, factor_levels=None)
+    omega, t = 8.0, 0.0
+    for _ in range(100):  # far below the limit: the execution is learned (exact here)
+        est.advance(t)
+        est.measure(100.0, 100.0, omega)
+        t += 0.5
+    est.advance(t)
+    f_max = est.f_max_n(omega)
+    est.measure(0.8 * f_max, f_max, omega)  # asked for his limit, delivered far less: a clip
+    assert est.corrections == 1 and est.sofs.shape == (1,)
+    assert est.f_max_n(omega) == pytest.approx(0.8 * f_max, rel=1e-6)  # F_max is what he gave

@@ -16,8 +16,6 @@ past his limit because it trusted an estimate pays for it in the ride, as the MP
 
 from __future__ import annotations
 
-import dataclasses
-
 from ebike_ocp.model import pedal_force_n, power_limit_force_n
 from ebike_ocp.mpc.estimator import SofEstimator
 from ebike_ocp.params import Params
@@ -55,8 +53,9 @@ class BikeComputer:
     def control(self, obs: Observation) -> Command:
         sof = self.estimator.advance(obs.t_s)
         omega = obs.cadence_radps
-        seen = dataclasses.replace(obs, sof=min(sof, 1.0),
-                                   f_max_n=self.estimator.f_max_n(omega), headwind_mps=0.0)
+        # (built field by field: dataclasses.replace costs as much as the estimator's step)
+        seen = Observation(obs.t_s, obs.x_m, obs.v_mps, min(sof, 1.0), obs.soc, obs.grade, 0.0,
+                           omega, obs.gear_ratio, self.estimator.f_max_n(omega), obs.route)
         # (the ignore below: likewise control: the Strategy protocol does not declare it)
         cmd = self.inner.control(seen)  # type: ignore[attr-defined]
         if self._metered:

@@ -32,8 +32,9 @@ and the controller keeps a wider margin for a while (:meth:`recently_clipped`).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,7 +99,10 @@ class SofEstimator:
         fields = type(self.rider).identified_fields
         grids = np.meshgrid(*([np.asarray(levels, dtype=float)] * len(fields)), indexing="ij")
         self.factors = np.vstack([g.ravel() for g in grids])  # (3, M)
-        self.bank: Rider = scaled_rider(self.rider, self.factors)  # array-valued fields
+        # array-valued fields; one candidate (the paper's estimator) keeps the rider's numbers,
+        # so that the model takes its scalar paths (the same values, without numpy's dispatch)
+        one = [float(x) for x in self.factors[:, 0]] if self.factors.shape[1] == 1 else None
+        self.bank: Rider = scaled_rider(self.rider, self.factors if one is None else one)
         # the rider model of the whole bank at once (the bike only converts force and power)
         self.bank_model: RiderModel = rider_model(
             self.params or Params(rider=self.rider), self.bank)
@@ -107,6 +111,11 @@ class SofEstimator:
         self.log_prior = -0.5 * np.sum((np.log(self.factors) / self.prior_sigma) ** 2, axis=0)
         self.log_lik = np.zeros_like(self.sofs)
         self._best = int(np.argmax(self.log_prior))
+        # One candidate (the paper's estimator, ``factor_levels=None``): its posterior is 1,
+        # so there is nothing to weigh, and its state is stepped on floats (the model's scalar
+        # paths: the same values as on an array of one, without numpy's dispatch per step).
+        self._one = self.factors.shape[1] == 1
+        self._f_max_memo: tuple[np.ndarray, float, float | None, Any] | None = None
 
     # --- the model, on every candidate at once
     def advance(self, t_s: float) -> float:
@@ -114,13 +123,18 @@ class SofEstimator:
         if self.t_s is not None:
             dt = t_s - self.t_s
             if dt > 0.0:
-                if self.memory_s is not None:
+                if self.memory_s is not None and not self._one:
                     # evidence fades (time constant memory_s): the candidates are models, none
                     # is exactly the rider, and the best one may change over a ride
                     self.log_lik *= math.exp(-dt / self.memory_s)
-                sofs = self.bank_model.sof_step_force(self.sofs, self.f_applied_n,
-                                                      self.cadence_radps, dt, self.t_s)
-                self.sofs = np.clip(sofs, 0.0, SOF_CEILING)
+                if self._one:
+                    sof = float(self.bank_model.sof_step_force(
+                        float(self.sofs[0]), self.f_applied_n, self.cadence_radps, dt, self.t_s))
+                    self.sofs = np.array([min(max(sof, 0.0), SOF_CEILING)])
+                else:
+                    sofs = self.bank_model.sof_step_force(self.sofs, self.f_applied_n,
+                                                          self.cadence_radps, dt, self.t_s)
+                    self.sofs = np.clip(sofs, 0.0, SOF_CEILING)
         self.t_s = t_s
         return self.sof
 
@@ -140,12 +154,13 @@ class SofEstimator:
         f = max(float(f_delivered_n), 0.0)
         self.f_applied_n = f
         self.cadence_radps = float(cadence_radps)
-        f_max = self._bank_f_max(cadence_radps)
+        f_max = None if self._one else self._bank_f_max(cadence_radps)
+        f_max_best = self._f_max_best(cadence_radps)
         r = float(f_requested_n)
         if r > 1e-6 and f > 0.0 and self.exec_std_min is not None:
             ratio = f / r
             prev, self._prev_ratio = self._prev_ratio, ratio
-            if r < self.learn_below * f_max[self._best]:
+            if r < self.learn_below * f_max_best:
                 self._learn_execution(ratio)
             else:
                 std_learned = math.sqrt(self.exec_var)
@@ -191,11 +206,15 @@ class SofEstimator:
                     # Each candidate is judged by how far off its prediction was, then every
                     # candidate's state is corrected to the measurement, so between two clips
                     # they are judged on their dynamics (k, R), not on an old offset.
-                    miss = (f_max - f) / (self.clip_sigma * f + 1.0)
-                    self.log_lik -= 0.5 * miss * miss
-                    self.sofs = np.clip(np.asarray(target, float), 0.0, SOF_CEILING)
+                    if f_max is not None:
+                        miss = (f_max - f) / (self.clip_sigma * f + 1.0)
+                        self.log_lik -= 0.5 * miss * miss
+                    self.sofs = np.clip(np.broadcast_to(np.asarray(target, float),
+                                                        self.sofs.shape), 0.0, SOF_CEILING)
                     self.corrections += 1
                     self.t_last_clip_s = self.t_s
+        if f_max is None:  # one candidate: nothing to weigh
+            return
         if f > 0.0:
             self.log_lik += np.log(self._below_factor(f, f_max) + 1e-300)
         self.log_lik -= self.log_lik.max()  # keep the numbers small; only differences count
@@ -220,8 +239,28 @@ class SofEstimator:
         return np.exp(-0.5 * deficit * deficit)
 
     def _bank_f_max(self, cadence_radps: float) -> np.ndarray:
-        return np.asarray(self.bank_model.max_pedal_force_n(self.sofs, cadence_radps, self.t_s),
-                          float)
+        """Every candidate's F_max at its SOF, at this cadence and time (a bank of several)."""
+        return self._memo_f_max(cadence_radps, lambda: np.asarray(
+            self.bank_model.max_pedal_force_n(self.sofs, cadence_radps, self.t_s), float))
+
+    def _f_max_best(self, cadence_radps: float) -> float:
+        """The most probable candidate's F_max at this cadence and time, N."""
+        if not self._one:
+            return float(self._bank_f_max(cadence_radps)[self._best])
+        return float(self._memo_f_max(cadence_radps, lambda: float(
+            self.bank_model.max_pedal_force_n(float(self.sofs[0]), cadence_radps, self.t_s))))
+
+    def _memo_f_max(self, cadence_radps: float, compute: Callable[[], Any]) -> Any:
+        """F_max as ``compute`` gives it, kept for the state it was computed at (``sofs`` is
+        replaced, never changed in place, so it is known by identity): a bike computer asks
+        for F_max, then measures at the same state and cadence, which needs it again."""
+        key = (self.sofs, cadence_radps, self.t_s)
+        last = self._f_max_memo
+        if last is not None and last[0] is key[0] and last[1:3] == key[1:]:
+            return last[3]
+        value = compute()
+        self._f_max_memo = (*key, value)
+        return value
 
     # --- what the controller reads
     def recently_clipped(self, t_s: float) -> bool:
@@ -261,4 +300,4 @@ class SofEstimator:
 
     def f_max_n(self, cadence_radps: float) -> float:
         """The most probable candidate's F_max at ``cadence_radps``, N."""
-        return float(self._bank_f_max(cadence_radps)[self._best])
+        return self._f_max_best(cadence_radps)

@@ -458,6 +458,7 @@ class _Books:
     def __init__(self, counters: dict[str, int], energy: dict[str, float],
                  log: dict[str, list[Any]], p: Params) -> None:
         self.counters, self.energy, self.log, self.p = counters, energy, log, p
+        self.append = tuple(log[k].append for k in _LOG_COLUMNS)  # in _LOG_COLUMNS' order
 
     def record(self, state: RideState, action: Action, out: StepOutcome,
                decision: _Decision) -> None:
@@ -485,16 +486,26 @@ class _Books:
         c["rider_power_clipped_steps"] += int(pclip)
         c["rider_clipped_steps"] += int(fclip or pclip)
         c["motor_clipped_steps"] += int(mclip)
-        row = {
-            "time_s": state.t_s, "distance_m": state.x_m, "v_mps": state.v_mps,
-            "sof": state.sof, "soc": state.soc, "grade": action.grade, "p_rider_w": p_r_mid,
-            "f_rider_n": action.f_rider_n, "f_max_n": decision.f_max_n,
-            "cadence_radps": decision.cadence_radps, "p_em_w": pem_mid, "p_batt_w": pb,
-            "brake_n": brake, "dt_s": dt, "mode": decision.mode,
-            "rider_clipped": bool(fclip or pclip), "motor_clipped": bool(mclip),
-        }
-        for k, val in row.items():
-            self.log[k].append(val)
+        # one append per column (no row dict: this runs at every step)
+        (a_t, a_x, a_v, a_sof, a_soc, a_grade, a_pr, a_fr, a_fmax, a_cad, a_pem, a_pb, a_brake,
+         a_dt, a_mode, a_rclip, a_mclip) = self.append
+        a_t(state.t_s)
+        a_x(state.x_m)
+        a_v(state.v_mps)
+        a_sof(state.sof)
+        a_soc(state.soc)
+        a_grade(action.grade)
+        a_pr(p_r_mid)
+        a_fr(action.f_rider_n)
+        a_fmax(decision.f_max_n)
+        a_cad(decision.cadence_radps)
+        a_pem(pem_mid)
+        a_pb(pb)
+        a_brake(brake)
+        a_dt(dt)
+        a_mode(decision.mode)
+        a_rclip(bool(fclip or pclip))
+        a_mclip(bool(mclip))
 
 
 def _make_plan(
