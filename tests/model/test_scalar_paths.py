@@ -26,10 +26,10 @@ def test_cp_at_time_reuses_a_value_only_for_the_same_rider_and_time() -> None:
         assert cpm.cp_at_time_w(t, r) == fresh and cpm.cp_at_time_w(t, r) == fresh
         assert cpm.cp_at_time_w(t, weaker) == pytest.approx(fresh - 40.0)
         assert cpm.cp_at_time_w(t + 1.0, r) < fresh or t == 0.0  # not the value at t
-    # a memo, not a store: it forgets once it holds a few riders
-    for k in range(3 * cpm._CP_RIDERS):
+    # a memo, not a store: it forgets once it holds a few values
+    for k in range(3 * cpm._CP_KEPT):
         cpm.cp_at_time_w(100.0, dataclasses.replace(r, cp_w=200.0 + k))
-    assert len(cpm._CP_LAST) <= cpm._CP_RIDERS
+    assert len(cpm._CP_LAST) <= cpm._CP_KEPT
 
 
 def test_sof_at_limit_on_floats_is_the_numpy_path() -> None:
@@ -51,3 +51,16 @@ def test_the_sof_rate_on_floats_is_the_numpy_path() -> None:
         scalar = cpm.dsof_dt_per_s(sof, p_w, 5000.0, CP.rider)
         array = cpm.dsof_dt_per_s(np.array([sof]), np.array([p_w]), 5000.0, CP.rider)[0]
         assert type(scalar) is float and scalar == array
+
+
+def test_the_derate_factor_on_floats_is_the_numpy_path() -> None:
+    from ebike_ocp.model.motor_thermal import derate_factor, thermal_of
+
+    th = thermal_of(Params().motor)
+    temps = [th.ambient_c, th.derate_start_c, 0.5 * (th.derate_start_c + th.cutoff_c),
+             th.cutoff_c, th.cutoff_c + 30.0]
+    array = derate_factor(np.array(temps), th)
+    for temp, want in zip(temps, array, strict=True):
+        assert derate_factor(temp, th) == want and type(derate_factor(temp, th)) is float
+    assert list(array) == [1.0, 1.0, 0.5, 0.0, 0.0]
+    assert math.isnan(derate_factor(math.nan, th))

@@ -88,25 +88,26 @@ def cp_at_time_w(t_s: Any, r: CpRider) -> Any:
     CP - d/dt [t D(t)] for both long-ride terms of :func:`pd_decline_w`."""
     scalar = type(t_s) in _SCALAR_TYPES
     if scalar:  # a simulator's step asks for CP(t) at one or two times, about 7 times
-        last = _CP_LAST.get(id(r))
-        if last is not None and last[0] is r and last[1] == t_s:
-            return last[2]
+        last = _CP_LAST.get((id(r), t_s))
+        if last is not None and last[0] is r:
+            return last[1]
     q = _q(t_s, r)
     cp = (r.cp_w - r.decline_w * (log(1.0 + q) / DECLINE_SHARPNESS + q / (1.0 + q))
           - late_cp_drop_w(t_s, r))
     if scalar and type(cp) in _SCALAR_TYPES:
-        if len(_CP_LAST) >= _CP_RIDERS:
+        if len(_CP_LAST) >= _CP_KEPT:
             _CP_LAST.clear()
-        _CP_LAST[id(r)] = (r, t_s, cp)
+        _CP_LAST[(id(r), t_s)] = (r, cp)
     return cp
 
 
-# The last scalar CP(t) of each rider: id -> (rider, t, CP). The rider is held and compared
-# by identity (a frozen dataclass: its numbers cannot change), so a value is reused only for
-# that rider at that time: the same float as computing it again. A simulated step with a
-# bike computer evaluates CP(t) about 7 times at 2 times for 2 riders (plant, estimator).
-_CP_LAST: dict[int, tuple[Any, float, Any]] = {}
-_CP_RIDERS = 16  # riders kept (then forgotten at once: a memo, not a store)
+# The last scalar CP(t) evaluated: (id of the rider, t) -> (rider, CP). The rider is held
+# and compared by identity (a frozen dataclass: its numbers cannot change), so a value is
+# reused only for that rider at that time: the same float as computing it again. A step
+# simulated with a bike computer evaluates CP(t) about 7 times for 2 riders (the plant's,
+# the estimator's) at 2 or 3 times (this step's, the last one's, 0 for the limit's inverse).
+_CP_LAST: dict[tuple[int, float], tuple[Any, Any]] = {}
+_CP_KEPT = 64  # values kept (then all forgotten at once: a memo, not a store)
 
 
 def mean_cp_w(duration_s: Any, r: CpRider) -> Any:

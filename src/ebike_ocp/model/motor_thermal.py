@@ -67,6 +67,9 @@ def dtemp_dt_k_per_s(temp_c: Any, p_em_w: Any, p_rated_w: float, th: MotorTherma
 def derate_factor(temp_c: Any, th: MotorThermal) -> Any:
     """The fraction of the motor's peak power the drive allows at ``temp_c`` (1 below the
     derate onset, 0 at the cut-off; numpy)."""
+    if type(temp_c) in (float, np.float64):  # the simulator's steps (np.clip on a float: ~3 us)
+        x = (th.cutoff_c - temp_c) / (th.cutoff_c - th.derate_start_c)
+        return min(max(float(x), 0.0), 1.0)
     t = np.asarray(temp_c, dtype=float)
     out = np.clip((th.cutoff_c - t) / (th.cutoff_c - th.derate_start_c), 0.0, 1.0)
     return out if out.ndim else float(out)

@@ -199,7 +199,8 @@ class SofEstimator:
                     or self._smooth_run >= self.smooth_steps)
                 target = (self.bank_model.sof_at_force_limit(f, cadence_radps) if clipped
                           else None)
-                if clipped and np.all(np.isfinite(target)):
+                if clipped and (math.isfinite(target) if type(target) is float
+                                else bool(np.all(np.isfinite(target)))):
                     self._cusum = 0.0
                     self._smooth_run = 0
                     # clearly short of his usual execution: he is at his limit, f is his F_max.
