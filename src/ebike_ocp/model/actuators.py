@@ -20,7 +20,7 @@ def rider_force_limit_n(f_max_n: float, cadence_radps: float, p: Params) -> floa
     return min(f_max_n, power_limit_force_n(cadence_radps, p))
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # (not frozen: the simulator makes one every step)
 class Actuation:
     """The delivered pedal force (N) and motor power at the wheel (W), and which limit cut the
     request: the rider's force limit, his power limit, the motor (or battery)."""

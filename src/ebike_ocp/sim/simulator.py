@@ -437,7 +437,7 @@ def _sim_stats(route: Route, p: Params, strategy: Strategy, s: SimSettings,
     )
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # (not frozen: made every step, like sim.step's records)
 class _Decision:
     """The strategy's command for one step, clipped to what the rider and the motor deliver:
     the action to hold, the state's cadence and force limit, which limits cut the request."""

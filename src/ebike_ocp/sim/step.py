@@ -29,7 +29,10 @@ from ebike_ocp.params import Params
 from ebike_ocp.sim.cadence_table import CadenceTable
 
 
-@dataclass(frozen=True)
+# The step's records are plain (slotted) dataclasses, not frozen ones: the ride loop makes
+# several every step, and a frozen dataclass's __init__ costs 4-5 times as much (each field
+# set through object.__setattr__). Nothing changes one once made.
+@dataclass(slots=True)
 class RideState:
     """The plant's state: time s, position m, speed m/s, SOF, SOC."""
 
@@ -40,7 +43,7 @@ class RideState:
     soc: float
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Action:
     """What is held over a step: delivered pedal force N, motor power at the wheel W, brake
     force N, and the road under the wheels (grade, headwind m/s)."""
@@ -52,7 +55,7 @@ class Action:
     headwind_mps: float
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class StepOutcome:
     """The state after a step and what the plant did over it (midpoint values)."""
 
