@@ -232,8 +232,9 @@ def simulate(
             status = DID_NOT_FINISH
             break
         state = RideState(t, x, v, sof, soc)
-        dt = plant.landing_step_s(state, action, s.dt_s, nodes[min(next_node, n_rows)])
-        out = plant.step(state, action, dt)
+        a0 = plant.accel_of(state, action)  # (once: the landing and the step both need it)
+        dt = plant.landing_step_s(state, action, s.dt_s, nodes[min(next_node, n_rows)], a0)
+        out = plant.step(state, action, dt, a0)
         books.record(state, action, out, decision)
         v_new = out.state.v_mps
         stalls.record(t, dt, v, v_new, f_rider, out.p_em_w, decision.rest)

@@ -111,12 +111,19 @@ class BikePlant:
                 lo = mid
         return lo
 
-    def step(self, state: RideState, action: Action, dt: float) -> StepOutcome:
-        """Advance ``state`` by ``dt`` seconds with ``action`` held."""
+    def accel_of(self, state: RideState, action: Action) -> float:
+        """dv/dt, m/s^2, at the start of a step from ``state`` with ``action`` held."""
+        return self.accel(state.v_mps, action.f_rider_n, action.p_em_w, action.brake_n,
+                          action.grade, action.headwind_mps)
+
+    def step(self, state: RideState, action: Action, dt: float,
+             a0_mps2: float | None = None) -> StepOutcome:
+        """Advance ``state`` by ``dt`` seconds with ``action`` held (``a0_mps2``: its
+        :meth:`accel_of`, if the caller has it already)."""
         v, sof, soc = state.v_mps, state.sof, state.soc
         f_rider, pem, brake = action.f_rider_n, action.p_em_w, action.brake_n
         grade, hw = action.grade, action.headwind_mps
-        a0 = self.accel(v, f_rider, pem, brake, grade, hw)
+        a0 = self.accel_of(state, action) if a0_mps2 is None else a0_mps2
         # the battery empties (fills) within the step: scale the motor power down
         d_est, _pb = self.soc_rate(pem)
         battery_limited = (soc + dt * d_est < 0.0 and pem > 0.0) or (
@@ -133,7 +140,7 @@ class BikePlant:
                 v_mid, v_new = 0.0, 0.0
                 break
             b_tot = brake + extra_brake
-            a0b = self.accel(v, f_rider, pem, b_tot, grade, hw)
+            a0b = a0 if extra_brake == 0.0 else self.accel(v, f_rider, pem, b_tot, grade, hw)
             v_mid = max(v + 0.5 * dt * a0b, 0.0)
             a_mid = self.accel(v_mid, f_rider, pem, b_tot, grade, hw)
             v_new = v + a_mid * dt
@@ -162,12 +169,11 @@ class BikePlant:
         )
 
     def landing_step_s(self, state: RideState, action: Action, dt: float,
-                       target_x_m: float) -> float:
+                       target_x_m: float, a0_mps2: float | None = None) -> float:
         """``dt``, shortened so the step ends on ``target_x_m`` if it would pass it (the
-        simulator's output grid)."""
+        simulator's output grid; ``a0_mps2`` as for :meth:`step`)."""
         v = state.v_mps
-        a0 = self.accel(v, action.f_rider_n, action.p_em_w, action.brake_n, action.grade,
-                        action.headwind_mps)
+        a0 = self.accel_of(state, action) if a0_mps2 is None else a0_mps2
         gap = target_x_m - state.x_m
         reach = v * dt + 0.5 * a0 * dt * dt
         if reach > gap and (v > 0.0 or a0 > 0.0):
