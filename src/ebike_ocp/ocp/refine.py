@@ -18,7 +18,7 @@ from ebike_ocp.mesh import MeshInputs, Road
 from ebike_ocp.model import brake_power_w, rider_model, smooth_cadence_radps
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.ocp.settings import OcpSettings
-from ebike_ocp.ocp.transcription import Transcription
+from ebike_ocp.ocp.transcription import Transcription, state_rows
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 
@@ -128,7 +128,15 @@ def transfer_solution(tr_old: Transcription, mesh_old: MeshInputs, w_old: np.nda
     coll = np.stack([np.interp(x_coll, x_pts, v) for v in vals])  # (3, N, d)
     mid = 0.5 * (nodes[:-1] + nodes[1:])
     owner = np.clip(np.searchsorted(mesh_old.nodes_m, mid) - 1, 0, mesh_old.n_intervals - 1)
-    return tr_new.pack(states, old["controls"][:, owner], coll.transpose(0, 2, 1))
+    controls = old["controls"][:, owner]
+    lag = state_rows(tr_new.params).get("lag")
+    if lag is not None:
+        # the lag is the interval's own rider power at its points and end (the previous one at
+        # its start): set from the transferred controls, not interpolated across intervals,
+        # so the start keeps the lag's equations (with a step limit: the followable plan)
+        coll[lag] = controls[0][:, None]
+        states[lag, 1:] = controls[0]
+    return tr_new.pack(states, controls, coll.transpose(0, 2, 1))
 
 
 def control_figures(table: Any) -> dict[str, Any]:
