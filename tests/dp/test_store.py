@@ -53,3 +53,16 @@ def test_nodes_held_grow_as_the_square_root():
     held = value_nodes_kept(3035, 96.0, 65875)
     assert held <= 2 * np.sqrt(3035) + 3
     assert held * 65875 * 4 / 2**20 < 30.0  # MB, against 800 MB whole
+
+
+def test_the_default_keeps_the_whole_value_function_where_memory_allows(monkeypatch):
+    from ebike_ocp.dp import grid
+
+    monkeypatch.setattr(grid, "available_memory_mb", lambda: 8000.0)
+    assert grid.keep_value_limit_mb(None) == 2000.0  # a quarter of what is available
+    monkeypatch.setattr(grid, "available_memory_mb", lambda: 1e6)
+    assert grid.keep_value_limit_mb(None) == grid.KEEP_VALUE_CAP_MB
+    assert grid.keep_value_limit_mb(96.0) == 96.0  # a limit set is the limit
+    # the century at the default grid (800 MB) is kept whole with 8 GB available
+    monkeypatch.setattr(grid, "available_memory_mb", lambda: 8000.0)
+    assert grid.value_nodes_kept(3035, grid.keep_value_limit_mb(None), 65875) == 3036

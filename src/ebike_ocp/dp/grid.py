@@ -93,6 +93,21 @@ class StateGrid:
         }
 
 
+#: The largest value function kept whole by default, MB (``DPSettings.keep_value_mb`` None).
+KEEP_VALUE_CAP_MB = 4096.0
+#: The share of the memory available that the default keeps whole at most.
+KEEP_VALUE_SHARE = 0.25
+
+
+def keep_value_limit_mb(keep_value_mb: float | None) -> float:
+    """The size up to which the value function is kept whole, MB: ``keep_value_mb`` if set,
+    else :data:`KEEP_VALUE_SHARE` of the memory available now, at most
+    :data:`KEEP_VALUE_CAP_MB` (kept whole, the forward pass recomputes nothing)."""
+    if keep_value_mb is not None:
+        return float(keep_value_mb)
+    return min(KEEP_VALUE_SHARE * available_memory_mb(), KEEP_VALUE_CAP_MB)
+
+
 def value_nodes_kept(n_segments: int, keep_value_mb: float, n_states: int) -> int:
     """Nodes of the value function a solve holds at once: every one when they take at most
     ``keep_value_mb``, else its checkpoints and one block (:mod:`ebike_ocp.dp.store`)."""
@@ -148,7 +163,7 @@ def available_memory_mb() -> float:
 def check_memory(grid: StateGrid, n_segments: int, settings: DPSettings) -> float:
     """The estimate, MB; InputError (with the estimate) if it exceeds the limit."""
     n_sus = len(settings.sustained_offsets_w)
-    est = memory_estimate_mb(grid, n_segments, n_sus, settings.keep_value_mb)
+    est = memory_estimate_mb(grid, n_segments, n_sus, keep_value_limit_mb(settings.keep_value_mb))
     limit = settings.max_memory_mb
     origin = "the limit set"
     if limit is None:

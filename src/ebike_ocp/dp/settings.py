@@ -59,10 +59,12 @@ class DPSettings:
     decisions of a stage are ridden (each every way) before the best ride is kept;
     threads: threads of the backward kernel (None: the faster of 1 and all cores, measured on
     the first stages);
-    keep_value_mb: the value function of every node is kept when it takes at most this, MB;
-    a larger one (a century: 800 MB at the default grid) is kept at checkpoints about
-    sqrt(N) nodes apart and recomputed block by block as the forward pass reaches it
-    (:mod:`ebike_ocp.dp.store`: one more backward pass, bit for bit the same values).
+    keep_value_mb: the value function of every node is kept when it takes at most this, MB
+    (None, the default: a quarter of the memory available when the solve starts, at most
+    :data:`ebike_ocp.dp.grid.KEEP_VALUE_CAP_MB`; a century at the default grid takes
+    800 MB); a larger one is kept at checkpoints about sqrt(N) nodes apart and recomputed
+    block by block as the forward pass reaches it (:mod:`ebike_ocp.dp.store`: one more
+    backward pass, bit for bit the same values).
     """
 
     dx_m: float = 50.0
@@ -80,7 +82,7 @@ class DPSettings:
     forward_candidates: int = 3
     forward_v_refine: int = 4
     threads: int | None = None
-    keep_value_mb: float = 96.0
+    keep_value_mb: float | None = None
 
     def __post_init__(self) -> None:
         def positive(name: str, value: float, lo: float, hi: float, flag: str) -> None:
@@ -124,7 +126,8 @@ class DPSettings:
                              f"{self.forward_candidates}")
         if self.threads is not None and not 1 <= self.threads <= 256:
             raise InputError(f"threads must lie in 1..256, got {self.threads}")
-        if not (isinstance(self.keep_value_mb, int | float) and self.keep_value_mb >= 0):
+        if self.keep_value_mb is not None and not (
+                isinstance(self.keep_value_mb, int | float) and self.keep_value_mb >= 0):
             raise InputError(f"keep_value_mb must be a size >= 0 MB, got {self.keep_value_mb!r}")
         if not 1 <= self.forward_v_refine <= 64:
             raise InputError(f"forward_v_refine must lie in 1..64, got {self.forward_v_refine}")

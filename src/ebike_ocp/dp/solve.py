@@ -18,7 +18,7 @@ from ebike_ocp.dp.backward_pass import (
     _noop,
     band_times_s,
 )
-from ebike_ocp.dp.grid import StateGrid, check_memory
+from ebike_ocp.dp.grid import StateGrid, check_memory, keep_value_limit_mb
 from ebike_ocp.dp.ride import MIN_ROW_M, WAYS, CellRows, StageRides, ride_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.store import ValueStore, checkpoint_spacing
@@ -352,13 +352,15 @@ def _ride_held(y0: np.ndarray, dec: Decision, x0: float, x1: float, road: Road,
 def _backward_store(mesh: MeshInputs, grid: StateGrid, settings: DPSettings, p: Params,
                     progress: Progress, reference: np.ndarray | None) -> ValueStore:
     """The backward pass into a :class:`ValueStore`: every node when the whole value function
-    takes at most ``settings.keep_value_mb``, else checkpoints (:mod:`ebike_ocp.dp.store`)."""
+    takes at most ``settings.keep_value_mb`` (:func:`~ebike_ocp.dp.grid.keep_value_limit_mb`),
+    else checkpoints (:mod:`ebike_ocp.dp.store`)."""
     progress("prepare", 0, 1)
     solver = StageSolver(mesh, grid, settings, p, reference)
     solver.tables(mesh.n_intervals - 1)
     progress("prepare", 1, 1)
     whole_mb = (mesh.n_intervals + 1) * grid.n_states * 4 / 2**20
-    every = 1 if whole_mb <= settings.keep_value_mb else checkpoint_spacing(mesh.n_intervals)
+    keep = keep_value_limit_mb(settings.keep_value_mb)
+    every = 1 if whole_mb <= keep else checkpoint_spacing(mesh.n_intervals)
     return ValueStore(solver, every).run(progress)
 
 

@@ -80,9 +80,14 @@ class ValueStore:
         nxt = solver.terminal()
         self.checkpoints[n] = nxt.copy()
         cur = np.empty_like(nxt)
+        whole = self.every == 1  # every node kept: each one its own array, no copy
         with KernelSettings():
             for i in range(n - 1, -1, -1):
                 solver.step(i, nxt, cur)
+                if whole:
+                    self.checkpoints[i] = cur
+                    nxt, cur = cur, np.empty_like(cur)
+                    continue
                 if self._is_checkpoint(i):
                     self.checkpoints[i] = cur.copy()
                 nxt, cur = cur, nxt
