@@ -89,3 +89,23 @@ def test_fatigue_limited_power_is_feasible_and_tight(params):
     f_end = pedal_force_n(p_fat[2], c.end, params)
     margin = dynamic_force_limit_n(sof1, c.end, params.rider) - f_end
     assert 0.0 <= margin < 0.5  # N
+
+
+@pytest.mark.parametrize("rider", ["trained-amateur", "paper"])
+def test_sustained_powers_are_each_cadences_own(rider):
+    """One call for a rider whose sustainable power ignores the cadence (CP(t)): the same
+    numbers, bit for bit, as one call per cadence; a force-fatigue rider's depend on it."""
+    from ebike_ocp.dp.transitions import sustained_powers_w
+    from ebike_ocp.model import rider_model
+    from ebike_ocp.params import Params
+    from ebike_ocp.params.riders import load_rider
+
+    p = load_rider(rider).apply(Params())
+    model = rider_model(p)
+    cad = np.linspace(3.0, 12.0, 121)[:, None] * np.ones((1, 3))
+    got = sustained_powers_w(cad, p, (0.0, 20.0), 5000.0)
+    each = np.array([model.sustainable_power_w(c, 5000.0) for c in cad.ravel()]).reshape(cad.shape)
+    want = np.clip(each[..., None] + np.array([0.0, 20.0]), 0.0, p.rider.p_max_w)
+    assert got.shape == (121, 3, 2)
+    assert np.array_equal(got, want)
+    assert model.sustainable_power_uses_cadence == (np.ptp(each) > 0.0)

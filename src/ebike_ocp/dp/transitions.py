@@ -188,13 +188,21 @@ def sustained_powers_w(cad_mid: Any, p: Params, offsets_w: Any,
     (docs/model.md measures what it costs)."""
     rider = rider_model(p)
     cad = np.asarray(cad_mid, dtype=float)
+    off = np.asarray(offsets_w, dtype=float)
+    if not rider.sustainable_power_uses_cadence:
+        # one number for every cadence (the critical-power rider's CP(t)): one scalar call,
+        # the value each call per distinct cadence gave (121 a stage in the forward pass)
+        c0 = float(cad.flat[0]) if cad.size else 0.0
+        once = (rider.sustainable_power_w(c0, elapsed_s) if rider.uses_elapsed_time
+                else rider.sustainable_power_w(c0))
+        return np.clip(np.full(cad.shape, float(once))[..., None] + off, 0.0,
+                       float(p.rider.p_max_w))
     sustain = np.vectorize(
         (lambda c: rider.sustainable_power_w(c, elapsed_s)) if rider.uses_elapsed_time
         else rider.sustainable_power_w, otypes=[float])
     flat = np.unique(cad)  # few distinct cadences (the speed grid's pairs)
     base = np.interp(cad, flat, sustain(flat)) if flat.size > 1 else np.full(cad.shape,
                                                                             sustain(flat)[0])
-    off = np.asarray(offsets_w, dtype=float)
     return np.clip(base[..., None] + off, 0.0, float(p.rider.p_max_w))
 
 

@@ -190,6 +190,7 @@ class CriticalPowerRider(RiderModel):
     state_meaning = "SOF = 1 - W'bal / W': 0 with W' full, 1 with W' spent (Skiba et al. 2015)"
     affine_in_sof = True
     uses_elapsed_time = True
+    sustainable_power_uses_cadence = False  # CP(t): power, not force, tires this rider
 
     @staticmethod
     def _t(elapsed_s: Any) -> Any:

@@ -42,6 +42,9 @@ class RiderModel(ABC):
     uses_elapsed_time: ClassVar[bool] = False
     """True if the model reads ``elapsed_s`` (a long-ride decline): the methods then supply
     the time since the start (the NLP and the DP from a reference time profile)."""
+    sustainable_power_uses_cadence: ClassVar[bool] = True
+    """Whether :meth:`sustainable_power_w` depends on the cadence (False: one number for every
+    cadence, which callers may evaluate once)."""
     p_max_is_only_a_bound: ClassVar[bool] = False
     """True if ``p_max_w`` reaches the NLP only as the box bound of the rider's power (not in
     the fatigue dynamics or the power limit): a built NLP can then take it at solve time
