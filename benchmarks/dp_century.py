@@ -33,11 +33,12 @@ def main() -> None:
     p = Params()
     route = load_route(args.route)
     # Warm the compiled kernel (loads it from numba's cache, or compiles it once).
-    z = np.zeros((2, 2, 2), np.float32)
     backward_stage(
-        z, np.zeros((2, 2)), -np.ones((2, 2, 1, 2), np.int32), np.zeros((2, 2, 1, 2), np.float32),
-        np.full((2, 2, 1), np.inf), -np.ones((2, 2, 2), np.int32), np.zeros((2, 2, 2), np.float32),
-        np.full((2, 2, 2), np.inf), np.zeros((2, 2), bool), z.copy(),
+        np.full((2, 2, 20), np.inf, np.float32), 1, np.zeros((2, 2)),
+        -np.ones((2, 2, 1, 2), np.int32), np.zeros((2, 2, 1, 2), np.float32),
+        np.full((2, 2, 1), np.inf), -np.ones((2, 2, 2), np.int32),
+        np.zeros((2, 2, 2), np.float32), np.full((2, 2, 2), np.inf), np.zeros((2, 2), bool),
+        np.zeros((2, 2, 16), np.float32),
     )
     print(f"route {route.name}: {route.distance_m[-1] / 1000:.1f} km, cores {os.cpu_count()}")
     for k in range(args.repeat):

@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 from ebike_ocp.dp.grid import StateGrid
-from ebike_ocp.dp.kernel import NO_SOC_SHIFT, backward_stage
+from ebike_ocp.dp.kernel import LANES, NO_SOC_SHIFT, backward_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.table import _cells
 from ebike_ocp.dp.transitions import (
@@ -143,6 +143,23 @@ def soc_shift(p_wheel: np.ndarray, p_r: np.ndarray, dt: np.ndarray, h_soc: float
     return np.where(ok, s, NO_SOC_SHIFT)
 
 
+def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray
+                ) -> tuple[np.ndarray, int, int]:
+    """The next node's value with each SOC row padded by inf for :func:`backward_stage`:
+    (the padded array, the offset of each row's first cell, the output's row length, a
+    multiple of :data:`~ebike_ocp.dp.kernel.LANES`). The pads hold the largest SOC shifts
+    of this stage's controls (``S``, ``Sf``; coasting shifts by 0)."""
+    n_v, n_sof, n_soc = v_next.shape
+    shifts = np.concatenate([S[S < 1e30], Sf[Sf < 1e30], [0.0]])
+    k_lo, k_hi = int(np.floor(shifts.min())), int(np.floor(shifts.max()))
+    n_out = -(-n_soc // LANES) * LANES
+    pad = max(1, -k_lo)
+    width = pad + n_out + max(k_hi, 0) + 2
+    vp = np.full((n_v, n_sof, width), np.inf, dtype=np.float32)
+    vp[:, :, pad:pad + n_soc] = v_next
+    return vp, pad, n_out
+
+
 class _ThreadChoice:
     """Threads for the kernel. A fixed number, or (None) the faster of one thread and all
     cores, measured on the first stages: a stage takes a few milliseconds, and when another
@@ -216,8 +233,9 @@ class StageSolver:
             out[:, :, self.grid.soc < self.settings.soc_final_min - 1e-12] = np.inf
         return out
 
-    def step(self, i: int, v_next: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s."""
+    def kernel_inputs(self, i: int) -> tuple[np.ndarray, ...]:
+        """Stage ``i``'s arrays for the kernel, after the next node's value: dt, J, A, S, Jf,
+        Af, Sf and where coasting is a candidate (:func:`~ebike_ocp.dp.kernel.backward_stage`)."""
         tab = self.tables(i)
         grid, p, mesh = self.grid, self.p, self.mesh
         n_v, n_sof = len(grid.v), len(grid.sof)
@@ -229,10 +247,19 @@ class StageSolver:
         Sf.ravel()[tab.fat_idx] = soc_shift(p_wheel.ravel()[tab.fat_pair], tab.fat_p,
                                             tab.fat_dt, self.h_soc, p,
                                             self.factor.ravel()[tab.fat_pair])
+        return tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0
+
+    def step(self, i: int, v_next: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s."""
+        dt, J, A, S, Jf, Af, Sf, coast = self.kernel_inputs(i)
+        n_v, n_sof, n_soc = v_next.shape
+        vp, pad, n_out = padded_rows(v_next, S, Sf)
+        wide = np.empty((n_v, n_sof, n_out), dtype=np.float32)
         numba.set_num_threads(self.threads.next())
         t_k = time.perf_counter()
-        backward_stage(v_next, tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0, out)
+        backward_stage(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide)
         self.threads.record(time.perf_counter() - t_k)
+        out[...] = wide[:, :, :n_soc]
         return out
 
 

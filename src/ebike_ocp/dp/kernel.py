@@ -63,8 +63,10 @@ def _relax(out, ob, V, vb, n_soc, a, s, d):  # pragma: no cover - compiled
 
 
 @njit(parallel=True, fastmath=FAST, cache=True)
-def backward_stage(Vn3, dt, J, A, S, Jf, Af, Sf, coast_ok, out3):  # pragma: no cover - compiled
-    """One backward step: ``out3[v0, sof0, soc0]`` = min over controls of dt + V_next.
+def reference_stage(Vn3, dt, J, A, S, Jf, Af, Sf, coast_ok, out3):  # pragma: no cover - compiled
+    """One backward step, state by state with the SOC range of each control cut to the grid
+    (the kernel before :func:`backward_stage`; the tests hold that one to it):
+    ``out3[v0, sof0, soc0]`` = min over controls of dt + V_next.
 
     Vn3 (n_v, n_sof, n_soc) float32, C-contiguous: the next node's value; dt (n_v, n_v):
     segment time; J, A (n_v, n_v, n_r, n_sof): SOF1 cell index (-1: infeasible) and weight,
@@ -100,3 +102,93 @@ def backward_stage(Vn3, dt, J, A, S, Jf, Af, Sf, coast_ok, out3):  # pragma: no 
                 j = J[iv0, iv1, 0, isof]
                 if j >= 0:
                     _relax(out, ob, V, base + j * n_soc, n_soc, A[iv0, iv1, 0, isof], 0.0, d)
+
+
+#: SOC rows of the kernel's output are padded to a multiple of this many cells (the vector
+#: width of AVX-512 in float32): every relaxation is then whole vectors, no scalar remainder.
+LANES = 16
+
+
+@njit(inline="always", fastmath=FAST, cache=True)
+def _relax_row(out, o0, V, x0, n, row, a, s, d):  # pragma: no cover - compiled
+    """out[o0 + i] = min(out[o0 + i], d + V interpolated at (the SOF row starting at x0,
+    blended with the next row, ``row`` cells on, by a) shifted by s SOC cells), i < n.
+
+    No bounds: the value rows are padded with inf on both sides (:func:`backward_stage`), so
+    where the shifted SOC leaves the grid a positive weight meets inf and out keeps its value,
+    as the range cut of :func:`_relax` does."""
+    k = int(np.floor(s))
+    b = np.float32(s - k)
+    a32 = np.float32(a)
+    ca = np.float32(1.0) - a32
+    cb = np.float32(1.0) - b
+    nn = np.uint64(n)
+    o = np.uint64(o0)
+    x = np.uint64(x0 + k)
+    x1 = x + np.uint64(1)
+    y = x + np.uint64(row)
+    y1 = y + np.uint64(1)
+    if a32 > 0:
+        if b > 0:
+            for t in range(nn):
+                r0 = ca * V[x + t] + a32 * V[y + t]
+                r1 = ca * V[x1 + t] + a32 * V[y1 + t]
+                out[o + t] = min(out[o + t], d + cb * r0 + b * r1)
+        else:
+            for t in range(nn):
+                out[o + t] = min(out[o + t], d + ca * V[x + t] + a32 * V[y + t])
+    else:
+        if b > 0:
+            for t in range(nn):
+                out[o + t] = min(out[o + t], d + cb * V[x + t] + b * V[x1 + t])
+        else:
+            for t in range(nn):
+                out[o + t] = min(out[o + t], d + V[x + t])
+
+
+@njit(parallel=True, fastmath=FAST, cache=True)
+def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragma: no cover
+    """One backward step: ``outp3[v0, sof0, soc0]`` = min over controls of dt + V_next.
+
+    Vp3 (n_v, n_sof, W) float32: the next node's value, each SOC row starting ``pad`` cells
+    in, inf before it and after it (``pad`` at least the largest SOC shift down, W at least
+    ``pad`` + n_out + the largest shift up + 2); outp3 (n_v, n_sof, n_out), n_out a multiple
+    of :data:`LANES` at least n_soc (the cells past n_soc are scratch). The other arrays as in
+    :func:`reference_stage`. One speed v0 a task: its output block and the next node's plane
+    of one v1 (about 10 kB each at the default grid) stay in the L1 cache while every control
+    to that v1 is relaxed, one rider power at a time over every SOF0. The same values as
+    :func:`reference_stage` up to float32 rounding (tests/dp/test_kernel.py).
+    """
+    n_v, n_sof, w = Vp3.shape
+    n_out = outp3.shape[2]
+    n_r = J.shape[2]
+    V = Vp3.ravel()
+    out = outp3.ravel()
+    plane = n_sof * w
+    for iv0 in prange(n_v):
+        ob0 = iv0 * n_sof * n_out
+        for i in range(n_sof * n_out):
+            out[ob0 + i] = np.inf
+        for iv1 in range(n_v):
+            d = np.float32(dt[iv0, iv1])
+            base = iv1 * plane + pad
+            for ir in range(n_r):
+                s = S[iv0, iv1, ir]
+                if s < 1e30:
+                    for isof in range(n_sof):
+                        j = J[iv0, iv1, ir, isof]
+                        if j >= 0:
+                            _relax_row(out, ob0 + isof * n_out, V, base + j * w, n_out, w,
+                                       A[iv0, iv1, ir, isof], s, d)
+            for isof in range(n_sof):
+                j = Jf[iv0, iv1, isof]
+                s = Sf[iv0, iv1, isof]
+                if j >= 0 and s < 1e30:
+                    _relax_row(out, ob0 + isof * n_out, V, base + j * w, n_out, w,
+                               Af[iv0, iv1, isof], s, d)
+            if coast_ok[iv0, iv1]:
+                for isof in range(n_sof):
+                    j = J[iv0, iv1, 0, isof]
+                    if j >= 0:
+                        _relax_row(out, ob0 + isof * n_out, V, base + j * w, n_out, w,
+                                   A[iv0, iv1, 0, isof], 0.0, d)

@@ -1,0 +1,79 @@
+"""The backward kernel over SOC rows padded with inf (dp/kernel.backward_stage) against the
+kernel that cuts each control's SOC range to the grid (dp/kernel.reference_stage): the same
+values up to float32 rounding, the same infeasible states; and the padding is what makes it
+so (a pad that is not inf changes the values)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ebike_ocp.dp import DPSettings, StateGrid
+from ebike_ocp.dp.backward_pass import StageSolver, padded_rows
+from ebike_ocp.dp.kernel import LANES, backward_stage, reference_stage
+from ebike_ocp.mesh import MeshInputs
+
+
+def _mesh(n: int = 12, dx: float = 50.0) -> MeshInputs:
+    grades = 0.09 * np.sin(np.arange(n) * 0.9)  # climbs and descents: both SOC shift signs
+    nodes = np.arange(n + 1) * dx
+    elev = np.concatenate([[0.0], np.cumsum(grades * dx)])
+    return MeshInputs(nodes, elev, grades, np.zeros(n))
+
+
+def _padded_stage(v_next: np.ndarray, args: tuple[np.ndarray, ...],
+                  pad_value: float = np.inf) -> np.ndarray:
+    S, Sf = args[3], args[6]
+    vp, pad, n_out = padded_rows(v_next, S, Sf)
+    if pad_value != np.inf:
+        vp[~np.isfinite(vp)] = pad_value
+    wide = np.empty((*v_next.shape[:2], n_out), dtype=np.float32)
+    backward_stage(vp, pad, *args, wide)
+    return wide[:, :, :v_next.shape[2]]
+
+
+@pytest.mark.parametrize("dsoc", [0.012, 0.024, 0.05])  # 85, 43, 21 SOC cells
+def test_padded_kernel_gives_the_cut_kernels_values(params, dsoc):
+    settings = DPSettings(dsoc=dsoc, dx_m=50.0)
+    grid = StateGrid.build(settings, params)
+    mesh = _mesh()
+    solver = StageSolver(mesh, grid, settings, params)
+    v_next = solver.terminal()
+    v_next[:, :, : len(grid.soc) // 5] = np.inf  # an infeasible low battery, as after a bound
+    for i in range(mesh.n_intervals - 1, -1, -1):
+        args = solver.kernel_inputs(i)
+        want = np.empty_like(v_next)
+        reference_stage(v_next, *args, want)
+        got = _padded_stage(v_next, args)
+        assert np.array_equal(np.isfinite(got), np.isfinite(want))
+        fin = np.isfinite(want)
+        # float32 rounding of the same interpolation, compiled in another loop order
+        assert np.all(np.abs(got[fin] - want[fin]) <= 4 * np.spacing(want[fin]))
+        v_next = want
+    assert np.isfinite(v_next).any() and not np.isfinite(v_next).all()
+
+
+def test_a_finite_pad_would_change_the_values(params):
+    """The kernel relaxes whole padded rows; only the inf pad keeps a control whose SOC
+    leaves the grid out (a pad of 0 s would make it a shortcut)."""
+    settings = DPSettings(dsoc=0.024, dx_m=50.0)
+    grid = StateGrid.build(settings, params)
+    solver = StageSolver(_mesh(), grid, settings, params)
+    v_next = np.full(grid.shape, 100.0, dtype=np.float32)
+    args = solver.kernel_inputs(3)
+    want = np.empty_like(v_next)
+    reference_stage(v_next, *args, want)
+    ok = _padded_stage(v_next, args)
+    assert np.all(np.abs(ok - want) <= 4 * np.spacing(want))
+    bad = _padded_stage(v_next, args, pad_value=0.0)
+    assert (bad < want - 1.0).any()  # the edges of the SOC grid reach into the pad
+
+
+def test_rows_are_padded_to_whole_vectors():
+    v = np.zeros((3, 2, 85), np.float32)
+    S = np.array([[[-2.5, 1.2]]])
+    vp, pad, n_out = padded_rows(v, S, np.full((1, 1, 1), np.inf))
+    assert n_out % LANES == 0 and n_out >= 85
+    assert pad >= 3 and vp.shape[2] >= pad + n_out + 1 + 2
+    assert np.all(vp[:, :, pad:pad + 85] == 0.0)
+    assert np.all(np.isinf(vp[:, :, :pad])) and np.all(np.isinf(vp[:, :, pad + 85:]))
