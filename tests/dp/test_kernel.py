@@ -77,3 +77,31 @@ def test_rows_are_padded_to_whole_vectors():
     assert pad >= 3 and vp.shape[2] >= pad + n_out + 1 + 2
     assert np.all(vp[:, :, pad:pad + 85] == 0.0)
     assert np.all(np.isinf(vp[:, :, :pad])) and np.all(np.isinf(vp[:, :, pad + 85:]))
+
+
+def test_compiled_sof_cells_are_the_numpy_cells_bit_for_bit(params):
+    """The stage tables' SOF cells (compiled, one pass) against table._cells with the masks:
+    the same indices and weights, grid points snapped, the top point, NaN, inf and values off
+    the grid, on a real stage's SOF1 values and on made-up ones."""
+    from ebike_ocp.dp.backward_pass import _sof_cells, stage_tables
+    from ebike_ocp.dp.table import _cells
+    from ebike_ocp.model.drivetrain import CADENCE_MODELS
+
+    grid = StateGrid.build(DPSettings(), params)
+    sof = grid.sof
+    h = sof[1] - sof[0]
+    made = np.concatenate([
+        np.linspace(-0.2, 1.2, 2001), sof, sof + 1e-12, sof - 1e-12, sof + 0.5 * h,
+        [np.nan, np.inf, -np.inf, 1.0, 1.0 + 1e-12, 1.0 - 1e-12, 0.0, -1e-12],
+    ])
+    rng = np.random.default_rng(1)
+    for x in [made, rng.uniform(-0.1, 1.1, (31, 31, 25))]:
+        ok = rng.random(x.shape) < 0.8
+        with np.errstate(invalid="ignore"):  # NaN and inf among the inputs
+            j, a, valid = _cells(x, sof)
+        want_j = np.where(ok & valid, j, -1).astype(np.int32)
+        want_a = np.where(want_j >= 0, a, 0.0).astype(np.float32)
+        got_j, got_a = _sof_cells(x, ok, grid)
+        assert np.array_equal(got_j, want_j) and np.array_equal(got_a, want_a)
+    tab = stage_tables(grid, DPSettings(), 50.0, CADENCE_MODELS["smooth"], params)
+    assert (tab.J >= 0).any() and (tab.J < 0).any()

@@ -63,3 +63,31 @@ def test_memory_estimate_grows_with_the_grid(params):
 def test_bad_settings(kw):
     with pytest.raises(InputError):
         DPSettings(**kw)
+
+
+def test_compiled_trilinear_is_the_numpy_loop_bit_for_bit():
+    """interpolate's compiled path for a float32 value function on three grids gives what
+    its numpy corner loop gives: the same bits, inf out of the grid and next to an infinite
+    corner with positive weight, the top of each grid included."""
+    from ebike_ocp.dp.table import _interpolate_loop, _trilinear, interpolate
+
+    rng = np.random.default_rng(3)
+    grids = [np.linspace(1.0, 14.0, 31), np.linspace(0.0, 1.0, 25), np.linspace(0.0, 1.0, 85)]
+    values = (1000.0 + 300.0 * rng.random((31, 25, 85))).astype(np.float32)
+    values[3, 4, :10] = np.inf
+    pts = [rng.uniform(g[0] - 0.3, g[-1] + 0.3, (121, 16)) for g in grids]
+    for p, g in zip(pts, grids, strict=True):
+        p[:3, :3] = g[-1]  # the top end (weight 0 on a clamped corner)
+        p[3:6, :2] = g[1]  # on a grid point
+    pts[0][7, 0], pts[1][7, 0], pts[2][7, 0] = grids[0][3] + 0.1, grids[1][4], grids[2][5]
+    axes = list(zip(pts, grids, strict=True))
+    want = _interpolate_loop(values, axes)
+    got = _trilinear(values, axes)
+    assert np.array_equal(got, want)
+    assert np.isinf(want).any() and np.isfinite(want).any() and np.isinf(want[7, 0])
+    assert np.array_equal(interpolate(values, axes), want)  # the path interpolate takes
+    # float64 values and index axes keep the numpy loop
+    assert np.array_equal(interpolate(values.astype(float), axes), want)
+    j = np.zeros((121, 16), dtype=np.int64)
+    idx_axes = [(j, None), (pts[1], grids[1]), (pts[2], grids[2])]
+    assert np.array_equal(interpolate(values, idx_axes), _interpolate_loop(values, idx_axes))

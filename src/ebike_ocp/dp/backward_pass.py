@@ -20,9 +20,8 @@ import numba
 import numpy as np
 
 from ebike_ocp.dp.grid import StateGrid
-from ebike_ocp.dp.kernel import LANES, NO_SOC_SHIFT, backward_stage
+from ebike_ocp.dp.kernel import LANES, NO_SOC_SHIFT, backward_stage, sof_cells
 from ebike_ocp.dp.settings import DPSettings
-from ebike_ocp.dp.table import _cells
 from ebike_ocp.dp.transitions import (
     Cadences,
     fatigue_limited_power_w,
@@ -90,9 +89,17 @@ class _Tables:
 
 
 def _sof_cells(sof1: np.ndarray, ok: np.ndarray, grid: StateGrid) -> tuple[np.ndarray, np.ndarray]:
-    j, a, valid = _cells(sof1, grid.sof)
-    J = np.where(ok & valid, j, -1).astype(np.int32)
-    return J, np.where(J >= 0, a, 0.0).astype(np.float32)
+    """SOF1's cell index on the grid (int32, -1 where infeasible or off it) and the upper
+    corner's weight (float32): :func:`~ebike_ocp.dp.table._cells` with the feasibility mask,
+    compiled in one pass (:func:`~ebike_ocp.dp.kernel.sof_cells`, the same arithmetic)."""
+    x, m = np.broadcast_arrays(np.asarray(sof1, dtype=float), np.asarray(ok, dtype=bool))
+    shape = x.shape
+    J = np.empty(shape, dtype=np.int32)
+    A = np.empty(shape, dtype=np.float32)
+    sof = grid.sof
+    sof_cells(np.ascontiguousarray(x).ravel(), np.ascontiguousarray(m).ravel(), float(sof[0]),
+              float(sof[1] - sof[0]), len(sof), J.ravel(), A.ravel())
+    return J, A
 
 
 def stage_tables(grid: StateGrid, settings: DPSettings, dx: float, cadence: CadenceFn,

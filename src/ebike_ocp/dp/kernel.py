@@ -192,3 +192,56 @@ def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragm
                     if j >= 0:
                         _relax_row(out, ob0 + isof * n_out, V, base + j * w, n_out, w,
                                    A[iv0, iv1, 0, isof], 0.0, d)
+
+
+@njit(cache=True)  # no fast-math: table.interpolate's float64 operations, in its order
+def trilinear(values, j0, j1, j2, w0, w1, w2, n0, n1, n2, ok, out):  # pragma: no cover
+    """out[e] = the trilinear interpolation of ``values`` (float32, 3-D) at the cells
+    (j0, j1, j2)[e] with weights (w0, w1, w2)[e] of the upper corners, inf where not ok[e]:
+    for each of the 8 corners (axis 0 the lowest bit) the product of its weights, in axis
+    order, times the corner's value, summed in corner order over the corners of positive
+    weight; the upper index clamped to the grid. Bit for bit what the numpy loop of
+    :func:`ebike_ocp.dp.table.interpolate` computes (the tests compare them)."""
+    for e in range(out.shape[0]):
+        if not ok[e]:
+            out[e] = np.inf
+            continue
+        total = 0.0
+        for corner in range(8):
+            b0 = corner & 1
+            b1 = (corner >> 1) & 1
+            b2 = (corner >> 2) & 1
+            w = 1.0
+            w = w * (w0[e] if b0 else 1.0 - w0[e])
+            w = w * (w1[e] if b1 else 1.0 - w1[e])
+            w = w * (w2[e] if b2 else 1.0 - w2[e])
+            if w > 0:
+                i0 = min(j0[e] + 1, n0 - 1) if b0 else j0[e]
+                i1 = min(j1[e] + 1, n1 - 1) if b1 else j1[e]
+                i2 = min(j2[e] + 1, n2 - 1) if b2 else j2[e]
+                total = total + w * np.float64(values[i0, i1, i2])
+        out[e] = total
+
+
+@njit(cache=True)  # no fast-math: table._cells's float64 operations
+def sof_cells(x, ok, g0, h, n, J, A):  # pragma: no cover - compiled
+    """J[e], A[e] = the cell index (int32, -1 where not ``ok[e]`` or off the uniform grid of
+    ``n`` points from ``g0`` spaced ``h``) and the upper corner's weight (float32, 0 where
+    J < 0) of x[e]: :func:`ebike_ocp.dp.table._cells` (values within 1e-9 cells of a grid
+    point snap onto it, the top point is (n - 1, 0)) and the masks of
+    :func:`ebike_ocp.dp.backward_pass._sof_cells`, in one pass."""
+    for e in range(x.shape[0]):
+        s = (x[e] - g0) / h
+        j = -1
+        a = 0.0
+        if ok[e] and np.isfinite(s):
+            r = np.rint(s)  # numpy's round: half to even
+            if abs(s - r) < 1e-9:
+                s = r
+            f = np.floor(s)
+            w = s - f
+            if f >= 0 and (f < n - 1 or (f == n - 1 and w == 0)):
+                j = int(f)
+                a = w
+        J[e] = j
+        A[e] = np.float32(a)

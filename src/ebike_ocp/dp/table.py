@@ -64,6 +64,15 @@ def interpolate(values: np.ndarray, axes: list[tuple[Any, np.ndarray | None]]) -
     """Multilinear interpolation of ``values`` (one axis per entry of ``axes``); each entry is
     (point, uniform grid) or (integer index, None) for an axis the points sit on exactly.
     Out of the grid, or touching an infinite corner with positive weight: inf."""
+    gridded = [(x, g) for x, g in axes if g is not None]
+    if len(gridded) == len(axes) == values.ndim == 3 and values.dtype == np.float32:
+        return _trilinear(values, gridded)
+    return _interpolate_loop(values, axes)
+
+
+def _interpolate_loop(values: np.ndarray, axes: list[tuple[Any, np.ndarray | None]]
+                      ) -> np.ndarray:
+    """:func:`interpolate` in numpy, corner by corner (any number of axes)."""
     idx, wts, ok = [], [], None
     for x, grid in axes:
         if grid is None:
@@ -89,6 +98,22 @@ def interpolate(values: np.ndarray, axes: list[tuple[Any, np.ndarray | None]]) -
     if ok is not None:
         total = np.where(ok, total, np.inf)
     return total
+
+
+def _trilinear(values: np.ndarray, axes: list[tuple[Any, np.ndarray]]) -> np.ndarray:
+    """:func:`interpolate` of a float32 value function at points on three uniform grids,
+    compiled (:func:`ebike_ocp.dp.kernel.trilinear`, the same arithmetic in the same order)."""
+    from ebike_ocp.dp.kernel import trilinear  # numba: imported by the DP's use only
+
+    cells = [_cells(x, grid) for x, grid in axes]
+    shape = np.broadcast_shapes(*(c[0].shape for c in cells))
+    flat = [np.ascontiguousarray(np.broadcast_to(arr, shape)).ravel()
+            for c in cells for arr in c]
+    j0, a0, ok0, j1, a1, ok1, j2, a2, ok2 = flat
+    out = np.empty(j0.shape)
+    n0, n1, n2 = (len(grid) for _, grid in axes)
+    trilinear(values, j0, j1, j2, a0, a1, a2, n0, n1, n2, ok0 & ok1 & ok2, out)
+    return out.reshape(shape)
 
 
 @dataclass
