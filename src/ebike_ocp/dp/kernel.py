@@ -9,7 +9,12 @@ dSOC / h_SOC cells, which the innermost loop runs over contiguously.
 Infeasible is +inf throughout. A weight that is exactly zero never multiplies a corner (the
 branches below), so inf * 0 = nan cannot arise, and an interpolation touching an infeasible
 corner with a positive weight is infeasible (conservative at the edge of the feasible set).
-The fast-math flags exclude ``nnan`` and ``ninf``, so inf keeps its meaning.
+No fast-math: every operation is IEEE, in the order written. With LLVM's fast-math flags
+(contraction to FMA, reassociation) a kernel compiled in the process and the same kernel loaded
+from numba's cache gave different roundings (1-2 float32 ulps in 9 % of the values of a
+stage), so a first run and the runs after it planned differently (mt-tam-climb with the default
+rider: 1,773.717 s against 1,773.700 s); the flags bought no speed (the kernel waits on memory,
+2.52 against 2.65 ms a stage at the default grid, measured together).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 NO_SOC_SHIFT = np.inf  # marks an infeasible (v0, v1, rider) combination in the shift arrays
-FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+FAST: set[str] = set()  # no fast-math flags (above)
 
 
 @njit(inline="always", fastmath=FAST, cache=True)
@@ -194,7 +199,7 @@ def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragm
                                    A[iv0, iv1, 0, isof], 0.0, d)
 
 
-@njit(cache=True)  # no fast-math: table.interpolate's float64 operations, in its order
+@njit(cache=True)  # table.interpolate's float64 operations, in its order
 def trilinear(values, j0, j1, j2, w0, w1, w2, n0, n1, n2, ok, out):  # pragma: no cover
     """out[e] = the trilinear interpolation of ``values`` (float32, 3-D) at the cells
     (j0, j1, j2)[e] with weights (w0, w1, w2)[e] of the upper corners, inf where not ok[e]:
@@ -223,7 +228,7 @@ def trilinear(values, j0, j1, j2, w0, w1, w2, n0, n1, n2, ok, out):  # pragma: n
         out[e] = total
 
 
-@njit(cache=True)  # no fast-math: table._cells's float64 operations
+@njit(cache=True)  # table._cells's float64 operations
 def sof_cells(x, ok, g0, h, n, J, A):  # pragma: no cover - compiled
     """J[e], A[e] = the cell index (int32, -1 where not ``ok[e]`` or off the uniform grid of
     ``n`` points from ``g0`` spaced ``h``) and the upper corner's weight (float32, 0 where
