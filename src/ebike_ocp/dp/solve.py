@@ -497,6 +497,9 @@ def _solve_passes(mesh: MeshInputs, grid: StateGrid, settings: DPSettings, param
         if mismatch <= TIME_REFERENCE_TOL_W or passes >= TIME_REFERENCE_MAX_PASSES:
             break
         reference = times
+        # the next pass's value function replaces this one's: not both at once (800 MB each
+        # on a century at the default grid, kept whole)
+        del value, table, ride
     return _Passes(value, traced_peak, table, v_start, ride, uses_time, passes, mismatch, t1)
 
 
