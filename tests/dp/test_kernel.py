@@ -105,3 +105,29 @@ def test_compiled_sof_cells_are_the_numpy_cells_bit_for_bit(params):
         assert np.array_equal(got_j, want_j) and np.array_equal(got_a, want_a)
     tab = stage_tables(grid, DPSettings(), 50.0, CADENCE_MODELS["smooth"], params)
     assert (tab.J >= 0).any() and (tab.J < 0).any()
+
+
+@pytest.mark.parametrize("rider", ["paper", "trained-amateur"])
+def test_a_solve_with_the_reference_kernel_rides_the_same(hilly, rider, monkeypatch):
+    """The whole DP (both passes of the CP rider's time reference, the forward pass) with
+    the kernel before (reference_stage, SOC ranges cut to the grid, no pad) and with the
+    padded kernel: the value at the start and the travel time agree to float32 rounding."""
+    from ebike_ocp.dp import backward_pass, solve_route_dp
+    from ebike_ocp.params import Params
+    from ebike_ocp.params.riders import load_rider
+
+    p = load_rider(rider).apply(Params())
+    settings = DPSettings(dv_mps=0.88, dsof=0.084, dsoc=0.024, dx_m=50.0)
+    padded = solve_route_dp(hilly, p, settings).plan.summary
+
+    def unpadded(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide):
+        v_next = vp[:, :, pad:pad + grid_soc]
+        out = np.empty(v_next.shape, dtype=np.float32)
+        reference_stage(np.ascontiguousarray(v_next), dt, J, A, S, Jf, Af, Sf, coast, out)
+        wide[:, :, :grid_soc] = out
+
+    grid_soc = len(StateGrid.build(settings, p).soc)
+    monkeypatch.setattr(backward_pass, "backward_stage", unpadded)
+    before = solve_route_dp(hilly, p, settings).plan.summary
+    assert padded["dp_value_s"] == pytest.approx(before["dp_value_s"], abs=0.01)
+    assert padded["travel_time_s"] == pytest.approx(before["travel_time_s"], abs=0.05)
