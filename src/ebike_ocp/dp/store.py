@@ -6,7 +6,9 @@ float32, 800 MB, and the forward pass reads one node at a time, in order. A
 finish) and, when a node between two checkpoints is asked for, recomputes that block from the
 checkpoint at its end (the same stages, the same kernel: bit for bit the values of a whole
 backward pass) and keeps the block until another is asked for. The forward pass thus costs
-one more backward pass and holds about 2 sqrt(N) nodes instead of N.
+one more backward pass and holds about 2 sqrt(N) nodes instead of N. A solve keeps every node
+(``every`` 1, nothing recomputed) when the whole fits ``DPSettings.keep_value_mb`` (by default
+a quarter of the memory available, :func:`ebike_ocp.dp.grid.keep_value_limit_mb`).
 """
 
 from __future__ import annotations
