@@ -20,9 +20,8 @@ import numba
 import numpy as np
 
 from ebike_ocp.dp.grid import StateGrid
-from ebike_ocp.dp.kernel import NO_SOC_SHIFT, backward_stage
+from ebike_ocp.dp.kernel import LANES, NO_SOC_SHIFT, backward_stage, sof_cells
 from ebike_ocp.dp.settings import DPSettings
-from ebike_ocp.dp.table import _cells
 from ebike_ocp.dp.transitions import (
     Cadences,
     fatigue_limited_power_w,
@@ -90,9 +89,17 @@ class _Tables:
 
 
 def _sof_cells(sof1: np.ndarray, ok: np.ndarray, grid: StateGrid) -> tuple[np.ndarray, np.ndarray]:
-    j, a, valid = _cells(sof1, grid.sof)
-    J = np.where(ok & valid, j, -1).astype(np.int32)
-    return J, np.where(J >= 0, a, 0.0).astype(np.float32)
+    """SOF1's cell index on the grid (int32, -1 where infeasible or off it) and the upper
+    corner's weight (float32): :func:`~ebike_ocp.dp.table._cells` with the feasibility mask,
+    compiled in one pass (:func:`~ebike_ocp.dp.kernel.sof_cells`, the same arithmetic)."""
+    x, m = np.broadcast_arrays(np.asarray(sof1, dtype=float), np.asarray(ok, dtype=bool))
+    shape = x.shape
+    J = np.empty(shape, dtype=np.int32)
+    A = np.empty(shape, dtype=np.float32)
+    sof = grid.sof
+    sof_cells(np.ascontiguousarray(x).ravel(), np.ascontiguousarray(m).ravel(), float(sof[0]),
+              float(sof[1] - sof[0]), len(sof), J.ravel(), A.ravel())
+    return J, A
 
 
 def stage_tables(grid: StateGrid, settings: DPSettings, dx: float, cadence: CadenceFn,
@@ -141,6 +148,23 @@ def soc_shift(p_wheel: np.ndarray, p_r: np.ndarray, dt: np.ndarray, h_soc: float
     r = np.round(s)
     s = np.where(np.abs(s - r) < 1e-9, r, s)
     return np.where(ok, s, NO_SOC_SHIFT)
+
+
+def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray
+                ) -> tuple[np.ndarray, int, int]:
+    """The next node's value with each SOC row padded by inf for :func:`backward_stage`:
+    (the padded array, the offset of each row's first cell, the output's row length, a
+    multiple of :data:`~ebike_ocp.dp.kernel.LANES`). The pads hold the largest SOC shifts
+    of this stage's controls (``S``, ``Sf``; coasting shifts by 0)."""
+    n_v, n_sof, n_soc = v_next.shape
+    shifts = np.concatenate([S[S < 1e30], Sf[Sf < 1e30], [0.0]])
+    k_lo, k_hi = int(np.floor(shifts.min())), int(np.floor(shifts.max()))
+    n_out = -(-n_soc // LANES) * LANES
+    pad = max(1, -k_lo)
+    width = pad + n_out + max(k_hi, 0) + 2
+    vp = np.full((n_v, n_sof, width), np.inf, dtype=np.float32)
+    vp[:, :, pad:pad + n_soc] = v_next
+    return vp, pad, n_out
 
 
 class _ThreadChoice:
@@ -216,8 +240,9 @@ class StageSolver:
             out[:, :, self.grid.soc < self.settings.soc_final_min - 1e-12] = np.inf
         return out
 
-    def step(self, i: int, v_next: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s."""
+    def kernel_inputs(self, i: int) -> tuple[np.ndarray, ...]:
+        """Stage ``i``'s arrays for the kernel, after the next node's value: dt, J, A, S, Jf,
+        Af, Sf and where coasting is a candidate (:func:`~ebike_ocp.dp.kernel.backward_stage`)."""
         tab = self.tables(i)
         grid, p, mesh = self.grid, self.p, self.mesh
         n_v, n_sof = len(grid.v), len(grid.sof)
@@ -229,10 +254,19 @@ class StageSolver:
         Sf.ravel()[tab.fat_idx] = soc_shift(p_wheel.ravel()[tab.fat_pair], tab.fat_p,
                                             tab.fat_dt, self.h_soc, p,
                                             self.factor.ravel()[tab.fat_pair])
+        return tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0
+
+    def step(self, i: int, v_next: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s."""
+        dt, J, A, S, Jf, Af, Sf, coast = self.kernel_inputs(i)
+        n_v, n_sof, n_soc = v_next.shape
+        vp, pad, n_out = padded_rows(v_next, S, Sf)
+        wide = np.empty((n_v, n_sof, n_out), dtype=np.float32)
         numba.set_num_threads(self.threads.next())
         t_k = time.perf_counter()
-        backward_stage(v_next, tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0, out)
+        backward_stage(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide)
         self.threads.record(time.perf_counter() - t_k)
+        out[...] = wide[:, :, :n_soc]
         return out
 
 
