@@ -115,7 +115,7 @@ class ToyRiderModel(RiderModel):
     def sustainable_power_w(self, cadence_radps: float) -> float:
         return float(self.rider.cp_w)
 
-    def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any) -> Any:
+    def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         return 1.0 - (p_rider_w - self.rider.cp_w) / (self.rider.p_max_w - self.rider.cp_w)
 
     def sof_after(self, sof0: Any, p_rider_w: Any, cadence_radps: Any, dt_s: Any) -> Any:

@@ -64,3 +64,16 @@ def test_the_derate_factor_on_floats_is_the_numpy_path() -> None:
         assert derate_factor(temp, th) == want and type(derate_factor(temp, th)) is float
     assert list(array) == [1.0, 1.0, 0.5, 0.0, 0.0]
     assert math.isnan(derate_factor(math.nan, th))
+
+
+def test_force_limit_inverse_holds_late_in_a_long_ride() -> None:
+    """F_max at (SOF, t) inverted at the same t gives SOF back: the MPC's estimator reads a
+    clipped rider's state late in a ride (CP declined), not as a fresh rider's."""
+    p = load_rider("trained-amateur").apply(Params())
+    m = rider_model(p)
+    omega, t_late = 9.0, 6 * 3600.0
+    for sof in (0.2, 0.5, 0.8):
+        f = float(m.max_pedal_force_n(sof, omega, t_late))
+        assert float(m.sof_at_force_limit(f, omega, t_late)) == pytest.approx(sof, abs=1e-9)
+        # read as a fresh rider's the same force says the rider is more tired than he is
+        assert float(m.sof_at_force_limit(f, omega)) > sof + 0.01

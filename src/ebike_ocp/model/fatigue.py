@@ -163,12 +163,14 @@ class ForceFatigueRider(RiderModel):
     def sustainable_pedal_force_n(self, cadence_radps: float) -> float:
         return sustainable_pedal_force_n(cadence_radps, self.p, self.rider)
 
-    def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any) -> Any:
+    def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         return self.sof_at_force_limit(pedal_force_n(p_rider_w, cadence_radps, self.p),
                                        cadence_radps)
 
-    def sof_at_force_limit(self, f_pedal_n: Any, cadence_radps: Any) -> Any:
-        """Eq. 5 inverted for F_max_iso, then Eq. 4; NaN near omega_max (no force there)."""
+    def sof_at_force_limit(self, f_pedal_n: Any, cadence_radps: Any,
+                           elapsed_s: Any = None) -> Any:
+        """Eq. 5 inverted for F_max_iso, then Eq. 4; NaN near omega_max (no force there).
+        (The paper's rider does not decline over a ride: ``elapsed_s`` changes nothing.)"""
         shape = 1.0 - cadence_radps / self.rider.omega_max_radps
         if shape <= 1e-3:
             return np.full(np.shape(self.rider.mvc_n), math.nan)

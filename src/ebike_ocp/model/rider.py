@@ -88,10 +88,11 @@ class RiderModel(ABC):
         decline; the others ignore it)."""
 
     @abstractmethod
-    def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any) -> Any:
+    def sof_at_limit(self, p_rider_w: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         """The SOF at which ``p_rider_w`` is exactly the available power at this cadence
-        (the available-power relation inverted; the estimator reads SOF from a rider seen at
-        the limit), numpy; NaN where the limit says nothing about the state."""
+        and time since the start (``elapsed_s``, for a model whose limit declines over a
+        long ride; None: fresh), the available-power relation inverted (the estimator reads
+        SOF from a rider seen at the limit), numpy; NaN where the limit says nothing."""
 
     # -- derived, overridable where a model knows better -------------------------------------
 
@@ -102,10 +103,11 @@ class RiderModel(ABC):
         return self.dsof_dt_per_s(sof, crank_power_w(f_pedal_n, cadence_radps, self.p),
                                   cadence_radps, elapsed_s)
 
-    def sof_at_force_limit(self, f_pedal_n: Any, cadence_radps: Any) -> Any:
+    def sof_at_force_limit(self, f_pedal_n: Any, cadence_radps: Any,
+                           elapsed_s: Any = None) -> Any:
         """:meth:`sof_at_limit` for a pedal force, N."""
         return self.sof_at_limit(crank_power_w(f_pedal_n, cadence_radps, self.p),
-                                 cadence_radps)
+                                 cadence_radps, elapsed_s)
 
     def max_pedal_force_n(self, sof: Any, cadence_radps: Any, elapsed_s: Any = None) -> Any:
         """The pedal force available at this state and cadence, N."""

@@ -197,8 +197,9 @@ class SofEstimator:
                 clipped = not at_power_limit and (
                     (z < -z_clip and not noisy) or self._cusum > self.cusum_h
                     or self._smooth_run >= self.smooth_steps)
-                target = (self.bank_model.sof_at_force_limit(f, cadence_radps) if clipped
-                          else None)
+                # at this time since the start, as F_max is (a long-ride decline lowers it)
+                target = (self.bank_model.sof_at_force_limit(f, cadence_radps, self.t_s)
+                          if clipped else None)
                 if clipped and (math.isfinite(target) if type(target) is float
                                 else bool(np.all(np.isfinite(target)))):
                     self._cusum = 0.0
