@@ -16,14 +16,11 @@ from ebike_ocp.routes.route import Route
 if TYPE_CHECKING:
     from ebike_ocp.routes.readers import RawTrack
 
-#: The readers' names in ``ebike_ocp.routes.readers`` by lower-case file suffix (imported
-#: only on a cache miss: a cached route loads without them, :mod:`ebike_ocp.routes.cache`).
-READER_NAMES: dict[str, str] = {
-    ".gpx": "read_gpx",
-    ".csv": "read_csv",
-    ".tcx": "read_tcx",
-    ".fit": "read_fit",
-}
+#: The readers' names in ``ebike_ocp.routes.readers`` by lower-case file suffix,
+#: ``read_<suffix>`` (imported only on a cache miss: a cached route loads without them,
+#: :mod:`ebike_ocp.routes.cache`).
+READER_NAMES: dict[str, str] = {f".{kind}": f"read_{kind}" for kind in ("gpx", "csv", "tcx",
+                                                                        "fit")}
 
 
 def reader_for(suffix: str) -> Callable[[Path], RawTrack]:
