@@ -40,14 +40,19 @@ def _relax(out, ob, V, vb, n_soc, a, s, d):  # pragma: no cover - compiled
     hi = min(n_soc, n_soc - k - (1 if b > 0 else 0))
     if hi <= lo:
         return
-    a32 = np.float32(a)
+    _blend_min(out, np.uint64(ob + lo), V, np.uint64(vb + k + lo), np.uint64(n_soc),
+               np.uint64(hi - lo), np.float32(a), b, d)
+
+
+@njit(inline="always", fastmath=FAST, cache=True)
+def _blend_min(out, o, V, x, row, n, a32, b, d):  # pragma: no cover - compiled
+    """out[o + t] = min(out[o + t], d + the bilinear blend of V at x + t (weight 1 - a32),
+    x + row + t (a32) and their next cells (b)), t < n: both kernels' innermost loop (every
+    index unsigned, see :func:`_relax`)."""
     ca = np.float32(1.0) - a32
     cb = np.float32(1.0) - b
-    n = np.uint64(hi - lo)
-    o = np.uint64(ob + lo)
-    x = np.uint64(vb + k + lo)
     x1 = x + np.uint64(1)
-    y = x + np.uint64(n_soc)
+    y = x + row
     y1 = y + np.uint64(1)
     if a32 > 0:
         if b > 0:
@@ -124,31 +129,8 @@ def _relax_row(out, o0, V, x0, n, row, a, s, d):  # pragma: no cover - compiled
     as the range cut of :func:`_relax` does."""
     k = int(np.floor(s))
     b = np.float32(s - k)
-    a32 = np.float32(a)
-    ca = np.float32(1.0) - a32
-    cb = np.float32(1.0) - b
-    nn = np.uint64(n)
-    o = np.uint64(o0)
-    x = np.uint64(x0 + k)
-    x1 = x + np.uint64(1)
-    y = x + np.uint64(row)
-    y1 = y + np.uint64(1)
-    if a32 > 0:
-        if b > 0:
-            for t in range(nn):
-                r0 = ca * V[x + t] + a32 * V[y + t]
-                r1 = ca * V[x1 + t] + a32 * V[y1 + t]
-                out[o + t] = min(out[o + t], d + cb * r0 + b * r1)
-        else:
-            for t in range(nn):
-                out[o + t] = min(out[o + t], d + ca * V[x + t] + a32 * V[y + t])
-    else:
-        if b > 0:
-            for t in range(nn):
-                out[o + t] = min(out[o + t], d + cb * V[x + t] + b * V[x1 + t])
-        else:
-            for t in range(nn):
-                out[o + t] = min(out[o + t], d + V[x + t])
+    _blend_min(out, np.uint64(o0), V, np.uint64(x0 + k), np.uint64(row), np.uint64(n),
+               np.float32(a), b, d)
 
 
 @njit(parallel=True, fastmath=FAST, cache=True)
