@@ -10,7 +10,9 @@ before :func:`main` runs is kept and ends the run as soon as it does.
 
 What no code of the project can cover is the interpreter's own start (before the console
 script's first line, some 20-40 ms on an idle machine): a signal then ends Python as it ends
-any program.
+any program, or, where Python's own handler raises inside a callback it cannot propagate
+from (an import lock's weak reference, in the wrapper's ``import re``), Python prints
+"Exception ignored ... KeyboardInterrupt" and goes on with the signal lost.
 """
 
 from __future__ import annotations

@@ -211,6 +211,17 @@ def _before_the_first_line(code: int, stderr: str) -> bool:
             and not _reached_project_code(stderr))
 
 
+def _lost_before_the_first_line(stderr: str) -> bool:
+    """Python's own handler raised the KeyboardInterrupt in a callback it cannot propagate
+    from (an import lock's weak reference, in an import of the console script's wrapper,
+    ``import re``, before the project's first line): Python prints "Exception ignored" and
+    goes on, the signal lost, with no frame of the project. The run then completes (the user
+    presses Ctrl-C again); no code of the project exists yet to keep the signal."""
+    return (stderr.startswith("Exception ignored in: <function _get_module_lock")
+            and stderr.rstrip().endswith("KeyboardInterrupt:")
+            and not _reached_project_code(stderr))
+
+
 #: Delays after the start at which the console script is signalled, ms.
 DELAYS_MS = (0, 5, 10, 20, 30, 40, 50, 100, 200, 500, 1000)
 
@@ -231,8 +242,9 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=300)
         handled = proc.returncode == 130 and err == "interrupted (SIGINT); nothing written\n"
-        assert handled or _before_the_first_line(proc.returncode, err), (delay_ms,
-                                                                          proc.returncode, err)
-        assert not out.exists()
+        lost = _lost_before_the_first_line(err)
+        assert handled or lost or _before_the_first_line(proc.returncode, err), (
+            delay_ms, proc.returncode, err)
+        assert lost or not out.exists()
         outcomes.append(handled)
     assert outcomes[-1], "a signal 1 s after the start was not handled by the project"
