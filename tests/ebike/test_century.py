@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from ebike_ocp.checks.assist import assist_above_cutoff_rows, assist_report
+from ebike_ocp.checks.assist import PEDAL_TOL_W, assist_above_cutoff_rows, assist_report
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError
+from ebike_ocp.model.assist import ratio_bound, ratio_power_limit_w
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params, with_ebike
@@ -20,6 +21,8 @@ from ebike_ocp.support.durations import format_duration
 
 pytestmark = pytest.mark.slow
 EU = with_ebike(load_rider("trained-amateur").apply(Params()), "eu-pedelec")
+#: The most assist the ratio allows a rider delivering the assist check's pedal tolerance, W.
+NEAR_ZERO_ASSIST_W = float(ratio_power_limit_w(PEDAL_TOL_W, ratio_bound(EU.motor), EU)) + 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +51,10 @@ def test_century_rules_hold_in_nlp_dp_and_simulator(century, nlp) -> None:
         assert r["assist above the cut-off (W)"] <= 1.0
         assert r["motor above its peak (W)"] <= 1e-6
         assert r["assist above the ratio (W)"] <= 1.0
-        assert r["assist without pedalling (W)"] <= 1.0
+        # a row whose rider delivers under the check's 1 W pedal tolerance may still carry
+        # the assist the ratio gives that little power (0.485 W of rider -> 1.57 W at 340 %):
+        # "without pedalling" is assist beyond that
+        assert r["assist without pedalling (W)"] <= NEAR_ZERO_ASSIST_W
         assert r["regeneration on a drive that cannot (W)"] <= 1e-6
     # Both ride the route at 10 m with v <= v_max along it (the DP on 50 m stages, its forward
     # pass a feedback law on the road, dp/ride.py). The band: within 0.5 %; the DP may
