@@ -88,3 +88,26 @@ def test_an_interval_over_the_cap_is_cut_at_every_road_edge(climb_route: Route,
     # over the cap: one road cell each
     assert np.array_equal(inside(fine.nodes_m, 7), inside(road.edges_m, 7))
     assert fine.n_intervals == mesh.n_intervals + 3 + 9
+
+
+def test_a_failed_start_from_the_coarse_mesh_falls_back_and_is_counted(
+        climb_route: Route, cp_params: Params, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ebike_ocp.ocp import solve as solve_module
+
+    real = solve_module.solve_with_time_reference
+    spent: list[int] = []
+
+    def fail_the_coarse_start(*args, **kwargs):
+        raw, info = real(*args, **kwargs)
+        if kwargs.get("guess_w") is not None and kwargs.get("warm") is None:
+            spent.append(int(raw["stats"]["iter_count"]))
+            raw["stats"] = {**raw["stats"], "success": False}  # as if IPOPT had failed
+        return raw, info
+
+    monkeypatch.setattr(solve_module, "solve_with_time_reference", fail_the_coarse_start)
+    plan = solve_route(climb_route, cp_params, OcpSettings(refine_rounds=0)).plan
+    first = plan.summary["mesh_refinement"][0]
+    assert plan.converged and spent
+    assert first["warm_start"] == "initial guess (from the coarse mesh failed)"
+    # the failed start's iterations are counted with the fallback's
+    assert first["iterations"] > spent[0]

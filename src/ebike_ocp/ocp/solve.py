@@ -361,6 +361,7 @@ def solve_pass(solvers: _Solvers, mesh: MeshInputs, x_initial: np.ndarray,
     the initial guess. For a rider with a long-ride decline, up to ``max_time_passes`` of
     the elapsed-time fixed point (:func:`solve_with_time_reference`)."""
     kind = "primal-dual" if start is not None else "initial guess"
+    spent_iterations, spent_s = 0, 0.0  # of a coarse start that failed: counted below
     if guess is not None and start is None:
         raw, info = solve_with_time_reference(solvers.get("guess"), mesh, x_initial, settings,
                                               guess_w=guess,
@@ -370,11 +371,14 @@ def solve_pass(solvers: _Solvers, mesh: MeshInputs, x_initial: np.ndarray,
             return _Pass(raw, _iterations_of(raw, info), info, solvers.tr.build_time_s,
                          "coarse mesh (primal)", _reference_of(solvers.tr, mesh, raw["w"]),
                          fixed_point_run=max_time_passes > 1)
+        spent_iterations, spent_s = _iterations_of(raw, info), raw["solve_time_s"]
+        kind = "initial guess (from the coarse mesh failed)"
     tr = solvers.get("warm" if start is not None else "cold")
     raw, info = solve_with_time_reference(tr, mesh, x_initial, settings, warm=start,
                                           warm_solver=lambda: solvers.get("warm"),
                                           max_passes=max_time_passes)
-    iterations = _iterations_of(raw, info)
+    raw["solve_time_s"] += spent_s
+    iterations = _iterations_of(raw, info) + spent_iterations
     if start is not None and not raw["stats"].get("success", False):
         first_time = raw["solve_time_s"]
         raw, info = solve_with_time_reference(solvers.get("cold"), mesh, x_initial, settings,
