@@ -215,8 +215,7 @@ def solve_route(
     raw = passed.raw
     if settings.measure_secondary_cost and plan.converged:
         secondary_cost(plan, solvers, mesh, raw, route, x_initial, settings, passed.reference)
-    report_passes(plan, rounds, mesh, passed, stopped,
-                  None if first_solve is not None or start is None else start.record)
+    report_passes(plan, rounds, mesh, passed, stopped, None if start is None else start.record)
     result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], solvers.tr, mesh)
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
