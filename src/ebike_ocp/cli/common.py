@@ -107,20 +107,6 @@ def resolve_rider_params(
     return spec.apply(params), spec
 
 
-def fastest_ride_inputs(params_file: Path | None, rider: str | None, ebike: str | None,
-                        route: str | None) -> tuple[Params, RiderSpec, Route]:
-    """The inputs of a command that plans the fastest ride (compare, validate): the parameters
-    and rider (said on stdout with the bike and the goal), the route, checked against the
-    speed floor."""
-    from ebike_ocp.plan.goal import RideGoal
-
-    params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-    echo_inputs(params, RideGoal(), rider_spec)
-    rte = resolve_route(route)
-    check_speed_floor(rte, params)
-    return params, rider_spec, rte
-
-
 def attach_rider(summary: dict, spec: RiderSpec, params: Params, ride_s: float) -> None:
     """Add summary.json's ``rider`` (model, parameters, power-duration curve)."""
     from ebike_ocp.riders.summary import rider_summary

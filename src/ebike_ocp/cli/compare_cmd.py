@@ -10,20 +10,10 @@ from typing import TYPE_CHECKING
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import (
-    attach_rider,
-    fastest_ride_inputs,
-)
+from ebike_ocp.cli.common import attach_rider
 from ebike_ocp.cli.feedback import progress_bar, set_quiet
-from ebike_ocp.cli.options import (
-    DtOption,
-    EbikeOption,
-    OutOption,
-    ParamsOption,
-    QuietOption,
-    RiderOption,
-    RouteArgument,
-)
+from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.options import DtOption, OutOption, QuietOption, RideInputs
 from ebike_ocp.errors import InputError
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import check_nlp_budget
@@ -57,11 +47,10 @@ def run_progress(runs: list[NamedRun]) -> Iterator[list[NamedRun]]:
 
 
 @app.command()
+@option_groups
 def compare(
-    route: RouteArgument = None,
-    params_file: ParamsOption = None,
-    ebike: EbikeOption = None,
-    rider: RiderOption = None,
+    *,
+    inputs: RideInputs,
     dx: float = typer.Option(125.0, "--dx", help="Mesh step of the NLP, metres."),
     dt: DtOption = 0.5,
     out: OutOption = Path("out/comparison"),
@@ -74,7 +63,7 @@ def compare(
     if not 1.0 <= dx <= 5000.0:
         raise InputError(f"--dx must lie between 1 and 5000 m, got {dx:g}")
     with result_set(out, command="compare") as rs:
-        params, rider_spec, rte = fastest_ride_inputs(params_file, rider, ebike, route)
+        params, rider_spec, rte = inputs.fastest_ride()
         check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
         # the methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report import write_comparison

@@ -10,22 +10,11 @@ from typing import Annotated
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import echo_inputs, resolve_rider_params, resolve_route
+from ebike_ocp.cli.common import echo_inputs
 from ebike_ocp.cli.feedback import is_quiet, notice, progress_bar, set_quiet
-from ebike_ocp.cli.options import (
-    EbikeOption,
-    ExportOption,
-    ForceOption,
-    OutOption,
-    ParamsOption,
-    QuietOption,
-    RiderOption,
-    RouteArgument,
-    SocFinalOption,
-    StartOption,
-    WindOption,
-)
-from ebike_ocp.cli.plan_run import RideDay, check_before_work
+from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
+from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.io.atomic import result_set
 
@@ -103,11 +92,10 @@ _MaxMemory = Annotated[float, typer.Option(
 
 
 @app.command()
+@option_groups
 def dp(
-    route: RouteArgument = None,
-    params_file: ParamsOption = None,
-    ebike: EbikeOption = None,
-    rider: RiderOption = None,
+    *,
+    inputs: RideInputs,
     dx: _Dx = DPSettings().dx_m,
     dv: _Dv = DPSettings().dv_mps,
     dsof: _Dsof = DPSettings().dsof,
@@ -118,17 +106,14 @@ def dp(
     out: OutOption = Path("out"),
     save_table: _SaveTable = None,
     max_memory_mb: _MaxMemory = None,
-    export: ExportOption = None,
-    start: StartOption = None,
-    wind: WindOption = None,
-    force: ForceOption = False,
+    plan_run: PlanRunOptions,
     quiet: QuietOption = False,
 ) -> None:
     """Solve by dynamic programming; write plan.csv, summary.json and plan.png into OUT."""
     set_quiet(quiet)
     from ebike_ocp.plan.goal import RideGoal
 
-    check_before_work(out, "dp", force=force, export=export, start=start)
+    plan_run.check(out, "dp")
     settings = DPSettings(
         dx_m=dx, dv_mps=dv, dsof=dsof, dsoc=dsoc, dp_rider_w=dp_rider,
         drivetrain=drivetrain, soc_final_min=soc_final, max_memory_mb=max_memory_mb,
@@ -136,9 +121,9 @@ def dp(
     extras = {"table": save_table} if save_table is not None else {}
     with result_set(out, extras=extras, extra_options={"table": "--save-table"},
                     command="dp") as rs:
-        params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
+        params, rider_spec = inputs.params_and_rider()
         echo_inputs(params, RideGoal(soc_final=soc_final), rider_spec)
-        day = RideDay.read(resolve_route(route), params, start, wind, export)
+        day = plan_run.read(inputs.load_route(), params)
         from ebike_ocp.dp import STAGES, solve_route_dp  # numba: once the inputs are checked
 
         assert set(STAGE_LABELS) == set(STAGES)

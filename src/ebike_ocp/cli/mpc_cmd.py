@@ -13,20 +13,16 @@ from ebike_ocp.cli.common import (
     check_speed_floor,
     echo_inputs,
     echo_written,
-    resolve_rider_params,
-    resolve_route,
 )
 from ebike_ocp.cli.feedback import progress_bar, set_quiet
+from ebike_ocp.cli.groups import option_groups
 from ebike_ocp.cli.guards import check_output_folder
 from ebike_ocp.cli.options import (
     DtOption,
-    EbikeOption,
     ForceOption,
     OutOption,
-    ParamsOption,
     QuietOption,
-    RiderOption,
-    RouteArgument,
+    RideInputs,
     StartOption,
     WindOption,
 )
@@ -65,15 +61,14 @@ _Identify = Annotated[bool, typer.Option(
 
 
 @app.command()
+@option_groups
 def mpc(
-    route: RouteArgument = None,
+    *,
     scenario: _Scenario = "none",
     replan_every: _ReplanEvery = 1000.0,
     dx: _Dx = 125.0,
     budget: _Budget = 80,
-    params_file: ParamsOption = None,
-    ebike: EbikeOption = None,
-    rider: RiderOption = None,
+    inputs: RideInputs,
     drivetrain: _Drivetrain = "gears",
     dt: DtOption = 0.5,
     compare: _Compare = False,
@@ -92,8 +87,8 @@ def mpc(
 
     check_output_folder(out, "mpc", force=force)
     with result_set(out, command="mpc") as rs:
-        params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
-        day = RideDay.read(resolve_route(route), params, start, wind, None, speed_floor=False)
+        params, rider_spec = inputs.params_and_rider()
+        day = RideDay.read(inputs.load_route(), params, start, wind, None, speed_floor=False)
         rte = day.route
         if day.forecast is not None and compare:
             raise InputError("--wind goes with the MPC's own ride, not yet with --compare")

@@ -8,22 +8,11 @@ from typing import Annotated, Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import echo_inputs, intensity_line, resolve_rider_params, resolve_route
+from ebike_ocp.cli.common import echo_inputs, intensity_line
 from ebike_ocp.cli.feedback import set_quiet, working
-from ebike_ocp.cli.options import (
-    EbikeOption,
-    ExportOption,
-    ForceOption,
-    OutOption,
-    ParamsOption,
-    QuietOption,
-    RiderOption,
-    RouteArgument,
-    SocFinalOption,
-    StartOption,
-    WindOption,
-)
-from ebike_ocp.cli.plan_run import RideDay, check_before_work
+from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
+from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.settings import OcpSettings
@@ -71,10 +60,10 @@ _Soc = Annotated[float, typer.Option(
 
 
 @app.command()
+@option_groups
 def optimize(
-    route: RouteArgument = None,
-    params_file: ParamsOption = None,
-    ebike: EbikeOption = None,
+    *,
+    inputs: RideInputs,
     target_time: _TargetTime = None,
     effort: _Effort = None,
     target_if: _TargetIf = None,
@@ -82,17 +71,13 @@ def optimize(
     easy_start: _EasyStart = None,
     easy_start_share: _EasyStartShare = None,
     assist_mode: _AssistMode = None,
-    rider: RiderOption = None,
     dx: _Dx = 125.0,
     soc_final: SocFinalOption = None,
     degree: _Degree = 2,
     scheme: _Scheme = "radau",
     out: OutOption = Path("out"),
     max_memory_mb: _MaxMemoryMb = DEFAULT_MAX_MEMORY_MB,
-    export: ExportOption = None,
-    start: StartOption = None,
-    wind: WindOption = None,
-    force: ForceOption = False,
+    plan_run: PlanRunOptions,
     accurate: _Accurate = False,
     from_ride: _FromRide = None,
     soc: _Soc = None,
@@ -103,7 +88,7 @@ def optimize(
     set_quiet(quiet)
     from ebike_ocp.plan.goal import RideGoal
 
-    check_before_work(out, "nlp", force=force, export=export, start=start)
+    plan_run.check(out, "nlp")
     chosen = {"dx_m": dx, "degree": degree, "scheme": scheme, "soc_final_min": soc_final,
               "max_memory_mb": max_memory_mb}
     settings = OcpSettings.accurate(**chosen) if accurate else OcpSettings(**chosen)
@@ -111,12 +96,12 @@ def optimize(
                                  target_tss=target_tss, easy_start=easy_start,
                                  easy_start_share=easy_start_share)
     with result_set(out, command="optimize") as rs:
-        params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
+        params, rider_spec = inputs.params_and_rider()
         if assist_mode is not None:
             params = params.replace(motor={"assist_mode": assist_mode})
         echo_inputs(params, goal, rider_spec)
-        rte, params, ride, whole = _start_from(resolve_route(route), params, from_ride, soc)
-        day = RideDay.read(rte, params, start, wind, export)
+        rte, params, ride, whole = _start_from(inputs.load_route(), params, from_ride, soc)
+        day = plan_run.read(rte, params)
         check_nlp_budget(rte.total_distance_m, settings.dx_m, settings.degree,
                          max_memory_mb=max_memory_mb)
         from ebike_ocp.ocp.goals import solve_goal  # the solver: once the inputs are checked

@@ -6,16 +6,35 @@ the default stays in the command's signature where it differs between commands (
 commands (``--dx``: the NLP's mesh, the DP's stage length, the MPC's mesh; ``--drivetrain``:
 the model each method rides; ``--max-memory-mb``: the NLP's or the DP's estimate) are declared
 by each command with its own help.
+
+The options every riding command takes together (the route, ``--params``, ``--ebike``,
+``--rider``) are one group, :class:`RideInputs` (:mod:`ebike_ocp.cli.groups`); the
+plan-writing commands' ``--export``, ``--start``, ``--wind`` and ``--force`` are
+:class:`ebike_ocp.cli.plan_run.PlanRunOptions`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ebike_ocp.cli.common import EBIKE_HELP, RIDER_HELP
+from ebike_ocp.cli.common import (
+    EBIKE_HELP,
+    RIDER_HELP,
+    check_speed_floor,
+    echo_inputs,
+    resolve_rider_params,
+    resolve_route,
+)
+from ebike_ocp.cli.groups import option_group
+
+if TYPE_CHECKING:
+    from ebike_ocp.params import Params
+    from ebike_ocp.params.riders import RiderSpec
+    from ebike_ocp.routes import Route
 
 RouteArgument = Annotated[str, typer.Argument(
     help="Route file (GPX, CSV, TCX, FIT) or bundled name; default: the century.")]
@@ -48,3 +67,35 @@ ForceOption = Annotated[bool, typer.Option(
 QuietOption = Annotated[bool, typer.Option(
     "--quiet", "-q", help="No progress and no notices on stderr (the results are still "
                           "printed, errors too).")]
+
+
+@option_group
+@dataclass(frozen=True)
+class RideInputs:
+    """What a riding command rides: the route and the parameters, with the bike of ``--ebike``
+    and the rider of ``--rider`` (:func:`ebike_ocp.cli.common.resolve_rider_params`)."""
+
+    route: RouteArgument = None
+    params_file: ParamsOption = None
+    ebike: EbikeOption = None
+    rider: RiderOption = None
+
+    def params_and_rider(self) -> tuple[Params, RiderSpec]:
+        """The parameters and the rider spec."""
+        return resolve_rider_params(self.params_file, self.rider, ebike=self.ebike)
+
+    def load_route(self) -> Route:
+        """The route (:func:`ebike_ocp.cli.common.resolve_route`)."""
+        return resolve_route(self.route)
+
+    def fastest_ride(self) -> tuple[Params, RiderSpec, Route]:
+        """The inputs of a command that plans the fastest ride (compare, validate): the
+        parameters and rider (said on stdout with the bike and the goal), the route, checked
+        against the speed floor."""
+        from ebike_ocp.plan.goal import RideGoal
+
+        params, rider_spec = self.params_and_rider()
+        echo_inputs(params, RideGoal(), rider_spec)
+        rte = self.load_route()
+        check_speed_floor(rte, params)
+        return params, rider_spec, rte

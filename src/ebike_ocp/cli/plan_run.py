@@ -1,8 +1,10 @@
 """The steps the plan-writing commands share (``optimize``, ``dp``, ``simulate``; the MPC's
 ride in part), in their order:
 
-1. :func:`check_before_work`: ``--export``, ``--start`` and the output folder, before any work;
-2. :meth:`RideDay.read`: the ride's start and wind forecast on the route, checked;
+1. :meth:`PlanRunOptions.check`: ``--export``, ``--start`` and the output folder, before any
+   work;
+2. :meth:`PlanRunOptions.read` (:meth:`RideDay.read`): the ride's start and wind forecast on
+   the route, checked;
 3. :meth:`RideDay.ride`: the command's method on the route, under the forecast if there is one;
 4. :meth:`RideDay.write`: the plan's summary completed, its files and exports written;
 5. :meth:`PlanFiles.echo`: the ride day's lines and the ``wrote ...`` line.
@@ -23,7 +25,9 @@ import typer
 
 from ebike_ocp.cli.common import attach_rider, check_speed_floor, echo_written
 from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, export_into
+from ebike_ocp.cli.groups import option_group
 from ebike_ocp.cli.guards import check_output_folder
+from ebike_ocp.cli.options import ExportOption, ForceOption, StartOption, WindOption
 
 if TYPE_CHECKING:
     from ebike_ocp.day import RideStart
@@ -34,15 +38,6 @@ if TYPE_CHECKING:
     from ebike_ocp.routes import Route
 
 R = TypeVar("R")
-
-
-def check_before_work(out: Path, method: str, *, force: bool, export: str | None,
-                      start: str | None, reads: Path | None = None) -> None:
-    """Refuse, before any work, a bad ``--export`` or ``--start`` and an output folder ``out``
-    holding another kind of result than ``method``'s or the plan the command ``reads``
-    (without ``--force``; :func:`ebike_ocp.cli.guards.check_output_folder`)."""
-    check_export_options(export, start)
-    check_output_folder(out, method, force=force, reads=reads)
 
 
 @dataclass(frozen=True)
@@ -113,3 +108,27 @@ class RideDay:
         paths = write_plan_outputs(plan, folder, route=self.route if route is None else route)
         paths.update(export_into(folder, self.export))
         return PlanFiles(s, day_lines, paths)
+
+
+@option_group
+@dataclass(frozen=True)
+class PlanRunOptions:
+    """The options of a plan-writing command's steps: the exports (``--export``), the ride's
+    start (``--start``) and wind forecast (``--wind``), and ``--force``."""
+
+    export: ExportOption = None
+    start: StartOption = None
+    wind: WindOption = None
+    force: ForceOption = False
+
+    def check(self, out: Path, method: str, *, reads: Path | None = None) -> None:
+        """Refuse, before any work, a bad ``--export`` or ``--start`` and an output folder
+        ``out`` holding another kind of result than ``method``'s or the plan the command
+        ``reads`` (without ``--force``; :func:`ebike_ocp.cli.guards.check_output_folder`)."""
+        check_export_options(self.export, self.start)
+        check_output_folder(out, method, force=self.force, reads=reads)
+
+    def read(self, route: Route, params: Params, *, speed_floor: bool = True) -> RideDay:
+        """The ride day on ``route`` (:meth:`RideDay.read`)."""
+        return RideDay.read(route, params, self.start, self.wind, self.export,
+                            speed_floor=speed_floor)

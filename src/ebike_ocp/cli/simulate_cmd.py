@@ -8,56 +8,40 @@ from typing import Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import echo_inputs, resolve_rider_params, resolve_route
+from ebike_ocp.cli.common import echo_inputs
 from ebike_ocp.cli.feedback import set_quiet, working
-from ebike_ocp.cli.options import (
-    DtOption,
-    EbikeOption,
-    ExportOption,
-    ForceOption,
-    OutOption,
-    ParamsOption,
-    QuietOption,
-    RiderOption,
-    RouteArgument,
-    StartOption,
-    WindOption,
-)
-from ebike_ocp.cli.plan_run import RideDay, check_before_work
+from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.options import DtOption, OutOption, QuietOption, RideInputs
+from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.sim.registry import STRATEGY_NAMES
 
 
 @app.command()
+@option_groups
 def simulate(
-    route: RouteArgument = None,
+    *,
     strategy: str = typer.Option(
         "aggressive", "--strategy", help=f"One of {', '.join(STRATEGY_NAMES)}."
     ),
     plan: Path = typer.Option(
         None, "--plan", help="Plan folder or plan.csv to ride (with --strategy plan)."
     ),
-    params_file: ParamsOption = None,
-    ebike: EbikeOption = None,
-    rider: RiderOption = None,
+    inputs: RideInputs,
     drivetrain: str = typer.Option("gears", "--drivetrain", help="gears or smooth."),
     dt: DtOption = 0.5,
     sample: float = typer.Option(50.0, "--sample", help="Spacing of the plan.csv rows, m."),
     out: OutOption = Path("out"),
-    export: ExportOption = None,
-    start: StartOption = None,
-    wind: WindOption = None,
-    force: ForceOption = False,
+    plan_run: PlanRunOptions,
     quiet: QuietOption = False,
 ) -> None:
     """Simulate one strategy; write plan.csv, summary.json and plan.png into OUT."""
     set_quiet(quiet)
     from ebike_ocp.plan.goal import strategy_goal
 
-    check_before_work(out, f"sim:{strategy}", force=force, export=export, start=start,
-                      reads=plan)
+    plan_run.check(out, f"sim:{strategy}", reads=plan)
     with result_set(out, command="simulate") as rs:
-        params, rider_spec = resolve_rider_params(params_file, rider, ebike=ebike)
+        params, rider_spec = inputs.params_and_rider()
         # the plan to follow is read first: its goal is the ride's, named in the first lines
         to_follow, plan_goal = plan, None
         if plan is not None and strategy == "plan":
@@ -67,7 +51,7 @@ def simulate(
             plan_goal = to_follow.summary.get("goal")
         goal = strategy_goal(strategy, plan_goal)
         echo_inputs(params, goal["description"], rider_spec)
-        day = RideDay.read(resolve_route(route), params, start, wind, export, speed_floor=False)
+        day = plan_run.read(inputs.load_route(), params, speed_floor=False)
         from ebike_ocp.sim import SimSettings, simulate_strategy
 
         settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)

@@ -8,30 +8,20 @@ from pathlib import Path
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import (
-    echo_written,
-    fastest_ride_inputs,
-)
+from ebike_ocp.cli.common import echo_written
 from ebike_ocp.cli.dp_cmd import announce_kernel_compilation, stage_progress
 from ebike_ocp.cli.feedback import set_quiet
-from ebike_ocp.cli.options import (
-    EbikeOption,
-    OutOption,
-    ParamsOption,
-    QuietOption,
-    RiderOption,
-    RouteArgument,
-)
+from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs
 from ebike_ocp.errors import InputError
 from ebike_ocp.io.atomic import result_set
 
 
 @app.command()
+@option_groups
 def validate(
-    route: RouteArgument = None,
-    params_file: ParamsOption = None,
-    ebike: EbikeOption = None,
-    rider: RiderOption = None,
+    *,
+    inputs: RideInputs,
     out: OutOption = Path("out/validation"),
     fig_dir: str = typer.Option("", "--fig-dir", help="Sub-folder of OUT for the figures."),
     name: str = typer.Option("report", "--name", help="Base name of the .md and .html."),
@@ -46,14 +36,14 @@ def validate(
     if not name.strip() or "/" in name or name.startswith("."):
         raise InputError(f"--name must be a plain file name, got {name!r}")
     with result_set(out, command="validate") as rs:
-        params, _, rte = fastest_ride_inputs(params_file, rider, ebike, route)
+        params, _, rte = inputs.fastest_ride()
         # both methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report.validation import summary_rows, write_validation
         from ebike_ocp.studies.validation import run_validation
 
-        cmd = "ebike-ocp validate" + (f" {route}" if route else "") + f" --out {out}"
-        if rider:
-            cmd += f" --rider {rider}"
+        cmd = "ebike-ocp validate" + (f" {inputs.route}" if inputs.route else "") + f" --out {out}"
+        if inputs.rider:
+            cmd += f" --rider {inputs.rider}"
         if fig_dir:
             cmd += f" --fig-dir {fig_dir}"
         if name != "report":
