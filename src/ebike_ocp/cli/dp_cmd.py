@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -12,7 +13,7 @@ import typer
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import echo_inputs
 from ebike_ocp.cli.feedback import is_quiet, notice, progress_bar, set_quiet
-from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.groups import option_group, option_groups
 from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
 from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.dp.settings import DPSettings
@@ -73,17 +74,36 @@ def stage_progress(prefix: str = "") -> Iterator:
     with bar:
         yield update
 
-# The DP's own options (the grid, the drivetrain, the table)
-_Dx = Annotated[float, typer.Option(
-    "--dx", help="Stage length, metres (the DP's own; finer than the NLP's 125 m mesh).")]
-_Dv = Annotated[float, typer.Option("--dv", help="Speed grid spacing, m/s (at most).")]
-_Dsof = Annotated[float, typer.Option("--dsof", help="SOF grid spacing (at most).")]
-_Dsoc = Annotated[float, typer.Option("--dsoc", help="SOC grid spacing (at most).")]
-_DpRider = Annotated[float, typer.Option(
-    "--dp-rider", help="Rider-power grid spacing, W (plus the powers around the sustainable "
-                       "one and the fatigue limit).")]
-_Drivetrain = Annotated[str, typer.Option(
-    "--drivetrain", help="Cadence model: smooth (as the NLP) or gears.")]
+@option_group
+@dataclass(frozen=True)
+class GridOptions:
+    """The DP's grid and the drivetrain it rides (:class:`ebike_ocp.dp.settings.DPSettings`)."""
+
+    dx: Annotated[float, typer.Option(
+        "--dx", help="Stage length, metres (the DP's own; finer than the NLP's 125 m mesh)."
+    )] = DPSettings().dx_m
+    dv: Annotated[float, typer.Option(
+        "--dv", help="Speed grid spacing, m/s (at most).")] = DPSettings().dv_mps
+    dsof: Annotated[float, typer.Option(
+        "--dsof", help="SOF grid spacing (at most).")] = DPSettings().dsof
+    dsoc: Annotated[float, typer.Option(
+        "--dsoc", help="SOC grid spacing (at most).")] = DPSettings().dsoc
+    dp_rider: Annotated[float, typer.Option(
+        "--dp-rider", help="Rider-power grid spacing, W (plus the powers around the sustainable "
+                           "one and the fatigue limit).")] = DPSettings().dp_rider_w
+    drivetrain: Annotated[str, typer.Option(
+        "--drivetrain", help="Cadence model: smooth (as the NLP) or gears.")] = "smooth"
+
+    def settings(self, *, soc_final: float | None, max_memory_mb: float | None) -> DPSettings:
+        """The DP's settings: this grid, the lower bound on the final SOC and the memory cap."""
+        return DPSettings(
+            dx_m=self.dx, dv_mps=self.dv, dsof=self.dsof, dsoc=self.dsoc,
+            dp_rider_w=self.dp_rider, drivetrain=self.drivetrain, soc_final_min=soc_final,
+            max_memory_mb=max_memory_mb,
+        )
+
+
+# The DP's own options beside the grid (the table, the memory cap)
 _SaveTable = Annotated[Path, typer.Option(
     "--save-table", help="Also write the value function (npz) for feedback use.")]
 _MaxMemory = Annotated[float, typer.Option(
@@ -96,12 +116,7 @@ _MaxMemory = Annotated[float, typer.Option(
 def dp(
     *,
     inputs: RideInputs,
-    dx: _Dx = DPSettings().dx_m,
-    dv: _Dv = DPSettings().dv_mps,
-    dsof: _Dsof = DPSettings().dsof,
-    dsoc: _Dsoc = DPSettings().dsoc,
-    dp_rider: _DpRider = DPSettings().dp_rider_w,
-    drivetrain: _Drivetrain = "smooth",
+    grid: GridOptions,
     soc_final: SocFinalOption = None,
     out: OutOption = Path("out"),
     save_table: _SaveTable = None,
@@ -114,10 +129,7 @@ def dp(
     from ebike_ocp.plan.goal import RideGoal
 
     plan_run.check(out, "dp")
-    settings = DPSettings(
-        dx_m=dx, dv_mps=dv, dsof=dsof, dsoc=dsoc, dp_rider_w=dp_rider,
-        drivetrain=drivetrain, soc_final_min=soc_final, max_memory_mb=max_memory_mb,
-    )
+    settings = grid.settings(soc_final=soc_final, max_memory_mb=max_memory_mb)
     extras = {"table": save_table} if save_table is not None else {}
     with result_set(out, extras=extras, extra_options={"table": "--save-table"},
                     command="dp") as rs:

@@ -2,39 +2,63 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import echo_inputs, intensity_line
 from ebike_ocp.cli.feedback import set_quiet, working
-from ebike_ocp.cli.groups import option_groups
+from ebike_ocp.cli.groups import option_group, option_groups
 from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
 from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.settings import OcpSettings
 
+if TYPE_CHECKING:
+    from ebike_ocp.plan.goal import RideGoal
+
+
+
+@option_group
+@dataclass(frozen=True)
+class GoalOptions:
+    """The ride goal's options: the goal (the fastest ride, ``--target-time`` or ``--effort``)
+    and its intensity bounds (:meth:`ebike_ocp.plan.goal.RideGoal.from_options`)."""
+
+    target_time: Annotated[str, typer.Option(
+        "--target-time", help="Goal: the least rider effort (work) finishing within H:MM:SS (exit "
+                              "3 with the fastest time if it cannot be made).")] = None
+    effort: Annotated[float, typer.Option(
+        "--effort", help="Goal: the fastest ride using at most this fraction (0-1] of the rider's "
+                         "capacity (W' use <= X and mean power <= X of his power for the ride's "
+                         "duration; docs/goals.md).")] = None
+    target_if: Annotated[float, typer.Option(
+        "--target-if", help="Bound: intensity factor NP / FTP at most X (with the fastest ride or "
+                            "--target-time).")] = None
+    target_tss: Annotated[float, typer.Option(
+        "--target-tss", help="Bound: training stress score at most N (100 x hours x IF^2).")] = None
+    easy_start: Annotated[str, typer.Option(
+        "--easy-start", help="Bound: the first H:MM of the ride at most --easy-start-share x "
+                             "FTP.")] = None
+    easy_start_share: Annotated[float, typer.Option(
+        "--easy-start-share", help="The easy start's share of FTP (default 0.75, the top of the "
+                                   "endurance zone).")] = None
+
+    def goal(self, soc_final: float | None) -> RideGoal:
+        """The goal, with the lower bound ``soc_final`` on the final SOC (None: none)."""
+        from ebike_ocp.plan.goal import RideGoal
+
+        return RideGoal.from_options(
+            self.target_time, self.effort, soc_final, target_if=self.target_if,
+            target_tss=self.target_tss, easy_start=self.easy_start,
+            easy_start_share=self.easy_start_share)
+
+
 # optimize's own options
-_TargetTime = Annotated[str, typer.Option(
-    "--target-time", help="Goal: the least rider effort (work) finishing within H:MM:SS (exit 3 "
-                          "with the fastest time if it cannot be made).")]
-_Effort = Annotated[float, typer.Option(
-    "--effort", help="Goal: the fastest ride using at most this fraction (0-1] of the rider's "
-                     "capacity (W' use <= X and mean power <= X of his power for the ride's "
-                     "duration; docs/goals.md).")]
-_TargetIf = Annotated[float, typer.Option(
-    "--target-if", help="Bound: intensity factor NP / FTP at most X (with the fastest ride or "
-                        "--target-time).")]
-_TargetTss = Annotated[float, typer.Option(
-    "--target-tss", help="Bound: training stress score at most N (100 x hours x IF^2).")]
-_EasyStart = Annotated[str, typer.Option(
-    "--easy-start", help="Bound: the first H:MM of the ride at most --easy-start-share x FTP.")]
-_EasyStartShare = Annotated[float, typer.Option(
-    "--easy-start-share", help="The easy start's share of FTP (default 0.75, the top of the "
-                               "endurance zone).")]
 _AssistMode = Annotated[str, typer.Option(
     "--assist-mode", help="For a bike with assist modes: a mode name for the whole ride, or "
                           "auto (a mode per section).")]
@@ -64,12 +88,7 @@ _Soc = Annotated[float, typer.Option(
 def optimize(
     *,
     inputs: RideInputs,
-    target_time: _TargetTime = None,
-    effort: _Effort = None,
-    target_if: _TargetIf = None,
-    target_tss: _TargetTss = None,
-    easy_start: _EasyStart = None,
-    easy_start_share: _EasyStartShare = None,
+    goal_options: GoalOptions,
     assist_mode: _AssistMode = None,
     dx: _Dx = 125.0,
     soc_final: SocFinalOption = None,
@@ -86,15 +105,11 @@ def optimize(
     """Solve for the ride goal (default the fastest ride); write plan.csv, summary.json and
     plan.png into OUT."""
     set_quiet(quiet)
-    from ebike_ocp.plan.goal import RideGoal
-
     plan_run.check(out, "nlp")
     chosen = {"dx_m": dx, "degree": degree, "scheme": scheme, "soc_final_min": soc_final,
               "max_memory_mb": max_memory_mb}
     settings = OcpSettings.accurate(**chosen) if accurate else OcpSettings(**chosen)
-    goal = RideGoal.from_options(target_time, effort, soc_final, target_if=target_if,
-                                 target_tss=target_tss, easy_start=easy_start,
-                                 easy_start_share=easy_start_share)
+    goal = goal_options.goal(soc_final)
     with result_set(out, command="optimize") as rs:
         params, rider_spec = inputs.params_and_rider()
         if assist_mode is not None:
