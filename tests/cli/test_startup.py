@@ -247,4 +247,14 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
             delay_ms, proc.returncode, err)
         assert lost or not out.exists()
         outcomes.append(handled)
-    assert outcomes[-1], "a signal 1 s after the start was not handled by the project"
+    # ... and one that lands once the command has printed its first line (on a loaded machine
+    # 1 s may still be the interpreter's start): the project's handling, always.
+    out = tmp_path / "out-after-first-line"
+    proc = subprocess.Popen([*_console_script(), "optimize", "mt-tam-climb", "--dx", "200",
+                             "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+    assert proc.stdout is not None and proc.stdout.readline()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert (proc.returncode, err) == (130, "interrupted (SIGINT); nothing written\n")
+    assert not out.exists()
