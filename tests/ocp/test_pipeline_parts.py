@@ -32,6 +32,20 @@ def test_options_layer_defaults_rider_model_warm_start_and_overrides() -> None:
     assert warm["max_iter"] == 7  # the caller's override wins
 
 
+def test_a_motor_with_a_cut_off_warm_starts_at_a_larger_barrier() -> None:
+    from ebike_ocp.ocp import OcpSettings
+    from ebike_ocp.ocp.solve import solver_options
+    from ebike_ocp.params import Params, with_ebike
+
+    eu = with_ebike(Params(), "eu-pedelec")
+    cold, warm = solver_options(eu, OcpSettings())
+    assert warm["mu_init"] == ipopt.FADING_MOTOR_WARM_OPTIONS["mu_init"] == 1e-4
+    assert cold == solver_options(Params(), OcpSettings())[0]  # a cold start as any bike's
+    assert solver_options(Params(), OcpSettings())[1]["mu_init"] == 1e-6  # no cut-off
+    mine = solver_options(eu, OcpSettings(ipopt={"mu_init": 1e-7}))[1]
+    assert mine["mu_init"] == 1e-7  # the user's option wins
+
+
 def test_status_of_reads_ipopt_statuses_once() -> None:
     assert ipopt.status_of("Solve_Succeeded") == "locally_optimal"
     assert ipopt.status_of("Solved_To_Acceptable_Level") == "acceptable"

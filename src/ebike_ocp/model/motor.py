@@ -61,6 +61,11 @@ class MotorModel(ABC):
         such a limit in its dynamics (the command times this), not as a path constraint."""
         return 1.0
 
+    @property
+    def fades_with_speed(self) -> bool:
+        """True if :meth:`command_fade` is not 1 everywhere (an assist cut-off)."""
+        return False
+
     def command_margins_w(self, p_command_w: Any, p_rider_w: Any, ratio: Any) -> list[Any]:
         """Limits of the motoring command that depend on the rider's power, as margins, W
         (>= 0 where they hold; numpy or CasADi); ``ratio`` is the interval's assist ratio
@@ -147,6 +152,10 @@ class HubMotor(MotorModel):
         if not has_speed_cutoff(self.section):
             return 1.0
         return assist_speed_factor(v_mps, self.section)
+
+    @property
+    def fades_with_speed(self) -> bool:
+        return has_speed_cutoff(self.section)
 
     def command_margins_w(self, p_command_w: Any, p_rider_w: Any, ratio: Any) -> list[Any]:
         """The assist ratio on a pedelec or with an assist mode (none on the paper's bike)."""

@@ -69,17 +69,30 @@ WARM_START_OPTIONS: dict[str, Any] = {
     "mu_init": 1e-6,
 }
 
+#: A warm start of an NLP whose motor fades with speed (an assist cut-off: the delivered assist
+#: is the command times the fade, bilinear in a control and the speed): the barrier parameter
+#: starts at 1e-4, not 1e-6. The refined mesh's start is farther from its solution there, and
+#: a small barrier parameter held the iterates against their bounds. Measured (IPOPT
+#: iterations of the first refined mesh, CPU of the whole solve): the EU pedelec on the
+#: century 401 -> 233 (4,866 intervals), 96.6 -> 76.2 s; on mt-tam-climb 393 -> 163, 11.4 ->
+#: 6.2 s (1e-3: 144 there but 54 + 53 in the fixed point's passes after). Not for the paper's
+#: bike: the century's refined pass took 33 iterations from 1e-6 and 69 from 1e-4.
+FADING_MOTOR_WARM_OPTIONS: dict[str, Any] = {"mu_init": 1e-4}
+
 #: IPOPT's return statuses that are a (local) solution, and the project's status for each.
 CONVERGED = {"Solve_Succeeded": Status.LOCALLY_OPTIMAL.value,
              "Solved_To_Acceptable_Level": Status.ACCEPTABLE.value}
 
 
 def options(overrides: dict[str, Any] | None = None, *, rider_model: str | None = None,
-            warm: bool = False) -> dict[str, Any]:
+            warm: bool = False, fading_motor: bool = False) -> dict[str, Any]:
     """IPOPT's options: the defaults, then the rider model's, then a warm start's (if
-    ``warm``), then ``overrides`` (a user's or a caller's, which win)."""
+    ``warm``; with ``fading_motor``, a motor with an assist cut-off, its own), then
+    ``overrides`` (a user's or a caller's, which win)."""
+    warm_options = ({**WARM_START_OPTIONS, **(FADING_MOTOR_WARM_OPTIONS if fading_motor else {})}
+                    if warm else {})
     return {**DEFAULT_OPTIONS, **RIDER_MODEL_OPTIONS.get(rider_model or "", {}),
-            **(WARM_START_OPTIONS if warm else {}), **(overrides or {})}
+            **warm_options, **(overrides or {})}
 
 
 def status_of(return_status: str) -> str:
