@@ -25,6 +25,10 @@ if "EBIKE_OCP_CACHE_DIR" not in os.environ:
     import tempfile
 
     os.environ["EBIKE_OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ebike-ocp-test-cache-")
+# plan.png drawn in the test's own process (ebike_ocp.report.figure_process): whether a core
+# is free would otherwise decide it, run by run; tests/report/test_figure_process.py turns the
+# figure process on where it tests it.
+os.environ.setdefault("EBIKE_OCP_FIGURE_PROCESS", "off")
 SHARED_ROUTES = REPO.parent / "shared" / "routes"
 
 

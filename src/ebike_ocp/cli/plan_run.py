@@ -28,6 +28,7 @@ from ebike_ocp.cli.export_cmd import check_export_options, check_export_route, e
 from ebike_ocp.cli.groups import option_group
 from ebike_ocp.cli.guards import check_output_folder
 from ebike_ocp.cli.options import ExportOption, ForceOption, StartOption, WindOption
+from ebike_ocp.report.figure_process import FigureProcess
 
 if TYPE_CHECKING:
     from ebike_ocp.day import RideStart
@@ -68,20 +69,24 @@ class RideDay:
     start: RideStart | None
     forecast: WindForecast | None
     export: str | None
+    figures: FigureProcess | None = None
 
     @classmethod
     def read(cls, route: Route, params: Params, start: str | None, wind: Path | None,
-             export: str | None, *, speed_floor: bool = True) -> RideDay:
+             export: str | None, *, speed_floor: bool = True, figure: bool = False) -> RideDay:
         """The ride on ``route``, checked before any work: the start and the forecast
         (:func:`ebike_ocp.cli.ride_day.ride_day_inputs`), map exports that need positions,
-        and (``speed_floor``) a route no ride can hold the minimum speed on (exit 3)."""
+        and (``speed_floor``) a route no ride can hold the minimum speed on (exit 3). With
+        ``figure`` (a command that writes plan.png), the process that will draw it is started
+        (:mod:`ebike_ocp.report.figure_process`): it imports matplotlib while the plan is made."""
         from ebike_ocp.cli.ride_day import ride_day_inputs
 
         ride_start, forecast = ride_day_inputs(route, start, wind, params)
         check_export_route(route, export)
         if speed_floor:
             check_speed_floor(route, params)
-        return cls(route, ride_start, forecast, export)
+        return cls(route, ride_start, forecast, export,
+                   FigureProcess.start() if figure else None)
 
     def ride(self, params: Params, method: Callable[[Route], R], plan_of: Callable[[R], Plan],
              *, times: str = "the plan's own") -> tuple[R, Route]:
@@ -105,7 +110,8 @@ class RideDay:
         s = plan.summary
         attach_rider(s, rider, params, s["travel_time_s"])
         day_lines = wind_lines(plan) + attach_ride_day(plan, windy, self.start)
-        paths = write_plan_outputs(plan, folder, route=self.route if route is None else route)
+        paths = write_plan_outputs(plan, folder, route=self.route if route is None else route,
+                                   figures=self.figures)
         paths.update(export_into(folder, self.export))
         return PlanFiles(s, day_lines, paths)
 
@@ -131,4 +137,4 @@ class PlanRunOptions:
     def read(self, route: Route, params: Params, *, speed_floor: bool = True) -> RideDay:
         """The ride day on ``route`` (:meth:`RideDay.read`)."""
         return RideDay.read(route, params, self.start, self.wind, self.export,
-                            speed_floor=speed_floor)
+                            speed_floor=speed_floor, figure=True)

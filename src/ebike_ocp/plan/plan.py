@@ -99,11 +99,13 @@ class Plan:
     def column(self, name: str) -> np.ndarray:
         return self.table[name].to_numpy(dtype=float)
 
-    def write(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``plan.csv`` and ``summary.json`` into ``out_dir`` (each atomically)."""
+    def write(self, out_dir: str | Path, *, table_csv: str | None = None) -> dict[str, Path]:
+        """Write ``plan.csv`` and ``summary.json`` into ``out_dir`` (each atomically);
+        ``table_csv``: the table's CSV text if already made (:func:`plan_csv_text`)."""
         out = Path(out_dir)
         paths = {"plan": out / "plan.csv", "summary": out / "summary.json"}
-        write_text_atomic(paths["plan"], plan_csv_text(self.table))
+        write_text_atomic(paths["plan"], plan_csv_text(self.table) if table_csv is None
+                          else table_csv)
         write_summary(paths["summary"], self.summary)
         return paths
 
