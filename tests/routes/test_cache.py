@@ -81,3 +81,28 @@ def test_the_key_covers_the_loaders_sources(gpx: Path) -> None:
     key = cache.cache_key(gpx, name="x", step_m=10.0, smoothing_window_m=100.0)
     assert key != cache.cache_key(gpx, name="x", step_m=10.0, smoothing_window_m=50.0)
     assert len(cache.sources_digest()) == 64
+
+
+def test_the_cache_keeps_the_entries_used_last(cache_in: Path, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    monkeypatch.setattr(cache, "MAX_ENTRIES", 3)
+    src = (Path(__file__).resolve().parents[2] / "routes" / "mt_tam_climb.csv").read_text()
+    files, entries = [], []
+    for i in range(4):  # four route files: four entries, one over the bound
+        path = tmp_path / f"climb{i}.csv"
+        path.write_text(f"# copy {i}\n" + src)
+        files.append(path)
+    for i, path in enumerate(files[:3]):  # stored a day apart, long ago
+        before = set(cache_in.glob("*.npz"))
+        load_route(path)
+        (entry,) = set(cache_in.glob("*.npz")) - before
+        os.utime(entry, (1e9 + 86400 * i, 1e9 + 86400 * i))
+        entries.append(entry)
+    load_route(files[0])  # a hit: the first entry is used now, the second is the oldest
+    assert entries[0].stat().st_mtime > 1.5e9  # now, not 2001
+    load_route(files[3])  # a fourth entry: the one used longest ago goes
+    left = set(cache_in.glob("*.npz"))
+    assert len(left) == 3 and entries[1] not in left
+    assert {entries[0], entries[2]} <= left

@@ -9,11 +9,14 @@ loader never reads a stale route. Writes are atomic (a reader never sees half a 
 cache that cannot be read or written is passed over: it is an optimisation, never an error.
 
 Where: ``$EBIKE_OCP_CACHE_DIR``, else ``$XDG_CACHE_HOME/ebike-ocp``, else
-``~/.cache/ebike-ocp``, in ``routes/``. ``EBIKE_OCP_CACHE_DIR=off`` turns it off.
+``~/.cache/ebike-ocp``, in ``routes/``. ``EBIKE_OCP_CACHE_DIR=off`` turns it off. The folder
+keeps the :data:`MAX_ENTRIES` entries used last (a hit marks its entry used); older ones are
+deleted when a new one is stored, so a changed loader or many routes never fill a disk.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -27,6 +30,8 @@ from ebike_ocp.routes.route import Route
 #: Bumped when the cached layout changes (the sources' digest covers the loader's logic).
 CACHE_FORMAT = 1
 OFF_VALUES = ("off", "0", "no", "")
+#: Entries kept (the last used): each is a few hundred kB (the century's 0.5 MB).
+MAX_ENTRIES = 64
 _ARRAYS = ("distance_m", "elevation_m", "heading_rad", "lat_deg", "lon_deg")
 
 
@@ -70,6 +75,8 @@ def cached_route(key: str) -> Route | None:
             arrays = {k: (z[k] if k in z.files else None) for k in _ARRAYS}
     except (OSError, ValueError, KeyError, json.JSONDecodeError):
         return None
+    with contextlib.suppress(OSError):  # used now: the last to be pruned
+        os.utime(folder / f"{key}.npz")
     return Route(name=meta["name"], source=meta["source"], notes=tuple(meta["notes"]),
                  **arrays)
 
@@ -89,3 +96,17 @@ def store_route(key: str, route: Route) -> None:
                           lambda fh: np.savez(fh, meta=np.array(meta), **arrays))
     except OSError:
         return
+    prune(folder, MAX_ENTRIES)
+
+
+def prune(folder: Path, keep: int = MAX_ENTRIES) -> None:
+    """Delete all but the ``keep`` entries of ``folder`` used last (by modification time;
+    failures are passed over: another run may be pruning too)."""
+    try:
+        entries = [(e.stat().st_mtime, e.path) for e in os.scandir(folder)
+                   if e.name.endswith(".npz") and e.is_file()]
+    except OSError:
+        return
+    for _, path in sorted(entries, reverse=True)[keep:]:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
