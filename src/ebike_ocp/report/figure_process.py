@@ -46,10 +46,11 @@ def _spare_core() -> bool:
     one-minute load average below the usable cores less one): on a busy machine the process
     would only take turns with the solver."""
     try:
-        cores = len(os.sched_getaffinity(0))
         load = os.getloadavg()[0]
-    except (AttributeError, OSError):
+    except (AttributeError, OSError):  # no load average here: no way to tell
         return False
+    affinity = getattr(os, "sched_getaffinity", None)  # not on macOS
+    cores = len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)
     return cores >= 2 and load < cores - 0.5
 
 
