@@ -95,8 +95,8 @@ def test_a_process_never_handed_a_plan_ends_with_its_owner(switched_on) -> None:
     fp = FigureProcess.start()
     assert fp is not None
     proc = fp._proc
-    del fp  # the command ended before its plan (an error, Ctrl-C): its input closes
-    assert proc.wait(timeout=30) == 0
+    del fp  # the command ended before its plan (an error, Ctrl-C): it ends at once
+    assert proc.poll() is not None  # at end of input once warmed up, else killed
 
 
 def test_optimize_draws_in_the_process_and_imports_no_matplotlib(short_climb_csv: Path,

@@ -39,6 +39,8 @@ PLAN_DPI = 110
 #: How long the command waits for the figure before it draws it itself, s (the century's
 #: takes 0.3 s; a loaded machine may take several times that).
 ANSWER_TIMEOUT_S = 60.0
+#: How long a figure process no longer wanted may take to end by itself, s.
+STOP_WAIT_S = 0.2
 
 
 def _spare_core() -> bool:
@@ -55,11 +57,12 @@ def _spare_core() -> bool:
 
 
 def _stop(proc: subprocess.Popen[bytes]) -> None:
-    """End the figure process: close its input (it exits on end of file), then make sure."""
+    """End the figure process: close its input (it exits on end of file once warmed up), and
+    kill it if it is still busy a moment later (its figure is not wanted any more)."""
     try:
         if proc.stdin is not None:
             proc.stdin.close()
-        proc.wait(timeout=1.0)
+        proc.wait(timeout=STOP_WAIT_S)
     except (OSError, subprocess.TimeoutExpired):
         proc.kill()
         proc.wait()
