@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -143,3 +144,32 @@ def test_usage_errors_are_one_line_exit_2(capsys, args: list[str], fragment: str
     code, _, err = run(args, capsys)
     assert code == 2
     assert err.startswith("error: ") and err.count("\n") == 1 and fragment in err
+
+
+def test_followable_limits_the_plans_steps_and_a_params_file_wins(
+        tmp_path: Path, capsys, short_climb_csv: Path) -> None:
+    """--followable: the limits of a plan a rider can follow (issue 23, item 5), in every
+    riding command's options; a --params file's own limit is kept."""
+    out = tmp_path / "followable"
+    code, text, _ = run(["optimize", str(short_climb_csv), "--dx", "250", "--followable",
+                         "--out", str(out)], capsys)
+    assert code == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["params"]["limits"]["rider_step_max_w"] == 50.0
+    assert s["params"]["limits"]["climb_min_power_w"] == 50.0
+    steps = s["rider_power_steps"]
+    assert steps["limited"] and steps["jumps_over_step"] == 0
+    assert steps["zero_rows_on_climbs"] == 0
+    assert "rider power: 0 jumps over 50 W" in text and "not limited" not in text
+    own = tmp_path / "own.toml"
+    own.write_text("[limits]\nrider_step_max_w = 80.0\n")
+    out2 = tmp_path / "own"
+    code, _, _ = run(["optimize", str(short_climb_csv), "--dx", "250", "--followable",
+                      "--params", str(own), "--out", str(out2)], capsys)
+    assert code == 0
+    lim = json.loads((out2 / "summary.json").read_text())["params"]["limits"]
+    assert (lim["rider_step_max_w"], lim["climb_min_power_w"]) == (80.0, 50.0)
+    for cmd in ("dp", "mpc", "simulate", "compare", "validate"):
+        assert "--followable" in subprocess.run(
+            [sys.executable, "-m", "ebike_ocp", cmd, "--help"], capture_output=True,
+            text=True, env={**os.environ, "COLUMNS": "200"}).stdout

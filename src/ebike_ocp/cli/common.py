@@ -114,6 +114,17 @@ def attach_rider(summary: dict, spec: RiderSpec, params: Params, ride_s: float) 
     summary["rider"] = rider_summary(spec, params, ride_s)
 
 
+def steps_line(s: dict) -> str | None:
+    """One line of a plan's rider-power steps (``metrics.followable``), or None without."""
+    r = s.get("rider_power_steps")
+    if r is None:
+        return None
+    fig = (f"rider power: {r['jumps_over_step']} jumps over {r['step_w']:.0f} W between rows "
+           f"of steady grade, {r['zero_rows_on_climbs']} rows coasting on climbs")
+    return fig + ("" if r["limited"] else " (not limited: --followable for a plan a rider "
+                                           "can follow)")
+
+
 def intensity_line(s: dict) -> str:
     """One line of a plan's intensity: NP, IF, TSS, VI, work, and the effort statement."""
     fig = (f"intensity: NP {s['np_w']:.0f} W"

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import echo_inputs, intensity_line
+from ebike_ocp.cli.common import echo_inputs, intensity_line, steps_line
 from ebike_ocp.cli.feedback import set_quiet, working
 from ebike_ocp.cli.groups import option_group, option_groups
 from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
@@ -191,6 +191,9 @@ def _report(s: dict, ride: Any = None) -> None:
         echo_finish(ride, s["travel_time_s"])
     if "np_w" in s:  # a coach's figures (ebike_ocp.metrics.intensity), and whether it is all-out
         typer.echo(intensity_line(s))
+    steps = steps_line(s)  # can a rider follow it (ebike_ocp.metrics.followable)
+    if steps is not None:
+        typer.echo(steps)
     ig = s.get("intensity_goal")
     if ig is not None:  # --target-if / --target-tss / --easy-start: kept, computed on 1 s
         typer.echo(

@@ -43,6 +43,12 @@ RouteArgument = Annotated[str, typer.Argument(
 ParamsOption = Annotated[Path, typer.Option("--params", help="TOML file of parameter overrides.")]
 EbikeOption = Annotated[str, typer.Option("--ebike", help=EBIKE_HELP)]
 RiderOption = Annotated[str, typer.Option("--rider", help=RIDER_HELP)]
+FollowableOption = Annotated[bool, typer.Option(
+    "--followable", help="A plan a rider can follow: rider power changes by at most 50 W "
+                         "between rows of steady grade, and rider and motor deliver at least "
+                         "50 W on climbs (limits.rider_step_max_w and climb_min_power_w; a "
+                         "--params file's own values win). About 1.7x the CPU on the "
+                         "century (docs/followable.md).")]
 SocFinalOption = Annotated[float, typer.Option("--soc-final",
                                                help="Lower bound on the final SOC.")]
 DtOption = Annotated[float, typer.Option("--dt", help="Simulation step, s.")]
@@ -72,17 +78,24 @@ QuietOption = Annotated[bool, typer.Option(
 @option_group
 @dataclass(frozen=True)
 class RideInputs:
-    """What a riding command rides: the route and the parameters, with the bike of ``--ebike``
-    and the rider of ``--rider`` (:func:`ebike_ocp.cli.common.resolve_rider_params`)."""
+    """What a riding command rides: the route and the parameters, with the bike of ``--ebike``,
+    the rider of ``--rider`` (:func:`ebike_ocp.cli.common.resolve_rider_params`) and, with
+    ``--followable``, the limits of a plan a rider can follow."""
 
     route: RouteArgument = None
     params_file: ParamsOption = None
     ebike: EbikeOption = None
     rider: RiderOption = None
+    followable: FollowableOption = False
 
     def params_and_rider(self) -> tuple[Params, RiderSpec]:
-        """The parameters and the rider spec."""
-        return resolve_rider_params(self.params_file, self.rider, ebike=self.ebike)
+        """The parameters (with ``--followable``'s limits) and the rider spec."""
+        params, rider = resolve_rider_params(self.params_file, self.rider, ebike=self.ebike)
+        if self.followable:
+            from ebike_ocp.params import with_followable_limits
+
+            params = with_followable_limits(params)
+        return params, rider
 
     def load_route(self) -> Route:
         """The route (:func:`ebike_ocp.cli.common.resolve_route`)."""

@@ -83,8 +83,9 @@ def rider_power_steps(table: Any, method: str = "", limits: dict[str, Any] | Non
     floor = float(lim.get("climb_min_power_w", 0.0))
     limited = math.isfinite(step_max) or floor > 0.0
     if not limited:
-        how = ("not limited: the fastest plan (limits.rider_step_max_w = inf); set it (and "
-               "limits.climb_min_power_w) in a parameter file for a plan a rider can follow")
+        how = ("not limited: the fastest plan (limits.rider_step_max_w = inf); --followable "
+               "(or limits.rider_step_max_w and limits.climb_min_power_w in a parameter file) "
+               "for a plan a rider can follow")
     elif method.startswith("dp"):
         how = ("applied by the DP's forward pass, not its value function (its state v, SOF, "
                "SOC has no previous rider power): each stage rides the fastest of the value "

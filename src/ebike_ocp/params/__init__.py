@@ -30,16 +30,19 @@ from ebike_ocp.params.ebike import (
     with_ebike,
 )
 from ebike_ocp.params.parameter_set import (
+    FOLLOWABLE_LIMITS,
     PARAMETER_SETS,
     Params,
     get_parameter_set,
     load_params,
     validate,
+    with_followable_limits,
 )
 from ebike_ocp.params.toml_export import params_to_toml
 
 __all__ = [
     "EBIKE_CLASSES",
+    "FOLLOWABLE_LIMITS",
     "MOTOR_PARAMETER_CLASSES",
     "PARAMETER_SETS",
     "RIDER_FATIGUE_FIELDS",
@@ -70,4 +73,5 @@ __all__ = [
     "scaled_rider",
     "validate",
     "with_ebike",
+    "with_followable_limits",
 ]

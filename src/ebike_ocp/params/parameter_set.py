@@ -279,6 +279,21 @@ PARAMETER_SETS: dict[str, Params] = {
 ``paper-70rpm``: the same rider at 70 rpm, where 500 W lasts the 2 minutes the paper reports."""
 
 
+#: The limits of a plan a rider can follow (issue 23, docs/followable.md): rider power changes
+#: by at most 50 W between neighbouring rows of steady grade, and rider and motor together
+#: deliver at least 50 W on a climb.
+FOLLOWABLE_LIMITS: dict[str, float] = {"rider_step_max_w": 50.0, "climb_min_power_w": 50.0}
+
+
+def with_followable_limits(p: Params) -> Params:
+    """``p`` with :data:`FOLLOWABLE_LIMITS` for the limits it leaves at their defaults (a
+    parameter file's own step limit or climb floor is kept)."""
+    off = Limits()
+    todo = {k: v for k, v in FOLLOWABLE_LIMITS.items()
+            if getattr(p.limits, k) == getattr(off, k)}
+    return p.replace(limits=todo) if todo else p
+
+
 def get_parameter_set(name: str) -> Params:
     """A named parameter set; InputError listing the names if unknown."""
     return named(PARAMETER_SETS, name, "unknown parameter set {name!r} (known: {known})")
