@@ -31,11 +31,12 @@ def test_python_api_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert code != _blocks("python")[0]
     namespace: dict[str, object] = {}
     exec(compile(code, "README.md", "exec"), namespace)
+    from ebike_ocp.plan.plan import Plan
+
     plan = namespace["plan"]
-    # (the ignore below: plan comes out of exec (an object): it is the README's Plan)
-    assert plan.summary["status"] == "locally_optimal"  # type: ignore[attr-defined]
-    # (the ignore below: likewise)
-    assert plan.summary["final_soc"] >= 0.2 - 1e-6  # type: ignore[attr-defined]
+    assert isinstance(plan, Plan)  # the README's plan is a Plan (and so typed from here)
+    assert plan.summary["status"] == "locally_optimal"
+    assert plan.summary["final_soc"] >= 0.2 - 1e-6
 
 
 def test_layout_section_is_the_tree() -> None:

@@ -163,64 +163,71 @@ class SofEstimator:
             if r < self.learn_below * f_max_best:
                 self._learn_execution(ratio)
             else:
-                std_learned = math.sqrt(self.exec_var)
-                noisy = std_learned > 10.0 * self.exec_std_min
-                # A spread learned from few samples is shrunk towards a prior one (``prior_exec
-                # _std`` worth ``prior_exec_samples`` samples), so that early in a ride a noisy
-                # rider's short steps are not read as clips. A rider whose every delivery so far
-                # has matched his request exactly is taken as noise-free at once.
-                n = self.exec_samples
-                if noisy:
-                    n0 = self.prior_exec_samples
-                    std = math.sqrt((n0 * self.prior_exec_std**2 + n * self.exec_var) / (n0 + n))
-                else:
-                    std = max(std_learned, self.exec_std_min)
-                mean = self.exec_mean
-                z = (ratio - mean) / std
-                # few samples give a poor spread: demand more (like Student's t would)
-                z_clip = self.clip_z * (1.0 + 10.0 / max(self.exec_samples, 1))
-                at_power_limit = f >= (1.0 - 1e-6) * f_power_limit_n
-                # A clip is one step far short of the usual execution, or a run of steps
-                # each somewhat short (a clipped delivery has none of the execution's noise,
-                # so a noisy rider held at his limit stays short step after step): a CUSUM
-                # of the shortfall in standard deviations, beyond ``cusum_k`` per step.
-                self._cusum = 0.0 if at_power_limit else max(0.0, self._cusum - z - self.cusum_k)
-                # A noisy rider held at his limit is also given away by a delivery with none of
-                # his noise: ``smooth_steps`` steps in a row whose ratio moves by under a tenth
-                # of the execution's spread (the power meter is taken as exact; by noise alone
-                # that has a chance of about 6e-7).
-                smooth = noisy and abs(ratio - prev) < 0.1 * std
-                self._smooth_run = self._smooth_run + 1 if smooth else 0
-                # (a single short step gives a noisy rider away only through the CUSUM: with
-                # a spread learned from a few hundred samples a 4-sigma test alone would see
-                # several false clips a ride)
-                clipped = not at_power_limit and (
-                    (z < -z_clip and not noisy) or self._cusum > self.cusum_h
-                    or self._smooth_run >= self.smooth_steps)
-                # at this time since the start, as F_max is (a long-ride decline lowers it)
-                target = (self.bank_model.sof_at_force_limit(f, cadence_radps, self.t_s)
-                          if clipped else None)
-                if clipped and (math.isfinite(target) if type(target) is float
-                                else bool(np.all(np.isfinite(target)))):
-                    self._cusum = 0.0
-                    self._smooth_run = 0
-                    # clearly short of his usual execution: he is at his limit, f is his F_max.
-                    # Each candidate is judged by how far off its prediction was, then every
-                    # candidate's state is corrected to the measurement, so between two clips
-                    # they are judged on their dynamics (k, R), not on an old offset.
-                    if f_max is not None:
-                        miss = (f_max - f) / (self.clip_sigma * f + 1.0)
-                        self.log_lik -= 0.5 * miss * miss
-                    self.sofs = np.clip(np.broadcast_to(np.asarray(target, float),
-                                                        self.sofs.shape), 0.0, SOF_CEILING)
-                    self.corrections += 1
-                    self.t_last_clip_s = self.t_s
+                self._near_the_limit(f, ratio, prev, f_max, cadence_radps, f_power_limit_n)
         if f_max is None:  # one candidate: nothing to weigh
             return
         if f > 0.0:
             self.log_lik += np.log(self._below_factor(f, f_max) + 1e-300)
         self.log_lik -= self.log_lik.max()  # keep the numbers small; only differences count
         self._best = int(np.argmax(self.log_prior + self.log_lik))
+
+    def _near_the_limit(self, f: float, ratio: float, prev: float, f_max: Any,
+                        cadence_radps: float, f_power_limit_n: float) -> None:
+        """A request near the limit: was the delivery ``f`` (``ratio`` of the request, the
+        step before's ``prev``) clipped at F_max? If so, judge each candidate by its miss
+        (``f_max``: the candidates' F_max, None for one) and correct their states to it."""
+        std_learned = math.sqrt(self.exec_var)
+        noisy = std_learned > 10.0 * self.exec_std_min
+        # A spread learned from few samples is shrunk towards a prior one (``prior_exec
+        # _std`` worth ``prior_exec_samples`` samples), so that early in a ride a noisy
+        # rider's short steps are not read as clips. A rider whose every delivery so far
+        # has matched his request exactly is taken as noise-free at once.
+        n = self.exec_samples
+        if noisy:
+            n0 = self.prior_exec_samples
+            std = math.sqrt((n0 * self.prior_exec_std**2 + n * self.exec_var) / (n0 + n))
+        else:
+            std = max(std_learned, self.exec_std_min)
+        mean = self.exec_mean
+        z = (ratio - mean) / std
+        # few samples give a poor spread: demand more (like Student's t would)
+        z_clip = self.clip_z * (1.0 + 10.0 / max(self.exec_samples, 1))
+        at_power_limit = f >= (1.0 - 1e-6) * f_power_limit_n
+        # A clip is one step far short of the usual execution, or a run of steps
+        # each somewhat short (a clipped delivery has none of the execution's noise,
+        # so a noisy rider held at his limit stays short step after step): a CUSUM
+        # of the shortfall in standard deviations, beyond ``cusum_k`` per step.
+        self._cusum = 0.0 if at_power_limit else max(0.0, self._cusum - z - self.cusum_k)
+        # A noisy rider held at his limit is also given away by a delivery with none of
+        # his noise: ``smooth_steps`` steps in a row whose ratio moves by under a tenth
+        # of the execution's spread (the power meter is taken as exact; by noise alone
+        # that has a chance of about 6e-7).
+        smooth = noisy and abs(ratio - prev) < 0.1 * std
+        self._smooth_run = self._smooth_run + 1 if smooth else 0
+        # (a single short step gives a noisy rider away only through the CUSUM: with
+        # a spread learned from a few hundred samples a 4-sigma test alone would see
+        # several false clips a ride)
+        clipped = not at_power_limit and (
+            (z < -z_clip and not noisy) or self._cusum > self.cusum_h
+            or self._smooth_run >= self.smooth_steps)
+        # at this time since the start, as F_max is (a long-ride decline lowers it)
+        target = (self.bank_model.sof_at_force_limit(f, cadence_radps, self.t_s)
+                  if clipped else None)
+        if clipped and (math.isfinite(target) if type(target) is float
+                        else bool(np.all(np.isfinite(target)))):
+            self._cusum = 0.0
+            self._smooth_run = 0
+            # clearly short of his usual execution: he is at his limit, f is his F_max.
+            # Each candidate is judged by how far off its prediction was, then every
+            # candidate's state is corrected to the measurement, so between two clips
+            # they are judged on their dynamics (k, R), not on an old offset.
+            if f_max is not None:
+                miss = (f_max - f) / (self.clip_sigma * f + 1.0)
+                self.log_lik -= 0.5 * miss * miss
+            self.sofs = np.clip(np.broadcast_to(np.asarray(target, float),
+                                                self.sofs.shape), 0.0, SOF_CEILING)
+            self.corrections += 1
+            self.t_last_clip_s = self.t_s
 
     def _learn_execution(self, ratio: float) -> None:
         """A delivery far below the limit: the rider's execution (delivered over requested:

@@ -161,26 +161,12 @@ def solve_route(
     ``settings.refine_off_speed`` (``--accurate``).
     """
     settings = settings or OcpSettings()
-    scheme = collocation_scheme(settings.degree, settings.scheme)
     road = Road.from_route(route, params, settings.road_step_m)
     init = params.initial
     x_initial = np.array([init.v_mps, init.sof, init.soc])
-    cold, warm = solver_options(params, settings)
+    mesh, solvers, passed, start = _first_pass(route, params, settings, road, x_initial,
+                                               first_solve)
     rounds: list[dict[str, Any]] = []
-    start: CoarseStart | None = None
-    if first_solve is None:
-        mesh = first_mesh(route, params, settings, road)
-        start = coarse_start(route, params, settings, mesh, x_initial, cold, warm)
-        tr = _build(params, settings, mesh.n_intervals, cold if start is None else start.options)
-        solvers = _Solvers(tr, cold, warm, {"cold" if start is None else "guess": tr.solver},
-                           guess_options=None if start is None else start.options)
-        passed = solve_pass(solvers, mesh, x_initial, settings, max_time_passes=1,
-                            guess=None if start is None else start.on(tr, mesh))
-    else:
-        mesh = mesh_inputs(route, settings.dx_m, params, scheme)
-        tr, raw, info = first_solve(mesh, x_initial)
-        solvers = _Solvers(tr, cold, warm, {"cold": tr.solver})
-        passed = _Pass(raw, _iterations_of(raw, info), info, tr.build_time_s)
     refinements = 0
     stopped: str | None = None
     while True:
@@ -220,6 +206,28 @@ def solve_route(
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
     return result
+
+
+def _first_pass(route: Route, params: Params, settings: OcpSettings, road: Road,
+                x_initial: np.ndarray, first_solve: FirstSolve | None
+                ) -> tuple[MeshInputs, _Solvers, _Pass, CoarseStart | None]:
+    """The first mesh solved: the terrain-aware (or uniform) mesh from its coarse start (or
+    the initial guess), or ``first_solve``'s uniform mesh (a sweep's reused NLP)."""
+    cold, warm = solver_options(params, settings)
+    if first_solve is not None:
+        scheme = collocation_scheme(settings.degree, settings.scheme)
+        mesh = mesh_inputs(route, settings.dx_m, params, scheme)
+        tr, raw, info = first_solve(mesh, x_initial)
+        return (mesh, _Solvers(tr, cold, warm, {"cold": tr.solver}),
+                _Pass(raw, _iterations_of(raw, info), info, tr.build_time_s), None)
+    mesh = first_mesh(route, params, settings, road)
+    start = coarse_start(route, params, settings, mesh, x_initial, cold, warm)
+    tr = _build(params, settings, mesh.n_intervals, cold if start is None else start.options)
+    solvers = _Solvers(tr, cold, warm, {"cold" if start is None else "guess": tr.solver},
+                       guess_options=None if start is None else start.options)
+    passed = solve_pass(solvers, mesh, x_initial, settings, max_time_passes=1,
+                        guess=None if start is None else start.on(tr, mesh))
+    return mesh, solvers, passed, start
 
 
 def solver_options(params: Params, settings: OcpSettings) -> tuple[dict[str, Any],
