@@ -3,6 +3,8 @@ state, and the drive's linear derate from 75 to 85 degC on its power."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -23,10 +25,10 @@ class FullAssist:
     def __init__(self, p_rider: float, p_em: float) -> None:
         self.cmd = Command(p_rider_w=p_rider, p_em_w=p_em)
 
-    def reset(self, ctx) -> None:  # type: ignore[no-untyped-def]
+    def reset(self, ctx: Any) -> None:
         pass
 
-    def control(self, obs) -> Command:  # type: ignore[no-untyped-def]
+    def control(self, obs: Any) -> Command:
         return self.cmd
 
 
