@@ -80,11 +80,13 @@ def test_compiled_trilinear_is_the_numpy_loop_bit_for_bit():
         p[:3, :3] = g[-1]  # the top end (weight 0 on a clamped corner)
         p[3:6, :2] = g[1]  # on a grid point
     pts[0][7, 0], pts[1][7, 0], pts[2][7, 0] = grids[0][3] + 0.1, grids[1][4], grids[2][5]
+    pts[1][8, 0], pts[2][8, 1] = np.nan, np.inf  # a failed transition: inf
     axes = list(zip(pts, grids, strict=True))
     want = _interpolate_loop(values, axes)
     got = _trilinear(values, axes)
     assert np.array_equal(got, want)
     assert np.isinf(want).any() and np.isfinite(want).any() and np.isinf(want[7, 0])
+    assert np.isinf(want[8, 0]) and np.isinf(want[8, 1])
     assert np.array_equal(interpolate(values, axes), want)  # the path interpolate takes
     # float64 values and index axes keep the numpy loop
     assert np.array_equal(interpolate(values.astype(float), axes), want)

@@ -181,6 +181,26 @@ def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragm
                                    A[iv0, iv1, 0, isof], 0.0, d)
 
 
+@njit(inline="always", cache=True)
+def _corners(values, j0, j1, j2, w0, w1, w2, n0, n1, n2):  # pragma: no cover - compiled
+    """The trilinear interpolation of ``values`` in one cell (:func:`trilinear`)."""
+    total = 0.0
+    for corner in range(8):
+        b0 = corner & 1
+        b1 = (corner >> 1) & 1
+        b2 = (corner >> 2) & 1
+        w = 1.0
+        w = w * (w0 if b0 else 1.0 - w0)
+        w = w * (w1 if b1 else 1.0 - w1)
+        w = w * (w2 if b2 else 1.0 - w2)
+        if w > 0:
+            i0 = min(j0 + 1, n0 - 1) if b0 else j0
+            i1 = min(j1 + 1, n1 - 1) if b1 else j1
+            i2 = min(j2 + 1, n2 - 1) if b2 else j2
+            total = total + w * np.float64(values[i0, i1, i2])
+    return total
+
+
 @njit(cache=True)  # table.interpolate's float64 operations, in its order
 def trilinear(values, j0, j1, j2, w0, w1, w2, n0, n1, n2, ok, out):  # pragma: no cover
     """out[e] = the trilinear interpolation of ``values`` (float32, 3-D) at the cells
@@ -193,21 +213,40 @@ def trilinear(values, j0, j1, j2, w0, w1, w2, n0, n1, n2, ok, out):  # pragma: n
         if not ok[e]:
             out[e] = np.inf
             continue
-        total = 0.0
-        for corner in range(8):
-            b0 = corner & 1
-            b1 = (corner >> 1) & 1
-            b2 = (corner >> 2) & 1
-            w = 1.0
-            w = w * (w0[e] if b0 else 1.0 - w0[e])
-            w = w * (w1[e] if b1 else 1.0 - w1[e])
-            w = w * (w2[e] if b2 else 1.0 - w2[e])
-            if w > 0:
-                i0 = min(j0[e] + 1, n0 - 1) if b0 else j0[e]
-                i1 = min(j1[e] + 1, n1 - 1) if b1 else j1[e]
-                i2 = min(j2[e] + 1, n2 - 1) if b2 else j2[e]
-                total = total + w * np.float64(values[i0, i1, i2])
-        out[e] = total
+        out[e] = _corners(values, j0[e], j1[e], j2[e], w0[e], w1[e], w2[e], n0, n1, n2)
+
+
+@njit(inline="always", cache=True)
+def _cell(x, g0, h, n):  # pragma: no cover - compiled
+    """(j, a, valid) of x on a uniform grid: :func:`ebike_ocp.dp.table._cells`'s float64
+    operations (the snap to a grid point within 1e-9 cells, the top point (n - 1, 0))."""
+    s = (x - g0) / h
+    if not np.isfinite(s):
+        return 0, 0.0, False
+    r = np.rint(s)  # numpy's round: half to even
+    if abs(s - r) < 1e-9:
+        s = r
+    f = np.floor(s)
+    a = s - f
+    if f >= 0 and (f < n - 1 or (f == n - 1 and a == 0)):
+        return int(f), a, True
+    return 0, 0.0, False
+
+
+@njit(cache=True)
+def trilinear_at(values, x0, x1, x2, g0, h0, g1, h1, g2, h2, out):  # pragma: no cover
+    """out[e] = :func:`trilinear` of ``values`` at the point (x0, x1, x2)[e] on the uniform
+    grids from g0, g1, g2 spaced h0, h1, h2 (the sizes are ``values``'s), its cells found
+    as :func:`ebike_ocp.dp.table._cells` finds them: table.interpolate bit for bit."""
+    n0, n1, n2 = values.shape
+    for e in range(out.shape[0]):
+        j0, w0, ok0 = _cell(x0[e], g0, h0, n0)
+        j1, w1, ok1 = _cell(x1[e], g1, h1, n1)
+        j2, w2, ok2 = _cell(x2[e], g2, h2, n2)
+        if ok0 and ok1 and ok2:
+            out[e] = _corners(values, j0, j1, j2, w0, w1, w2, n0, n1, n2)
+        else:
+            out[e] = np.inf
 
 
 @njit(cache=True)  # table._cells's float64 operations

@@ -50,11 +50,11 @@ def _cells(x: Any, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     top end is (n - 1, 0). Values within 1e-9 cells of a grid point snap onto it."""
     n = len(grid)
     s = (np.asarray(x, dtype=float) - grid[0]) / (grid[1] - grid[0])
-    r = np.round(s)
-    s = np.where(np.abs(s - r) < _SNAP, r, s)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"):  # inf - inf where x is infinite: not valid below
+        r = np.round(s)
+        s = np.where(np.abs(s - r) < _SNAP, r, s)
         j = np.floor(s)
-    a = s - j
+        a = s - j
     valid = np.isfinite(s) & (j >= 0) & ((j < n - 1) | ((j == n - 1) & (a == 0)))
     j = np.where(valid, j, 0).astype(np.int64)
     return j, np.where(valid, a, 0.0), valid
@@ -102,17 +102,19 @@ def _interpolate_loop(values: np.ndarray, axes: list[tuple[Any, np.ndarray | Non
 
 def _trilinear(values: np.ndarray, axes: list[tuple[Any, np.ndarray]]) -> np.ndarray:
     """:func:`interpolate` of a float32 value function at points on three uniform grids,
-    compiled (:func:`ebike_ocp.dp.kernel.trilinear`, the same arithmetic in the same order)."""
-    from ebike_ocp.dp.kernel import trilinear  # numba: imported by the DP's use only
+    compiled (:func:`ebike_ocp.dp.kernel.trilinear_at`: the cells of :func:`_cells` and the
+    corners of :func:`_interpolate_loop`, the same arithmetic in the same order)."""
+    from ebike_ocp.dp.kernel import trilinear_at  # numba: imported by the DP's use only
 
-    cells = [_cells(x, grid) for x, grid in axes]
-    shape = np.broadcast_shapes(*(c[0].shape for c in cells))
-    flat = [np.ascontiguousarray(np.broadcast_to(arr, shape)).ravel()
-            for c in cells for arr in c]
-    j0, a0, ok0, j1, a1, ok1, j2, a2, ok2 = flat
-    out = np.empty(j0.shape)
-    n0, n1, n2 = (len(grid) for _, grid in axes)
-    trilinear(values, j0, j1, j2, a0, a1, a2, n0, n1, n2, ok0 & ok1 & ok2, out)
+    xs = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x, _ in axes))
+    shape = xs[0].shape
+    flat = [np.ascontiguousarray(x).ravel() for x in xs]
+    (g0, h0), (g1, h1), (g2, h2) = ((float(g[0]), float(g[1] - g[0])) for _, g in axes)
+    if values.shape != tuple(len(g) for _, g in axes):
+        raise ValueError(f"values {values.shape} on grids of {[len(g) for _, g in axes]}")
+    x0, x1, x2 = flat
+    out = np.empty(x0.shape)
+    trilinear_at(values, x0, x1, x2, g0, h0, g1, h1, g2, h2, out)
     return out.reshape(shape)
 
 
