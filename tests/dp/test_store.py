@@ -66,3 +66,50 @@ def test_the_default_keeps_the_whole_value_function_where_memory_allows(monkeypa
     # the century at the default grid (800 MB) is kept whole with 8 GB available
     monkeypatch.setattr(grid, "available_memory_mb", lambda: 8000.0)
     assert grid.value_nodes_kept(3035, grid.keep_value_limit_mb(None), 65875) == 3036
+
+
+@pytest.mark.parametrize("every", [1, 5])
+def test_stage_inputs_on_a_worker_thread_give_the_same_values(every):
+    """The next stage's inputs computed on a worker thread while the kernel runs
+    (StageSolver.stages) are the inputs computed in line: the same value function, bit for
+    bit, and the same stages in the same order."""
+    from ebike_ocp.params import Params
+    from ebike_ocp.params.riders import load_rider
+
+    params = load_rider("trained-amateur").apply(Params())  # a long-ride decline: bands
+    mesh = _mesh()
+    grid = StateGrid.build(COARSE, params)
+    ref = 4000.0 + mesh.nodes_m[1:] / 0.5  # late in a ride: bands, tables built on the way
+    stores = []
+    for prefetch in (False, True):
+        solver = StageSolver(mesh, grid, COARSE, params, ref)
+        solver.prefetch = prefetch
+        order = list(range(mesh.n_intervals - 1, -1, -1))
+        assert [i for i, _ in solver.stages(order)] == order
+        stores.append(ValueStore(StageSolver(mesh, grid, COARSE, params, ref), every))
+        stores[-1].solver.prefetch = prefetch
+        stores[-1].run(lambda *a: None)
+    for node in range(mesh.n_intervals + 1):
+        assert np.array_equal(stores[0][node], stores[1][node])
+
+
+def test_the_kernels_threads_are_measured_again_and_change_no_value(params):
+    from ebike_ocp.dp.backward_pass import _ThreadChoice
+
+    choice = _ThreadChoice(None)
+    runs = []
+    for _ in range(3 * (choice.RECHECK + 2 * choice.TRIAL)):
+        runs.append(choice.next())
+        choice.record(1e-3 * runs[-1])  # one thread the faster
+    if len(choice.options) > 1:  # trials alternate the options, at the start and again later
+        assert runs[:4] == [1, choice.options[1], 1, choice.options[1]]
+        late = runs[choice.RECHECK + 2 * choice.TRIAL + 1:]
+        assert set(late) == set(choice.options)  # measured again
+        assert choice.most_used == 1
+    assert sum(choice.used.values()) == len(runs)
+    assert _ThreadChoice(1).next() == 1
+    mesh = _mesh()
+    grid = StateGrid.build(COARSE, params)
+    values = [backward(mesh, grid, DPSettings(**{**COARSE.to_dict(), "threads": t}), params)
+              for t in (1, 2)]
+    assert np.array_equal(values[0], values[1])

@@ -11,8 +11,10 @@ large and recomputes a block of nodes from its checkpoint when the forward pass 
 
 from __future__ import annotations
 
+import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -163,15 +165,22 @@ def soc_shift(p_wheel: np.ndarray, p_r: np.ndarray, dt: np.ndarray, h_soc: float
     return np.where(ok, s, NO_SOC_SHIFT)
 
 
-def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray
-                ) -> tuple[np.ndarray, int, int]:
+def shift_bounds(S: np.ndarray, Sf: np.ndarray) -> tuple[int, int]:
+    """The floors of the smallest and largest SOC shift of a stage's controls (``S``, ``Sf``;
+    coasting shifts by 0): how far :func:`padded_rows` pads."""
+    shifts = np.concatenate([S[S < 1e30], Sf[Sf < 1e30], [0.0]])
+    return int(np.floor(shifts.min())), int(np.floor(shifts.max()))
+
+
+def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray,
+                bounds: tuple[int, int] | None = None) -> tuple[np.ndarray, int, int]:
     """The next node's value with each SOC row padded by inf for :func:`backward_stage`:
     (the padded array, the offset of each row's first cell, the output's row length, a
     multiple of :data:`~ebike_ocp.dp.kernel.LANES`). The pads hold the largest SOC shifts
-    of this stage's controls (``S``, ``Sf``; coasting shifts by 0)."""
+    of this stage's controls (``S``, ``Sf``; coasting shifts by 0; ``bounds``: their
+    :func:`shift_bounds`, when computed already)."""
     n_v, n_sof, n_soc = v_next.shape
-    shifts = np.concatenate([S[S < 1e30], Sf[Sf < 1e30], [0.0]])
-    k_lo, k_hi = int(np.floor(shifts.min())), int(np.floor(shifts.max()))
+    k_lo, k_hi = shift_bounds(S, Sf) if bounds is None else bounds
     n_out = -(-n_soc // LANES) * LANES
     pad = max(1, -k_lo)
     width = pad + n_out + max(k_hi, 0) + 2
@@ -180,12 +189,25 @@ def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray
     return vp, pad, n_out
 
 
+def _cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 class _ThreadChoice:
     """Threads for the kernel. A fixed number, or (None) the faster of one thread and all
-    cores, measured on the first stages: a stage takes a few milliseconds, and when another
-    process shares a core the wake-up of a second thread costs more than it saves."""
+    cores, measured on a few stages with each and measured again every :data:`RECHECK`
+    stages: a stage takes a few milliseconds, when another process shares a core the wake-up
+    of a second thread costs more than it saves, and on a shared machine that changes within
+    a solve (the century's default rider on 2 cores: 22.2 s of kernel with the two threads
+    chosen at the start as the other job's load rose, 11.4 s on one). The values do not
+    depend on it: each speed v0 is one thread's task, the same operations in the same order."""
 
     TRIAL = 8  # stages timed with each choice
+    RECHECK = 256  # stages between trials
 
     def __init__(self, threads: int | None) -> None:
         top = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at import
@@ -194,16 +216,35 @@ class _ThreadChoice:
         self.times: dict[int, list[float]] = {k: [] for k in self.options}
         self.current = self.fixed or self.options[0]
         self.chosen = self.fixed
+        self.since = 0  # stages run on the choice since the last trial
+        self.used: dict[int, int] = {}  # stages run with each thread count
+
+    @property
+    def most_used(self) -> int:
+        """The thread count most stages ran with (the summary's ``kernel_threads``)."""
+        if not self.used:
+            return self.chosen or self.current
+        return max(self.used, key=lambda k: (self.used[k], -k))
 
     def next(self) -> int:
+        if self.fixed is not None:
+            return self._use(self.fixed)
         if self.chosen is not None:
-            return self.chosen
+            self.since += 1
+            if self.since <= self.RECHECK:
+                return self._use(self.chosen)
+            self.chosen, self.since = None, 0  # measure again
+            self.times = {k: [] for k in self.options}
         done = sum(len(t) for t in self.times.values())
         if done >= self.TRIAL * len(self.options):
             self.chosen = min(self.options, key=lambda k: float(np.median(self.times[k])))
-            return self.chosen
+            return self._use(self.chosen)
         self.current = self.options[done % len(self.options)]
-        return self.current
+        return self._use(self.current)
+
+    def _use(self, k: int) -> int:
+        self.used[k] = self.used.get(k, 0) + 1
+        return k
 
     def record(self, seconds: float) -> None:
         if self.chosen is None:
@@ -229,6 +270,9 @@ class StageSolver:
         v0, v1 = grid.v[:, None], grid.v[None, :]
         self.factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, motor_section(p))
         self.threads = _ThreadChoice(settings.threads)
+        # the next stage's inputs on a worker thread (:meth:`stages`) when there is a core
+        # for it
+        self.prefetch = _cores() > 1
 
     def band(self, i: int) -> int:
         return 0 if self.bands is None else int(self.bands[0][i])
@@ -269,11 +313,40 @@ class StageSolver:
                                             self.factor.ravel()[tab.fat_pair])
         return tab.dt, tab.J, tab.A, S, tab.Jf, tab.Af, Sf, p_wheel < 0.0
 
-    def step(self, i: int, v_next: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s."""
-        dt, J, A, S, Jf, Af, Sf, coast = self.kernel_inputs(i)
+    def stage_inputs(self, i: int) -> tuple[tuple[np.ndarray, ...], tuple[int, int]]:
+        """Stage ``i``'s :meth:`kernel_inputs` and their :func:`shift_bounds`: everything a
+        stage needs before the next node's value is known."""
+        args = self.kernel_inputs(i)
+        return args, shift_bounds(args[3], args[6])
+
+    def stages(self, order: Sequence[int]
+               ) -> Iterator[tuple[int, tuple[tuple[np.ndarray, ...], tuple[int, int]]]]:
+        """(i, :meth:`stage_inputs`) for the stages of ``order``, in order. With more than one
+        core, the next stage's inputs (the model on numpy arrays, a band's tables) are
+        computed on a worker thread while the caller runs this one's kernel, which releases
+        the GIL: the same inputs, computed the same way, only sooner. Only the worker calls
+        :meth:`tables` while the iteration runs."""
+        if not self.prefetch or len(order) < 2:
+            for i in order:
+                yield i, self.stage_inputs(i)
+            return
+        with ThreadPoolExecutor(1, thread_name_prefix="dp-stage-inputs") as pool:
+            nxt = pool.submit(self.stage_inputs, order[0])
+            for k, i in enumerate(order):
+                inputs = nxt.result()
+                if k + 1 < len(order):
+                    nxt = pool.submit(self.stage_inputs, order[k + 1])
+                yield i, inputs
+
+    def step(self, i: int, v_next: np.ndarray, out: np.ndarray,
+             inputs: tuple[tuple[np.ndarray, ...], tuple[int, int]] | None = None
+             ) -> np.ndarray:
+        """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s
+        (``inputs``: stage ``i``'s :meth:`stage_inputs`, when computed already)."""
+        args, bounds = self.stage_inputs(i) if inputs is None else inputs
+        dt, J, A, S, Jf, Af, Sf, coast = args
         n_v, n_sof, n_soc = v_next.shape
-        vp, pad, n_out = padded_rows(v_next, S, Sf)
+        vp, pad, n_out = padded_rows(v_next, S, Sf, bounds)
         wide = np.empty((n_v, n_sof, n_out), dtype=np.float32)
         numba.set_num_threads(self.threads.next())
         t_k = time.perf_counter()
@@ -318,11 +391,11 @@ def backward(
     value[n] = solver.terminal()
     every = max(1, n // 200)
     with KernelSettings():
-        for i in range(n - 1, -1, -1):
-            solver.step(i, value[i + 1], value[i])
+        for i, inputs in solver.stages(range(n - 1, -1, -1)):
+            solver.step(i, value[i + 1], value[i], inputs)
             if i % every == 0:
                 progress("backward", n - i, n)
     if info is not None:
-        info["kernel_threads"] = solver.threads.chosen or solver.threads.current
+        info["kernel_threads"] = solver.threads.most_used
     progress("backward", n, n)
     return value

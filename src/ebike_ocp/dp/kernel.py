@@ -133,7 +133,7 @@ def _relax_row(out, o0, V, x0, n, row, a, s, d):  # pragma: no cover - compiled
                np.float32(a), b, d)
 
 
-@njit(parallel=True, fastmath=FAST, cache=True)
+@njit(parallel=True, nogil=True, fastmath=FAST, cache=True)
 def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragma: no cover
     """One backward step: ``outp3[v0, sof0, soc0]`` = min over controls of dt + V_next.
 
@@ -144,7 +144,9 @@ def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragm
     :func:`reference_stage`. One speed v0 a task: its output block and the next node's plane
     of one v1 (about 10 kB each at the default grid) stay in the L1 cache while every control
     to that v1 is relaxed, one rider power at a time over every SOF0. The same values as
-    :func:`reference_stage` up to float32 rounding (tests/dp/test_kernel.py).
+    :func:`reference_stage` up to float32 rounding (tests/dp/test_kernel.py). It releases the
+    GIL: the next stage's inputs are computed on another thread meanwhile
+    (:meth:`~ebike_ocp.dp.backward_pass.StageSolver.stages`).
     """
     n_v, n_sof, w = Vp3.shape
     n_out = outp3.shape[2]

@@ -420,7 +420,7 @@ def solve_mesh_dp(
         solve_time_s=t2 - t0,
         backward_time_s=t1 - t0,
         forward_time_s=t2 - t1,
-        kernel_threads=value.solver.threads.chosen or value.solver.threads.current,
+        kernel_threads=value.solver.threads.most_used,
         memory_estimate_mb=estimate,
         value_function_mb=value.whole_nbytes / 2**20,
         dp_traced_peak_mb=res.traced_peak / 2**20,

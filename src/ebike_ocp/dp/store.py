@@ -84,8 +84,8 @@ class ValueStore:
         cur = np.empty_like(nxt)
         whole = self.every == 1  # every node kept: each one its own array, no copy
         with KernelSettings():
-            for i in range(n - 1, -1, -1):
-                solver.step(i, nxt, cur)
+            for i, inputs in solver.stages(range(n - 1, -1, -1)):
+                solver.step(i, nxt, cur, inputs)
                 if whole:
                     self.checkpoints[i] = cur
                     nxt, cur = cur, np.empty_like(cur)
@@ -118,8 +118,8 @@ class ValueStore:
         block = np.empty((last - first + 1, *self.node_shape), dtype=np.float32)
         block[-1] = self.checkpoints[last]
         with KernelSettings():
-            for i in range(last - 1, first, -1):
-                self.solver.step(i, block[i - first + 1], block[i - first])
+            for i, inputs in self.solver.stages(range(last - 1, first, -1)):
+                self.solver.step(i, block[i - first + 1], block[i - first], inputs)
                 self.recomputed_stages += 1
         block[0] = self.checkpoints[first]
         return block
