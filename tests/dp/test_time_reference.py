@@ -1,6 +1,6 @@
 """The long-ride decline's time reference (dp/solve.py): its first pass on stages twice as
-long, ridden on them, gives the next pass its reference; the plan is the one a fine first
-pass leads to, within the DP's own tolerance."""
+long and a speed grid twice as coarse, ridden on those stages, gives the next pass its
+reference; the plan is the one a fine first pass leads to, within 0.01 %."""
 
 from __future__ import annotations
 

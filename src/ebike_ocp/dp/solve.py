@@ -24,7 +24,7 @@ from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.store import ValueStore, checkpoint_spacing
 from ebike_ocp.dp.table import Decision, DPTable
 from ebike_ocp.dp.transitions import integrate_segment
-from ebike_ocp.errors import InfeasibleError
+from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.mesh import MeshInputs, Road, default_scheme, mesh_inputs
 from ebike_ocp.metrics.followable import is_limited, step_excess_w
 from ebike_ocp.model import mean_assist_factor, motor_model, rider_model
@@ -67,10 +67,11 @@ def _peak_rss_mb() -> float:
 TIME_REFERENCE_MAX_PASSES = 3
 TIME_REFERENCE_TOL_W = 0.5
 REFERENCE_SPEED_MPS = 8.0  # the first pass's reference: a steady ride (29 km/h)
-#: The first pass of the time reference is made on stages this many times as long, ridden on
-#: them (not on the road's cells): its only use is the next pass's reference times. On the
-#: century with the default rider 7.6 s of CPU instead of 15.9 s; the plan that follows moves
-#: by +0.30 s of 16,282 s, the next pass's mismatch 0.17 W (0.13 W after a fine first pass).
+#: The first pass of the time reference is made on stages this many times as long and a
+#: speed grid this many times as coarse, ridden on those stages (not on the road's cells):
+#: its only use is the next pass's reference times. On the century with the default rider the
+#: solve 31.3 -> 20.5 s of CPU; the plan that follows +0.013 s of 16,282 s, the next pass's
+#: mismatch 0.21 W (0.13 W after a fine first pass).
 FIRST_PASS_COARSENING = 2
 FIRST_PASS_MIN_STAGES = 16  # fewer: the fine first pass
 
@@ -522,17 +523,21 @@ def _first_reference(mesh: MeshInputs, grid: StateGrid, settings: DPSettings,
                      params: Params, progress: Progress, route_name: str
                      ) -> tuple[np.ndarray, bool]:
     """The first pass's reference for the long-ride decline, each stage's time: the times of
-    a pass on stages :data:`FIRST_PASS_COARSENING` times as long, ridden on them, from a
-    steady ride at :data:`REFERENCE_SPEED_MPS` (True: that pass was made); the steady ride
-    itself where the route has too few stages or the coarse pass finds no ride."""
+    a pass on stages :data:`FIRST_PASS_COARSENING` times as long and a speed grid that many
+    times as coarse (``grid`` is the fine pass's), ridden on those stages, from a steady ride
+    at :data:`REFERENCE_SPEED_MPS` (True: that pass was made); the steady ride itself where
+    the route has too few stages or the coarse pass finds no ride."""
     steady = mesh.nodes_m[1:] / REFERENCE_SPEED_MPS
     if mesh.n_intervals < FIRST_PASS_MIN_STAGES:
         return steady, False
     coarse = _coarse_mesh(mesh, FIRST_PASS_COARSENING)
     try:
-        first = _one_pass(coarse, grid, replace(settings, dx_m=coarse.dx_m), params, progress,
-                          coarse.road(), route_name, coarse.nodes_m[1:] / REFERENCE_SPEED_MPS)
-    except InfeasibleError:
+        first_settings = replace(settings, dx_m=coarse.dx_m,
+                                 dv_mps=min(FIRST_PASS_COARSENING * settings.dv_mps, 10.0))
+        first = _one_pass(coarse, StateGrid.build(first_settings, params), first_settings,
+                          params, progress, coarse.road(), route_name,
+                          coarse.nodes_m[1:] / REFERENCE_SPEED_MPS)
+    except (InfeasibleError, InputError):  # no ride on it, or stages too long to pose
         return steady, False
     return np.interp(mesh.nodes_m[1:], coarse.nodes_m, first.ride["states"][:, 0]), True
 
@@ -634,7 +639,8 @@ def _dp_summary(mesh: MeshInputs, params: Params, settings: DPSettings, res: _Pa
         figures["elapsed_time_reference"] = {
             "method": (f"each stage's rider at the previous pass's time (first pass: a steady "
                        f"{REFERENCE_SPEED_MPS * 3.6:.0f} km/h"
-                       + (f", on stages {FIRST_PASS_COARSENING} times as long"
+                       + (f", on stages {FIRST_PASS_COARSENING} times as long and a speed "
+                          f"grid {FIRST_PASS_COARSENING} times as coarse"
                           if res.coarse_first else "")
                        + f"), CP in {DECLINE_BAND_W} W bands"),
             "passes": res.passes,
