@@ -98,7 +98,7 @@ def test_the_kernels_threads_are_measured_again_and_change_no_value(params):
 
     choice = _ThreadChoice(None)
     runs = []
-    for _ in range(3 * (choice.RECHECK + 2 * choice.TRIAL)):
+    for _ in range(8 * choice.RECHECK):
         runs.append(choice.next())
         choice.record(1e-3 * runs[-1])  # one thread the faster
     if len(choice.options) > 1:  # trials alternate the options, at the start and again later
@@ -106,6 +106,8 @@ def test_the_kernels_threads_are_measured_again_and_change_no_value(params):
         late = runs[choice.RECHECK + 2 * choice.TRIAL + 1:]
         assert set(late) == set(choice.options)  # measured again
         assert choice.most_used == 1
+        assert choice.trials >= 3 and choice.every > choice.RECHECK  # less often as it holds
+        assert runs.count(choice.options[1]) < 0.03 * len(runs)
     assert sum(choice.used.values()) == len(runs)
     assert _ThreadChoice(1).next() == 1
     mesh = _mesh()

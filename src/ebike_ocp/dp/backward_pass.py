@@ -199,15 +199,18 @@ def _cores() -> int:
 
 class _ThreadChoice:
     """Threads for the kernel. A fixed number, or (None) the faster of one thread and all
-    cores, measured on a few stages with each and measured again every :data:`RECHECK`
-    stages: a stage takes a few milliseconds, when another process shares a core the wake-up
-    of a second thread costs more than it saves, and on a shared machine that changes within
-    a solve (the century's default rider on 2 cores: 22.2 s of kernel with the two threads
-    chosen at the start as the other job's load rose, 11.4 s on one). The values do not
-    depend on it: each speed v0 is one thread's task, the same operations in the same order."""
+    cores, measured on a few stages with each and measured again after :data:`RECHECK`
+    stages (twice as many each time the choice holds): a stage takes a few milliseconds,
+    when another process shares a core the wake-up of a second thread costs more than it
+    saves, and on a shared machine that changes within a solve (the century's default rider
+    on 2 cores: 22.2 s of kernel with the two threads chosen at the start as the other job's
+    load rose, 11.4 s on one). The values do not depend on it: each speed v0 is one thread's
+    task, the same operations in the same order."""
 
-    TRIAL = 8  # stages timed with each choice
-    RECHECK = 256  # stages between trials
+    TRIAL = 8  # stages timed with each choice at the start
+    RETRIAL = 2  # and again later
+    RECHECK = 256  # stages before the next trial; doubled while the choice holds, to 4096
+    RECHECK_MAX = 4096
 
     def __init__(self, threads: int | None) -> None:
         top = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at import
@@ -217,7 +220,10 @@ class _ThreadChoice:
         self.current = self.fixed or self.options[0]
         self.chosen = self.fixed
         self.since = 0  # stages run on the choice since the last trial
+        self.every = self.RECHECK  # stages between trials now
+        self.trials = 0
         self.used: dict[int, int] = {}  # stages run with each thread count
+        self.last: int | None = None  # the choice before the trial running
 
     @property
     def most_used(self) -> int:
@@ -231,13 +237,17 @@ class _ThreadChoice:
             return self._use(self.fixed)
         if self.chosen is not None:
             self.since += 1
-            if self.since <= self.RECHECK:
+            if self.since <= self.every:
                 return self._use(self.chosen)
-            self.chosen, self.since = None, 0  # measure again
+            self.last, self.chosen, self.since = self.chosen, None, 0  # measure again
             self.times = {k: [] for k in self.options}
         done = sum(len(t) for t in self.times.values())
-        if done >= self.TRIAL * len(self.options):
+        if done >= (self.TRIAL if self.trials == 0 else self.RETRIAL) * len(self.options):
             self.chosen = min(self.options, key=lambda k: float(np.median(self.times[k])))
+            # a choice that holds is measured less often (a trial on the slower choice costs)
+            held = self.trials > 0 and self.chosen == self.last
+            self.every = min(2 * self.every, self.RECHECK_MAX) if held else self.RECHECK
+            self.trials += 1
             return self._use(self.chosen)
         self.current = self.options[done % len(self.options)]
         return self._use(self.current)
