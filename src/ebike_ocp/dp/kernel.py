@@ -259,17 +259,10 @@ def sof_cells(x, ok, g0, h, n, J, A):  # pragma: no cover - compiled
     point snap onto it, the top point is (n - 1, 0)) and the masks of
     :func:`ebike_ocp.dp.backward_pass._sof_cells`, in one pass."""
     for e in range(x.shape[0]):
-        s = (x[e] - g0) / h
-        j = -1
-        a = 0.0
-        if ok[e] and np.isfinite(s):
-            r = np.rint(s)  # numpy's round: half to even
-            if abs(s - r) < 1e-9:
-                s = r
-            f = np.floor(s)
-            w = s - f
-            if f >= 0 and (f < n - 1 or (f == n - 1 and w == 0)):
-                j = int(f)
-                a = w
-        J[e] = j
-        A[e] = np.float32(a)
+        j, a, valid = _cell(x[e], g0, h, n)
+        if ok[e] and valid:
+            J[e] = j
+            A[e] = np.float32(a)
+        else:
+            J[e] = -1
+            A[e] = np.float32(0.0)
