@@ -126,17 +126,19 @@ class FigureProcess:
 
 
 def _warm_up() -> None:
-    """Import the figure's modules and draw a small figure with text (the font cache)."""
+    """Import the figure's modules and draw a plan of three rows, as plan.png is drawn: its
+    first drawing's costs (fonts, the layout's machinery: 0.15 s) are then paid here."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import pandas as pd
 
-    import ebike_ocp.report.figures  # noqa: F401  (the plan figure's module)
+    from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
+    from ebike_ocp.report.figures import plot_plan, plt
 
-    fig = plt.figure(figsize=(1, 1))
-    fig.text(0.5, 0.5, "0:00 km/h W %")
-    fig.savefig(io.BytesIO(), format="png")
+    rows = pd.DataFrame({c: [0.0, 1.0, 2.0] for c in PLAN_COLUMNS})
+    fig = plot_plan(Plan(rows, {"method": "warm-up"}))
+    fig.savefig(io.BytesIO(), dpi=PLAN_DPI, format="png")
     plt.close(fig)
 
 
@@ -171,3 +173,7 @@ def serve() -> None:
 
 if __name__ == "__main__":
     serve()
+    # The answer is out and this process holds nothing else: end now, without the
+    # interpreter's tear-down of matplotlib and pandas (0.1 s the command would wait for, as
+    # it reads the answer to the end of the pipe).
+    os._exit(0)
