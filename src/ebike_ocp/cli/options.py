@@ -43,12 +43,9 @@ RouteArgument = Annotated[str, typer.Argument(
 ParamsOption = Annotated[Path, typer.Option("--params", help="TOML file of parameter overrides.")]
 EbikeOption = Annotated[str, typer.Option("--ebike", help=EBIKE_HELP)]
 RiderOption = Annotated[str, typer.Option("--rider", help=RIDER_HELP)]
-FollowableOption = Annotated[bool, typer.Option(
-    "--followable", help="A plan a rider can follow: rider power changes by at most 50 W "
-                         "between rows of steady grade, and rider and motor deliver at least "
-                         "50 W on climbs (limits.rider_step_max_w and climb_min_power_w; a "
-                         "--params file's own values win). About 1.7x the CPU on the "
-                         "century (docs/followable.md).")]
+FollowableOption = Annotated[bool, typer.Option("--followable", help=(
+    "A plan a rider can follow: rider power steps of at most 50 W at steady grade, at least "
+    "50 W of rider and motor on climbs; about 1.7x the CPU (docs/followable.md)."))]
 SocFinalOption = Annotated[float, typer.Option("--soc-final",
                                                help="Lower bound on the final SOC.")]
 DtOption = Annotated[float, typer.Option("--dt", help="Simulation step, s.")]
