@@ -17,6 +17,7 @@ from ebike_ocp.io.atomic import (
     TEMP_PREFIX,
     check_output_dir,
     check_output_file,
+    manifest_name,
     result_set,
     write_text_atomic,
 )
@@ -67,6 +68,25 @@ def test_a_new_set_replaces_the_old_one_and_keeps_other_files(tmp_path: Path) ->
     assert not (out / "replans.csv").exists()  # of the previous set, not of this one
     assert (out / "mine.txt").read_text() == "user"
     assert (out / "validation" / "report.md").read_text() == "other set"
+    assert not _temp_entries(tmp_path)
+
+
+def test_named_sets_side_by_side_each_replace_only_their_own_files(tmp_path: Path) -> None:
+    # validate --name: reports in one folder (docs/validation*.md), each its own result set
+    docs = tmp_path / "docs"
+    for name in ("validation-climb", "validation-century"):
+        with result_set(docs, manifest=manifest_name(name)) as rs:
+            write_text_atomic(rs.dir / f"{name}.md", "1")
+            write_text_atomic(rs.dir / name / "convergence.png", "1")
+    with result_set(docs, manifest=manifest_name("validation-climb")) as rs:
+        write_text_atomic(rs.dir / "validation-climb.md", "2")  # its figure not written again
+    assert (docs / "validation-climb.md").read_text() == "2"
+    assert not (docs / "validation-climb" / "convergence.png").exists()  # its own old file
+    assert (docs / "validation-century.md").read_text() == "1"  # the other set is left alone
+    assert (docs / "validation-century" / "convergence.png").read_text() == "1"
+    assert manifest_name() == MANIFEST_NAME
+    assert sorted(p.name for p in docs.glob(".ebike-ocp-set*")) == [
+        ".ebike-ocp-set-validation-century.json", ".ebike-ocp-set-validation-climb.json"]
     assert not _temp_entries(tmp_path)
 
 

@@ -14,7 +14,7 @@ from ebike_ocp.cli.feedback import set_quiet
 from ebike_ocp.cli.groups import option_groups
 from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs
 from ebike_ocp.errors import InputError
-from ebike_ocp.io.atomic import result_set
+from ebike_ocp.io.atomic import manifest_name, result_set
 
 
 @app.command()
@@ -24,7 +24,8 @@ def validate(
     inputs: RideInputs,
     out: OutOption = Path("out/validation"),
     fig_dir: str = typer.Option("", "--fig-dir", help="Sub-folder of OUT for the figures."),
-    name: str = typer.Option("report", "--name", help="Base name of the .md and .html."),
+    name: str = typer.Option("report", "--name", help=(
+        "Base name of the .md and .html; a named report replaces only its own files in OUT.")),
     quiet: QuietOption = False,
 ) -> None:
     """Validate the NLP against the DP; write report.md, report.html and figures into OUT."""
@@ -35,7 +36,10 @@ def validate(
         raise InputError(f"--fig-dir must be a sub-folder of --out, got {fig_dir!r}")
     if not name.strip() or "/" in name or name.startswith("."):
         raise InputError(f"--name must be a plain file name, got {name!r}")
-    with result_set(out, command="validate") as rs:
+    # a named report is a result set of its own: reports side by side in one folder (the
+    # docs/validation*.md pages) each replace only their own files
+    with result_set(out, command="validate",
+                    manifest=manifest_name("" if name == "report" else name)) as rs:
         params, _, rte = inputs.fastest_ride()
         # both methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report.validation import summary_rows, write_validation

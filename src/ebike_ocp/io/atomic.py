@@ -29,6 +29,14 @@ from ebike_ocp.errors import InputError
 
 #: Name of the file listing the files of the result set a folder holds (written last).
 MANIFEST_NAME = ".ebike-ocp-set.json"
+
+
+def manifest_name(label: str = "") -> str:
+    """The manifest of the result set called ``label`` (""): the folder's one set,
+    :data:`MANIFEST_NAME`; else ``.ebike-ocp-set-LABEL.json``, a set of its own beside the
+    others (``validate --name``: reports side by side in one folder, each replacing only its
+    own files)."""
+    return MANIFEST_NAME if not label else f".ebike-ocp-set-{label}.json"
 #: Prefix of the temporary folders and files this module creates (for tests and clean-up).
 TEMP_PREFIX = ".ebike-ocp-tmp-"
 
@@ -223,8 +231,9 @@ class ResultSet:
     """
 
     def __init__(self, target: str | os.PathLike, *, extras: Mapping[str, str | os.PathLike]
-                 | None = None, command: str = "") -> None:
+                 | None = None, command: str = "", manifest: str = MANIFEST_NAME) -> None:
         self.target = Path(target)
+        self.manifest = manifest  # the file listing this set's files (manifest_name)
         self.extras = {k: Path(v) for k, v in (extras or {}).items()}
         self.command = command
         self._dir: Path | None = None
@@ -297,9 +306,9 @@ class ResultSet:
         """Swap the staged set in (see the class docstring); InputError if that fails."""
         staged = self.dir
         files = _files_under(staged)
-        (staged / MANIFEST_NAME).write_text(
+        (staged / self.manifest).write_text(
             json.dumps(self._manifest(files), indent=2) + "\n", encoding="utf-8")
-        _apply_umask(staged / MANIFEST_NAME)
+        _apply_umask(staged / self.manifest)
         for f in files:
             if not (staged / f).is_symlink():
                 _apply_umask(staged / f)
@@ -334,9 +343,9 @@ class ResultSet:
 
     def _commit_into_existing(self, staged: Path, files: list[Path]) -> None:
         target = self.target
-        new = [*files, Path(MANIFEST_NAME)]
+        new = [*files, Path(self.manifest)]
         old: list[Path] = []
-        manifest = target / MANIFEST_NAME
+        manifest = target / self.manifest
         if manifest.is_file():
             with contextlib.suppress(OSError, ValueError, TypeError, AttributeError):
                 listed = json.loads(manifest.read_text(encoding="utf-8")).get("files", [])
@@ -396,6 +405,7 @@ def result_set(
     option: str = "--out",
     extra_options: Mapping[str, str] | None = None,
     command: str = "",
+    manifest: str = MANIFEST_NAME,
 ) -> Iterator[ResultSet]:
     """Check the output paths now, yield a :class:`ResultSet`, commit it if the block succeeds.
 
@@ -406,7 +416,7 @@ def result_set(
     check_output_dir(out_dir, option=option)
     for key, path in (extras or {}).items():
         check_output_file(path, option=(extra_options or {}).get(key, key))
-    rs = ResultSet(out_dir, extras=extras, command=command)
+    rs = ResultSet(out_dir, extras=extras, command=command, manifest=manifest)
     try:
         yield rs
         rs.commit()
@@ -422,6 +432,7 @@ __all__ = [
     "atomic_path",
     "check_output_dir",
     "check_output_file",
+    "manifest_name",
     "result_set",
     "signals_deferred",
     "write_json_atomic",
