@@ -81,9 +81,10 @@ def test_simulator_rides_the_cp_rider_within_its_limits() -> None:
 def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
     """Issue 12's must-show: both ride the route at 10 m with v <= v_max along it (issue
     10), the DP on its own 50 m stages, its forward pass a feedback law on the road
-    (dp/ride.py), within 0.5 % of each other. Measured +0.27 % (1775.4 s against 1770.6 s;
-    +0.84 % before the DP's SOC grid was halved to 0.012 and its rider powers held CP,
-    docs/model.md); the paper's rider +0.30 %. The DP must not be faster beyond its grid
+    (dp/ride.py), within 0.5 % of each other. Measured +0.24 % on 2026-12-24 (1773.7 s
+    against 1769.5 s; +0.27 % on the uniform first mesh before, +0.84 % before the DP's SOC
+    grid was halved to 0.012 and its rider powers held CP, docs/model.md); the paper's rider
+    +0.30 %. The DP must not be faster beyond its grid
     error, and the time reference has converged.
 
     In the default suite though it takes about 70 s (so CI checks the must-show): a figure of
