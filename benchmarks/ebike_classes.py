@@ -223,8 +223,9 @@ def _pedelec_sections(route, base: Params, settings: OcpSettings, emit,
     emit("The NLP carries the cut-off as a fade of the motor's command, c(v) (a quintic "
          "smoothstep over the taper width below the cut-off, `model.assist`). The taper is both "
          "the physical fade and the NLP's smoothing; narrower is closer to a hard cut-off and "
-         "harder for IPOPT. Every row on the uniform 125 m mesh (no refinement, no secondary "
-         "solve: the formulation's effect, not the mesh's; the refined fastest ride above is "
+         "harder for IPOPT. Every row on the first mesh alone (the terrain mesh of as many "
+         "intervals as a 125 m mesh, x 1.5; no refinement, no secondary solve: the "
+         "formulation's effect, not the mesh's; the refined fastest ride above is "
          f"{format_duration(nlp.travel_time_s)}):")
     emit()
     emit("| taper (km/h) | travel time | change vs 2 km/h | final SOC | IPOPT status | "
