@@ -11,9 +11,9 @@ Whatever goes wrong on that side (the process cannot start, dies, or answers wit
 caller is told ``None`` and draws the figure in its own process, as it did before: the same
 figure either way. It is started only where a core is free (:func:`_spare_core`); the
 environment's ``EBIKE_OCP_FIGURE_PROCESS`` set to ``off`` draws in-process always, ``on``
-always starts the process. The process ends
-when its input closes: after its one figure, or when the command ends however it ends (an
-error, Ctrl-C). Its standard error is discarded (a Ctrl-C during its imports prints nothing).
+always starts the process. The process ends when its input closes: after its one figure, or
+when the command ends however it ends (an error, Ctrl-C). Its standard error is discarded (a
+Ctrl-C during its imports prints nothing).
 
 The protocol, one exchange: the command writes a pickled ``(plan, dpi)``; the process answers
 with a pickled ``("png", bytes)`` or ``("error", message)``.
@@ -34,7 +34,8 @@ if TYPE_CHECKING:
 
 #: Environment switch: ``off`` draws every figure in the command's own process.
 ENV_SWITCH = "EBIKE_OCP_FIGURE_PROCESS"
-#: The resolution plan.png is drawn at, dots per inch (``report.figures.save_figure``'s).
+#: The resolution plan.png is drawn at, dots per inch, in this process and in the command's
+#: own when it draws the figure itself (``report.plan_files``).
 PLAN_DPI = 110
 #: How long the command waits for the figure before it draws it itself, s (the century's
 #: takes 0.3 s; a loaded machine may take several times that).
@@ -45,8 +46,8 @@ STOP_WAIT_S = 0.2
 
 def _spare_core() -> bool:
     """True if a core is free for the figure besides the one the command runs on (the
-    one-minute load average below the usable cores less one): on a busy machine the process
-    would only take turns with the solver."""
+    one-minute load average below the usable cores less a half, at least two cores): on a
+    busy machine the process would only take turns with the solver."""
     try:
         load = os.getloadavg()[0]
     except (AttributeError, OSError):  # no load average here: no way to tell

@@ -13,7 +13,7 @@ from ebike_ocp.metrics.intensity import attach_intensity
 from ebike_ocp.metrics.motor_heat import attach_motor_heat
 from ebike_ocp.plan.plan import Plan, plan_csv_text
 from ebike_ocp.plan.table import add_positions, route_track_table
-from ebike_ocp.report.figure_process import FigureProcess
+from ebike_ocp.report.figure_process import PLAN_DPI, FigureProcess
 from ebike_ocp.routes import Route
 
 
@@ -61,7 +61,7 @@ def write_plan_outputs(
     elif fig is not None:
         from ebike_ocp.report.figures import save_figure
 
-        paths["figure"] = save_figure(fig, Path(out_dir) / "plan.png")
+        paths["figure"] = save_figure(fig, Path(out_dir) / "plan.png", dpi=PLAN_DPI)
     return paths
 
 
