@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ebike_ocp.model import rider_model
-from ebike_ocp.ocp.derivatives import _gather
+from ebike_ocp.ocp.derivatives import _gather, contiguous_columns
 from ebike_ocp.ocp.transcription import build_transcription
 from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import load_rider
@@ -17,7 +17,7 @@ from ebike_ocp.params.riders import load_rider
 def _params(rider: str) -> Params:
     if rider.startswith("eu-pedelec"):  # the motor's temperature as a state (issue 23, item 4)
         p = with_ebike(load_rider("trained-amateur").apply(Params()), "eu-pedelec")
-        if rider.endswith("steps"):  # ... and the lag of rider power (item 5): 5 states
+        if rider.endswith("steps"):  # ... and the step limit (item 5): a window's lead entry
             p = p.replace(limits={"rider_step_max_w": 50.0, "climb_min_power_w": 50.0})
         return p
     return load_rider(rider).apply(Params()) if rider != "paper" else Params()
@@ -67,16 +67,18 @@ def test_windowed_derivatives_equal_casadis(rider: str, scheme: str,
             np.testing.assert_allclose(np.asarray(ca.densify(a)), np.asarray(ca.densify(b)),
                                        rtol=1e-9, atol=1e-9, err_msg=name)
     # both rider models are covered: the paper's and the critical-power one (its lifted kink),
-    # and both state layouts (with the motor's temperature: 4 states)
+    # and both state layouts (with the motor's temperature: 4 states), and the windows that
+    # start with the interval before's rider power (a step limit: no state of its own)
     assert rider_model(p).name == ("force-fatigue" if rider == "paper" else "critical-power")
-    assert tr.n_states == {"eu-pedelec": 4, "eu-pedelec-steps": 5}.get(rider, 3)
+    assert tr.n_states == (4 if rider.startswith("eu-pedelec") else 3)
 
 
 def test_gather_sums_the_overlaps() -> None:
     """Three 2x2 dense blocks placed one step apart on the diagonal: the shared corners are
     the sums of two blocks' entries, the others one block's."""
     local = ca.Sparsity.dense(2, 2)
-    sp, gathers = _gather(local, 3, 1, 1, (4, 4))
+    blocks = contiguous_columns(3, 2, 1)
+    sp, gathers = _gather(local, blocks, blocks, (4, 4))
     values = np.arange(1.0, 13.0)  # block k's column-major entries at 4k .. 4k + 3
     nz = np.append(values, 0.0)
     total = sum(nz[idx] for idx in gathers)
@@ -87,3 +89,24 @@ def test_gather_sums_the_overlaps() -> None:
     for k in range(3):
         expected[k : k + 2, k : k + 2] += values[4 * k : 4 * k + 4].reshape(2, 2, order="F")
     np.testing.assert_allclose(dense, expected)
+
+
+def test_gather_drops_parameters_and_mirrors_into_the_upper_triangle() -> None:
+    """A map's -1 drops the entry; an upper-triangle entry the maps put below the diagonal
+    lands mirrored above it; one that maps onto the diagonal is refused."""
+    local = ca.Sparsity.upper(2)  # (0,0), (0,1), (1,1)
+    cols = np.array([[-1, 0], [2, 1]])  # window 0: its first entry a parameter; window 1 reversed
+    sp, gathers = _gather(local, cols, cols, (3, 3), upper=True)
+    values = np.arange(1.0, 7.0)  # window k's entries at 3k .. 3k + 2
+    total = sum(np.append(values, 0.0)[idx] for idx in gathers)
+    dense = np.zeros((3, 3))
+    rows, cc = sp.get_triplet()
+    dense[rows, cc] = total
+    expected = np.zeros((3, 3))
+    expected[0, 0] = 3.0  # window 0: only (1,1) -> (0,0) survives
+    expected[2, 2] = 4.0  # window 1: (0,0) -> (2,2)
+    expected[1, 2] = 5.0  # (0,1) -> (2,1), mirrored to (1,2)
+    expected[1, 1] = 6.0  # (1,1) -> (1,1)
+    np.testing.assert_allclose(dense, expected)
+    with pytest.raises(ValueError, match="diagonal"):
+        _gather(local, np.array([[1, 1]]), np.array([[1, 1]]), (3, 3), upper=True)

@@ -1,7 +1,8 @@
 """A plan a rider can follow (issue 23, item 5): with ``limits.rider_step_max_w`` the NLP's
-rider power changes by at most that between neighbouring rows of steady grade (a lag state and
-a path constraint), and with ``limits.climb_min_power_w`` rider and motor never both coast on a
-climb; without them the plan is the fastest one, and summary.json counts its steps either way."""
+rider power changes by at most that between neighbouring rows of steady grade (a path
+constraint on each interval and the one before it), and with ``limits.climb_min_power_w``
+rider and motor never both coast on a climb; without them the plan is the fastest one, and
+summary.json counts its steps either way."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ def plans() -> dict:
 
 def test_the_limited_plan_has_no_jump_over_50_w_at_steady_grade(plans: dict) -> None:
     res = plans["smooth"]
-    assert res.transcription.n_states == 4  # the lag of rider power
+    assert res.transcription.n_states == 3  # the step limit has no state of its own
     t = res.plan.table
     steps = rider_power_steps(t, "nlp", {"rider_step_max_w": 50.0, "climb_min_power_w": 50.0})
     assert steps["jumps_over_step"] == 0 and steps["zero_rows_on_climbs"] == 0
@@ -112,3 +113,30 @@ def test_the_mpc_replans_within_the_limits() -> None:
     free, smooth = (rider_power_steps(r.trace.table, "mpc", LIMITS) for r in runs)
     assert smooth["jumps_over_step"] < free["jumps_over_step"] / 2
     assert smooth["largest_steady_grade_jump_w"] < free["largest_steady_grade_jump_w"] / 2
+
+
+def test_a_replan_steps_from_the_plan_it_replaces(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A re-plan on a tail of the ladder starts from the replaced plan's rider power of the
+    interval before the tail (an NLP parameter, ``step_from``): at a tail's first interval of
+    steady grade a fresher rider than planned (SOF 0.3 of the plan's) steps by the limit, and
+    without that parameter by more."""
+    from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
+
+    limited = load_rider("trained-amateur").apply(Params()).replace(limits=LIMITS)
+    steps = []
+    for known in (True, False):
+        planner = ShrinkingHorizonPlanner(_rolling(), limited, OcpSettings(dx_m=70.0),
+                                          shrink_ratio=0.5)
+        if not known:
+            monkeypatch.setattr(planner, "_step_from", lambda tail, base_w: None)  # the fault
+        first = planner.initial_plan()
+        grade = first.plan.table["grade"].to_numpy()
+        steady = [t.offset for t in planner.tails
+                  if t.offset > 0 and abs(grade[t.offset] - grade[t.offset - 1]) < 0.01]
+        node = steady[0]
+        state = first.plan.table[["v_mps", "sof", "soc"]].to_numpy(float)[node] * [1.0, 0.3, 1.0]
+        rp = planner.replan(node, state)
+        assert rp.converged
+        p = rp.plan.table["p_rider_w"].to_numpy()
+        steps.append(p[node] - p[node - 1])
+    assert abs(steps[0]) <= 50.0 + 1e-3 < abs(steps[1])

@@ -36,6 +36,7 @@ from ebike_ocp.ocp.transcription import (
     Transcription,
     build_transcription,
     constraint_bounds,
+    has_step_limit,
     n_rider_parameters,
     rider_inputs,
     variable_bounds,
@@ -171,6 +172,16 @@ class ShrinkingHorizonPlanner:
         lbg, ubg = constraint_bounds(tr)
         return lbx, ubx, lbg, ubg
 
+    def _step_from(self, tail: _Tail, base_w: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """The rider power (W) and the grade points of the interval before ``tail`` in the
+        plan ``base_w`` (the full NLP's vector), from which the tail's first interval may
+        step by the limit (None: the route's start, or no step limit)."""
+        tr = self.transcription
+        if tail.offset == 0 or not has_step_limit(self.params):
+            return None
+        p_w = float(base_w[tr.block_slice(tail.offset - 1).start] * tr.scaling.control[0])
+        return p_w, self._grades[tail.offset - 1]
+
     def _to_tail(self, tail: _Tail, full: np.ndarray) -> np.ndarray:
         tr = self.transcription
         if tail.offset == 0:
@@ -283,7 +294,7 @@ class ShrinkingHorizonPlanner:
         # rest of the ride's times that each re-plan refreshes)
         elapsed = interval_ref_times_s(full, self.mesh, base.w)[tail.offset:]
         par = tr.parameter_vector(self._grades[tail.offset:], winds, rider, force_limit_factor,
-                                  elapsed_s=elapsed)
+                                  elapsed_s=elapsed, step_from=self._step_from(tail, base.w))
         inputs = np.append(rider_inputs(par, n_rider_parameters(self.params)),
                            headwind_offset_mps)
         solver = tail.recovery if self._far_from_warm(inputs) else tail.solver

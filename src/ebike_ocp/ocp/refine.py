@@ -18,7 +18,7 @@ from ebike_ocp.mesh import MeshInputs, Road
 from ebike_ocp.model import brake_power_w, rider_model, smooth_cadence_radps
 from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.ocp.settings import OcpSettings
-from ebike_ocp.ocp.transcription import Transcription, state_rows
+from ebike_ocp.ocp.transcription import Transcription
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 
@@ -129,13 +129,6 @@ def transfer_solution(tr_old: Transcription, mesh_old: MeshInputs, w_old: np.nda
     mid = 0.5 * (nodes[:-1] + nodes[1:])
     owner = np.clip(np.searchsorted(mesh_old.nodes_m, mid) - 1, 0, mesh_old.n_intervals - 1)
     controls = old["controls"][:, owner]
-    lag = state_rows(tr_new.params).get("lag")
-    if lag is not None:
-        # the lag is the interval's own rider power at its points and end (the previous one at
-        # its start): set from the transferred controls, not interpolated across intervals,
-        # so the start keeps the lag's equations (with a step limit: the followable plan)
-        coll[lag] = controls[0][:, None]
-        states[lag, 1:] = controls[0]
     return tr_new.pack(states, controls, coll.transpose(0, 2, 1))
 
 

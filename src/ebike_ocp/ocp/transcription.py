@@ -42,7 +42,7 @@ from ebike_ocp.model.motor_thermal import (
     rated_power_w,
     thermal_of,
 )
-from ebike_ocp.ocp.derivatives import windowed_nlp
+from ebike_ocp.ocp.derivatives import contiguous_columns, windowed_nlp
 from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider, RiderParameters
 
 N_STATES = 3  # v, SOF, SOC: the states of every NLP
@@ -51,10 +51,11 @@ N_STATES = 3  # v, SOF, SOC: the states of every NLP
 # the NLP, and the plan, are exactly as without it.
 TEMP_ROW = 3
 TEMP_SCALE_C = 100.0
-# ... and the rider power of the interval before (a lag state, after T_m if both), only where the
-# plan's rider power may change by at most ``limits.rider_step_max_w`` between neighbouring
-# intervals of steady grade (issue 23, item 5): each interval's window then holds the power it
-# changes from, so the step limit stays within one window (ocp.derivatives).
+# Where the plan's rider power may change by at most ``limits.rider_step_max_w`` between
+# neighbouring intervals of steady grade (issue 23, item 5), each interval's window of the
+# decision vector starts with the interval before's rider power (the first interval's: an NLP
+# parameter, the power before the start), so the step limit stays within one window
+# (ocp.derivatives) with no state of its own.
 STEP_GRADE_CHANGE = 0.01  # a grade change of 1 point or more frees the step (the road asks)
 CLIMB_GRADE = 0.02  # a climb, for limits.climb_min_power_w
 FREE_STEP_W = 1e4  # the step limit where it does not apply
@@ -93,40 +94,38 @@ def has_step_limit(p: Params) -> bool:
     return bool(np.isfinite(p.limits.rider_step_max_w))
 
 
+def window_lead(p: Params) -> int:
+    """The entries ahead of an interval's start state in its window: the interval before's
+    rider power where the steps are limited (1), none elsewhere (0)."""
+    return 1 if has_step_limit(p) else 0
+
+
 def state_rows(p: Params) -> dict[str, int]:
-    """The row of each optional state: ``temp`` (T_m, where the motor's heat can bind) and
-    ``lag`` (the previous interval's rider power, with a step limit); absent: not carried."""
+    """The row of each optional state: ``temp`` (T_m, where the motor's heat can bind);
+    absent: not carried."""
     rows: dict[str, int] = {}
     if heat_can_bind(p.motor):
         rows["temp"] = N_STATES
-    if has_step_limit(p):
-        rows["lag"] = N_STATES + len(rows)
     return rows
 
 
 def n_states(p: Params) -> int:
-    """The NLP's states for ``p``: (v, SOF, SOC), T_m where the motor's heat can bind, and the
-    previous interval's rider power where the rider's power steps are limited."""
+    """The NLP's states for ``p``: (v, SOF, SOC), and T_m where the motor's heat can bind."""
     return N_STATES + len(state_rows(p))
 
 
 def state_names(p: Params) -> tuple[str, ...]:
     """The NLP's states' names, in their order."""
-    extra = {"temp": "motor temperature", "lag": "previous rider power"}
+    extra = {"temp": "motor temperature"}
     return STATE_NAMES[:N_STATES] + tuple(extra[k] for k in state_rows(p))
 
 
 def full_initial_state(p: Params, x_initial: np.ndarray) -> np.ndarray:
     """``x_initial`` (v, SOF, SOC) with the windings at ambient appended where the NLP has
-    T_m, and a lag of 0 W (its bounds free it at the start) where it has one; a state that
-    already has every entry is kept as it is."""
+    T_m; a state that already has every entry is kept as it is."""
     x = np.asarray(x_initial, dtype=float).ravel()
-    if x.size == N_STATES:
-        rows = state_rows(p)
-        if "temp" in rows:
-            x = np.append(x, thermal_of(p.motor).ambient_c)
-        if "lag" in rows:
-            x = np.append(x, 0.0)
+    if x.size == N_STATES and "temp" in state_rows(p):
+        x = np.append(x, thermal_of(p.motor).ambient_c)
     return x
 
 
@@ -207,7 +206,7 @@ class Scaling:
     @classmethod
     def for_params(cls, p: Params) -> Scaling:
         p_em_ref = max(p.motor.p_motoring_max_w, p.motor.p_regen_max_w, 1.0)
-        extra = {"temp": TEMP_SCALE_C, "lag": p.rider.p_max_w}
+        extra = {"temp": TEMP_SCALE_C}
         return cls(
             state=np.array([10.0, 1.0, 1.0, *(extra[k] for k in state_rows(p))]),
             control=np.array([p.rider.p_max_w, p_em_ref, p_em_ref, 100.0, p.rider.p_max_w]),
@@ -249,7 +248,8 @@ class Transcription:
                          rider: Rider | None = None, force_limit_factor: float = 1.0,
                          h_m: np.ndarray | None = None, secondary: float = 1.0,
                          assist_ratio: np.ndarray | None = None,
-                         elapsed_s: np.ndarray | None = None) -> np.ndarray:
+                         elapsed_s: np.ndarray | None = None,
+                         step_from: tuple[float, np.ndarray] | None = None) -> np.ndarray:
         """The NLP's parameter vector: grade and headwind at each collocation point (N x d
         each), each interval's length (``h_m``, N; None: ``dx_m`` each, a uniform mesh),
         the rider's k, R, MVC (``rider``; None: the nominal rider ``params.rider``) and
@@ -261,7 +261,11 @@ class Transcription:
         since the start of each interval (N; None: zeros; ``solve.interval_ref_times_s``), for a
         rider model whose sustainable power declines over a long ride (``uses_elapsed_time``);
         the others ignore it. Per interval the layout is grades, headwinds, length, assist
-        ratio, elapsed time (``RATIO_ROW``, ``ELAPSED_ROW``)."""
+        ratio, elapsed time (``RATIO_ROW``, ``ELAPSED_ROW``), step limits and floor.
+        ``step_from``: the rider's power (W) and the grade at the collocation points (d) of
+        the interval before the first, from which the first interval's power may step by the
+        limit (an MPC's re-plan on a tail, from the plan it replaces); None: the first
+        interval's power is free."""
         fixed = (rider is not None and rider != self.params.rider) or force_limit_factor != 1.0
         if fixed and not self.rider_parameters:
             raise ValueError("this NLP was built with its rider fixed (rider_parameters=False)")
@@ -272,10 +276,17 @@ class Transcription:
         ratio = default_assist_ratio(self.params, n) if assist_ratio is None else assist_ratio
         ratio = np.asarray(ratio, dtype=float).reshape(n, 1)
         elapsed = np.zeros(n) if elapsed_s is None else np.asarray(elapsed_s, float).reshape(n)
-        step, floor, grade_step = step_and_floor_w(self.params, grades, self.scheme.B[1:])
+        if step_from is None:
+            step, floor, grade_step = step_and_floor_w(self.params, grades, self.scheme.B[1:])
+            step[0], before = FREE_STEP_W, 0.0
+        else:
+            before = float(step_from[0])
+            with_before = np.vstack([np.reshape(step_from[1], (1, -1)), grades])
+            step, floor, grade_step = (a[1:] for a in step_and_floor_w(
+                self.params, with_before, self.scheme.B[1:]))
         route = np.hstack([grades, winds, h[:, None], ratio, elapsed[:, None], step[:, None],
                            floor[:, None], grade_step[:, None]]).ravel()
-        return np.concatenate([route, rider_factors(rider, self.params.rider),
+        return np.concatenate([route, [before], rider_factors(rider, self.params.rider),
                                [force_limit_factor, secondary]])
 
     def block_slice(self, interval: int) -> slice:
@@ -301,22 +312,12 @@ class Transcription:
     def radau(self) -> bool:
         return self.scheme.scheme == "radau"
 
-    def _pad_guess(self, nodes: np.ndarray, controls: np.ndarray,
-                   coll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A guess's optional states: the windings at ambient throughout, the lag the rider
-        power of the interval before (its own at the start)."""
-        rows = state_rows(self.params)
-        extra_n, extra_c = [], []
-        if "temp" in rows:
-            amb = thermal_of(self.params.motor).ambient_c
-            extra_n.append(np.full(nodes.shape[1], amb))
-            extra_c.append(np.full(coll.shape[1:], amb))
-        if "lag" in rows:
-            pr = np.asarray(controls[0], dtype=float)
-            extra_n.append(np.concatenate([pr[:1], pr]))
-            extra_c.append(np.broadcast_to(pr[None, :], coll.shape[1:]).copy())
-        return (np.vstack([nodes, *extra_n]),
-                np.concatenate([coll, np.stack(extra_c)], axis=0))
+    def _pad_guess(self, nodes: np.ndarray, coll: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """A guess's optional state: the windings at ambient throughout."""
+        amb = thermal_of(self.params.motor).ambient_c
+        return (np.vstack([nodes, np.full((1, nodes.shape[1]), amb)]),
+                np.concatenate([coll, np.full((1, *coll.shape[1:]), amb)], axis=0))
 
     def _blocks(self, w: np.ndarray) -> np.ndarray:
         return (np.asarray(w, dtype=float).ravel()[self.n_states:]
@@ -352,7 +353,7 @@ class Transcription:
             controls = np.vstack([controls, initial_excess_w(self.params, controls[0])])
         N, d, ns = self.n_intervals, self.scheme.degree, self.n_states
         if nodes.shape[0] < ns:  # a guess of (v, SOF, SOC) only
-            nodes, coll = self._pad_guess(nodes, controls, coll)
+            nodes, coll = self._pad_guess(nodes, coll)
         xs, us = self.scaling.state, self.scaling.control
         W = np.empty((self.n_w, N))
         W[0:N_CONTROLS] = controls / us[:, None]
@@ -392,9 +393,11 @@ def _interval_symbols(p: Params, ns: int, d: int) -> tuple[Any, ...]:
     """One interval's inputs (SX): start state, controls, collocation states, the road's
     parameters (grade at each collocation point, headwind, length, assist ratio, the
     reference elapsed time, ...) and the rider's (k, R, MVC over the nominal ones, and the
-    usable fraction of F_max)."""
+    usable fraction of F_max), and the interval before's rider power (scaled; used only with
+    a step limit)."""
     return (ca.SX.sym("x0", ns), ca.SX.sym("u", N_CONTROLS), ca.SX.sym("xc", ns * d),
-            ca.SX.sym("par", 2 * d + ROAD_EXTRA), ca.SX.sym("rider", n_rider_parameters(p)))
+            ca.SX.sym("par", 2 * d + ROAD_EXTRA), ca.SX.sym("rider", n_rider_parameters(p)),
+            ca.SX.sym("before"))
 
 
 def _point_margins(p: Params, temp: Any, p_rider: Any, p_assist: Any, floor: Any,
@@ -413,11 +416,9 @@ def _point_margins(p: Params, temp: Any, p_rider: Any, p_assist: Any, floor: Any
 
 
 def _rates_per_metre(p: Params, x: Any, road: tuple[Any, Any], controls: tuple[Any, ...],
-                     cadence: Any, rider: Any, elapsed: Any, temp_row: int | None,
-                     lag_row: int | None) -> Any:
+                     cadence: Any, rider: Any, elapsed: Any, temp_row: int | None) -> Any:
     """d/dx of the physical states at one collocation point: speed, SOF, SOC (the model's
-    time rates over v), the motor's temperature if ``temp_row`` and a 0 placeholder for the
-    rider-power lag if ``lag_row`` (its rows are algebraic). ``road``: grade, headwind;
+    time rates over v) and the motor's temperature if ``temp_row``. ``road``: grade, headwind;
     ``controls``: rider power, delivered assist, regeneration, brake, excess power."""
     p_rider, p_assist, p_gen, brake, excess = controls
     v, sof, soc = x[0], x[1], x[2]
@@ -431,19 +432,17 @@ def _rates_per_metre(p: Params, x: Any, road: tuple[Any, Any], controls: tuple[A
     if temp_row is not None:  # the windings heat with the delivered assist (>= 0: no smoothing)
         rates_x.append(dtemp_dt_k_per_s(x[temp_row], p_assist, rated_power_w(p.motor),
                                         thermal_of(p.motor)) / v)
-    if lag_row is not None:
-        rates_x.append(0.0 * v)
     return ca.vertcat(*rates_x)
 
 
-def _step_margins(p: Params, extra: Any, x0: Any, p_rider: Any, lag_row: int,
+def _step_margins(p: Params, extra: Any, v0_mps: Any, p_rider: Any, before_w: Any,
                   scale_w: Any) -> list[Any]:
-    """|P_rider - the interval before's| <= the step limit, as two scaled margins; the limit
-    (``extra``: the interval's extra parameters) grows by the weight times the speed times
-    the grade change (what a change of grade asks for)."""
+    """|P_rider - the interval before's ``before_w``| <= the step limit, as two scaled
+    margins; the limit (``extra``: the interval's extra parameters) grows by the weight times
+    the start speed times the grade change (what a change of grade asks for)."""
     weight_n = p.total_mass_kg * p.environment.gravity_mps2
-    step = extra[STEP_ROW] + weight_n * x0[0] * extra[GRADE_STEP_ROW]
-    change = p_rider - x0[lag_row]
+    step = extra[STEP_ROW] + weight_n * v0_mps * extra[GRADE_STEP_ROW]
+    change = p_rider - before_w
     return [(step - change) / scale_w, (step + change) / scale_w]
 
 
@@ -459,10 +458,9 @@ def _interval_function(
     rows = state_rows(p)
     heat = "temp" in rows  # the motor's temperature is a state (model.motor_thermal)
     temp_row = rows.get("temp", TEMP_ROW)
-    lag_row = rows.get("lag")  # the previous interval's rider power (a step limit)
     xs = ca.DM(scaling.state)
     us = ca.DM(scaling.control)
-    x0, u, xc, par, rf = _interval_symbols(p, ns, d)
+    x0, u, xc, par, rf, before = _interval_symbols(p, ns, d)
     elapsed = par[2 * d + ELAPSED_ROW]
     nominal = rider_model(p)
     rider = nominal.scaled(rf) if rider_parameters else nominal
@@ -499,17 +497,12 @@ def _interval_function(
             continue
         f_x = _rates_per_metre(p, phys[j], (par[j - 1], par[d + j - 1]),
                                (p_rider, p_assist, p_gen, brake, excess), cadence, rider,
-                               elapsed, temp_row if heat else None, lag_row)
+                               elapsed, temp_row if heat else None)
         xp = sum(scheme.C[r, j] * points[r] for r in range(d + 1))  # scaled derivative * h
-        res: Any = h * f_x / xs - xp
-        if lag_row is not None:  # the lag holds this interval's rider power at every point
-            res[lag_row] = points[j][lag_row] - p_rider / xs[lag_row]
-        coll_res.append(res)
+        coll_res.append(h * f_x / xs - xp)
     x_end: Any = sum(scheme.D[r] * points[r] for r in range(d + 1))
-    if lag_row is not None:  # ... and so at the interval's end (Legendre extrapolates)
-        x_end[lag_row] = p_rider / xs[lag_row]
-    step_margin = ([] if lag_row is None else
-                   _step_margins(p, par[2 * d:], phys[0], p_rider, lag_row, us[0]))
+    step_margin = ([] if not has_step_limit(p) else
+                   _step_margins(p, par[2 * d:], phys[0][0], p_rider, before * us[0], us[0]))
     # the command's limits that depend on the rider's power (an assist ratio), once per interval
     ratio = par[2 * d + RATIO_ROW]
     motor_margin += [g / us[1] for g in motor.command_margins_w(p_mot, p_rider, ratio)]
@@ -521,28 +514,33 @@ def _interval_function(
     outputs = ca.cse([ca.vertcat(*coll_res), x_end,
                       ca.vertcat(*force_margin, *motor_margin, *lift_margin, *heat_margin,
                                  *step_margin)])
-    return ca.Function("interval", [x0, u, xc, par, rf], outputs,
-                       ["x0", "u", "xc", "par", "rider"], ["coll", "x_end", "force_margin"])
+    return ca.Function("interval", [x0, u, xc, par, rf, before], outputs,
+                       ["x0", "u", "xc", "par", "rider", "before"],
+                       ["coll", "x_end", "force_margin"])
 
 
 def _window_function(p: Params, scheme: CollocationScheme, scaling: Scaling,
                      interval: ca.Function, n_w: int, n_rider: int) -> ca.Function:
     """One interval's constraints and share of the objective on its window of the decision
-    vector, ``z = [x_0, u, x^1 .. x^d (, x_end for Legendre points)]`` (scaled: the start
-    state, then the interval's block), in SX: ``window(z, par, rider, secondary) -> (g, f)``.
+    vector, ``z = [(P_before,) x_0, u, x^1 .. x^d (, x_end for Legendre points)]`` (scaled:
+    the interval before's rider power where the steps are limited, the start state, then the
+    interval's block), in SX: ``window(z, par, rider, secondary) -> (g, f)``.
     ``g``: collocation residuals, path margins (and continuity), in the rows of
     ``Transcription.g_groups``; ``f``: the travel time, the motor-use and excess-power prices
     and the secondary criterion's rider and brake work (its battery term is the NLP's)."""
     d = scheme.degree
     ns = n_states(p)
-    z = ca.SX.sym("z", ns + n_w)
+    lead = window_lead(p)
+    z_all = ca.SX.sym("z", lead + ns + n_w)
+    before = z_all[0] if lead else ca.SX(0.0)
+    z = z_all[lead:]
     par = ca.SX.sym("par", 2 * d + ROAD_EXTRA)
     rf = ca.SX.sym("rider", n_rider)
     secondary = ca.SX.sym("secondary")
     n_xc = ns * d
     x0, u = z[:ns], z[ns : ns + N_CONTROLS]
     xc = z[ns + N_CONTROLS : ns + N_CONTROLS + n_xc]
-    coll, x_end, margin = interval(x0, u, xc, par, rf)
+    coll, x_end, margin = interval(x0, u, xc, par, rf, before)
     g = [coll, margin]
     if scheme.scheme != "radau":
         g.append(z[ns + N_CONTROLS + n_xc :] - x_end)
@@ -555,7 +553,7 @@ def _window_function(p: Params, scheme: CollocationScheme, scaling: Scaling,
     f = (dt / OBJECTIVE_UNIT_S + MOTOR_USE_PENALTY * (u[1] + u[2])
          + EXCESS_POWER_PENALTY * u[EXCESS_ROW]
          + secondary * secondary_objective(p, 0.0, u[0] * us[0] * dt, u[3] * us[3] * h))
-    return ca.Function("window", [z, par, rf, secondary], [ca.vertcat(*g), f],
+    return ca.Function("window", [z_all, par, rf, secondary], [ca.vertcat(*g), f],
                        ["z", "par", "rider", "secondary"], ["g", "f"])
 
 
@@ -605,7 +603,7 @@ def _constraint_groups(p: Params, d: int, radau: bool
     rows = state_rows(p)
     n_heat = d + 1 if "temp" in rows else 0
     n_floor = 1 if p.limits.climb_min_power_w > 0.0 else 0
-    n_step = 2 if "lag" in rows else 0
+    n_step = 2 if has_step_limit(p) else 0
     n_margin = n_force + n_motor + n_ratio + n_lift + n_heat + n_floor + n_step
     n_cont = 0 if radau else ns
     groups: tuple[tuple[str, slice | np.ndarray], ...] = (
@@ -667,26 +665,36 @@ def build_transcription(
     w = ca.MX.sym("w", ns + n_w * N)
     n_rider = n_rider_parameters(p)
     n_road = (2 * d + ROAD_EXTRA) * N  # per interval: grades, headwinds, length, ratio, time
-    par = ca.MX.sym("par", n_road + n_rider + 1)  # ... and the secondary criterion's weight
+    # ... then the rider power before the start (W), the rider's and the secondary criterion's
+    # weight (rider_inputs reads them from the end)
+    par = ca.MX.sym("par", n_road + 1 + n_rider + 1)
     x_start = w[:ns]
     W = ca.reshape(w[ns:], n_w, N)
     XC = W[N_CONTROLS : N_CONTROLS + ns * d, :]
     ends = XC[ns * (d - 1) :, :] if radau else W[N_CONTROLS + ns * d :, :]
     X0 = ca.horzcat(x_start, ends[:, : N - 1])
     PAR = ca.reshape(par[:n_road], 2 * d + ROAD_EXTRA, N)
-    RIDER = ca.repmat(par[n_road : n_road + n_rider], 1, N)
+    RIDER = ca.repmat(par[n_road + 1 : n_road + 1 + n_rider], 1, N)
 
     groups, n_g = _constraint_groups(p, d, radau)
     # weighted by an NLP parameter (1: on; 0: the time alone, to measure what it costs)
-    secondary_weight = par[n_road + n_rider]
+    secondary_weight = par[n_road + 1 + n_rider]
     # Each interval's constraints and share of the objective depend only on its window of w:
-    # its start state beside its block (ocp.derivatives).
+    # its start state beside its block (ocp.derivatives), and with a step limit the interval
+    # before's rider power ahead of them (the first interval's: the parameter before the start).
     window = _window_function(p, sch, scaling, interval, n_w, n_rider)
-    windows = [ca.vertcat(X0, W), PAR, RIDER, ca.repmat(secondary_weight, 1, N)]
+    columns = contiguous_columns(N, ns + n_w, n_w)
+    z = ca.vertcat(X0, W)
+    if window_lead(p):
+        before = ca.horzcat(par[n_road] / scaling.control[0], W[0, : N - 1])
+        z = ca.vertcat(before, z)
+        before_cols = np.concatenate([[-1], ns + n_w * np.arange(N - 1)])
+        columns = np.hstack([before_cols[:, None], columns])
+    windows = [z, PAR, RIDER, ca.repmat(secondary_weight, 1, N)]
     # The rest of the objective is linear: the battery energy left at the finish.
     f_linear = secondary_weight * secondary_objective(p, ends[2, N - 1], 0.0, 0.0)
     nlp, derivatives = windowed_nlp(window, w=w, par=par, windows=windows, f_linear=f_linear,
-                                    n_w=n_w)
+                                    columns=columns)
 
     solver = _nlpsol(nlp, ipopt_options or {}, derivatives)
     return Transcription(
@@ -729,8 +737,8 @@ def variable_bounds(
     d = tr.scheme.degree
     lim = p.limits
     rows = state_rows(p)
-    lo_extra = {"temp": thermal_of(p.motor).ambient_c - 50.0, "lag": 0.0}
-    hi_extra = {"temp": thermal_of(p.motor).cutoff_c, "lag": p.rider.p_max_w}
+    lo_extra = {"temp": thermal_of(p.motor).ambient_c - 50.0}
+    hi_extra = {"temp": thermal_of(p.motor).cutoff_c}
     x_lo = np.array([lim.v_min_mps, 0.0, 0.0, *(lo_extra[k] for k in rows)])
     x_hi = np.array([lim.v_max_mps, sof_max, 1.0, *(hi_extra[k] for k in rows)])
     u_lo = np.zeros(N_CONTROLS)
@@ -746,8 +754,6 @@ def variable_bounds(
     x0 = full_initial_state(p, x_initial) / xs
     lbx = np.concatenate([x0, np.tile(blk_lo, tr.n_intervals)])
     ubx = np.concatenate([x0, np.tile(blk_hi, tr.n_intervals)])
-    if "lag" in rows:  # the power before the start is free: the first interval's is not bound
-        lbx[rows["lag"]], ubx[rows["lag"]] = 0.0, p.rider.p_max_w / xs[rows["lag"]]
     if soc_final_min is not None:  # the final node's SOC (T_m, if carried, comes after it)
         k = tr.n_variables - tr.n_states + 2
         lbx[k] = max(lbx[k], soc_final_min)
