@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from ebike_ocp.cli import main
-from ebike_ocp.export import CUE_FILES, FORMATS
+from ebike_ocp.export.formats import CUE_FILES, FORMATS
 from ebike_ocp.plan.plan import PLAN_COLUMNS
 from ebike_ocp.routes import load_route
 from ebike_ocp.routes.bundled import bundled_route_path

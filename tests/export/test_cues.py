@@ -14,8 +14,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.export import CueSheet, format_clock, parse_start, plan_sections
-from ebike_ocp.export.sections import CLIMB_GRADE, SHORT_GAP_M, classify_grade
+from ebike_ocp.export.cues import CueSheet, format_clock, parse_start
+from ebike_ocp.export.sections import CLIMB_GRADE, SHORT_GAP_M, classify_grade, plan_sections
 from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
 from ebike_ocp.routes.climbs import find_climbs
 

@@ -112,7 +112,7 @@ def test_the_error_listener_catches_a_failing_script(page) -> None:
 
 def test_printed_cue_sheet_fits_one_a4_page(page, tmp_path: Path) -> None:
     """40 sections (more than the century's 25) print on one A4 page from Chromium."""
-    from ebike_ocp.export import CueSheet
+    from ebike_ocp.export.cues import CueSheet
 
     from .test_cues import synthetic_plan
 

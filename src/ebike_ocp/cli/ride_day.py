@@ -13,7 +13,7 @@ import typer
 
 from ebike_ocp.day import RideStart, daylight_at, parse_start_spec, resolve_start
 from ebike_ocp.errors import InputError
-from ebike_ocp.export import CueSheet
+from ebike_ocp.export.cues import CueSheet
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
