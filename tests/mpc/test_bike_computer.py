@@ -75,7 +75,7 @@ def test_the_strategy_is_shown_every_field_of_the_observation_as_it_was() -> Non
     wind are the simulator's (a field added to Observation must be added there too)."""
     import dataclasses
 
-    from ebike_ocp.sim.simulator import Observation
+    from ebike_ocp.sim.strategy import Observation
 
     class Keep(Spy):
         def control(self, obs):

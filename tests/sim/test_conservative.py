@@ -18,7 +18,7 @@ from ebike_ocp.sim import (
     simulate,
 )
 from ebike_ocp.sim.cadence_table import CadenceTable
-from ebike_ocp.sim.simulator import StrategyContext
+from ebike_ocp.sim.strategy import StrategyContext
 
 CFG = ConservativeConfig()
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 from ebike_ocp.model import pedal_force_n, power_limit_force_n
 from ebike_ocp.mpc.estimator import SofEstimator
 from ebike_ocp.params import Params
-from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
+from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
 
 class BikeComputer:

@@ -16,17 +16,7 @@ if TYPE_CHECKING:
     from ebike_ocp.sim.curves import Curve
     from ebike_ocp.sim.energy import EnergyAccount, energy_account
     from ebike_ocp.sim.registry import STRATEGY_NAMES, simulate_strategy
-    from ebike_ocp.sim.simulator import (
-        DID_NOT_FINISH,
-        FINISHED,
-        Command,
-        Observation,
-        SimResult,
-        SimSettings,
-        Strategy,
-        StrategyContext,
-        simulate,
-    )
+    from ebike_ocp.sim.simulator import DID_NOT_FINISH, FINISHED, SimResult, SimSettings, simulate
     from ebike_ocp.sim.strategies import (
         AggressiveConfig,
         AggressiveStrategy,
@@ -38,14 +28,15 @@ if TYPE_CHECKING:
         PlanFollower,
         calibrate_even_assist,
     )
+    from ebike_ocp.sim.strategy import Command, Observation, Strategy, StrategyContext
 
 _EXPORTS = exports_of({
     "ebike_ocp.sim.curves": ["Curve"],
     "ebike_ocp.sim.cadence_table": ["CadenceTable"],
     "ebike_ocp.sim.energy": ["EnergyAccount", "energy_account"],
-    "ebike_ocp.sim.simulator": ["DID_NOT_FINISH", "FINISHED", "Command", "Observation",
-                                "SimResult", "SimSettings", "Strategy", "StrategyContext",
+    "ebike_ocp.sim.simulator": ["DID_NOT_FINISH", "FINISHED", "SimResult", "SimSettings",
                                 "simulate"],
+    "ebike_ocp.sim.strategy": ["Command", "Observation", "Strategy", "StrategyContext"],
     "ebike_ocp.sim.strategies": ["AggressiveConfig", "AggressiveStrategy", "ConservativeConfig",
                                  "ConservativeStrategy", "EvenConfig", "EvenPacingStrategy",
                                  "FollowerConfig", "PlanFollower", "calibrate_even_assist"],

@@ -1,12 +1,15 @@
-"""The forward simulator: any :class:`Strategy` rides a route on the shared model, in time.
+"""The forward simulator: any :class:`~ebike_ocp.sim.strategy.Strategy` rides a route on the
+shared model, in time.
 
-Each step of ``SimSettings.dt_s`` seconds the strategy sees an :class:`Observation` (position,
-time, measured speed, SOF estimate, SOC, the grade under the wheels and, if it is allowed, the
-route) and returns a :class:`Command` (rider power or pedal force, motor power at the wheel,
-brake). The simulator turns the command into forces, clips what the rider or the motor cannot
-deliver (:func:`ebike_ocp.model.clip_actuators`, and counts the clipped steps), and advances the
-plant by one :meth:`ebike_ocp.sim.step.BikePlant.step` (the forces held, Eq. 1-6 with the explicit
-midpoint rule). The ride loop of :func:`simulate` is: decide (ask and clip), land on the output
+Each step of ``SimSettings.dt_s`` seconds the strategy sees an
+:class:`~ebike_ocp.sim.strategy.Observation` (position, time, measured speed, SOF estimate,
+SOC, the grade under the wheels and, if it is allowed, the route) and returns a
+:class:`~ebike_ocp.sim.strategy.Command` (rider power or pedal force, motor power at the
+wheel, brake). The simulator turns the command into forces, clips what the rider or the motor
+cannot deliver (:func:`ebike_ocp.model.clip_actuators`, and counts the clipped steps), and
+advances the plant by one :meth:`ebike_ocp.sim.step.BikePlant.step` (the forces held, Eq. 1-6
+with the explicit midpoint rule). The ride loop of :func:`simulate` is: decide (ask and clip),
+land on the output
 grid, step, book (counters, energies, log), handle stops and stalls.
 
 Eq. 1 is used in its force form, so the bicycle may stop: the rider's force at the ground is
@@ -25,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -57,6 +60,7 @@ from ebike_ocp.plan.table import make_plan_table
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.cadence_table import CadenceTable
 from ebike_ocp.sim.step import Action, BikePlant, RideState, StepOutcome
+from ebike_ocp.sim.strategy import Command, Observation, Strategy, StrategyContext
 
 FINISHED = Status.FINISHED.value
 DID_NOT_FINISH = Status.DID_NOT_FINISH.value
@@ -99,64 +103,6 @@ class SimSettings:
         if not (self.max_time_s > 0 and self.max_stall_s > 0 and self.stall_detect_s > 0
                 and self.stall_rest_s >= 0):
             raise InputError("max_time_s, max_stall_s and stall_detect_s must be positive")
-
-
-@dataclass(frozen=True)
-class Observation:
-    """What a strategy knows at one step. ``route`` is None unless the strategy may see it."""
-
-    t_s: float
-    x_m: float
-    v_mps: float
-    sof: float
-    soc: float
-    grade: float
-    headwind_mps: float
-    cadence_radps: float
-    gear_ratio: float
-    f_max_n: float
-    route: Route | None = None
-
-
-@dataclass(frozen=True)
-class Command:
-    """A strategy's request for one step.
-
-    Give the rider's effort either as crank power ``p_rider_w`` or as pedal force
-    ``f_rider_n`` (not both). ``p_em_w`` is the motor's power at the wheel (> 0 assist,
-    < 0 regeneration); ``brake_n`` the brake force; ``rest`` marks a rider who chooses to rest.
-    """
-
-    p_rider_w: float | None = None
-    f_rider_n: float | None = None
-    p_em_w: float = 0.0
-    brake_n: float = 0.0
-    rest: bool = False
-    mode: str = ""
-    assist_mode: str | None = None  # the assist mode the rider has set (None: the bike's)
-
-
-@dataclass(frozen=True)
-class StrategyContext:
-    """Given to a strategy once, before the ride."""
-
-    params: Params
-    total_distance_m: float
-    dt_s: float
-    cadence: CadenceTable
-    route: Route | None = None
-
-
-@runtime_checkable
-class Strategy(Protocol):
-    """Anything that rides: ``name``, ``sees_route`` (terrain preview), ``reset``, ``control``."""
-
-    name: str
-    sees_route: bool
-
-    def reset(self, ctx: StrategyContext) -> None: ...
-
-    def control(self, obs: Observation) -> Command: ...
 
 
 @dataclass

@@ -26,7 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ebike_ocp.model import pedal_force_n
-from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
+from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
 PEDAL, REST = "pedal", "rest"
 IDLE, ASSIST, GENERATE = "idle", "assist", "generate"

@@ -24,7 +24,7 @@ from ebike_ocp.model import (
     wheel_force_n,
 )
 from ebike_ocp.sim.curves import Curve
-from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
+from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
 
 def _c_sof() -> Curve:

@@ -30,15 +30,8 @@ from ebike_ocp.model import (
 )
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route
-from ebike_ocp.sim.simulator import (
-    Command,
-    Observation,
-    SimResult,
-    SimSettings,
-    Strategy,
-    StrategyContext,
-    simulate,
-)
+from ebike_ocp.sim.simulator import SimResult, SimSettings, simulate
+from ebike_ocp.sim.strategy import Command, Observation, Strategy, StrategyContext
 
 
 @dataclass(frozen=True)

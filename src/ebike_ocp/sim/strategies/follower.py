@@ -18,7 +18,7 @@ import numpy as np
 from ebike_ocp.errors import InputError
 from ebike_ocp.model import drive_force_n, rider_power_for_wheel_w
 from ebike_ocp.plan.plan import Plan
-from ebike_ocp.sim.simulator import Command, Observation, StrategyContext
+from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
 
 @dataclass(frozen=True)
