@@ -37,7 +37,7 @@ from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import DpStats, RideFigures
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.summary import CommonFigures, PlanSummary
-from ebike_ocp.plan.table import make_plan_table
+from ebike_ocp.plan.table import make_plan_table, ride_columns
 from ebike_ocp.routes import Route
 
 if TYPE_CHECKING:
@@ -397,27 +397,15 @@ def solve_mesh_dp(
     ride, value, t1 = res.ride, res.value, res.backward_end_s
 
     x_rows, states, controls, elevation, grade, headwind = _ride_rows(mesh, ride)
-    t, v, sof, soc = states.T
-    p_rider, p_em, brake = controls.T
-    p_command = np.maximum(p_em, 0.0)
+    columns = ride_columns(states, controls)
+    v = columns["v_mps"][:-1]  # each row's speed
+    p_command = np.maximum(columns["p_em_w"], 0.0)
     # the command, as the drive delivers it at each row's speed (an e-bike's cut-off)
-    p_em = np.where(p_em > 0.0, p_em * motor_model(params).command_fade(v[:-1]), p_em)
+    columns["p_em_w"] = motor_model(params).faded_command_w(columns["p_em_w"], v)
     cadence = CADENCE_MODELS[settings.drivetrain]
     plan_table = make_plan_table(
-        distance_m=x_rows,
-        elevation_m=elevation,
-        grade=grade,
-        time_s=t,
-        v_mps=v,
-        sof=sof,
-        soc=soc,
-        p_rider_w=p_rider,
-        p_em_w=p_em,
-        brake_n=brake,
-        cadence_radps=cadence(v[:-1], params),
-        params=params,
-        headwind_mps=headwind,
-    )
+        distance_m=x_rows, elevation_m=elevation, grade=grade, headwind_mps=headwind,
+        **columns, cadence_radps=cadence(v, params), params=params)
     dp_stats = DpStats(
         solver="grid dynamic programming (numba)",
         dp_value_s=res.v_start,

@@ -22,10 +22,10 @@ def distance_rates(
 ) -> np.ndarray:
     """d/dx of y = (t, v, SOF, SOC) under held controls (numpy; y may be (4,) or (4, batch)).
     ``fade_assist``: ``p_em_w`` is the motor's command, its assist faded by the drive's
-    cut-off at each speed (``MotorModel.command_fade``; the DP's forward pass)."""
+    cut-off at each speed (``MotorModel.faded_command_w``; the DP's forward pass)."""
     v = np.maximum(y[1], V_FLOOR_MPS)
     if fade_assist:
-        p_em_w = np.where(p_em_w > 0.0, p_em_w * motor_model(p).command_fade(v), p_em_w)
+        p_em_w = motor_model(p).faded_command_w(p_em_w, v)
     # y[0] is the time since the start: a rider with a long-ride decline reads it
     r = time_rates(v, y[2], y[3], p_rider_w, p_em_w, brake_n, cadence(v, p), grade,
                    headwind_mps, p, rider=rider, elapsed_s=y[0])

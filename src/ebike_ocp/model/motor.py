@@ -17,6 +17,8 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
+import numpy as np
+
 from ebike_ocp.errors import named
 from ebike_ocp.model.assist import (
     assist_speed_factor,
@@ -60,6 +62,12 @@ class MotorModel(ABC):
         (numpy or CasADi). 1: none; an e-bike's assist cut-off fades it to 0. The NLP carries
         such a limit in its dynamics (the command times this), not as a path constraint."""
         return 1.0
+
+    def faded_command_w(self, p_em_w: Any, v_mps: Any) -> Any:
+        """The motor's power at the wheel, W, for the command ``p_em_w`` (> 0 assist, < 0
+        regeneration) at speed ``v_mps``, m/s (numpy only): an assist faded by
+        :meth:`command_fade`, a regeneration as commanded."""
+        return np.where(p_em_w > 0.0, p_em_w * self.command_fade(v_mps), p_em_w)
 
     @property
     def fades_with_speed(self) -> bool:

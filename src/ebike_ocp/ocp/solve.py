@@ -46,7 +46,7 @@ from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import NlpStats, RideFigures
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.summary import CommonFigures, PlanSummary
-from ebike_ocp.plan.table import make_plan_table
+from ebike_ocp.plan.table import make_plan_table, ride_columns
 from ebike_ocp.routes import Route
 from ebike_ocp.support import progress
 
@@ -682,21 +682,13 @@ def make_plan(
     p_em = p_mot - p_gen
     dt = travel_time_s(v[:-1], parts["collocation"][0], tr.scheme, mesh.h_m)
     time_s = np.concatenate([[0.0], np.cumsum(dt)])
+    # the states and controls in the order every method's rows share (plan.table)
+    states = np.column_stack([time_s, v, sof, soc])
+    controls = np.column_stack([p_rider, p_em, brake])
     table = make_plan_table(
-        distance_m=mesh.nodes_m,
-        elevation_m=mesh.elevation_m,
-        grade=mesh.grade,
-        time_s=time_s,
-        v_mps=v,
-        sof=sof,
-        soc=soc,
-        p_rider_w=p_rider,
-        p_em_w=p_em,
-        brake_n=brake,
-        cadence_radps=smooth_cadence_radps(v[:-1], p),
-        params=p,
-        headwind_mps=mesh.headwind_mps,
-    )
+        distance_m=mesh.nodes_m, elevation_m=mesh.elevation_m, grade=mesh.grade,
+        headwind_mps=mesh.headwind_mps, **ride_columns(states, controls),
+        cadence_radps=smooth_cadence_radps(v[:-1], p), params=p)
     heat = motor_heat_columns(tr, parts)
     if heat:
         table = table.assign(motor_temp_c=heat.pop("motor_temp_c"))

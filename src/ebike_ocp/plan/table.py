@@ -19,6 +19,21 @@ def _per_node(segment_values: np.ndarray) -> np.ndarray:
     return np.append(seg, seg[-1])
 
 
+#: A ride's states as the plan table names them, in the model's order y = (t, v, SOF, SOC)
+#: (s, m/s, -, -), and its controls (rider crank power W, motor power at the wheel W, brake N).
+STATE_COLUMNS = ("time_s", "v_mps", "sof", "soc")
+CONTROL_COLUMNS = ("p_rider_w", "p_em_w", "brake_n")
+
+
+def ride_columns(states: np.ndarray, controls: np.ndarray) -> dict[str, np.ndarray]:
+    """The plan table's state and control columns of ``states`` (N+1 rows of
+    :data:`STATE_COLUMNS`) and ``controls`` (N or N+1 rows of :data:`CONTROL_COLUMNS`), as
+    :func:`make_plan_table` takes them."""
+    states, controls = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
+    return {**dict(zip(STATE_COLUMNS, states.T, strict=True)),
+            **dict(zip(CONTROL_COLUMNS, controls.T, strict=True))}
+
+
 def make_plan_table(
     *,
     distance_m: np.ndarray,

@@ -56,7 +56,7 @@ from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import RideFigures, SimStats
 from ebike_ocp.plan.status import Status
 from ebike_ocp.plan.summary import CommonFigures, PlanSummary
-from ebike_ocp.plan.table import make_plan_table
+from ebike_ocp.plan.table import make_plan_table, ride_columns
 from ebike_ocp.routes import Route
 from ebike_ocp.sim.cadence_table import CadenceTable
 from ebike_ocp.sim.step import Action, BikePlant, RideState, StepOutcome
@@ -473,20 +473,11 @@ def _make_plan(
         arr[-1, 0] = max(x_end, arr[0, 0] + 1e-6)
         arr[-1, 1] = max(t_end, arr[0, 1] + 1e-6)
     x_nodes = arr[:, 0]
+    # the rows: distance, the states (t, v, SOF, SOC), the controls, cadence, motor temperature
     table = make_plan_table(
-        distance_m=x_nodes,
-        elevation_m=route.elevation_at(x_nodes),
-        grade=route.segment_grades(x_nodes),
-        time_s=arr[:, 1],
-        v_mps=arr[:, 2],
-        sof=arr[:, 3],
-        soc=arr[:, 4],
-        p_rider_w=arr[:, 5],
-        p_em_w=arr[:, 6],
-        brake_n=arr[:, 7],
-        cadence_radps=arr[:, 8],
-        params=p,
-    )
+        distance_m=x_nodes, elevation_m=route.elevation_at(x_nodes),
+        grade=route.segment_grades(x_nodes), **ride_columns(arr[:, 1:5], arr[:, 5:8]),
+        cadence_radps=arr[:, 8], params=p)
     table["motor_temp_c"] = arr[:, 9]  # the motor's windings, ridden (model.motor_thermal)
     common = CommonFigures(f"sim:{strategy.name}", status, RideFigures(
         travel_time_s=float(t_end), final_soc=float(table["soc"].iloc[-1]),
