@@ -20,9 +20,9 @@ if TYPE_CHECKING:
     from ebike_ocp.dp.table import TABLE_FORMAT, Decision, DPTable, interpolate
 
 _EXPORTS = exports_of({
+    "ebike_ocp.dp.backward_pass": ["backward"],
     "ebike_ocp.dp.grid": ["StateGrid", "check_memory", "memory_estimate_mb"],
     "ebike_ocp.dp.settings": ["DPSettings"],
-    "ebike_ocp.dp.backward_pass": ["backward"],
     "ebike_ocp.dp.solve": ["STAGES", "DPResult", "forward", "solve_mesh_dp", "solve_route_dp"],
     "ebike_ocp.dp.table": ["TABLE_FORMAT", "Decision", "DPTable", "interpolate"],
 })

@@ -31,16 +31,16 @@ if TYPE_CHECKING:
     from ebike_ocp.sim.strategy import Command, Observation, Strategy, StrategyContext
 
 _EXPORTS = exports_of({
-    "ebike_ocp.sim.curves": ["Curve"],
     "ebike_ocp.sim.cadence_table": ["CadenceTable"],
+    "ebike_ocp.sim.curves": ["Curve"],
     "ebike_ocp.sim.energy": ["EnergyAccount", "energy_account"],
+    "ebike_ocp.sim.registry": ["STRATEGY_NAMES", "simulate_strategy"],
     "ebike_ocp.sim.simulator": ["DID_NOT_FINISH", "FINISHED", "SimResult", "SimSettings",
                                 "simulate"],
-    "ebike_ocp.sim.strategy": ["Command", "Observation", "Strategy", "StrategyContext"],
     "ebike_ocp.sim.strategies": ["AggressiveConfig", "AggressiveStrategy", "ConservativeConfig",
                                  "ConservativeStrategy", "EvenConfig", "EvenPacingStrategy",
                                  "FollowerConfig", "PlanFollower", "calibrate_even_assist"],
-    "ebike_ocp.sim.registry": ["STRATEGY_NAMES", "simulate_strategy"],
+    "ebike_ocp.sim.strategy": ["Command", "Observation", "Strategy", "StrategyContext"],
 })
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
