@@ -25,10 +25,10 @@ from ebike_ocp.metrics.followable import rider_power_steps
 from ebike_ocp.ocp import solve_route
 from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import DEFAULT_RIDER, load_rider
-from ebike_ocp.support.durations import format_duration
 from ebike_ocp.report import save_figure
 from ebike_ocp.routes import load_route
 from ebike_ocp.sim import simulate_strategy
+from ebike_ocp.support.durations import format_duration
 
 ROUTE = "mt-tam-climb"
 LIMITS = {"rider_step_max_w": 50.0, "climb_min_power_w": 50.0}

@@ -26,10 +26,10 @@ from ebike_ocp.model.motor_thermal import temperature_series_c, thermal_of
 from ebike_ocp.ocp import solve_route
 from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import DEFAULT_RIDER, load_rider
-from ebike_ocp.support.durations import format_duration
 from ebike_ocp.report import save_figure
 from ebike_ocp.routes import load_route
 from ebike_ocp.sim import PlanFollower, simulate
+from ebike_ocp.support.durations import format_duration
 
 ROUTE = "mt-tam-climb"
 

@@ -6,10 +6,11 @@ Counted on every plan's rows, whatever the method: the jumps of rider power of m
 drop to zero on a climb (grade over :data:`CLIMB_GRADE`). Where the parameters limit the steps
 (``limits.rider_step_max_w``, ``limits.climb_min_power_w``), the NLP enforces them
 (``ocp.transcription``: a path constraint on each interval's rider power and the one before
-it; the MPC's re-plans are that NLP, stepping from the last plan's power). The DP's state has no previous power: its forward pass
-chooses, among the value function's candidate rides of each stage, the fastest one whose steps
-keep within the limits (:func:`step_excess_w`). The simulator limits the rate at which its
-rider changes power, whatever the strategy asks (the same allowance, row to row).
+it; the MPC's re-plans are that NLP, stepping from the last plan's power). The DP's state has
+no previous power: its forward pass chooses, among the value function's candidate rides of each
+stage, the fastest one whose steps keep within the limits (:func:`step_excess_w`). The
+simulator limits the rate at which its rider changes power, whatever the strategy asks (the
+same allowance, row to row).
 """
 
 from __future__ import annotations
