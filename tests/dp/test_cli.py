@@ -51,6 +51,9 @@ def test_validation_report_small(route_csv, params, tmp_path):
     md = paths["report.md"].read_text()
     assert "grid convergence" in md and "mesh refinement" in md and "re-integration" in md
     assert "Bike **paper**; goal fastest ride (both methods)." in md  # issue 13, item 5
+    # the NLP's mesh as it was: its first mesh's intervals, not a nominal "dx 125 m"
+    first = v.nlp.summary["mesh_refinement"][0]["n_intervals"]
+    assert f"the NLP on a first mesh of {first:,} intervals" in md
     html = paths["report.html"].read_text()
     assert "data:image/png;base64," in html and 'src="fig/' not in html
     assert (tmp_path / "val" / "fig" / "trajectories.png").is_file()

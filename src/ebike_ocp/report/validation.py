@@ -134,6 +134,18 @@ def _tables(v: Validation) -> list[tuple[str, list[str], list[list[str]]]]:
     ]
 
 
+def _nlp_mesh(v: Validation) -> str:
+    """The NLP's mesh in words: its first mesh (intervals, mean length) and what the
+    refinement along the road made of it."""
+    s = v.nlp.summary
+    rounds = s.get("mesh_refinement") or [{"n_intervals": s["n_intervals"]}]
+    first = int(rounds[0]["n_intervals"])
+    text = f"a first mesh of {first:,} intervals (mean {v.distance_m / first:.0f} m)"
+    if int(s["n_intervals"]) != first:
+        text += f" refined along the road to {int(s['n_intervals']):,}"
+    return text
+
+
 def _intro(v: Validation) -> list[str]:
     ebike = v.nlp.summary.get("ebike", {}).get("name", "?")
     goal = v.nlp.summary.get("goal", {}).get("description", "goal fastest ride")
@@ -143,9 +155,8 @@ def _intro(v: Validation) -> list[str]:
         f"Route **{v.route}**: {v.distance_m / 1000:.1f} km, {v.climbing_m:.0f} m climbing. "
         f"DP travel time {format_duration(v.dp.travel_time_s)} against the NLP's "
         f"{format_duration(v.nlp.travel_time_s)}: gap **{100 * v.gap:+.3f} %** at the paper's "
-        f"grid (dV 0.44 m/s, dSOF 0.042, dSOC 0.024; the NLP on the paper's dx 125 m mesh, "
-        f"refined along the road, the DP on stages of {v.dp.summary['dx_m']:.0f} m, both "
-        "ridden on the route at 10 m).",
+        f"grid (dV 0.44 m/s, dSOF 0.042, dSOC 0.024; the NLP on {_nlp_mesh(v)}, the DP on "
+        f"stages of {v.dp.summary['dx_m']:.0f} m, both ridden on the route at 10 m).",
         "",
         "Both solve the same problem on the same road with the same cap: smooth drivetrain, "
         "the route at 10 m, v <= v_max along it (the NLP refines its mesh on the road's edges "
