@@ -3,6 +3,8 @@ starting point; and the refinement's cut of an interval over the cap at every ro
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -111,3 +113,51 @@ def test_a_failed_start_from_the_coarse_mesh_falls_back_and_is_counted(
     assert first["warm_start"] == "initial guess (from the coarse mesh failed)"
     # the failed start's iterations are counted with the fallback's
     assert first["iterations"] > spent[0]
+
+
+def test_a_failed_terrain_mesh_is_solved_again_on_the_uniform_one(
+        climb_route: Route, cp_params: Params, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The first mesh's solve failing short of a proof of infeasibility (IPOPT's iteration
+    limit: the EU pedelec with a cut-off taper of 1 km/h) is solved again on the uniform mesh
+    from the initial guess, and the summary says so and counts the failed attempt's work."""
+    from ebike_ocp.ocp import solve as solve_module
+
+    real = solve_module._first_pass
+    calls: list[str] = []
+
+    def failing_terrain(*args: Any) -> Any:
+        settings = args[2]
+        mesh, solvers, passed, start = real(*args)
+        calls.append(settings.first_mesh)
+        if settings.first_mesh == "terrain":
+            passed.raw["stats"] = {**passed.raw["stats"], "success": False}
+            passed.raw["return_status"] = "Maximum_Iterations_Exceeded"
+        return mesh, solvers, passed, start
+
+    monkeypatch.setattr(solve_module, "_first_pass", failing_terrain)
+    plan = solve_route(climb_route, cp_params, OcpSettings(refine_rounds=0)).plan
+    assert calls == ["terrain", "uniform"]
+    fb = plan.summary["first_mesh_fallback"]
+    assert fb["return_status"] == "Maximum_Iterations_Exceeded" and fb["iterations"] > 0
+    assert plan.converged and "coarse_start" not in plan.summary
+    assert plan.summary["mesh_refinement"][0]["warm_start"] == "initial guess"
+    rounds = plan.summary["mesh_refinement"]
+    assert plan.summary["iterations_total"] == fb["iterations"] + sum(
+        r["iterations"] for r in rounds)
+
+
+@pytest.mark.parametrize(("status", "first_mesh", "retried"), [
+    ("Maximum_Iterations_Exceeded", "terrain", True),
+    ("Restoration_Failed", "terrain", True),
+    ("Infeasible_Problem_Detected", "terrain", False),  # a proof: the reason is reported
+    ("Solve_Succeeded", "terrain", False),
+    ("Maximum_Iterations_Exceeded", "uniform", False),  # nothing to fall back to
+])
+def test_which_failures_fall_back(status: str, first_mesh: str, retried: bool) -> None:
+    from ebike_ocp.ocp.solve import _Pass, _terrain_failure
+
+    raw = {"stats": {"success": status == "Solve_Succeeded"}, "return_status": status,
+           "solve_time_s": 1.0}
+    passed = _Pass(raw, 1000, None, 0.1)
+    got = _terrain_failure(passed, None, OcpSettings(first_mesh=first_mesh), None)
+    assert (got is not None) == retried

@@ -148,6 +148,18 @@ def _start_from(rte: Any, params: Any, from_ride: Path | None, soc: float | None
     return rte, params, None, rte
 
 
+def _pass_notes(s: dict) -> list[str]:
+    """What the passes' summary says a reader should know: a refinement stopped by its
+    budget, a terrain first mesh that failed and was solved again on the uniform one."""
+    notes = [s["mesh_refinement_stopped"]] if "mesh_refinement_stopped" in s else []
+    fb = s.get("first_mesh_fallback")
+    if fb is not None:
+        notes.append(f"the terrain first mesh did not converge (IPOPT {fb['return_status']}, "
+                     f"{fb['iterations']} iterations, {fb['solve_time_s']:.0f} s): solved "
+                     "again on the uniform mesh from the initial guess")
+    return notes
+
+
 def _report(s: dict, ride: Any = None) -> None:
     """The lines of the plan's summary ``s`` on stdout (``ride``: the partial ride of
     --from-ride, whose finish is told)."""
@@ -167,8 +179,8 @@ def _report(s: dict, ride: Any = None) -> None:
         f"{s.get('iterations_total', s['iterations'])} iterations, "
         f"constraint violation {s['constraint_violation']:.1e})"
     )
-    if "mesh_refinement_stopped" in s:
-        typer.echo(f"note: {s['mesh_refinement_stopped']}")
+    for note in _pass_notes(s):
+        typer.echo(f"note: {note}")
     sec = s.get("secondary_criterion", {})
     if "time_cost_s" in sec:
         typer.echo(

@@ -166,6 +166,12 @@ def solve_route(
     x_initial = np.array([init.v_mps, init.sof, init.soc])
     mesh, solvers, passed, start = _first_pass(route, params, settings, road, x_initial,
                                                first_solve)
+    fallback = _terrain_failure(passed, start, settings, first_solve)
+    if fallback is not None:  # the uniform first mesh from the initial guess, as --accurate
+        progress.report("mesh pass", 1, None, "the terrain mesh failed: the uniform mesh")
+        settings = dataclasses.replace(settings, first_mesh="uniform", coarse_start_every=1)
+        mesh, solvers, passed, start = _first_pass(route, params, settings, road, x_initial,
+                                                   None)
     rounds: list[dict[str, Any]] = []
     refinements = 0
     stopped: str | None = None
@@ -201,11 +207,32 @@ def solve_route(
     raw = passed.raw
     if settings.measure_secondary_cost and plan.converged:
         secondary_cost(plan, solvers, mesh, raw, route, x_initial, settings, passed.reference)
-    report_passes(plan, rounds, mesh, passed, stopped, None if start is None else start.record)
+    report_passes(plan, rounds, mesh, passed, stopped, None if start is None else start.record,
+                  fallback)
     result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], solvers.tr, mesh)
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
     return result
+
+
+def _terrain_failure(passed: _Pass, start: CoarseStart | None, settings: OcpSettings,
+                     first_solve: FirstSolve | None) -> dict[str, Any] | None:
+    """The record of a terrain first mesh whose solve failed without a proof of
+    infeasibility (e.g. IPOPT's iteration limit: the EU pedelec with a cut-off taper of
+    1 km/h or less, whose solve from the coarse start does not converge while the uniform
+    mesh's from the initial guess does), its coarse start's work included, for the summary;
+    None if it did not fail so."""
+    raw = passed.raw
+    if (first_solve is not None or settings.first_mesh != "terrain"
+            or raw["stats"].get("success", False)
+            or ipopt.status_of(raw["return_status"]) != Status.FAILED.value):
+        return None
+    coarse = {} if start is None else start.record
+    return {"first_mesh": "terrain", "return_status": raw["return_status"],
+            "iterations": passed.iterations + coarse.get("iterations", 0),
+            "build_time_s": passed.build_time_s + coarse.get("build_time_s", 0.0),
+            "solve_time_s": raw["solve_time_s"] + coarse.get("solve_time_s", 0.0),
+            "then": "the uniform first mesh from the initial guess"}
 
 
 def _first_pass(route: Route, params: Params, settings: OcpSettings, road: Road,
@@ -557,13 +584,17 @@ def secondary_cost(plan: Plan, solvers: _Solvers, mesh: MeshInputs, raw: dict[st
 
 
 def report_passes(plan: Plan, rounds: list[dict[str, Any]], mesh: MeshInputs, passed: _Pass,
-                  stopped: str | None, coarse: dict[str, Any] | None = None) -> None:
+                  stopped: str | None, coarse: dict[str, Any] | None = None,
+                  fallback: dict[str, Any] | None = None) -> None:
     """The summary's figures of every pass: the refinement's rounds, iterations and times,
-    with the coarse start's (``coarse_start``) counted in the totals."""
+    with the coarse start's (``coarse_start``) and a failed terrain first mesh's
+    (``first_mesh_fallback``) counted in the totals."""
     s = plan.summary
     if coarse is not None:
         s["coarse_start"] = coarse
-    extra = [] if coarse is None else [coarse]
+    if fallback is not None:
+        s["first_mesh_fallback"] = fallback
+    extra = [r for r in (coarse, fallback) if r is not None]
     if passed.time_reference is not None:
         s["elapsed_time_reference"] = {**passed.time_reference,
                                        "passes_all_meshes": int(sum(
