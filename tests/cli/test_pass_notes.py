@@ -18,3 +18,20 @@ def test_the_fallback_and_the_budget_are_told() -> None:
     assert notes[0] == "the refinement's memory budget"
     assert "did not converge (IPOPT Maximum_Iterations_Exceeded, 1091 iterations, 61 s)" in (
         notes[1]) and "uniform mesh" in notes[1]
+
+
+def test_one_printer_of_the_rider_power_steps_for_every_command() -> None:
+    """optimize and dp print the same line (cli.common.steps_line); dp adds how its method
+    applied the limits where the plan is limited."""
+    from ebike_ocp.cli.common import steps_line
+
+    free = {"rider_power_steps": {"jumps_over_step": 46, "step_w": 50.0,
+                                  "zero_rows_on_climbs": 0, "limited": False, "how": "x"}}
+    assert steps_line({}) is None
+    assert steps_line(free) == steps_line(free, how=True)
+    assert "(not limited: --followable" in str(steps_line(free))
+    limited = {"rider_power_steps": {**free["rider_power_steps"], "limited": True,
+                                     "jumps_over_step": 12, "how": "chosen, not enforced"}}
+    assert steps_line(limited) == ("rider power: 12 jumps over 50 W between rows of steady "
+                                   "grade, 0 rows coasting on climbs")
+    assert str(steps_line(limited, how=True)).endswith("(chosen, not enforced)")

@@ -114,15 +114,18 @@ def attach_rider(summary: dict, spec: RiderSpec, params: Params, ride_s: float) 
     summary["rider"] = rider_summary(spec, params, ride_s)
 
 
-def steps_line(s: dict) -> str | None:
-    """One line of a plan's rider-power steps (``metrics.followable``), or None without."""
+def steps_line(s: dict, *, how: bool = False) -> str | None:
+    """One line of a plan's rider-power steps (``metrics.followable``), or None without;
+    ``how``: where the plan is limited, how the method applied the limits (the DP chooses
+    among its candidates, the NLP enforces them)."""
     r = s.get("rider_power_steps")
     if r is None:
         return None
     fig = (f"rider power: {r['jumps_over_step']} jumps over {r['step_w']:.0f} W between rows "
            f"of steady grade, {r['zero_rows_on_climbs']} rows coasting on climbs")
-    return fig + ("" if r["limited"] else " (not limited: --followable for a plan a rider "
-                                           "can follow)")
+    if not r["limited"]:
+        return fig + " (not limited: --followable for a plan a rider can follow)"
+    return fig + (f" ({r['how']})" if how else "")
 
 
 def intensity_line(s: dict) -> str:

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import echo_inputs
+from ebike_ocp.cli.common import echo_inputs, steps_line
 from ebike_ocp.cli.feedback import is_quiet, notice, progress_bar, set_quiet
 from ebike_ocp.cli.groups import option_group, option_groups
 from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
@@ -178,10 +178,9 @@ def _report(s: dict) -> None:
         f"solve {s['solve_time_s']:.2f} s (backward {s['backward_time_s']:.2f} s, forward "
         f"{s['forward_time_s']:.2f} s)  peak memory {s['peak_memory_mb']:.0f} MB"
     )
-    steps = s.get("rider_power_steps")
-    if steps is not None and steps.get("limited"):
-        typer.echo(f"rider power steps: {steps['how']} ({steps['jumps_over_step']} jumps over "
-                   f"{steps['step_w']:.0f} W at steady grade in this plan)")
+    steps = steps_line(s, how=True)  # the same line as optimize's, with the DP's "how"
+    if steps is not None:
+        typer.echo(steps)
     heat = s.get("motor_heat")
     if heat is not None and not heat.get("modelled", False):
         # the DP's grid is (v, SOF, SOC): the motor's temperature is not a state of it
