@@ -45,3 +45,61 @@ def test_follower_rejects_a_plan_for_another_route(nlp_plan):
     other = Route.from_profile([0.0, 5000.0], [0.0, 0.0])
     with pytest.raises(InputError):
         simulate(other, Params(), PlanFollower(nlp_plan), SimSettings())
+
+
+def _eu_follower(command_w: float, p_em_w: float, p_rider_w: float) -> PlanFollower:
+    """A follower of a two-row plan on the EU pedelec (cut-off 25 km/h, 2 km/h taper,
+    ratio 3.4), its context set."""
+    import pandas as pd
+
+    from ebike_ocp.params import with_ebike
+    from ebike_ocp.plan.plan import Plan
+    from ebike_ocp.sim.cadence_table import CadenceTable
+    from ebike_ocp.sim.strategy import StrategyContext
+
+    p = with_ebike(Params(), "eu-pedelec")
+    from ebike_ocp.plan.plan import PLAN_COLUMNS
+
+    table = pd.DataFrame({c: [0.0, 0.0] for c in PLAN_COLUMNS})
+    table["distance_m"], table["v_mps"] = [0.0, 1000.0], [6.5, 6.5]
+    table["p_rider_w"], table["p_em_w"] = [p_rider_w] * 2, [p_em_w] * 2
+    table["p_motor_command_w"] = [command_w] * 2
+    f = PlanFollower(Plan(table=table, summary={"method": "nlp"}))
+    f.reset(StrategyContext(params=p, total_distance_m=1000.0, dt_s=0.5,
+                            cadence=CadenceTable(p, "smooth")))
+    return f
+
+
+def _observe(v_mps: float):
+    from ebike_ocp.sim.strategy import Observation
+
+    return Observation(t_s=0.0, x_m=500.0, v_mps=v_mps, sof=0.2, soc=0.8, grade=0.03,
+                       headwind_mps=0.0, cadence_radps=9.0, gear_ratio=2.0, f_max_n=900.0)
+
+
+def test_near_the_cut_off_the_follower_holds_the_plans_command_not_its_assist() -> None:
+    """The plan's 300 W command, delivered as 150 W at the row's first instant (6.5 m/s, in
+    the taper), gives the drive's fade at the actual speed: more assist to a bicycle slower
+    than planned, none above the cut-off (less the speed correction, which is small here:
+    the speeds are the plan's but for the test's 0.01 m/s)."""
+    from ebike_ocp.model import motor_model
+
+    follower = _eu_follower(command_w=300.0, p_em_w=150.0, p_rider_w=200.0)
+    fade = motor_model(follower.params).command_fade
+    slow, fast = follower.control(_observe(6.2)), follower.control(_observe(7.0))
+    assert fade(6.2) > fade(6.5) > fade(7.0) == 0.0
+    assert slow.p_em_w is not None and fast.p_em_w is not None
+    assert slow.p_em_w > 300.0 * float(fade(6.5)) + 20.0  # more than the row's 150 W
+    assert fast.p_em_w == 0.0  # above 25 km/h the drive gives nothing
+
+
+def test_what_the_motor_cannot_take_goes_to_the_rider() -> None:
+    """A slower bicycle at the assist ratio's limit: the motor is held at 3.4 x eta x rider
+    power, and the rest of the speed correction goes to the rider (before: to a motor
+    capped only at its peak, which the drive then clipped, and the correction was lost)."""
+    follower = _eu_follower(command_w=0.0, p_em_w=200.0, p_rider_w=65.0)
+    p = follower.params
+    cmd = follower.control(_observe(5.5))  # 1 m/s slower than planned, far below the cut-off
+    cap = 3.4 * p.bike.drivetrain_efficiency * 65.0
+    assert cmd.p_em_w == pytest.approx(cap)
+    assert cmd.p_rider_w is not None and cmd.p_rider_w > 65.0 + 50.0

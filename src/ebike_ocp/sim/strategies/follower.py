@@ -3,7 +3,13 @@
 At each step the plan's controls of the segment the bicycle is on are applied as they stand
 (rider power, motor power, brake), and a proportional correction pulls the speed towards the
 plan's speed at this position: the force m (v_plan - v) / tau goes to the motor first, and
-what the motor cannot take to the rider (more power, or less, then the brake). A plan bounded
+what the motor cannot take at this speed and rider power (its peak, an e-bike's assist ratio
+and cut-off: ``MotorModel.motoring_limit_w``) to the rider (more power, or less, then the
+brake). On a bike whose assist fades at a cut-off the plan's motor *command* is held and
+faded at the actual speed, as the drive does and as the plan's own physics does
+(``MotorModel.faded_command_w``), not the assist the plan delivers at the row's first
+instant: near the cut-off a slower bicycle gets more assist, a faster one less (the EU
+pedelec's climb plan ridden: +2.1 % of travel time before, +0.35 % since). A plan bounded
 in the rider's effort (``--effort``) is ridden with the rider's power targets held and the
 motor alone tracking the speed (``FollowerConfig.for_plan``).
 """
@@ -16,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.model import drive_force_n, rider_power_for_wheel_w
+from ebike_ocp.model import drive_force_n, motor_model, rider_power_for_wheel_w
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
@@ -59,6 +65,9 @@ class PlanFollower:
         self.pr = [float(v) for v in t["p_rider_w"]]
         self.pem = [float(v) for v in t["p_em_w"]]
         self.fb = [float(v) for v in t["brake_n"]]
+        # the motor's command over each row's segment, where the plan has one (a cut-off)
+        self.command = ([float(v) for v in t["p_motor_command_w"]]
+                        if "p_motor_command_w" in t else None)
         # the plan's assist mode per row, set on the display as the rider goes (None: none)
         self.modes = [str(m) for m in t["assist_mode"]] if "assist_mode" in t else None
         if len(self.x) < 2 or np.any(np.diff(self.x) <= 0):
@@ -66,6 +75,7 @@ class PlanFollower:
 
     def reset(self, ctx: StrategyContext) -> None:
         self.params = ctx.params
+        self.motor = motor_model(ctx.params)
         if self.modes is not None:
             known = {"off", *ctx.params.motor.assist_mode_names}
             unknown = sorted(set(self.modes) - known)
@@ -88,6 +98,8 @@ class PlanFollower:
         f = (obs.x_m - self.x[i]) / (self.x[i + 1] - self.x[i])
         v_ref = self.v[i] + min(max(f, 0.0), 1.0) * (self.v[i + 1] - self.v[i])
         p_r, p_em, brake = self.pr[i], self.pem[i], self.fb[i]
+        if self.command is not None and self.motor.fades_with_speed and self.command[i] > 0.0:
+            p_em = float(self.motor.faded_command_w(self.command[i], max(obs.v_mps, 0.0)))
         if cfg.tau_s <= 0.0:
             return Command(p_rider_w=p_r, p_em_w=p_em, brake_n=brake, mode="feed-forward",
                            assist_mode=self.modes[i] if self.modes else None)
@@ -95,8 +107,8 @@ class PlanFollower:
         # a proportional correction: the wheel power that closes the speed error in tau_s
         # (a controller gain of mass / tau, not a force balance: the plan holds the rest)
         d_p = p.total_mass_kg * (v_ref - obs.v_mps) / cfg.tau_s * v_eff
-        motor = p.motor
-        p_em_new = min(max(p_em + d_p, -motor.p_regen_max_w), motor.p_motoring_max_w)
+        cap_w = float(self.motor.motoring_limit_w(v_eff, p_r))
+        p_em_new = min(max(p_em + d_p, -p.motor.p_regen_max_w), cap_w)
         if obs.soc <= 0.0:
             p_em_new = min(p_em_new, 0.0)
         rest = d_p - (p_em_new - p_em)
