@@ -8,6 +8,7 @@ from ebike_ocp.checks.reintegration import constraint_report
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.sim import PlanFollower, SimSettings, energy_account, simulate
+from ebike_ocp.sim.strategies.follower import FollowerConfig
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +48,8 @@ def test_follower_rejects_a_plan_for_another_route(nlp_plan):
         simulate(other, Params(), PlanFollower(nlp_plan), SimSettings())
 
 
-def _eu_follower(command_w: float, p_em_w: float, p_rider_w: float) -> PlanFollower:
+def _eu_follower(command_w: float, p_em_w: float, p_rider_w: float, soc: float = 0.8,
+                 config: FollowerConfig | None = None) -> PlanFollower:
     """A follower of a two-row plan on the EU pedelec (cut-off 25 km/h, 2 km/h taper,
     ratio 3.4), its context set."""
     import pandas as pd
@@ -64,7 +66,8 @@ def _eu_follower(command_w: float, p_em_w: float, p_rider_w: float) -> PlanFollo
     table["distance_m"], table["v_mps"] = [0.0, 1000.0], [6.5, 6.5]
     table["p_rider_w"], table["p_em_w"] = [p_rider_w] * 2, [p_em_w] * 2
     table["p_motor_command_w"] = [command_w] * 2
-    f = PlanFollower(Plan(table=table, summary={"method": "nlp"}))
+    table["soc"] = [soc, soc]
+    f = PlanFollower(Plan(table=table, summary={"method": "nlp"}), config)
     f.reset(StrategyContext(params=p, total_distance_m=1000.0, dt_s=0.5,
                             cadence=CadenceTable(p, "smooth")))
     return f
@@ -103,3 +106,21 @@ def test_what_the_motor_cannot_take_goes_to_the_rider() -> None:
     cap = 3.4 * p.bike.drivetrain_efficiency * 65.0
     assert cmd.p_em_w == pytest.approx(cap)
     assert cmd.p_rider_w is not None and cmd.p_rider_w > 65.0 + 50.0
+
+
+@pytest.mark.parametrize(("plan_soc", "more_assist"), [(0.82, False), (0.78, True)])
+def test_the_battery_is_held_to_the_plans_budget(plan_soc: float, more_assist: bool) -> None:
+    """The measured SOC 0.80 where the plan has 0.82: 2 % of the 482 Wh drawn ahead of the
+    plan, given back over the next 2 km by less assist; where the plan has 0.78, 2 % left
+    over, spent by more (up to the motor's limit). The rider's power is not moved for it."""
+    plain = _eu_follower(0.0, 150.0, 200.0, soc=plan_soc,
+                         config=FollowerConfig(soc_horizon_m=0.0))
+    budget = _eu_follower(0.0, 150.0, 200.0, soc=plan_soc)
+    obs = _observe(6.0)  # SOC 0.8
+    a, b = plain.control(obs), budget.control(obs)
+    assert a.p_rider_w == b.p_rider_w
+    assert a.p_em_w is not None and b.p_em_w is not None
+    over_j = (plan_soc - 0.8) * budget.motor.energy_capacity_j()
+    cap = float(budget.motor.motoring_limit_w(6.0, 200.0))
+    assert b.p_em_w == pytest.approx(min(a.p_em_w - over_j * 6.0 / 2000.0, cap))
+    assert (b.p_em_w > a.p_em_w) == more_assist

@@ -9,7 +9,12 @@ brake). On a bike whose assist fades at a cut-off the plan's motor *command* is 
 faded at the actual speed, as the drive does and as the plan's own physics does
 (``MotorModel.faded_command_w``), not the assist the plan delivers at the row's first
 instant: near the cut-off a slower bicycle gets more assist, a faster one less (the EU
-pedelec's climb plan ridden: +2.1 % of travel time before, +0.35 % since). A plan bounded
+pedelec's climb plan ridden: +2.1 % of travel time before, +0.35 % since). The battery is
+held to the plan's budget: the energy drawn beyond the plan's SOC at this position is given
+back over the next ``FollowerConfig.soc_horizon_m`` by less assist (energy left over is spent
+by more), with nothing asked of the rider for it; without it a ride's speed corrections drew
+the battery ahead of the plan and ran it empty before the plan did (the century at
+``--effort 0.8``: max SOF 0.832 against the plan's 0.800; with it 0.811). A plan bounded
 in the rider's effort (``--effort``) is ridden with the rider's power targets held and the
 motor alone tracking the speed (``FollowerConfig.for_plan``).
 """
@@ -30,10 +35,15 @@ from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 @dataclass(frozen=True)
 class FollowerConfig:
     """tau_s: time constant of the speed correction (0 disables it); correct_rider: let the
-    correction move the rider's power when the motor is saturated."""
+    correction move the rider's power when the motor is saturated; soc_horizon_m: the
+    distance over which the battery energy drawn beyond the plan's (the measured SOC below the
+    plan's at this position) is given back by less assist, or energy left over spent by more,
+    m (0: no such correction). 2 km, measured (2026-12-24, the bundled century and climb):
+    without it the rides drew the battery ahead of the plan and ran it empty early."""
 
     tau_s: float = 5.0
     correct_rider: bool = True
+    soc_horizon_m: float = 2000.0
 
     @classmethod
     def for_plan(cls, plan: Plan) -> FollowerConfig:
@@ -65,6 +75,7 @@ class PlanFollower:
         self.pr = [float(v) for v in t["p_rider_w"]]
         self.pem = [float(v) for v in t["p_em_w"]]
         self.fb = [float(v) for v in t["brake_n"]]
+        self.soc = [float(v) for v in t["soc"]]  # the plan's battery budget
         # the motor's command over each row's segment, where the plan has one (a cut-off)
         self.command = ([float(v) for v in t["p_motor_command_w"]]
                         if "p_motor_command_w" in t else None)
@@ -108,10 +119,18 @@ class PlanFollower:
         # (a controller gain of mass / tau, not a force balance: the plan holds the rest)
         d_p = p.total_mass_kg * (v_ref - obs.v_mps) / cfg.tau_s * v_eff
         cap_w = float(self.motor.motoring_limit_w(v_eff, p_r))
-        p_em_new = min(max(p_em + d_p, -p.motor.p_regen_max_w), cap_w)
+        lo = -p.motor.p_regen_max_w
+        p_em_lim = min(max(p_em + d_p, lo), cap_w)
+        if obs.soc <= 0.0:
+            p_em_lim = min(p_em_lim, 0.0)
+        rest = d_p - (p_em_lim - p_em)
+        p_em_new = p_em_lim
+        if cfg.soc_horizon_m > 0.0:  # the battery's budget: give back what is overspent
+            soc_ref = self.soc[i] + min(max(f, 0.0), 1.0) * (self.soc[i + 1] - self.soc[i])
+            over_j = (soc_ref - obs.soc) * self.motor.energy_capacity_j()
+            p_em_new = min(max(p_em_lim - over_j * v_eff / cfg.soc_horizon_m, lo), cap_w)
         if obs.soc <= 0.0:
             p_em_new = min(p_em_new, 0.0)
-        rest = d_p - (p_em_new - p_em)
         if cfg.correct_rider and rest != 0.0:
             p_r_new = p_r + rider_power_for_wheel_w(rest, p)
             if p_r_new < 0.0:
