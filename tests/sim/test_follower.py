@@ -124,3 +124,15 @@ def test_the_battery_is_held_to_the_plans_budget(plan_soc: float, more_assist: b
     cap = float(budget.motor.motoring_limit_w(6.0, 200.0))
     assert b.p_em_w == pytest.approx(min(a.p_em_w - over_j * 6.0 / 2000.0, cap))
     assert (b.p_em_w > a.p_em_w) == more_assist
+
+
+def test_the_rows_assist_mode_caps_what_the_motor_is_sent() -> None:
+    """A plan row in the EU pedelec's `eco` mode (ratio 0.6): the follower sends the motor
+    at most 0.6 x eta x the rider's power, as the simulated drive holds it, and the rest of a
+    speed correction to the rider."""
+    follower = _eu_follower(command_w=0.0, p_em_w=50.0, p_rider_w=100.0)
+    follower.modes = ["eco", "eco"]
+    p = follower.params
+    cmd = follower.control(_observe(5.5))  # slower than planned: more assist asked
+    assert cmd.p_em_w == pytest.approx(0.6 * p.bike.drivetrain_efficiency * 100.0)
+    assert cmd.p_rider_w is not None and cmd.p_rider_w > 100.0

@@ -27,7 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.errors import InputError
-from ebike_ocp.model import drive_force_n, motor_model, rider_power_for_wheel_w
+from ebike_ocp.model import (
+    drive_force_n,
+    mode_ratio,
+    motor_model,
+    ratio_power_limit_w,
+    rider_power_for_wheel_w,
+)
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
@@ -103,6 +109,16 @@ class PlanFollower:
                 f"{length / 1000:.2f} km: ride it on the route it was made for"
             )
 
+    def _motor_cap_w(self, v_mps: float, p_rider_w: float, i: int) -> float:
+        """The most assist the drive gives at this speed and rider power, W: its limits
+        (``MotorModel.motoring_limit_w``) and, with the plan's assist mode set on the display
+        for row ``i``, that mode's ratio (as the simulated drive holds it)."""
+        cap = float(self.motor.motoring_limit_w(v_mps, p_rider_w))
+        if self.modes:
+            ratio = mode_ratio(self.params.motor, self.modes[i])
+            cap = min(cap, float(ratio_power_limit_w(max(p_rider_w, 0.0), ratio, self.params)))
+        return cap
+
     def control(self, obs: Observation) -> Command:
         p, cfg = self.params, self.config
         i = min(max(bisect.bisect_right(self.x, obs.x_m) - 1, 0), len(self.x) - 2)
@@ -118,7 +134,7 @@ class PlanFollower:
         # a proportional correction: the wheel power that closes the speed error in tau_s
         # (a controller gain of mass / tau, not a force balance: the plan holds the rest)
         d_p = p.total_mass_kg * (v_ref - obs.v_mps) / cfg.tau_s * v_eff
-        cap_w = float(self.motor.motoring_limit_w(v_eff, p_r))
+        cap_w = self._motor_cap_w(v_eff, p_r, i)
         lo = -p.motor.p_regen_max_w
         p_em_lim = min(max(p_em + d_p, lo), cap_w)
         if obs.soc <= 0.0:
