@@ -13,6 +13,7 @@ from ebike_ocp.cli.common import (
     check_speed_floor,
     echo_inputs,
     echo_written,
+    steps_line,
 )
 from ebike_ocp.cli.feedback import progress_bar, set_quiet
 from ebike_ocp.cli.groups import option_groups
@@ -210,6 +211,9 @@ def _echo_run(s: dict[str, Any]) -> None:
                f"({b['rider_overask_over_1pct_steps']} by more than 1 %); battery empty "
                f"{b['battery_empty_time_s']:.0f} s; rider identified as "
                f"{', '.join(f'{k} x {v:.3f}' for k, v in fac.items())}")
+    steps = steps_line(s, how=True)  # the same line as optimize's and dp's
+    if steps is not None:
+        typer.echo(steps)
     for msg in s["messages"]:
         typer.echo(f"  {msg}")
 
