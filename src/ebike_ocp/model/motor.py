@@ -17,6 +17,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
+import casadi as ca
 import numpy as np
 
 from ebike_ocp.errors import named
@@ -27,7 +28,7 @@ from ebike_ocp.model.assist import (
     motor_limit_w,
     ratio_margin_w,
 )
-from ebike_ocp.model.backend import fmax
+from ebike_ocp.model.backend import fmax, is_symbolic
 from ebike_ocp.model.battery import (
     battery_current_a,
     battery_power_split_w,
@@ -65,9 +66,12 @@ class MotorModel(ABC):
 
     def faded_command_w(self, p_em_w: Any, v_mps: Any) -> Any:
         """The motor's power at the wheel, W, for the command ``p_em_w`` (> 0 assist, < 0
-        regeneration) at speed ``v_mps``, m/s (numpy only): an assist faded by
+        regeneration) at speed ``v_mps``, m/s (numpy or CasADi): an assist faded by
         :meth:`command_fade`, a regeneration as commanded."""
-        return np.where(p_em_w > 0.0, p_em_w * self.command_fade(v_mps), p_em_w)
+        faded = p_em_w * self.command_fade(v_mps)
+        if is_symbolic(p_em_w, v_mps):
+            return ca.if_else(p_em_w > 0.0, faded, p_em_w)
+        return np.where(p_em_w > 0.0, faded, p_em_w)
 
     @property
     def fades_with_speed(self) -> bool:
