@@ -93,6 +93,7 @@ class PlanFollower:
     def reset(self, ctx: StrategyContext) -> None:
         self.params = ctx.params
         self.motor = motor_model(ctx.params)
+        self.capacity_j = self.motor.energy_capacity_j()  # once, not at every step
         if self.modes is not None:
             known = {"off", *ctx.params.motor.assist_mode_names}
             unknown = sorted(set(self.modes) - known)
@@ -143,7 +144,7 @@ class PlanFollower:
         p_em_new = p_em_lim
         if cfg.soc_horizon_m > 0.0:  # the battery's budget: give back what is overspent
             soc_ref = self.soc[i] + min(max(f, 0.0), 1.0) * (self.soc[i + 1] - self.soc[i])
-            over_j = (soc_ref - obs.soc) * self.motor.energy_capacity_j()
+            over_j = (soc_ref - obs.soc) * self.capacity_j
             p_em_new = min(max(p_em_lim - over_j * v_eff / cfg.soc_horizon_m, lo), cap_w)
         if obs.soc <= 0.0:
             p_em_new = min(p_em_new, 0.0)
