@@ -60,6 +60,7 @@ def test_route_info_json(capsys) -> None:
         (["optimize", "no/such/file.gpx"], "no/such/file.gpx"),
         (["optimize", "mt-tam-climb", "--dx", "-5"], "--dx"),
         (["optimize", "mt-tam-climb", "--soc-final", "2"], "--soc-final"),
+        (["optimize", "mt-tam-climb", "--soc", "1.5"], "--soc must lie in [0, 1]"),
         (["route", "info", "nonexistent-route-name"], "nonexistent-route-name"),
     ],
 )

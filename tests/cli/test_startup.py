@@ -115,6 +115,7 @@ def test_the_root_help_lists_each_commands_own_help_line() -> None:
         command = load_command(name)
         own = inspect.cleandoc(command.help or "").split("\n\n")[0]
         assert " ".join(line.split()) == " ".join(own.split()), name
+        assert "\n" not in line, name  # rich would break the listing's line there
     from ebike_ocp.cli import app
 
     registered = {*SUB_APPS, *(g.name for g in app.registered_groups),

@@ -115,3 +115,18 @@ def test_the_kernels_threads_are_measured_again_and_change_no_value(params):
     values = [backward(mesh, grid, DPSettings(**{**COARSE.to_dict(), "threads": t}), params)
               for t in (1, 2)]
     assert np.array_equal(values[0], values[1])
+
+
+def test_the_thread_choice_times_whole_stages_within_a_run(params, monkeypatch):
+    # from one stage's start to the next's (the kernel and the wait for the next inputs),
+    # never across two runs of stages (the backward pass, then a block recomputed later)
+    mesh = _mesh()
+    grid = StateGrid.build(COARSE, params)
+    solver = StageSolver(mesh, grid, COARSE, params)
+    timed: list[float] = []
+    monkeypatch.setattr(solver.threads, "record", timed.append)
+    store = ValueStore(solver, 5).run(lambda *a: None)
+    assert len(timed) == mesh.n_intervals - 1 and min(timed) > 0.0
+    timed.clear()
+    store[1]  # the block of nodes 0..5 recomputed: stages 4..1, three of them timed
+    assert len(timed) == 3

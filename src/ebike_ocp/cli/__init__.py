@@ -33,19 +33,19 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "mpc": ("mpc_cmd", "Closed-loop MPC ride; write plan.csv (trace), summary.json, "
                        "replans.csv and figures."),
     "optimize": ("optimize_cmd", "Solve for the ride goal (default the fastest ride); write "
-                                 "plan.csv, summary.json and\nplan.png into OUT."),
+                                 "plan.csv, summary.json and plan.png into OUT."),
     "params": ("params_cmd", "Print (or write) every parameter with its value and source, as "
                              "a TOML file to edit: the parameters a command given the same "
                              "--set, --params, --ebike and --rider rides with (the rider of "
                              "--rider, else the commands' default rider, else that of "
                              "--params)."),
     "review": ("review_cmd", "Align the ride to the plan by position along the route; per "
-                             "cue-sheet section the\nplanned and actual time, speed, power and "
+                             "cue-sheet section the planned and actual time, speed, power and "
                              "NP, the time won or lost and its cause."),
     "simulate": ("simulate_cmd", "Simulate one strategy; write plan.csv, summary.json and "
                                  "plan.png into OUT."),
     "sweep": ("sweep_cmd", "Run every case of SPEC_FILE not yet in OUT; write "
-                           "results.parquet, results.csv,\nfailures.md and the trade-off "
+                           "results.parquet, results.csv, failures.md and the trade-off "
                            "figures into OUT."),
     "validate": ("validate_cmd", "Validate the NLP against the DP; write report.md, "
                                  "report.html and figures into OUT."),

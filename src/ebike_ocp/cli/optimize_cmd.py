@@ -14,6 +14,7 @@ from ebike_ocp.cli.feedback import set_quiet, working
 from ebike_ocp.cli.groups import option_group, option_groups
 from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOption
 from ebike_ocp.cli.plan_run import PlanRunOptions
+from ebike_ocp.errors import InputError
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import DEFAULT_MAX_MEMORY_MB, check_nlp_budget
 from ebike_ocp.ocp.settings import OcpSettings
@@ -138,6 +139,8 @@ def _start_from(rte: Any, params: Any, from_ride: Path | None, soc: float | None
     """What to plan: (the route, the parameters, the partial ride, the whole route). With
     --from-ride the rest of the route from where the ride ends, its rider's fatigue and SOC;
     else the route, with --soc the battery's state of charge at the start."""
+    if soc is not None and not 0.0 <= soc <= 1.0:
+        raise InputError(f"--soc must lie in [0, 1], got {soc:g}")
     if from_ride is not None:
         from ebike_ocp.cli.from_ride import rest_from_ride
 

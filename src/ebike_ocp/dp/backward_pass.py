@@ -205,7 +205,13 @@ class _ThreadChoice:
     saves, and on a shared machine that changes within a solve (the century's default rider
     on 2 cores: 22.2 s of kernel with the two threads chosen at the start as the other job's
     load rose, 11.4 s on one). The values do not depend on it: each speed v0 is one thread's
-    task, the same operations in the same order."""
+    task, the same operations in the same order.
+
+    What is timed is the whole stage, from one stage's start to the next's: the kernel and
+    the wait for the next stage's inputs, which a worker thread computes meanwhile on the
+    other core. Timing the kernel alone chose two threads on 2 cores, where they took the
+    worker's core: the paper's grid on the century, the backward pass 5.2-6.8 s with the
+    kernel's choice, 4.6-4.8 s on one thread."""
 
     TRIAL = 8  # stages timed with each choice at the start
     RETRIAL = 2  # and again later
@@ -257,6 +263,7 @@ class _ThreadChoice:
         return k
 
     def record(self, seconds: float) -> None:
+        """The last stage took ``seconds`` (call it before :meth:`next` for the stage after)."""
         if self.chosen is None:
             self.times[self.current].append(seconds)
 
@@ -283,6 +290,7 @@ class StageSolver:
         # the next stage's inputs on a worker thread (:meth:`stages`) when there is a core
         # for it
         self.prefetch = _cores() > 1
+        self._last_start: float | None = None  # perf_counter at the last stage's start
 
     def band(self, i: int) -> int:
         return 0 if self.bands is None else int(self.bands[0][i])
@@ -336,6 +344,7 @@ class StageSolver:
         computed on a worker thread while the caller runs this one's kernel, which releases
         the GIL: the same inputs, computed the same way, only sooner. Only the worker calls
         :meth:`tables` while the iteration runs."""
+        self._last_start = None  # a new run of stages: nothing before it to time
         if not self.prefetch or len(order) < 2:
             for i in order:
                 yield i, self.stage_inputs(i)
@@ -353,16 +362,18 @@ class StageSolver:
              ) -> np.ndarray:
         """Node ``i``'s value (into ``out``, float32 C-contiguous) from node ``i + 1``'s
         (``inputs``: stage ``i``'s :meth:`stage_inputs`, when computed already)."""
+        start = time.perf_counter()
+        if self._last_start is not None:  # the stage before, with the wait for this one
+            self.threads.record(start - self._last_start)
         args, bounds = self.stage_inputs(i) if inputs is None else inputs
         dt, J, A, S, Jf, Af, Sf, coast = args
         n_v, n_sof, n_soc = v_next.shape
         vp, pad, n_out = padded_rows(v_next, S, Sf, bounds)
         wide = np.empty((n_v, n_sof, n_out), dtype=np.float32)
         numba.set_num_threads(self.threads.next())
-        t_k = time.perf_counter()
         backward_stage(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide)
-        self.threads.record(time.perf_counter() - t_k)
         out[...] = wide[:, :, :n_soc]
+        self._last_start = start
         return out
 
 
