@@ -197,12 +197,9 @@ def sustained_powers_w(cad_mid: Any, p: Params, offsets_w: Any,
                 else rider.sustainable_power_w(c0))
         return np.clip(np.full(cad.shape, float(once))[..., None] + off, 0.0,
                        float(p.rider.p_max_w))
-    sustain = np.vectorize(
-        (lambda c: rider.sustainable_power_w(c, elapsed_s)) if rider.uses_elapsed_time
-        else rider.sustainable_power_w, otypes=[float])
     flat = np.unique(cad)  # few distinct cadences (the speed grid's pairs)
-    base = np.interp(cad, flat, sustain(flat)) if flat.size > 1 else np.full(cad.shape,
-                                                                            sustain(flat)[0])
+    at = rider.sustainable_powers_w(flat, elapsed_s)
+    base = np.interp(cad, flat, at) if flat.size > 1 else np.full(cad.shape, at[0])
     return np.clip(base[..., None] + off, 0.0, float(p.rider.p_max_w))
 
 

@@ -61,9 +61,10 @@ def equilibrium_sof(f_iso_n: float, rider: Rider) -> float:
     return float(sof_from_f_max_iso(f_max_iso, rider))
 
 
-def sustainable_pedal_force_n(cadence_radps: float, p: Params, rider: Rider | None = None
-                              ) -> float:
-    """The largest pedal force the rider can hold indefinitely at this cadence, N.
+def sustainable_pedal_force_n(cadence_radps: Any, p: Params, rider: Rider | None = None
+                              ) -> Any:
+    """The largest pedal force the rider can hold indefinitely at this cadence, N (a float,
+    or an array for an array of cadences: the same operations, correctly rounded sqrt).
 
     At the limit F = F_max = c F_max_iso with c = 1 - omega/omega_max, and the fatigue is in
     equilibrium: (k c / MVC) F_max_iso^2 + R F_max_iso - R MVC = 0.
@@ -72,7 +73,7 @@ def sustainable_pedal_force_n(cadence_radps: float, p: Params, rider: Rider | No
     k, r, mvc = rider.fatigue_k_per_s, rider.recovery_r_per_s, rider.mvc_n
     c = 1.0 - cadence_radps / rider.omega_max_radps
     a = k * c / mvc
-    f_max_iso = (-r + math.sqrt(r * r + 4.0 * a * r * mvc)) / (2.0 * a)
+    f_max_iso = (-r + sqrt(r * r + 4.0 * a * r * mvc)) / (2.0 * a)
     return c * f_max_iso
 
 
@@ -159,6 +160,12 @@ class ForceFatigueRider(RiderModel):
     def sustainable_power_w(self, cadence_radps: float, elapsed_s: Any = None) -> float:
         f = sustainable_pedal_force_n(cadence_radps, self.p, self.rider)
         return float(crank_power_w(f, cadence_radps, self.p))
+
+    def sustainable_powers_w(self, cadences_radps: np.ndarray, elapsed_s: Any = None
+                             ) -> np.ndarray:
+        cad = np.asarray(cadences_radps, dtype=float)
+        return np.asarray(crank_power_w(sustainable_pedal_force_n(cad, self.p, self.rider),
+                                        cad, self.p), dtype=float)
 
     def sustainable_pedal_force_n(self, cadence_radps: float) -> float:
         return sustainable_pedal_force_n(cadence_radps, self.p, self.rider)

@@ -95,6 +95,14 @@ class RiderModel(ABC):
         SOF from a rider seen at the limit), numpy; NaN where the limit says nothing."""
 
     # -- derived, overridable where a model knows better -------------------------------------
+    def sustainable_powers_w(self, cadences_radps: np.ndarray, elapsed_s: Any = None
+                             ) -> np.ndarray:
+        """:meth:`sustainable_power_w` at each of an array of cadences, W (a model with an
+        array form overrides it: the DP asks for ~120 cadences a stage)."""
+        one = ((lambda c: self.sustainable_power_w(c, elapsed_s)) if self.uses_elapsed_time
+               else self.sustainable_power_w)
+        return np.vectorize(one, otypes=[float])(cadences_radps)
+
 
     def dsof_dt_force_per_s(self, sof: Any, f_pedal_n: Any, cadence_radps: Any,
                             elapsed_s: Any = None) -> Any:
