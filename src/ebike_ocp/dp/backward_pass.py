@@ -197,6 +197,16 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+#: On this many cores or fewer the kernel runs on one thread (unless ``DPSettings.threads``
+#: says otherwise): the worker computing the next stage's inputs has the other core. On 2
+#: cores two kernel threads took as long over the century as one, for a third more CPU
+#: (benchmarks/dp_threads.py, four runs each: the paper's grid 5.05 / 5.07 / 4.84 / 4.46 s
+#: against 4.99 / 5.09 / 4.53 / 4.53 s on one thread, 8.7-10.1 against 6.2-6.9 s of CPU; the
+#: default grid 11.30 against 10.99 s, 21.8 against 14.3 s of CPU), while a trial of a few
+#: stages on each (:class:`_ThreadChoice`) measured two threads 25-40 % faster a stage.
+ONE_THREAD_UP_TO_CORES = 2
+
+
 class _ThreadChoice:
     """Threads for the kernel. A fixed number, or (None) the faster of one thread and all
     cores, measured on a few stages with each and measured again after :data:`RECHECK`
@@ -286,10 +296,12 @@ class StageSolver:
         self.h_soc = float(grid.soc[1] - grid.soc[0])
         v0, v1 = grid.v[:, None], grid.v[None, :]
         self.factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, motor_section(p))
-        self.threads = _ThreadChoice(settings.threads)
         # the next stage's inputs on a worker thread (:meth:`stages`) when there is a core
         # for it
-        self.prefetch = _cores() > 1
+        cores = _cores()
+        self.prefetch = cores > 1
+        self.threads = _ThreadChoice(settings.threads if settings.threads is not None
+                                     else 1 if cores <= ONE_THREAD_UP_TO_CORES else None)
         self._last_start: float | None = None  # perf_counter at the last stage's start
 
     def band(self, i: int) -> int:

@@ -57,8 +57,9 @@ class DPSettings:
     too (1: on the state grid, as the backward pass does);
     forward_candidates: with ``forward_law="best"``, how many of the value function's best
     decisions of a stage are ridden (each every way) before the best ride is kept;
-    threads: threads of the backward kernel (None: the faster of 1 and all cores, measured on
-    the first stages);
+    threads: threads of the backward kernel (None: one on a machine of at most 2 cores,
+    where the worker that prepares the next stage has the other, else the faster of 1 and
+    all cores, measured on the first stages; ``dp.backward_pass.ONE_THREAD_UP_TO_CORES``);
     keep_value_mb: the value function of every node is kept when it takes at most this, MB
     (None, the default: a quarter of the memory available when the solve starts, at most
     :data:`ebike_ocp.dp.grid.KEEP_VALUE_CAP_MB`; a century at the default grid takes
