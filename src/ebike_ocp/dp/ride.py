@@ -159,11 +159,11 @@ def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np
     p_wheel = wheel_power_needed_w(v0, v_t, dt, grade, wind, h_m, p)
     factor = mean_assist_factor(v0, v_t, motor_section(p))
     p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
-    # never pedal into the brake: the rider eases off first
-    p_rider = np.where(brake_w > 0.0,
-                       np.maximum(0.0, p_rider - brake_w / float(rider_wheel_power_w(1.0, p))),
-                       p_rider)
-    p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
+    braking = brake_w > 0.0
+    if np.any(braking):  # never pedal into the brake: the rider eases off first
+        p_rider = np.where(braking, np.maximum(0.0, p_rider - brake_w
+                                               / float(rider_wheel_power_w(1.0, p))), p_rider)
+        p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
     top = np.asarray(motor_model(p).motoring_limit_w(0.0, p_rider), dtype=float) * factor
     p_em = np.minimum(p_em, top)
     with np.errstate(divide="ignore", invalid="ignore"):
