@@ -59,7 +59,21 @@ RIDER_MODEL_OPTIONS: dict[str, dict[str, Any]] = {
 #: the critical-power rider's monotone one (push 1e-3) the century's refinement passes took
 #: 394 iterations in all from 1e-5, 342 from 1e-6, 344 from 1e-8, 592 from 1e-3.
 WARM_START_BOUND_PUSH = 1e-2
+
+#: A solve that starts near a solution (a warm start, or the first mesh from the coarse mesh's
+#: solution): MUMPS's step taken as solved, no residual of the KKT system computed and refined
+#: at every step. From the initial guess the steps keep their check: there IPOPT's detection
+#: of an infeasible problem needs it (a 2 km hill that cannot end at SOC 0.5 from 0.2 was
+#: proven infeasible in 909 iterations with it, not in 1,000 without). Measured with it on
+#: every solve, back to back: the same iterations and plans to 1e-14 on the century (205),
+#: the climb (138) and the paper's rider's century (152), the EU pedelec's climb 647 -> 630
+#: iterations; CPU of the solve, century 6.4 -> 5.5 s (three runs each), climb 1.5-2.0 ->
+#: 1.46-1.49 s, the paper's rider's century 21.2-23.2 -> 18.7 s, the EU climb 9.7-10.1 ->
+#: 8.0 s.
+NEAR_SOLUTION_OPTIONS: dict[str, Any] = {"fast_step_computation": "yes"}
+
 WARM_START_OPTIONS: dict[str, Any] = {
+    **NEAR_SOLUTION_OPTIONS,
     "warm_start_init_point": "yes",
     "warm_start_bound_push": WARM_START_BOUND_PUSH,
     "warm_start_bound_frac": WARM_START_BOUND_PUSH,

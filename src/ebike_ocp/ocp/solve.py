@@ -339,7 +339,8 @@ def coarse_start(route: Route, params: Params, settings: OcpSettings, mesh: Mesh
               "warm_start": passed.warm_start, "build_time_s": passed.build_time_s,
               "solve_time_s": passed.raw["solve_time_s"],
               "round_time_s": passed.build_time_s + passed.raw["solve_time_s"]}
-    return CoarseStart(tr, coarse, passed.raw["w"], {**cold, "mu_init": settings.coarse_start_mu},
+    return CoarseStart(tr, coarse, passed.raw["w"],
+                       {**ipopt.NEAR_SOLUTION_OPTIONS, **cold, "mu_init": settings.coarse_start_mu},
                        record)
 
 
