@@ -223,8 +223,20 @@ def _lost_before_the_first_line(stderr: str) -> bool:
             and not _reached_project_code(stderr))
 
 
+def _dropped_at_the_interpreters_start(delay_ms: int, code: int, stderr: str) -> bool:
+    """The signal came so early that the interpreter went on as if none had come: exit 0,
+    nothing on stderr, the run done (seen in CI at 0 ms, in about one run of the test in ten
+    on a loaded machine; not reproduced in 40 runs idle). Accepted only at the first delays,
+    well inside the interpreter's start (20-40 ms idle), before the console script's first
+    line can have run: from that line on a signal is the project's, and exits 130 (the
+    later delays, and the signal after the first printed line, below)."""
+    return delay_ms <= EARLIEST_MS and code == 0 and stderr == ""
+
+
 #: Delays after the start at which the console script is signalled, ms.
 DELAYS_MS = (0, 5, 10, 20, 30, 40, 50, 100, 200, 500, 1000)
+#: Up to this delay the interpreter may still drop the signal (above), ms.
+EARLIEST_MS = 5
 
 
 def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
@@ -243,7 +255,8 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=300)
         handled = proc.returncode == 130 and err == "interrupted (SIGINT); nothing written\n"
-        lost = _lost_before_the_first_line(err)
+        lost = (_lost_before_the_first_line(err)
+                or _dropped_at_the_interpreters_start(delay_ms, proc.returncode, err))
         assert handled or lost or _before_the_first_line(proc.returncode, err), (
             delay_ms, proc.returncode, err)
         assert lost or not out.exists()
