@@ -66,8 +66,15 @@ _install()  # at import: the console script imports this module before anything 
 if hasattr(_fast, "pthread_sigmask"):
     _fast.pthread_sigmask(_fast.SIG_UNBLOCK, tuple(_CODES))  # one held meanwhile comes now
 
-import signal  # noqa: E402  (after the handlers: see above)
+import os  # noqa: E402  (after the handlers: see above; loaded by the interpreter's start)
+import signal  # noqa: E402
 import sys  # noqa: E402
+
+#: Environment: a file this module creates once the signals are the project's (for a test
+#: that signals the console script: a signal sent after the file exists must exit 130).
+STARTED_FILE_ENV = "EBIKE_OCP_STARTED_FILE"
+if os.environ.get(STARTED_FILE_ENV):
+    open(os.environ[STARTED_FILE_ENV], "w").close()  # created empty: only its existence counts
 
 
 def main() -> int:

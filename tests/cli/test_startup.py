@@ -223,20 +223,21 @@ def _lost_before_the_first_line(stderr: str) -> bool:
             and not _reached_project_code(stderr))
 
 
-def _dropped_at_the_interpreters_start(delay_ms: int, code: int, stderr: str) -> bool:
-    """The signal came so early that the interpreter went on as if none had come: exit 0,
-    nothing on stderr, the run done (seen in CI at 0 ms, in about one run of the test in ten
-    on a loaded machine; not reproduced in 40 runs idle). Accepted only at the first delays,
-    well inside the interpreter's start (20-40 ms idle), before the console script's first
-    line can have run: from that line on a signal is the project's, and exits 130 (the
-    later delays, and the signal after the first printed line, below)."""
-    return delay_ms <= EARLIEST_MS and code == 0 and stderr == ""
+def _dropped_before_the_first_line(code: int, stderr: str) -> bool:
+    """The interpreter went on as if no signal had come: exit 0, nothing on stderr, the run
+    done (seen in CI at 0 and 10 ms, in about one run of the test in ten on a loaded
+    machine). Accepted only for a signal sent before the console script's first line had
+    run (its started file did not exist yet): the project had no code to keep it."""
+    return code == 0 and stderr == ""
 
+
+#: The console script's signal-handling module, and the environment variable naming the file
+#: it creates once the signals are the project's (ebike_ocp/console.py).
+_CONSOLE_PY = Path(__file__).resolve().parents[2] / "src" / "ebike_ocp" / "console.py"
+STARTED_FILE_ENV = "EBIKE_OCP_STARTED_FILE"
 
 #: Delays after the start at which the console script is signalled, ms.
 DELAYS_MS = (0, 5, 10, 20, 30, 40, 50, 100, 200, 500, 1000)
-#: Up to this delay the interpreter may still drop the signal (above), ms.
-EARLIEST_MS = 5
 
 
 def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
@@ -244,19 +245,26 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
     # before its first line (the interpreter's start, some 20-40 ms idle, more when loaded)
     # ends Python as it ends any program; from the first line on, imports included: exit 130
     # and one line, nothing written. A late signal must find the project's handling.
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    # (not imported: importing ebike_ocp.console installs its handlers in this process)
+    assert f'STARTED_FILE_ENV = "{STARTED_FILE_ENV}"' in Path(_CONSOLE_PY).read_text("utf-8")
+    base_env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     outcomes = []
     for delay_ms in DELAYS_MS:
         out = tmp_path / f"out{delay_ms}"
+        started = tmp_path / f"started{delay_ms}"  # created by the console script's first line
+        env = {**base_env, STARTED_FILE_ENV: str(started)}
         proc = subprocess.Popen([*_console_script(), "optimize", "mt-tam-climb", "--dx", "200",
                                  "--out", str(out)], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, env=env)
         time.sleep(delay_ms / 1000.0)
+        ours = started.exists()  # the signals were the project's when this one was sent
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=300)
         handled = proc.returncode == 130 and err == "interrupted (SIGINT); nothing written\n"
+        if ours:
+            assert handled, (delay_ms, proc.returncode, err)
         lost = (_lost_before_the_first_line(err)
-                or _dropped_at_the_interpreters_start(delay_ms, proc.returncode, err))
+                or _dropped_before_the_first_line(proc.returncode, err))
         assert handled or lost or _before_the_first_line(proc.returncode, err), (
             delay_ms, proc.returncode, err)
         assert lost or not out.exists()
@@ -266,7 +274,7 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
     out = tmp_path / "out-after-first-line"
     proc = subprocess.Popen([*_console_script(), "optimize", "mt-tam-climb", "--dx", "200",
                              "--out", str(out)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, text=True, env=base_env)
     assert proc.stdout is not None and proc.stdout.readline()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
