@@ -218,10 +218,10 @@ class _ThreadChoice:
     task, the same operations in the same order.
 
     What is timed is the whole stage, from one stage's start to the next's: the kernel and
-    the wait for the next stage's inputs, which a worker thread computes meanwhile on the
-    other core. Timing the kernel alone chose two threads on 2 cores, where they took the
-    worker's core: the paper's grid on the century, the backward pass 5.2-6.8 s with the
-    kernel's choice, 4.6-4.8 s on one thread."""
+    the wait for the next stage's inputs, which a worker thread computes meanwhile on another
+    core. On 2 cores neither timing chooses well (both measure two threads faster a stage,
+    and over a whole pass they are not): there the kernel runs on one thread
+    (:data:`ONE_THREAD_UP_TO_CORES`) and this choice is not made."""
 
     TRIAL = 8  # stages timed with each choice at the start
     RETRIAL = 2  # and again later

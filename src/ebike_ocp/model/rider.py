@@ -103,7 +103,6 @@ class RiderModel(ABC):
                else self.sustainable_power_w)
         return np.vectorize(one, otypes=[float])(cadences_radps)
 
-
     def dsof_dt_force_per_s(self, sof: Any, f_pedal_n: Any, cadence_radps: Any,
                             elapsed_s: Any = None) -> Any:
         """dSOF/dt, 1/s, while the rider holds pedal force ``f_pedal_n`` at this cadence (the
