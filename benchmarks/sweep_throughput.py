@@ -34,8 +34,8 @@ from __future__ import annotations
 import os
 
 # One BLAS/OpenMP thread in this process too (before numpy and CasADi load), as the cluster's
-# workers have (engine.LOCAL_CLUSTER_CONFIG): the serial baseline does the same work the same
-# way, rather than borrowing the second core for BLAS calls.
+# workers have (studies.cluster.LOCAL_CLUSTER_CONFIG): the serial baseline does the same work
+# the same way, rather than borrowing the second core for BLAS calls.
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ[_var] = "1"
 
@@ -48,8 +48,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ebike_ocp.routes import load_route  # noqa: E402
+from ebike_ocp.studies.cluster import local_cluster  # noqa: E402
 from ebike_ocp.studies.sweep import load_spec, run_sweep  # noqa: E402
-from ebike_ocp.studies.sweep.engine import local_cluster  # noqa: E402
 
 # start (km along the century) of each section: a climb, rolling roads, a long descent
 SECTIONS_KM = {"climb": 49.0, "rolling": 20.0, "descent": 64.0}

@@ -11,13 +11,11 @@ from ebike_ocp.cli import compare_cmd, dp_cmd
 from ebike_ocp.studies.comparison import NamedRun
 
 
-def test_compare_progress_wraps_every_run_and_counts_them(capsys) -> None:
-    calls: list[str] = []
-    runs = [NamedRun(n, n.upper(), lambda done, n=n: calls.append(n) or n) for n in "abc"]
-    with compare_cmd.run_progress(runs) as tracked:
-        results = [r.run({}) for r in tracked]
-    assert results == ["a", "b", "c"] and calls == ["a", "b", "c"]
-    assert [r.name for r in tracked] == ["a", "b", "c"]
+def test_compare_progress_counts_every_run_as_it_arrives(capsys) -> None:
+    runs = [NamedRun(n, n.upper(), lambda done, n=n: n) for n in "abc"]
+    with compare_cmd.run_progress(runs) as done:
+        for r in runs:
+            done(r)
     err = capsys.readouterr().err
     assert "3/3" in err and "comparison" in err
 

@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -50,11 +51,26 @@ def _old_set(out: Path) -> dict[str, bytes]:
     return _snapshot(out)
 
 
+@dataclass(frozen=True)
+class Interrupted:
+    """How the signalled child ended; ``survivors``: its process group's processes still
+    running after it (``ps`` lines; signalled as a group only)."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+    survivors: list[str]
+
+
 def _interrupt(args: list[str], flag: Path, signum: int, delay_s: float,
-               target: str = "ebike_ocp.cli.common:resolve_route") -> subprocess.CompletedProcess:
+               target: str = "ebike_ocp.cli.common:resolve_route", *,
+               group: bool = False) -> Interrupted:
+    """Run the CLI in a child, signal it ``delay_s`` after its work began (``group``: the
+    child's whole process group, as a Ctrl-C at a terminal does, worker processes included)."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen([sys.executable, str(CHILD), str(flag), target, *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            start_new_session=group)
     try:
         deadline = time.monotonic() + 120.0
         while not flag.exists():
@@ -63,13 +79,21 @@ def _interrupt(args: list[str], flag: Path, signum: int, delay_s: float,
                 pytest.fail(f"child ended or hung before its work began: {proc.returncode}\n{err}")
             time.sleep(0.02)
         time.sleep(delay_s)
-        proc.send_signal(signum)
+        if group:
+            os.killpg(proc.pid, signum)
+        else:
+            proc.send_signal(signum)
         out, err = proc.communicate(timeout=60)
+        survivors = _in_session(proc.pid) if group else []
+        deadline = time.monotonic() + 5.0
+        while survivors and time.monotonic() < deadline:  # a worker may take a moment to go
+            time.sleep(0.1)
+            survivors = _in_session(proc.pid)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+    return Interrupted(proc.returncode, out, err, survivors)
 
 
 COMMANDS = {
@@ -99,6 +123,32 @@ def test_sigint_during_the_work_exits_130_and_changes_nothing(
     assert _snapshot(out) == before
     leftovers = [p for p in (tmp_path / "results").rglob("*") if TEMP_PREFIX in p.name]
     assert not leftovers
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.4, 0.8, 1.2])
+def test_a_terminals_ctrl_c_stops_compare_and_its_workers(
+    delay_s: float, short_route: Path, tmp_path: Path
+) -> None:
+    # compare's strategies run on a local Dask cluster (two cores): a Ctrl-C at the terminal
+    # reaches its worker processes too, while they start or while they ride; the command
+    # alone answers it, at once, and no worker prints anything or outlives it
+    out = tmp_path / "out"
+    t0 = time.monotonic()
+    res = _interrupt(["compare", str(short_route), "--dx", "10", "--workers", "2",
+                      "--out", str(out)], tmp_path / "flag", signal.SIGINT, delay_s, group=True)
+    assert res.returncode == 130, res.stderr
+    lines = [line for line in res.stderr.splitlines()
+             if line.strip() and not line.startswith("comparison")]
+    assert lines == ["interrupted (SIGINT); nothing written"], res.stderr
+    assert time.monotonic() - t0 < delay_s + 20.0  # not Dask's 10 s wait for a lost cluster
+    assert not out.exists()
+    assert res.survivors == []
+
+
+def _in_session(sid: int) -> list[str]:
+    """The processes of session ``sid`` still running (``ps`` lines)."""
+    ps = subprocess.run(["ps", "-eo", "sid=,pid=,args="], capture_output=True, text=True).stdout
+    return [line for line in ps.splitlines() if line.split()[0] == str(sid)]
 
 
 def test_sigint_inside_ipopt_is_not_reported_as_a_failed_solve(

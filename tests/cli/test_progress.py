@@ -63,16 +63,18 @@ def test_quiet_draws_nothing_even_on_a_terminal(terminal: None, capsys) -> None:
     with feedback.working("solving"):
         progress.report("mesh pass", 1, 5, "1214 intervals")
     runs = [NamedRun(n, n.upper(), lambda done, n=n: n) for n in "ab"]
-    with compare_cmd.run_progress(runs) as tracked:
-        [r.run({}) for r in tracked]
+    with compare_cmd.run_progress(runs) as done:
+        for r in runs:
+            done(r)
     feedback.notice("compiling")
     assert capsys.readouterr().err == ""
 
 
 def test_the_bars_have_an_eta(capsys) -> None:
     runs = [NamedRun(n, n.upper(), lambda done, n=n: n) for n in "abc"]
-    with compare_cmd.run_progress(runs) as tracked:
-        [r.run({}) for r in tracked]
+    with compare_cmd.run_progress(runs) as done:
+        for r in runs:
+            done(r)
     err = capsys.readouterr().err
     assert "3/3" in err and "ETA" in err
 

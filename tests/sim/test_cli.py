@@ -29,6 +29,7 @@ def test_simulate_writes_outputs(tmp_path):
         ["simulate", "mt-tam-climb", "--drivetrain", "belt"],
         ["simulate", "no-such-route"],
         ["compare", "mt-tam-climb", "--dx", "0"],
+        ["compare", "mt-tam-climb", "--workers", "-1"],
     ],
 )
 def test_bad_input_exit_2(args, tmp_path, capsys):

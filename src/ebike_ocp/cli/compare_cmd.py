@@ -3,47 +3,67 @@
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import typer
 
 from ebike_ocp.cli import app
 from ebike_ocp.cli.common import attach_rider
-from ebike_ocp.cli.feedback import progress_bar, set_quiet
+from ebike_ocp.cli.feedback import notice, progress_bar, set_quiet
 from ebike_ocp.cli.groups import option_groups
 from ebike_ocp.cli.options import DtOption, OutOption, QuietOption, RideInputs
 from ebike_ocp.errors import InputError
 from ebike_ocp.io.atomic import result_set
 from ebike_ocp.ocp.budget import check_nlp_budget
 from ebike_ocp.params import ebike_summary
+from ebike_ocp.support.machine import usable_cores
 
 if TYPE_CHECKING:
     from ebike_ocp.studies.comparison import NamedRun
 
 
 @contextlib.contextmanager
-def run_progress(runs: list[NamedRun]) -> Iterator[list[NamedRun]]:
-    """The runs, each wrapped to advance a progress bar on stderr (one step per strategy,
-    with the ETA; none with --quiet)."""
-    from ebike_ocp.studies.comparison import NamedRun
-
+def run_progress(runs: list[NamedRun]) -> Iterator[Callable[[NamedRun], None]]:
+    """A progress bar on stderr for the runs (one step per strategy as its plan arrives, with
+    the ETA; none with --quiet), and the callback that advances it."""
     bar = progress_bar()
     task = bar.add_task("comparison", total=len(runs))
 
-    def wrap(r: NamedRun) -> NamedRun:
-        def run(done):
-            bar.update(task, description=f"comparison: {r.label}")
-            plan = r.run(done)
-            bar.advance(task)
-            return plan
-
-        return NamedRun(r.name, r.label, run)
+    def done(r: NamedRun) -> None:
+        bar.update(task, description=f"comparison: {r.label} done")
+        bar.advance(task)
 
     with bar:
-        yield [wrap(r) for r in runs]
+        yield done
         bar.update(task, description="comparison: done")
+
+
+def default_workers(n_runs: int) -> int:
+    """Worker processes for ``n_runs`` strategies: one per usable core, at most one per
+    strategy; 0 (in this process) on one core."""
+    cores = usable_cores()
+    return min(cores, n_runs) if cores >= 2 else 0
+
+
+@contextlib.contextmanager
+def cluster_client(workers: int) -> Iterator[Any]:
+    """A client of a local Dask cluster of ``workers`` processes, or None for ``workers`` 0
+    or where no cluster starts (then the strategies run in this process, as said on
+    stderr)."""
+    if workers == 0:
+        yield None
+        return
+    from ebike_ocp.studies.cluster import dask_client
+
+    with contextlib.ExitStack() as stack:
+        try:
+            client = stack.enter_context(dask_client(None, workers))
+        except (OSError, RuntimeError, TimeoutError) as exc:
+            notice(f"no local Dask cluster ({exc}): the strategies run one after another")
+            client = None
+        yield client
 
 
 @app.command()
@@ -54,6 +74,10 @@ def compare(
     dx: float = typer.Option(125.0, "--dx", help="Mesh step of the NLP, metres."),
     dt: DtOption = 0.5,
     out: OutOption = Path("out/comparison"),
+    workers: int = typer.Option(None, "--workers", help="Worker processes of the local Dask "
+                                "cluster the strategies run on (default: one per core, at "
+                                "most one per strategy; 0: one after another in this "
+                                "process). The results are the same."),
     quiet: QuietOption = False,
 ) -> None:
     """Run every strategy; write comparison.csv, comparison.md and the figures into OUT."""
@@ -62,6 +86,8 @@ def compare(
 
     if not 1.0 <= dx <= 5000.0:
         raise InputError(f"--dx must lie between 1 and 5000 m, got {dx:g}")
+    if workers is not None and not 0 <= workers <= 64:
+        raise InputError(f"--workers must lie between 0 and 64, got {workers}")
     with result_set(out, command="compare") as rs:
         params, rider_spec, rte = inputs.fastest_ride()
         check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
@@ -71,8 +97,9 @@ def compare(
         from ebike_ocp.studies.comparison import comparison_table, default_runs, run_comparison
 
         runs = default_runs(rte, params, dx_m=dx, settings=SimSettings(dt_s=dt))
-        with run_progress(runs) as tracked:
-            comp = run_comparison(rte, params, tracked)
+        n_workers = default_workers(len(runs)) if workers is None else workers
+        with run_progress(runs) as done, cluster_client(n_workers) as client:
+            comp = run_comparison(rte, params, runs, client=client, on_done=done)
         for plan in comp.plans.values():
             attach_rider(plan.summary, rider_spec, params, plan.summary["travel_time_s"])
         table = comparison_table(comp.plans, comp.labels, params)

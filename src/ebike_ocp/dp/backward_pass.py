@@ -11,7 +11,6 @@ large and recomputes a block of nodes from its checkpoint when the forward pass 
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -39,6 +38,7 @@ from ebike_ocp.model import mean_assist_factor, rider_model
 from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CADENCE_MODELS, CadenceFn
 from ebike_ocp.params import Params
+from ebike_ocp.support.machine import usable_cores
 
 Progress = Callable[[str, int, int], None]
 """progress(stage, done, total): stage is "prepare", "backward" or "forward"."""
@@ -189,14 +189,6 @@ def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray,
     return vp, pad, n_out
 
 
-def _cores() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
-
-
 #: On this many cores or fewer the kernel runs on one thread (unless ``DPSettings.threads``
 #: says otherwise): the worker computing the next stage's inputs has the other core. On 2
 #: cores two kernel threads took as long over the century as one, for a third more CPU
@@ -298,7 +290,7 @@ class StageSolver:
         self.factor = mean_assist_factor(v0 + 0.0 * v1, v1 + 0.0 * v0, motor_section(p))
         # the next stage's inputs on a worker thread (:meth:`stages`) when there is a core
         # for it
-        cores = _cores()
+        cores = usable_cores()
         self.prefetch = cores > 1
         self.threads = _ThreadChoice(settings.threads if settings.threads is not None
                                      else 1 if cores <= ONE_THREAD_UP_TO_CORES else None)

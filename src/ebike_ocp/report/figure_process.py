@@ -29,6 +29,8 @@ import sys
 import weakref
 from typing import IO, TYPE_CHECKING, Any
 
+from ebike_ocp.support.machine import usable_cores
+
 if TYPE_CHECKING:
     from ebike_ocp.plan.plan import Plan
 
@@ -52,8 +54,7 @@ def _spare_core() -> bool:
         load = os.getloadavg()[0]
     except (AttributeError, OSError):  # no load average here: no way to tell
         return False
-    affinity = getattr(os, "sched_getaffinity", None)  # not on macOS
-    cores = len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)
+    cores = usable_cores()
     return cores >= 2 and load < cores - 0.5
 
 

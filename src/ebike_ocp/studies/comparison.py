@@ -11,12 +11,19 @@ estimated from the power meter by the MPC's estimator, no wind:
 A run is a function of the plans already made (so a plan follower can ride the optimiser's
 plan); adding the DP is one more :class:`NamedRun` in the list. The files are written by
 :mod:`ebike_ocp.report.comparison`.
+
+The runs are independent but for the plans they ride, so :func:`run_comparison` can give them
+to a Dask cluster (``client``): each run is one task, a run that names the plans it needs
+(``NamedRun.needs``) waits for those only, and the costliest start first. On the century the
+six runs take 38 s one after another and 24 s on two local workers (docs/performance.md); the
+plans are the same either way (every run is deterministic and sees the same inputs).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+import uuid
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -50,11 +57,18 @@ RunFn = Callable[[dict[str, Plan]], Plan]
 @dataclass(frozen=True)
 class NamedRun:
     """One entry of a comparison: ``name`` (CSV key), ``label`` (for tables and figures) and
-    ``run`` (given the plans of the earlier entries, by name, returns this entry's plan)."""
+    ``run`` (given the plans of the earlier entries, by name, returns this entry's plan).
+
+    ``needs``: the earlier entries whose plans ``run`` reads (on a cluster it is given those
+    and waits for them only); None: it may read any earlier entry's, so on a cluster it waits
+    for all of them. ``cost``: its work, roughly, in rides of the route (a cluster starts
+    the costliest first; it changes no result)."""
 
     name: str
     label: str
     run: RunFn
+    needs: tuple[str, ...] | None = None
+    cost: float = 1.0
 
 
 @dataclass
@@ -71,7 +85,8 @@ class Comparison:
 def nlp_run(route: Route, params: Params, dx_m: float = 125.0) -> NamedRun:
     """The minimum-time plan of the collocation NLP."""
     return NamedRun("nlp", "optimal (NLP)",
-                    lambda done: solve_route(route, params, OcpSettings(dx_m=dx_m)).plan)
+                    lambda done: solve_route(route, params, OcpSettings(dx_m=dx_m)).plan,
+                    needs=(), cost=3.0)
 
 
 def follower_run(route: Route, params: Params, of: str, settings: SimSettings,
@@ -82,7 +97,8 @@ def follower_run(route: Route, params: Params, of: str, settings: SimSettings,
         return simulate(route, params, PlanFollower(done[of], name=f"follow:{of}"),
                         settings).plan
 
-    return NamedRun(f"{of}-follow", label or f"{of.upper()} plan ridden in the simulator", run)
+    return NamedRun(f"{of}-follow", label or f"{of.upper()} plan ridden in the simulator", run,
+                    needs=(of,), cost=2.0)
 
 
 #: The entry whose ride the savings are of (the optimal plan, ridden like every other).
@@ -103,15 +119,17 @@ def strategy_runs(route: Route, params: Params, settings: SimSettings, *,
             route, params, EvenConfig(regen_at_limit=regen), settings, wrap=view
         )[1].plan
 
+    # costs: the even calibration rides the route 4-5 times (sim.strategies.even)
     return [
-        NamedRun("even", "even pacing", even(True)),
-        NamedRun("even-no-regen", "even pacing, no regeneration at v_max", even(False)),
+        NamedRun("even", "even pacing", even(True), needs=(), cost=5.0),
+        NamedRun("even-no-regen", "even pacing, no regeneration at v_max", even(False),
+                 needs=(), cost=4.5),
         NamedRun("aggressive", "aggressive rule-based",
                  lambda done: simulate(route, params, view(AggressiveStrategy(
-                     AggressiveConfig())), settings).plan),
+                     AggressiveConfig())), settings).plan, needs=()),
         NamedRun("conservative", "conservative rule-based",
                  lambda done: simulate(route, params, view(ConservativeStrategy(
-                     ConservativeConfig())), settings).plan),
+                     ConservativeConfig())), settings).plan, needs=()),
     ]
 
 
@@ -128,18 +146,88 @@ def default_runs(
     ]
 
 
-def run_comparison(route: Route, params: Params, runs: Sequence[NamedRun]) -> Comparison:
-    """Run the entries in order; each sees the plans of those before it."""
+OnDone = Callable[[NamedRun], None]
+"""on_done(run): called in this process as each entry's plan arrives."""
+
+
+def run_comparison(route: Route, params: Params, runs: Sequence[NamedRun], *,
+                   client: Any = None, on_done: OnDone | None = None) -> Comparison:
+    """Run the entries: in order in this process, each seeing the plans of those before it;
+    or, given a Dask ``client``, as tasks of its cluster, each seeing the plans it needs
+    (``NamedRun.needs``). The comparison lists them in the order given either way."""
     names = [r.name for r in runs]
     if len(set(names)) != len(names):
         raise ValueError(f"comparison entries must have distinct names, got {names}")
+    for r in runs:
+        missing = set(r.needs or ()) - set(names[:names.index(r.name)])
+        if missing:
+            raise ValueError(f"comparison entry {r.name!r} needs {sorted(missing)}, which do "
+                             "not come before it")
+    results = _on_cluster(client, runs) if client is not None else _in_turn(runs)
+    arrived: dict[str, tuple[Plan, float]] = {}
+    for name, plan, seconds in results:
+        arrived[name] = (plan, seconds)
+        if on_done is not None:
+            on_done(runs[names.index(name)])
     comp = Comparison(route=route, params=params)
     for r in runs:
-        t0 = time.perf_counter()
-        comp.plans[r.name] = r.run(dict(comp.plans))
-        comp.run_time_s[r.name] = time.perf_counter() - t0
+        comp.plans[r.name], comp.run_time_s[r.name] = arrived[r.name]
         comp.labels[r.name] = r.label
     return comp
+
+
+def _timed(run: RunFn, done: dict[str, Plan]) -> tuple[Plan, float]:
+    """``run(done)`` and the seconds it took (a cluster task: module level, so it pickles by
+    name)."""
+    t0 = time.perf_counter()
+    plan = run(done)
+    return plan, time.perf_counter() - t0
+
+
+def _task(run: RunFn, needed: dict[str, tuple[Plan, float]]) -> tuple[Plan, float]:
+    """A cluster task: :func:`_timed` on the plans of the tasks it needs (each a
+    ``(plan, seconds)``)."""
+    return _timed(run, {name: plan for name, (plan, _) in needed.items()})
+
+
+def _in_turn(runs: Sequence[NamedRun]) -> Iterator[tuple[str, Plan, float]]:
+    """The entries run in order in this process: (name, plan, seconds) as each ends."""
+    done: dict[str, Plan] = {}
+    for r in runs:
+        done[r.name], seconds = _timed(r.run, dict(done))
+        yield r.name, done[r.name], seconds
+
+
+#: How often the wait for a cluster's results lets a Ctrl-C through, s.
+POLL_S = 0.1
+
+
+def _on_cluster(client: Any, runs: Sequence[NamedRun]) -> Iterator[tuple[str, Plan, float]]:
+    """The entries as tasks of ``client``'s cluster, the costliest first: (name, plan,
+    seconds) as each ends. On any exception (a run's own, raised here as it was raised
+    there, or a Ctrl-C) the tasks not yet finished are cancelled."""
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:12]  # this comparison's keys (a client may run several)
+    futures: dict[str, Any] = {}
+    for i, r in enumerate(runs):
+        needs = r.needs if r.needs is not None else tuple(x.name for x in runs[:i])
+        futures[r.name] = client.submit(
+            _task, r.run, {n: futures[n] for n in needs}, key=f"ebike-compare-{token}-{i}",
+            pure=False, priority=r.cost)
+    name_of = {f.key: n for n, f in futures.items()}
+    pending = as_completed(list(futures.values()))
+    try:
+        while not pending.is_empty():
+            batch = pending.next_batch(block=False)
+            if not batch:
+                time.sleep(POLL_S)  # a wait Ctrl-C can interrupt
+                continue
+            for fut in batch:
+                plan, seconds = fut.result()
+                yield name_of[fut.key], plan, seconds
+    finally:
+        client.cancel(list(futures.values()), force=True)
 
 
 # --------------------------------------------------------------------------------------------

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from ebike_ocp.cli import main
+from ebike_ocp.studies.cluster import local_cluster
 from ebike_ocp.studies.sweep import load_spec, run_sweep
-from ebike_ocp.studies.sweep.engine import local_cluster
 
 distributed = pytest.importorskip("distributed")
 

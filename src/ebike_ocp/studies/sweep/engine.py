@@ -15,7 +15,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
-import logging
 import os
 import signal
 import threading
@@ -27,7 +26,7 @@ from typing import Any
 
 import pandas as pd
 
-from ebike_ocp.errors import InputError
+from ebike_ocp.studies.cluster import dask_client
 from ebike_ocp.studies.sweep.cases import Case, RouteSource, expand_cases, read_route_source
 from ebike_ocp.studies.sweep.spec import SweepSpec
 from ebike_ocp.studies.sweep.store import ResultStore
@@ -45,24 +44,6 @@ Progress = Callable[[int, int, Case, dict[str, Any]], None]
 """progress(done, total, case, row): called as each case finishes (or is found stored)."""
 
 STORE_FOLDER = "cases"
-
-#: Dask settings of the local cluster. Each case is a short single-threaded solve, so the
-#: worker's statistical profiler (which samples the task's stack every 10 ms, taking the GIL)
-#: and GIL monitor only slow it, and the event loops' housekeeping (a 20 ms tick, system and
-#: memory monitors) is spread out; glibc keeps its dynamic trim threshold (Dask sets a small
-#: fixed one that hands IPOPT's per-solve allocations back to the OS every time). Measured
-#: with 2 workers: the cluster's CPU time over the serial run's fell from 1.34 to 1.24.
-LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
-    "distributed.worker.profile.enabled": False,
-    "distributed.admin.system-monitor.gil.enabled": False,
-    "distributed.admin.tick.interval": "1s",
-    "distributed.admin.system-monitor.interval": "5s",
-    "distributed.worker.memory.monitor-interval": "5s",
-    "distributed.nanny.pre-spawn-environ": {
-        "OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1,
-    },
-}
-
 
 @dataclass
 class SweepRun:
@@ -88,35 +69,6 @@ def _task(spec: SweepSpec, case: Case, src: RouteSource) -> CaseTask:
         route_smoothing_m=spec.route_smoothing_m, params=case.params, method=case.method,
         time_limit_s=spec.time_limit_s, warm_start=spec.warm_start,
     )
-
-
-def local_cluster(n_workers: int) -> Any:
-    """A local Dask cluster of ``n_workers`` single-threaded worker processes."""
-    import dask
-    from distributed import LocalCluster
-
-    with dask.config.set(LOCAL_CLUSTER_CONFIG), _sigint_ignored():
-        # no dashboard, and the scheduler's HTTP endpoints on a free port of the loopback (not
-        # 8787, which another cluster on the machine may hold)
-        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR,
-                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
-
-
-@contextlib.contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """SIGINT ignored while the cluster's processes start: they inherit it (Python keeps an
-    inherited SIG_IGN), so a Ctrl-C at the terminal, which reaches the whole process group,
-    stops only this process, which cancels their cases and closes them (no traceback from
-    each worker, no case cut short inside a solver and reported as failed)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
 
 
 class _Interrupt:
@@ -165,31 +117,6 @@ class _Interrupt:
     def check(self) -> None:
         if self.requested or self.terminated:
             raise KeyboardInterrupt
-
-
-@contextlib.contextmanager
-def dask_client(scheduler: str | None, n_workers: int | None) -> Iterator[Any]:
-    """A client of the cluster at ``scheduler``, or of a new local cluster of ``n_workers``
-    single-threaded processes (default: one per core), closed on exit."""
-    from distributed import Client
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as exc:
-            raise InputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-        try:
-            yield client
-        finally:
-            client.close()
-        return
-    cluster = local_cluster(n_workers or os.cpu_count() or 1)
-    client = Client(cluster)
-    try:
-        yield client
-    finally:
-        client.close()
-        cluster.close()
 
 
 def affinity_group(case: Case) -> str:
