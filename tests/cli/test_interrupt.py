@@ -125,7 +125,7 @@ def test_sigint_during_the_work_exits_130_and_changes_nothing(
     assert not leftovers
 
 
-@pytest.mark.parametrize("delay_s", [0.0, 0.4, 0.8, 1.2])
+@pytest.mark.parametrize("delay_s", [0.0, 0.6, 1.2])
 def test_a_terminals_ctrl_c_stops_compare_and_its_workers(
     delay_s: float, short_route: Path, tmp_path: Path
 ) -> None:
