@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.support.machine import usable_cores
 
 #: Dask settings of the local cluster. Each task is a single-threaded solve or ride, so the
 #: worker's statistical profiler (which samples the task's stack every 10 ms, taking the GIL)
@@ -125,7 +126,7 @@ def _quiet_logs(level: int = LOG_LEVEL) -> Iterator[None]:
 @contextlib.contextmanager
 def dask_client(scheduler: str | None, n_workers: int | None) -> Iterator[Any]:
     """A client of the cluster at ``scheduler``, or of a new local cluster of ``n_workers``
-    single-threaded processes (default: one per core), closed on exit."""
+    single-threaded processes (default: one per usable core), closed on exit."""
     from distributed import Client
 
     if scheduler is not None:
@@ -138,7 +139,7 @@ def dask_client(scheduler: str | None, n_workers: int | None) -> Iterator[Any]:
         finally:
             client.close()
         return
-    cluster = local_cluster(n_workers or os.cpu_count() or 1)
+    cluster = local_cluster(n_workers or usable_cores())
     client = None
     try:
         client = Client(cluster)

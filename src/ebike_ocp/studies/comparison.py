@@ -14,9 +14,10 @@ plan); adding the DP is one more :class:`NamedRun` in the list. The files are wr
 
 The runs are independent but for the plans they ride, so :func:`run_comparison` can give them
 to a Dask cluster (``client``): each run is one task, a run that names the plans it needs
-(``NamedRun.needs``) waits for those only, and the costliest start first. On the century the
-six runs take 38 s one after another and 24 s on two local workers (docs/performance.md); the
-plans are the same either way (every run is deterministic and sees the same inputs).
+(``NamedRun.needs``) waits for those only, and the costliest start first. On the century, in
+one slow hour, the six runs took 38-41 s one after another and 30-34 s on two local workers
+(docs/performance.md); the plans are the same either way (every run is deterministic and sees
+the same inputs).
 """
 
 from __future__ import annotations
@@ -62,7 +63,9 @@ class NamedRun:
     ``needs``: the earlier entries whose plans ``run`` reads (on a cluster it is given those
     and waits for them only); None: it may read any earlier entry's, so on a cluster it waits
     for all of them. ``cost``: its work, roughly, in rides of the route (a cluster starts
-    the costliest first; it changes no result)."""
+    the costliest first; it changes no result). On a cluster ``run`` is pickled (cloudpickle:
+    a lambda or a local function by value, a module's function by name, which the workers
+    must then be able to import)."""
 
     name: str
     label: str
