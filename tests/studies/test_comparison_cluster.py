@@ -35,7 +35,7 @@ def test_on_a_cluster_the_plans_are_the_ones_made_in_turn(route: Route, client) 
     arrived: list[str] = []
     here = run_comparison(route, p, runs)
     there = run_comparison(route, p, runs, client=client,
-                           on_done=lambda r: arrived.append(r.name))
+                           on_done=lambda r, plan: arrived.append(r.name))
     assert list(there.plans) == [r.name for r in runs] == list(here.plans)
     assert sorted(arrived) == sorted(there.plans)  # each told once, as it arrived
     assert arrived.index("nlp") < arrived.index("nlp-follow")
@@ -74,3 +74,20 @@ def test_a_run_needing_a_later_one_is_refused(route: Route) -> None:
             NamedRun("b", "B", lambda done: "plan b", needs=())]
     with pytest.raises(ValueError, match="'a' needs \\['b'\\]"):
         run_comparison(route, Params(), runs)
+
+
+def test_compares_figures_are_drawn_on_the_cluster_as_plans_arrive(route: Route,
+                                                                      client) -> None:
+    from ebike_ocp.cli.compare_cmd import FiguresOnCluster
+    from ebike_ocp.report.comparison import strategy_figure_png
+
+    p = Params()
+    runs = [r for r in default_runs(route, p, settings=SimSettings(dt_s=1.0))
+            if r.name in ("aggressive", "conservative")]
+    drawing = FiguresOnCluster(client)
+    comp = run_comparison(route, p, runs, client=client, on_done=drawing.draw)
+    pngs = drawing.pngs()
+    assert set(pngs) == {"aggressive", "conservative"}
+    for r in runs:
+        assert pngs[r.name] == strategy_figure_png(comp.plans[r.name], r.label)
+    assert FiguresOnCluster(None).pngs() == {}  # no cluster: the command draws them

@@ -21,6 +21,7 @@ from ebike_ocp.params import ebike_summary
 from ebike_ocp.support.machine import usable_cores
 
 if TYPE_CHECKING:
+    from ebike_ocp.plan.plan import Plan
     from ebike_ocp.studies.comparison import NamedRun
 
 
@@ -66,6 +67,38 @@ def cluster_client(workers: int) -> Iterator[Any]:
         yield client
 
 
+class FiguresOnCluster:
+    """Each strategy's figure drawn on the cluster's workers as its plan arrives, while the
+    other strategies ride (after them in priority); none without a cluster. A figure whose
+    task fails is drawn by the command, as without a cluster: the same figure either way."""
+
+    #: How long the command waits for a figure before it draws it itself, s.
+    WAIT_S = 120.0
+
+    def __init__(self, client: Any) -> None:
+        self.client = client
+        self.futures: dict[str, Any] = {}
+
+    def draw(self, run: NamedRun, plan: Plan) -> None:
+        if self.client is not None:
+            from ebike_ocp.report.comparison import strategy_figure_png
+
+            self.futures[run.name] = self.client.submit(strategy_figure_png, plan, run.label,
+                                                        pure=False, priority=-1.0)
+
+    def pngs(self) -> dict[str, bytes]:
+        """The figures drawn, by strategy (waiting for them)."""
+        out: dict[str, bytes] = {}
+        for name, fut in self.futures.items():
+            try:
+                png = fut.result(timeout=self.WAIT_S)
+            except Exception:  # drawn by the command instead
+                continue
+            if isinstance(png, bytes):
+                out[name] = png
+        return out
+
+
 @app.command()
 @option_groups
 def compare(
@@ -99,11 +132,18 @@ def compare(
         runs = default_runs(rte, params, dx_m=dx, settings=SimSettings(dt_s=dt))
         n_workers = default_workers(len(runs)) if workers is None else workers
         with run_progress(runs) as done, cluster_client(n_workers) as client:
-            comp = run_comparison(rte, params, runs, client=client, on_done=done)
+            drawing = FiguresOnCluster(client)
+
+            def arrived(r: NamedRun, plan: Plan) -> None:
+                done(r)
+                drawing.draw(r, plan)
+
+            comp = run_comparison(rte, params, runs, client=client, on_done=arrived)
+            pngs = drawing.pngs()
         for plan in comp.plans.values():
             attach_rider(plan.summary, rider_spec, params, plan.summary["travel_time_s"])
         table = comparison_table(comp.plans, comp.labels, params)
-        paths = write_comparison(table, comp.plans, comp.labels, rs.dir,
+        paths = write_comparison(table, comp.plans, comp.labels, rs.dir, pngs=pngs,
                                  title=f"{rte.name}: {rte.total_distance_m / 1000:.1f} km, "
                                        f"{rte.climbing_m:.0f} m climbing; "
                                        f"bike {ebike_summary(params)['name']}; "

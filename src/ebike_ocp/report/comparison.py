@@ -4,17 +4,22 @@ computed by :mod:`ebike_ocp.studies.comparison`; this module renders it."""
 
 from __future__ import annotations
 
+import io
 import math
 from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
+from matplotlib.figure import Figure
 
-from ebike_ocp.io.atomic import write_text_atomic
+from ebike_ocp.io.atomic import write_text_atomic, write_with_atomic
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.status import status_label
-from ebike_ocp.report.figures import plot_plan, plot_plans, save_figure
+from ebike_ocp.report.figures import plot_plan, plot_plans, plt, save_figure
 from ebike_ocp.support.durations import format_duration
+
+#: The figures' resolution, dots per inch (the one :func:`save_figure` defaults to).
+FIGURE_DPI = 110
 
 
 def comparison_markdown(df: pd.DataFrame, *, reference: str = "nlp-follow",
@@ -54,6 +59,25 @@ def comparison_markdown(df: pd.DataFrame, *, reference: str = "nlp-follow",
     return "\n".join(lines) + "\n"
 
 
+def strategy_figure(plan: Plan, label: str) -> Figure:
+    """One strategy's figure: its plan, titled with the route, the label, the travel time and
+    the status."""
+    s = plan.summary
+    return plot_plan(plan, title=f"{s.get('route', '')}: {label}, "
+                                 f"{format_duration(plan.travel_time_s)} "
+                                 f"({status_label(s.get('status'))})")
+
+
+def strategy_figure_png(plan: Plan, label: str) -> bytes:
+    """:func:`strategy_figure` as the PNG :func:`write_comparison` writes (for a process that
+    draws it while others work: the bytes are the same as drawn here)."""
+    fig = strategy_figure(plan, label)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=FIGURE_DPI, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
 def write_comparison(
     df: pd.DataFrame,
     plans: Mapping[str, Plan],
@@ -62,25 +86,28 @@ def write_comparison(
     *,
     reference: str = "nlp-follow",
     title: str = "",
+    pngs: Mapping[str, bytes] | None = None,
 ) -> dict[str, Path]:
     """Write comparison.csv, comparison.md (from the table ``df`` of
     :func:`ebike_ocp.studies.comparison.comparison_table`), <name>.png per entry and
-    overlay.png."""
+    overlay.png. ``pngs``: entries' figures drawn already (:func:`strategy_figure_png`),
+    written as they are; the others are drawn here."""
     out = Path(out_dir)
-    figures = {}
-    for name, plan in plans.items():
-        s = plan.summary
-        fig = plot_plan(plan, title=f"{s.get('route', '')}: {labels.get(name, name)}, "
-                                    f"{format_duration(plan.travel_time_s)} "
-                                    f"({status_label(s.get('status'))})")
-        figures[name] = fig
+    drawn = dict(pngs or {})
+    figures = {name: strategy_figure(plan, labels.get(name, name))
+               for name, plan in plans.items() if name not in drawn}
     overlay = plot_plans(list(plans.values()), [labels.get(n, n) for n in plans],
                          title=title or "all strategies")
     paths: dict[str, Path] = {"csv": out / "comparison.csv", "md": out / "comparison.md"}
     write_text_atomic(paths["csv"], df.to_csv(index=False, float_format="%.6g"))
     md = comparison_markdown(df, reference=reference)
     write_text_atomic(paths["md"], (f"# {title}\n\n" if title else "") + md)
-    for name, fig in figures.items():
-        paths[name] = save_figure(fig, out / f"{name}.png")
-    paths["overlay"] = save_figure(overlay, out / "overlay.png")
+    for name in plans:
+        paths[name] = out / f"{name}.png"
+        if name in drawn:
+            png = drawn[name]
+            write_with_atomic(paths[name], lambda f, png=png: f.write(png))
+        else:
+            save_figure(figures[name], paths[name], dpi=FIGURE_DPI)
+    paths["overlay"] = save_figure(overlay, out / "overlay.png", dpi=FIGURE_DPI)
     return paths

@@ -149,8 +149,8 @@ def default_runs(
     ]
 
 
-OnDone = Callable[[NamedRun], None]
-"""on_done(run): called in this process as each entry's plan arrives."""
+OnDone = Callable[[NamedRun, Plan], None]
+"""on_done(run, plan): called in this process as each entry's plan arrives."""
 
 
 def run_comparison(route: Route, params: Params, runs: Sequence[NamedRun], *,
@@ -171,7 +171,7 @@ def run_comparison(route: Route, params: Params, runs: Sequence[NamedRun], *,
     for name, plan, seconds in results:
         arrived[name] = (plan, seconds)
         if on_done is not None:
-            on_done(runs[names.index(name)])
+            on_done(runs[names.index(name)], plan)
     comp = Comparison(route=route, params=params)
     for r in runs:
         comp.plans[r.name], comp.run_time_s[r.name] = arrived[r.name]
