@@ -4,7 +4,6 @@ computed by :mod:`ebike_ocp.studies.comparison`; this module renders it."""
 
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -15,11 +14,8 @@ from matplotlib.figure import Figure
 from ebike_ocp.io.atomic import write_text_atomic, write_with_atomic
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.status import status_label
-from ebike_ocp.report.figures import plot_plan, plot_plans, plt, save_figure
+from ebike_ocp.report.figures import figure_png, plot_plan, plot_plans, save_figure
 from ebike_ocp.support.durations import format_duration
-
-#: The figures' resolution, dots per inch (the one :func:`save_figure` defaults to).
-FIGURE_DPI = 110
 
 
 def comparison_markdown(df: pd.DataFrame, *, reference: str = "nlp-follow",
@@ -71,11 +67,7 @@ def strategy_figure(plan: Plan, label: str) -> Figure:
 def strategy_figure_png(plan: Plan, label: str) -> bytes:
     """:func:`strategy_figure` as the PNG :func:`write_comparison` writes (for a process that
     draws it while others work: the bytes are the same as drawn here)."""
-    fig = strategy_figure(plan, label)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=FIGURE_DPI, format="png")
-    plt.close(fig)
-    return buf.getvalue()
+    return figure_png(strategy_figure(plan, label))
 
 
 def write_comparison(
@@ -108,6 +100,6 @@ def write_comparison(
             png = drawn[name]
             write_with_atomic(paths[name], lambda f, png=png: f.write(png))
         else:
-            save_figure(figures[name], paths[name], dpi=FIGURE_DPI)
-    paths["overlay"] = save_figure(overlay, out / "overlay.png", dpi=FIGURE_DPI)
+            save_figure(figures[name], paths[name])
+    paths["overlay"] = save_figure(overlay, out / "overlay.png")
     return paths

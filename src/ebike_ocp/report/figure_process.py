@@ -150,13 +150,9 @@ def _answer(stdin: IO[bytes]) -> tuple[str, Any]:
         plan, dpi = pickle.load(stdin)
     except EOFError:
         return "error", "no plan"
-    from ebike_ocp.report.figures import plot_plan, plt
+    from ebike_ocp.report.figures import figure_png, plot_plan
 
-    fig = plot_plan(plan)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=dpi, format="png")
-    plt.close(fig)
-    return "png", buf.getvalue()
+    return "png", figure_png(plot_plan(plan), dpi=dpi)
 
 
 def serve() -> None:

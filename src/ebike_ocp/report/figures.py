@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from matplotlib.figure import Figure
 from ebike_ocp.io.atomic import atomic_path
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.status import status_label
+from ebike_ocp.report.figure_process import PLAN_DPI
 from ebike_ocp.support.durations import format_duration
 
 MPS_TO_KMH = 3.6
@@ -101,7 +103,15 @@ def plot_plan(plan: Plan, *, title: str = "") -> Figure:
     return plot_plans([plan], [str(s.get("method", "plan"))], title=title)
 
 
-def save_figure(fig: Figure, path: str | Path, *, dpi: int = 110) -> Path:
+def figure_png(fig: Figure, *, dpi: int = PLAN_DPI) -> bytes:
+    """``fig`` as PNG bytes (the bytes :func:`save_figure` writes), closed."""
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def save_figure(fig: Figure, path: str | Path, *, dpi: int = PLAN_DPI) -> Path:
     """Save ``fig`` as PNG atomically and close it."""
     path = Path(path)
     with atomic_path(path) as tmp:
