@@ -3,6 +3,10 @@ the plans it needs, a run's own error raised as it was raised, and a bad order r
 
 from __future__ import annotations
 
+import sys
+import threading
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -91,3 +95,27 @@ def test_compares_figures_are_drawn_on_the_cluster_as_plans_arrive(route: Route,
     for r in runs:
         assert pngs[r.name] == strategy_figure_png(comp.plans[r.name], r.label)
     assert FiguresOnCluster(None).pngs() == {}  # no cluster: the command draws them
+
+
+def test_a_run_from_a_module_the_workers_cannot_import_is_sent_by_value(
+        route: Route, client, tmp_path, monkeypatch) -> None:
+    # the module is on this process's path only, put there after the workers started: sent
+    # by name, a worker could not unpickle the task, and Dask would wait for it forever
+    (tmp_path / "runs_only_here.py").write_text(
+        "def run(done):\n    return 'plan from ' + __name__\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import importlib
+
+    module = importlib.import_module("runs_only_here")
+    monkeypatch.delitem(sys.modules, "runs_only_here")
+    monkeypatch.setitem(sys.modules, "runs_only_here", module)
+    found = client.run(lambda: importlib.util.find_spec("runs_only_here") is not None)
+    assert not any(found.values())  # the premise: the workers cannot import it
+    # in a thread, so that the old defect (a wait forever) fails the test instead of hanging it
+    done: list[Any] = []
+    worker = threading.Thread(daemon=True, target=lambda: done.append(run_comparison(
+        route, Params(), [NamedRun("a", "A", module.run)], client=client)))
+    worker.start()
+    worker.join(timeout=60.0)
+    assert done, "the comparison still waits for a task its workers cannot unpickle"
+    assert done[0].plans == {"a": "plan from runs_only_here"}

@@ -22,6 +22,9 @@ the same inputs).
 
 from __future__ import annotations
 
+import importlib.util
+import pickle
+import sys
 import time
 import uuid
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -187,9 +190,11 @@ def _timed(run: RunFn, done: dict[str, Plan]) -> tuple[Plan, float]:
     return plan, time.perf_counter() - t0
 
 
-def _task(run: RunFn, needed: dict[str, tuple[Plan, float]]) -> tuple[Plan, float]:
+def _task(run: RunFn | bytes, needed: dict[str, tuple[Plan, float]]) -> tuple[Plan, float]:
     """A cluster task: :func:`_timed` on the plans of the tasks it needs (each a
-    ``(plan, seconds)``)."""
+    ``(plan, seconds)``); ``run`` may come pickled by value (:func:`_sent`)."""
+    if isinstance(run, bytes):
+        run = pickle.loads(run)
     return _timed(run, {name: plan for name, (plan, _) in needed.items()})
 
 
@@ -211,12 +216,13 @@ def _on_cluster(client: Any, runs: Sequence[NamedRun]) -> Iterator[tuple[str, Pl
     there, or a Ctrl-C) the tasks not yet finished are cancelled."""
     from distributed import as_completed
 
+    sent = _sent(client, runs)
     token = uuid.uuid4().hex[:12]  # this comparison's keys (a client may run several)
     futures: dict[str, Any] = {}
     for i, r in enumerate(runs):
         needs = r.needs if r.needs is not None else tuple(x.name for x in runs[:i])
         futures[r.name] = client.submit(
-            _task, r.run, {n: futures[n] for n in needs}, key=f"ebike-compare-{token}-{i}",
+            _task, sent[r.name], {n: futures[n] for n in needs}, key=f"ebike-compare-{token}-{i}",
             pure=False, priority=r.cost)
     name_of = {f.key: n for n, f in futures.items()}
     pending = as_completed(list(futures.values()))
@@ -231,6 +237,58 @@ def _on_cluster(client: Any, runs: Sequence[NamedRun]) -> Iterator[tuple[str, Pl
                 yield name_of[fut.key], plan, seconds
     finally:
         client.cancel(list(futures.values()), force=True)
+
+
+def _module_of(fn: Any) -> str | None:
+    """The name of the module a run's function (or a partial's, or a callable's class) is
+    defined in."""
+    fn = getattr(fn, "func", fn)  # functools.partial
+    return getattr(fn, "__module__", None) or getattr(type(fn), "__module__", None)
+
+
+def _importable(names: list[str]) -> dict[str, bool]:
+    """Which of the modules ``names`` this process can import (run on each worker)."""
+    return {n: _findable(n) for n in names}
+
+
+def _findable(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ImportError:  # a dotted name whose package is missing
+        return False
+
+
+def _sent(client: Any, runs: Sequence[NamedRun]) -> dict[str, RunFn | bytes]:
+    """Each run's function as it is sent to the cluster: by reference (its module's name),
+    or, where the workers cannot import its module (a script's or a test's module, on this
+    process's path only), pickled by value beforehand (cloudpickle's bytes, which
+    :func:`_task` loads). Dask does not fail a task that its worker cannot unpickle: the
+    comparison waited for it forever. The project's own modules and ``__main__`` (pickled by
+    value anyway) are not asked about, so the command's own runs cost no round trip."""
+    sent: dict[str, RunFn | bytes] = {r.name: r.run for r in runs}
+    names = sorted({m for r in runs if (m := _module_of(r.run)) is not None
+                    and m != "__main__" and m.split(".")[0] != "ebike_ocp"
+                    and m in sys.modules})
+    if not names:
+        return sent
+    found = client.run(_importable, names)  # {worker address: {module: importable}}
+    hidden = {n for n in names if not all(w.get(n, False) for w in found.values())}
+    for r in runs:
+        module = _module_of(r.run)
+        if module in hidden:
+            sent[r.name] = _pickled_by_value(r.run, sys.modules[module])
+    return sent
+
+
+def _pickled_by_value(fn: RunFn, module: Any) -> bytes:
+    """``fn`` pickled with its module's code (not its module's name)."""
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(module)
+    try:
+        return cloudpickle.dumps(fn)
+    finally:
+        cloudpickle.unregister_pickle_by_value(module)
 
 
 # --------------------------------------------------------------------------------------------
