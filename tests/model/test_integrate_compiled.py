@@ -49,7 +49,7 @@ def test_the_compiled_step_is_the_numpy_step(name: str, rtol: float, fade: bool)
     assert rider.lifts_excess_power == (name != "paper")
 
 
-def test_a_compiled_step_is_built_once_per_parameters_rider_and_batch() -> None:
+def test_a_compiled_step_is_built_once_per_parameters_and_rider_mapped_per_batch() -> None:
     p = Params()
     y = np.tile(np.array([[0.0], [8.0], [0.2], [0.9]]), (1, 3))
     integ._STEPS.clear()
@@ -59,13 +59,15 @@ def test_a_compiled_step_is_built_once_per_parameters_rider_and_batch() -> None:
     assert len(integ._STEPS) == 1
     integ.rk4_distance_step(y[:, :2], 5.0, 200.0, 100.0, 0.0, 0.02, 0.0,
                             smooth_cadence_radps, p, rider_model(p))
-    assert len(integ._STEPS) == 2  # another batch size
+    assert len(integ._STEPS) == 1  # another batch size: the same step, mapped again
+    (entry,) = integ._STEPS.values()
+    assert sorted(entry[3]) == [2, 3]
     other = p.replace(bike={"mass_kg": p.bike.mass_kg + 5.0})
     a = integ.rk4_distance_step(y, 5.0, 200.0, 100.0, 0.0, 0.02, 0.0, smooth_cadence_radps,
                                 other, rider_model(other))
     b = integ.rk4_distance_step(y, 5.0, 200.0, 100.0, 0.0, 0.02, 0.0, smooth_cadence_radps,
                                 p, rider_model(p))
-    assert len(integ._STEPS) == 3 and not np.allclose(a, b)  # the heavier bike is slower
+    assert len(integ._STEPS) == 2 and not np.allclose(a, b)  # the heavier bike is slower
 
 
 def test_the_gears_drivetrain_and_single_states_keep_the_numpy_path() -> None:

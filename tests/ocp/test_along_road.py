@@ -10,6 +10,8 @@ import pytest
 
 from ebike_ocp.checks.reintegration import ALONG_ROAD_TOL, along_road_check, along_road_report
 from ebike_ocp.mesh import Road
+from ebike_ocp.model import rider_model, smooth_cadence_radps
+from ebike_ocp.model.integrate import rk4_distance_step
 from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.ocp.refine import refine_nodes, ride_intervals
 from ebike_ocp.params import Params
@@ -167,3 +169,26 @@ def test_long_routes_hold_the_speed_bound_along_the_road(name: str) -> None:
     assert chk.travel_time_rel_error <= 1e-3
     assert plan.summary["assist_while_braking_intervals"] == 0
     assert plan.summary["secondary_criterion"]["time_cost_rel"] <= 1e-3
+
+
+def test_the_audits_rides_match_a_fine_reference(climb_plan, climb_route, paper_params) -> None:
+    """Each interval ridden from the plan's state under its controls: the audit (steps of
+    at most 2 m, cut at the road's edges) against the same ride in 0.05 m steps. With steps
+    that straddled grade changes the audit was off by 0.03 m/s on the century, twice the
+    0.014 m/s it judges end speeds by (measured 2026-12-24)."""
+    p = paper_params
+    road = Road.from_route(climb_route, p)
+    rides = ride_intervals(climb_plan, p, road)
+    t = climb_plan.table
+    x = t["distance_m"].to_numpy(float)
+    ctrl = [t[c].to_numpy(float)[:-1] for c in ("p_rider_w", "p_em_w", "brake_n")]
+    y = np.vstack([np.zeros(len(x) - 1)] + [t[c].to_numpy(float)[:-1]
+                                            for c in ("v_mps", "sof", "soc")])
+    k = int(np.ceil(np.max(np.diff(x)) / 0.05))
+    h = np.diff(x) / k
+    rider = rider_model(p)
+    for s in range(k):
+        grade, wind = road.at(x[:-1] + (s + 0.5) * h)
+        y = rk4_distance_step(y, h, *ctrl, grade, wind, smooth_cadence_radps, p, rider)
+    assert np.max(np.abs(rides.end_v_mps - y[1])) < 5e-3
+    assert np.max(np.abs(rides.time_s - y[0])) < 5e-3

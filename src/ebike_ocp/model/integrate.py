@@ -75,35 +75,46 @@ def _compiled_step(p: Params, rider: RiderModel, fade_assist: bool) -> ca.Functi
     return ca.Function("rk4_distance_step", [z], [_rk4(f, y, h)])
 
 
-# The compiled steps by (parameters, rider model and its parameter section, fade, batch), keyed
-# by identity: hashing a parameter set at every step would cost what compiling saves (a
+# The compiled steps by (parameters, rider model and its parameter section, fade), keyed by
+# identity: hashing a parameter set at every step would cost what compiling saves (a
 # RiderModel is made anew by most callers; its section is the parameters' own object). The
-# entries hold their keys' objects, so an id is not reused while its entry stands.
-_STEPS: dict[tuple[int, type, int, bool, int], tuple[Params, Any, ca.Function]] = {}
+# entries hold their keys' objects, so an id is not reused while its entry stands. Each entry
+# keeps its step mapped over the batch sizes asked for: building the step is about 9 ms, a
+# map of it 0.1 ms (a ride of the intervals, :func:`ebike_ocp.ocp.refine.ride_intervals`,
+# asks for one batch size per substep count).
+_StepEntry = tuple[Params, Any, ca.Function, dict[int, ca.Function]]  # its keys, step, maps
+_STEPS: dict[tuple[int, type, int, bool], _StepEntry] = {}
 MAX_COMPILED_STEPS = 64
+MAX_BATCH_SIZES = 512
 
 
 def _mapped_step(p: Params, rider: RiderModel, fade_assist: bool, batch: int) -> ca.Function:
-    """:func:`_compiled_step` over ``batch`` rides at once, built once per key."""
-    key = (id(p), type(rider), id(rider.rider), fade_assist, batch)
+    """:func:`_compiled_step` over ``batch`` rides at once: the step built once per key, its
+    map once per batch size."""
+    key = (id(p), type(rider), id(rider.rider), fade_assist)
     hit = _STEPS.get(key)
-    if hit is not None and hit[0] is p and hit[1] is rider.rider:
-        return hit[2]
-    if len(_STEPS) >= MAX_COMPILED_STEPS:
-        _STEPS.clear()
-    fn = _compiled_step(p, rider, fade_assist).map(batch)
-    _STEPS[key] = (p, rider.rider, fn)
+    if hit is None or hit[0] is not p or hit[1] is not rider.rider:
+        if len(_STEPS) >= MAX_COMPILED_STEPS:
+            _STEPS.clear()
+        hit = (p, rider.rider, _compiled_step(p, rider, fade_assist), {})
+        _STEPS[key] = hit
+    maps = hit[3]
+    fn = maps.get(batch)
+    if fn is None:
+        if len(maps) >= MAX_BATCH_SIZES:
+            maps.clear()
+        fn = maps[batch] = hit[2].map(batch)
     return fn
 
 
 def rk4_distance_step(
-    y: np.ndarray, h_m: float, p_rider_w: Any, p_em_w: Any, brake_n: Any, grade: Any,
+    y: np.ndarray, h_m: Any, p_rider_w: Any, p_em_w: Any, brake_n: Any, grade: Any,
     headwind_mps: Any, cadence: CadenceFn, p: Params, rider: RiderModel,
     fade_assist: bool = False,
 ) -> np.ndarray:
-    """One classical RK4 step of ``h_m`` metres of (t, v, SOF, SOC), controls and road held
-    (``fade_assist``: see :func:`distance_rates`); on the smooth drivetrain a batch
-    (y (4, batch)) takes the compiled step."""
+    """One classical RK4 step of ``h_m`` metres (a number, or one per ride of a batch) of
+    (t, v, SOF, SOC), controls and road held (``fade_assist``: see :func:`distance_rates`);
+    on the smooth drivetrain a batch (y (4, batch)) takes the compiled step."""
     y = np.asarray(y)
     if cadence is smooth_cadence_radps and y.ndim == 2:
         n = y.shape[1]

@@ -42,32 +42,73 @@ class IntervalRides:
 
 def ride_intervals(plan: Plan, params: Params, road: Road, *, step_m: float = 2.0
                    ) -> IntervalRides:
-    """Ride every interval of ``plan`` at once (RK4 vectorised across intervals, about
-    ``step_m`` per step, the smooth drivetrain of the NLP) on ``road``."""
+    """Ride every interval of ``plan`` at once (RK4 vectorised across intervals, the smooth
+    drivetrain of the NLP) on ``road``: each interval cut at the road's cell edges, each
+    piece in steps of at most ``step_m`` (:func:`ride_steps`), so that no step straddles a
+    change of grade. The intervals ride longest first: those still riding at a step are a
+    prefix of the batch, and a terrain mesh's intervals of 10-150 m cost their own steps,
+    not the longest one's (on the century's refined mesh about half the interval steps)."""
     t = plan.table
     x = t["distance_m"].to_numpy(float)
-    h_seg = np.diff(x)
     pr, pem, fb = (t[c].to_numpy(float)[:-1] for c in ("p_rider_w", "p_em_w", "brake_n"))
     # an e-bike with a cut-off: hold the motor's command, faded by the cut-off as in the NLP
     fade = "p_motor_command_w" in t.columns
     if fade:
         pem = np.where(pem < 0.0, pem, t["p_motor_command_w"].to_numpy(float)[:-1])
-    substeps = max(1, int(np.ceil(np.max(h_seg) / step_m)))
-    h = h_seg / substeps
-    y = np.vstack([np.zeros(len(h)), t["v_mps"].to_numpy(float)[:-1],
-                   t["sof"].to_numpy(float)[:-1], t["soc"].to_numpy(float)[:-1]])
+    steps = ride_steps(x, road, step_m)
+    order = np.argsort(-steps.count, kind="stable")
+    h, grade, wind = (a[:, order] for a in (steps.h_m, steps.grade, steps.headwind_mps))
+    pr, pem, fb = pr[order], pem[order], fb[order]
+    y = np.vstack([np.zeros(len(order))]
+                  + [t[c].to_numpy(float)[:-1][order] for c in ("v_mps", "sof", "soc")])
     v_top = y[1].copy()
     rider = rider_model(params)
+    count = steps.count[order]
+    riding = np.searchsorted(-count, -np.arange(int(count[0])), side="left")  # count > s
     with np.errstate(all="ignore"):  # a diverging interval is flagged below
-        for k in range(substeps):
-            grade, wind = road.at(x[:-1] + (k + 0.5) * h)
-            y = rk4_distance_step(y, h, pr, pem, fb, grade, wind, smooth_cadence_radps,
-                                  params, rider, fade_assist=fade)
-            v_top = np.maximum(v_top, y[1])
+        for s, n in enumerate(riding):
+            y[:, :n] = rk4_distance_step(y[:, :n], h[s, :n], pr[:n], pem[:n], fb[:n],
+                                         grade[s, :n], wind[s, :n], smooth_cadence_radps,
+                                         params, rider, fade_assist=fade)
+            v_top[:n] = np.maximum(v_top[:n], y[1, :n])
+    back = np.empty_like(order)
+    back[order] = np.arange(len(order))
+    y, v_top = y[:, back], v_top[back]
     bad = ~np.all(np.isfinite(y), axis=0) | (y[1] <= 0.1)
     return IntervalRides(max_v_mps=np.where(bad, np.inf, v_top),
                          time_s=np.where(bad, np.inf, y[0]),
                          end_v_mps=np.where(bad, np.inf, y[1]))
+
+
+@dataclass(frozen=True)
+class RideSteps:
+    """The integration steps of each interval (a column each; row s: its step s, zero past
+    its ``count``): lengths, m, and the road's grade, -, and headwind, m/s, on them."""
+
+    h_m: np.ndarray
+    grade: np.ndarray
+    headwind_mps: np.ndarray
+    count: np.ndarray
+
+
+def ride_steps(nodes_m: np.ndarray, road: Road, step_m: float) -> RideSteps:
+    """The steps that ride each interval between ``nodes_m`` on ``road``: the interval cut at
+    the road's cell edges, each piece in equal steps of at most ``step_m``."""
+    x = np.asarray(nodes_m, dtype=float)
+    n = len(x) - 1
+    edges = road.edges_m[(road.edges_m > x[0]) & (road.edges_m < x[-1])]
+    cuts = np.union1d(x, edges)
+    length = np.diff(cuts)
+    owner = np.clip(np.searchsorted(x, cuts[:-1], side="right") - 1, 0, n - 1)
+    parts = np.maximum(1, np.ceil(length / step_m - 1e-9)).astype(int)
+    grade, wind = road.at(cuts[:-1] + 0.5 * length)
+    step_owner = np.repeat(owner, parts)
+    count = np.bincount(step_owner, minlength=n)
+    row = np.arange(len(step_owner)) - np.repeat(np.cumsum(count) - count, count)
+    out = [np.zeros((int(count.max()), n)) for _ in range(3)]
+    for a, per_piece in zip(out, (length / parts, grade, wind), strict=True):
+        a[row, step_owner] = np.repeat(per_piece, parts)
+    return RideSteps(h_m=out[0], grade=out[1], headwind_mps=out[2], count=count)
 
 
 def splittable(mesh: MeshInputs, road: Road, settings: OcpSettings) -> np.ndarray:
