@@ -5,7 +5,7 @@ tests/ocp/test_along_road.py, beside the plan it rides)."""
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ebike_ocp.mesh import Road
@@ -22,13 +22,17 @@ def _road(cell_m: float, n: int, seed: int) -> Road:
 @given(cell_m=st.floats(3.0, 30.0), n_cells=st.integers(3, 60),
        cuts=st.lists(st.floats(0.01, 0.99), min_size=1, max_size=12, unique=True),
        step_m=st.floats(0.5, 5.0), seed=st.integers(0, 10))
+@example(cell_m=3.6, n_cells=9, cuts=[1.0 / 3.0], step_m=1.0, seed=0)  # a node 2e-15 m off
 def test_steps_cover_each_interval_and_never_straddle_a_cell_edge(
         cell_m: float, n_cells: int, cuts: list[float], step_m: float, seed: int) -> None:
     road = _road(cell_m, n_cells, seed)
     end = float(road.edges_m[-1])
-    nodes = np.unique(np.r_[0.0, end * np.sort(cuts), end])
+    inner = np.unique(end * np.asarray(cuts))
+    inner = inner[np.r_[True, np.diff(inner) > 1e-3]]  # a mesh's intervals are not 0 m long
+    nodes = np.r_[0.0, inner[(inner > 1e-3) & (inner < end - 1e-3)], end]
     steps = ride_steps(nodes, road, step_m)
     n = len(nodes) - 1
+    assert np.all(steps.h_m[steps.h_m > 0.0] > 1e-6)  # no sliver steps
     assert steps.h_m.shape[1] == n and np.all(steps.count >= 1)
     np.testing.assert_allclose(steps.h_m.sum(axis=0), np.diff(nodes), rtol=1e-12, atol=1e-9)
     rows = np.arange(steps.h_m.shape[0])[:, None]

@@ -27,6 +27,8 @@ ASSIST_THRESHOLD_W = 5.0
 BRAKE_THRESHOLD_N = 5.0
 #: A cut this close to a node would only make a sliver, m.
 SLIVER_M = 0.25
+#: A road edge this close to a node is the node (rounding), m.
+SAME_POINT_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,11 @@ def ride_steps(nodes_m: np.ndarray, road: Road, step_m: float) -> RideSteps:
     x = np.asarray(nodes_m, dtype=float)
     n = len(x) - 1
     edges = road.edges_m[(road.edges_m > x[0]) & (road.edges_m < x[-1])]
-    cuts = np.union1d(x, edges)
+    # an edge a rounding away from a node is that node (32.4 / 3 against 3 * 3.6 m): no
+    # sliver piece between them
+    j = np.searchsorted(x, edges)
+    gap = np.minimum(np.abs(edges - x[np.minimum(j, n)]), np.abs(edges - x[np.maximum(j - 1, 0)]))
+    cuts = np.union1d(x, edges[gap > SAME_POINT_M])
     length = np.diff(cuts)
     owner = np.clip(np.searchsorted(x, cuts[:-1], side="right") - 1, 0, n - 1)
     parts = np.maximum(1, np.ceil(length / step_m - 1e-9)).astype(int)
