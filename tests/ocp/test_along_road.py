@@ -173,9 +173,9 @@ def test_long_routes_hold_the_speed_bound_along_the_road(name: str) -> None:
 
 def test_the_audits_rides_match_a_fine_reference(climb_plan, climb_route, paper_params) -> None:
     """Each interval ridden from the plan's state under its controls: the audit (steps of
-    at most 2 m, cut at the road's edges) against the same ride in 0.05 m steps. With steps
-    that straddled grade changes the audit was off by 0.03 m/s on the century, twice the
-    0.014 m/s it judges end speeds by (measured 2026-12-24)."""
+    at most ``AUDIT_STEP_M``, cut at the road's edges) against the same ride in 0.05 m
+    steps. With steps that straddled grade changes the audit was off by 0.03 m/s on the
+    century, twice the 0.014 m/s it judges end speeds by (measured 2026-12-24)."""
     p = paper_params
     road = Road.from_route(climb_route, p)
     rides = ride_intervals(climb_plan, p, road)

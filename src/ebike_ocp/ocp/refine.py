@@ -42,14 +42,20 @@ class IntervalRides:
     end_v_mps: np.ndarray
 
 
-def ride_intervals(plan: Plan, params: Params, road: Road, *, step_m: float = 2.0
+#: The audit's RK4 step, m: on the road's own cells the rides are smooth; on the century's
+#: first mesh 4 m steps end 2e-4 m/s off rides in 0.25 m steps (2 m: 3e-5), 70 times below
+#: the 0.014 m/s the audit judges by, and no verdict differs (0.08 s a ride, 2 m: 0.14 s).
+AUDIT_STEP_M = 4.0
+
+
+def ride_intervals(plan: Plan, params: Params, road: Road, *, step_m: float = AUDIT_STEP_M
                    ) -> IntervalRides:
     """Ride every interval of ``plan`` at once (RK4 vectorised across intervals, the smooth
     drivetrain of the NLP) on ``road``: each interval cut at the road's cell edges, each
     piece in steps of at most ``step_m`` (:func:`ride_steps`), so that no step straddles a
     change of grade. The intervals ride longest first: those still riding at a step are a
     prefix of the batch, and a terrain mesh's intervals of 10-150 m cost their own steps,
-    not the longest one's (on the century's refined mesh about half the interval steps)."""
+    not the longest one's."""
     t = plan.table
     x = t["distance_m"].to_numpy(float)
     pr, pem, fb = (t[c].to_numpy(float)[:-1] for c in ("p_rider_w", "p_em_w", "brake_n"))
