@@ -98,7 +98,7 @@ def test_compares_figures_are_drawn_on_the_cluster_as_plans_arrive(route: Route,
 
 
 def test_a_run_from_a_module_the_workers_cannot_import_is_sent_by_value(
-        route: Route, client, tmp_path, monkeypatch) -> None:
+        route: Route, client, tmp_path, monkeypatch, request) -> None:
     # the module is on this process's path only, put there after the workers started: sent
     # by name, a worker could not unpickle the task, and Dask would wait for it forever
     (tmp_path / "runs_only_here.py").write_text(
@@ -107,8 +107,7 @@ def test_a_run_from_a_module_the_workers_cannot_import_is_sent_by_value(
     import importlib
 
     module = importlib.import_module("runs_only_here")
-    monkeypatch.delitem(sys.modules, "runs_only_here")
-    monkeypatch.setitem(sys.modules, "runs_only_here", module)
+    request.addfinalizer(lambda: sys.modules.pop("runs_only_here", None))
     found = client.run(lambda: importlib.util.find_spec("runs_only_here") is not None)
     assert not any(found.values())  # the premise: the workers cannot import it
     # in a thread, so that the old defect (a wait forever) fails the test instead of hanging it

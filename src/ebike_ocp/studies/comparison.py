@@ -266,15 +266,15 @@ def _sent(client: Any, runs: Sequence[NamedRun]) -> dict[str, RunFn | bytes]:
     comparison waited for it forever. The project's own modules and ``__main__`` (pickled by
     value anyway) are not asked about, so the command's own runs cost no round trip."""
     sent: dict[str, RunFn | bytes] = {r.name: r.run for r in runs}
-    names = sorted({m for r in runs if (m := _module_of(r.run)) is not None
-                    and m != "__main__" and m.split(".")[0] != "ebike_ocp"
-                    and m in sys.modules})
+    module_of = {r.name: _module_of(r.run) for r in runs}
+    names = sorted({m for m in module_of.values() if m is not None and m != "__main__"
+                    and m.split(".")[0] != "ebike_ocp" and m in sys.modules})
     if not names:
         return sent
     found = client.run(_importable, names)  # {worker address: {module: importable}}
     hidden = {n for n in names if not all(w.get(n, False) for w in found.values())}
     for r in runs:
-        module = _module_of(r.run)
+        module = module_of[r.name]
         if module in hidden:
             sent[r.name] = _pickled_by_value(r.run, sys.modules[module])
     return sent
