@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ebike_ocp.dp.transitions import (
     Cadences,
@@ -109,3 +111,56 @@ def test_sustained_powers_are_each_cadences_own(rider):
     assert got.shape == (121, 3, 2)
     assert np.array_equal(got, want)
     assert model.sustainable_power_uses_cadence == (np.ptp(each) > 0.0)
+
+
+@pytest.fixture(scope="module")
+def cp_rider_params():
+    from ebike_ocp.cli.common import resolve_rider_params
+
+    return resolve_rider_params(None, "trained-amateur")[0]
+
+
+def _without_closed_form(monkeypatch, params):
+    """The bisection the DP takes for a model without a closed form, on this rider."""
+    monkeypatch.setattr(type(rider_model(params)), "step_power_limit_w",
+                        lambda self, *a, **k: None)
+
+
+@settings(max_examples=60, deadline=None)
+@given(sof0=st.floats(0.0, 1.0), dt=st.floats(0.2, 120.0), v0=st.floats(1.0, 14.0),
+       dv=st.floats(-1.5, 1.5), hours=st.floats(0.0, 24.0))
+def test_the_critical_power_riders_closed_form_is_the_limits_root(cp_rider_params, sof0, dt, v0,
+                                                                  dv, hours):
+    """The critical-power rider's fatigue-limited power in closed form is feasible at both ends
+    of the step, tight (a milliwatt more breaks the limit), and never below what the bisection
+    finds, which it replaces (at most its 1/16,384 of P_max under it)."""
+    p = cp_rider_params
+    c = Cadences.of(v0, max(v0 + dv, 0.5), CADENCE_MODELS["smooth"], p)
+    elapsed = hours * 3600.0
+    p_fat = fatigue_limited_power_w(np.array([sof0]), dt, c, p, elapsed_s=elapsed)
+    _, ok = rider_step(p_fat, sof0, dt, c, p, elapsed)
+    assert ok.all()
+    if p_fat[0] < p.rider.p_max_w:
+        _, ok_more = rider_step(p_fat + 1e-3, sof0, dt, c, p, elapsed)
+        assert not ok_more.any()
+    with pytest.MonkeyPatch.context() as mp:
+        _without_closed_form(mp, p)
+        bisected = fatigue_limited_power_w(np.array([sof0]), dt, c, p, elapsed_s=elapsed)
+    assert -2e-6 <= p_fat[0] - bisected[0] <= p.rider.p_max_w / 2**14 + 1e-9
+
+
+def test_a_closed_form_that_misses_the_limit_is_bisected_instead(cp_rider_params, monkeypatch):
+    """Where the model's closed form breaks the limit (here: 10 W too high everywhere), the DP
+    falls back on the bisection, so the result still satisfies the limit."""
+    p = cp_rider_params
+    model_cls = type(rider_model(p))
+    exact = model_cls.step_power_limit_w
+    monkeypatch.setattr(model_cls, "step_power_limit_w",
+                        lambda self, *a, **k: exact(self, *a, **k) + 10.0)
+    c = Cadences.of(6.0, 6.5, CADENCE_MODELS["smooth"], p)
+    sof0 = np.array([0.1, 0.5, 0.9])
+    p_fat = fatigue_limited_power_w(sof0, 20.0, c, p, elapsed_s=3600.0)
+    _, ok = rider_step(p_fat, sof0, 20.0, c, p, 3600.0)
+    assert ok.all()
+    root = exact(rider_model(p), sof0, 20.0, 3600.0)
+    assert np.all((p_fat <= root + 1e-9) & (p_fat >= root - p.rider.p_max_w / 2**14))

@@ -144,13 +144,11 @@ def fatigue_limited_power_w(
     sof0: Any, dt_s: Any, cad: Cadences, p: Params, *, iterations: int = 14,
     elapsed_s: Any = None,
 ) -> np.ndarray:
-    """The largest rider power (<= P_rider_max) whose force limit holds over the segment, W
-    (bisection, then one secant step; the feasible side is returned, so the result always
-    satisfies the limit)."""
+    """The largest rider power (<= P_rider_max) whose force limit holds over the segment, W.
+    The rider model's closed form where it has one (:meth:`RiderModel.step_power_limit_w`),
+    else bisection and one secant step; either way the feasible side is returned, so the
+    result always satisfies the limit."""
     shape = np.broadcast_shapes(np.shape(sof0), np.shape(dt_s), np.shape(cad.mid))
-    lo = np.zeros(shape)
-    hi = np.full(shape, float(p.rider.p_max_w))
-
     rider = rider_model(p)
 
     def margin(p_r: np.ndarray) -> np.ndarray:
@@ -160,6 +158,42 @@ def fatigue_limited_power_w(
         m1 = rider.limit_margin(sof1, p_r, cad.end, elapsed_s)
         return np.minimum(m0, np.where(sof1 <= 1.0, m1, -1.0))
 
+    p_max_w = float(p.rider.p_max_w)
+    closed = _closed_form_power_w(rider, sof0, dt_s, elapsed_s, shape, margin, p_max_w)
+    if closed is not None and bool(np.all(closed >= 0.0)):
+        return closed
+    solved = _bisect_power_w(margin, shape, p_max_w, iterations)
+    return solved if closed is None else np.where(closed >= 0.0, closed, solved)
+
+
+#: How far below the closed form's root the DP takes the fatigue-limited power, W: the root
+#: itself may miss the limit by a rounding (the result is checked, and bisected where it does).
+CLOSED_FORM_BACKOFF_W = 1e-6
+
+
+def _closed_form_power_w(rider: Any, sof0: Any, dt_s: Any, elapsed_s: Any,
+                         shape: tuple[int, ...], margin: Any, p_max_w: float
+                         ) -> np.ndarray | None:
+    """The model's closed-form fatigue-limited power where its limit holds (-1 elsewhere, and
+    where SOF0 lies outside [0, 1], the form's domain), W; None for a model without one.
+    P_max itself is kept exact (below it the root is backed off)."""
+    p_lim = rider.step_power_limit_w(sof0, dt_s, elapsed_s)
+    if p_lim is None:
+        return None
+    p_lim = np.asarray(p_lim, dtype=float)
+    p_lim = np.broadcast_to(np.where(p_lim >= p_max_w, p_max_w,
+                                     np.maximum(p_lim - CLOSED_FORM_BACKOFF_W, 0.0)), shape)
+    s0 = np.broadcast_to(np.asarray(sof0, dtype=float), shape)
+    ok = (margin(p_lim) >= 0.0) & (s0 >= 0.0) & (s0 <= 1.0)
+    return np.where(ok, p_lim, -1.0)
+
+
+def _bisect_power_w(margin: Any, shape: tuple[int, ...], p_max_w: float,
+                    iterations: int) -> np.ndarray:
+    """The largest power in [0, P_max] with ``margin`` >= 0, W: bisection, then one secant
+    step inside the final bracket kept only where it is feasible (0 where none is)."""
+    lo = np.zeros(shape)
+    hi = np.full(shape, p_max_w)
     g_lo, g_hi = margin(lo), margin(hi)
     top_ok = g_hi >= 0.0
     for _ in range(iterations):
@@ -173,7 +207,7 @@ def fatigue_limited_power_w(
         sec = lo + (hi - lo) * g_lo / (g_lo - g_hi)
     sec = np.where(np.isfinite(sec), np.clip(sec, lo, hi), lo)
     lo = np.where(margin(sec) >= 0.0, sec, lo)
-    return np.where(top_ok, float(p.rider.p_max_w), lo)
+    return np.where(top_ok, p_max_w, lo)
 
 
 def sustained_powers_w(cad_mid: Any, p: Params, offsets_w: Any,

@@ -293,6 +293,21 @@ class CriticalPowerRider(RiderModel):
                                                                                    lam))
         return sof0 * np.exp(x) + r0 * growth
 
+    def step_power_limit_w(self, sof0: Any, dt_s: Any, elapsed_s: Any = None) -> Any:
+        """min(P_max, CP + (P_max - CP)(1 - SOF0) / (1 + (P_max - CP) dt / W')), W, CP at
+        CP(t) (frozen over the step, as in :meth:`sof_after`).
+
+        At or below CP the rider recovers, so the limit P <= P_avail(SOF) holds at the
+        step's end if it holds at its start, and P_avail(SOF0) >= CP. Above CP, SOF rises
+        linearly by (P - CP) dt / W', and P_avail(SOF1) >= P is linear in P with this root,
+        which lies below P_avail(SOF0) and below the power that takes SOF past 1 (W' spent)."""
+        r = self.rider
+        cp = cp_at_time_w(self._t(elapsed_s), r)
+        span = r.p_max_w - cp
+        p_lim = cp + span * (1.0 - np.asarray(sof0, dtype=float)) / (
+            1.0 + span * np.asarray(dt_s, dtype=float) / r.w_prime_j)
+        return np.minimum(p_lim, r.p_max_w)
+
     def equilibrium_sof(self, p_rider_w: Any, cadence_radps: Any) -> Any:
         r0, lam = self.sof_affine(p_rider_w, cadence_radps)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -160,6 +160,13 @@ class RiderModel(ABC):
         mid = sof + 0.5 * dt_s * rate(sof, f_pedal_n, cadence_radps, elapsed_s)
         return sof + dt_s * rate(mid, f_pedal_n, cadence_radps, elapsed_s)
 
+    def step_power_limit_w(self, sof0: Any, dt_s: Any, elapsed_s: Any = None) -> Any:
+        """The largest constant power whose limit holds at both ends of a step of ``dt_s``
+        seconds from ``sof0`` (numpy, SOF0 in [0, 1]), W, in closed form; None for a model
+        that has none or whose limit depends on the cadence (the DP then solves
+        :meth:`limit_margin` for it, :func:`ebike_ocp.dp.transitions.fatigue_limited_power_w`)."""
+        return None
+
     def equilibrium_sof(self, p_rider_w: Any, cadence_radps: Any) -> Any:
         """The SOF constant power at this cadence drives the rider to (dSOF/dt = 0)."""
         r0, lam = self.sof_affine(p_rider_w, cadence_radps)
