@@ -8,7 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ebike_ocp.checks.reintegration import ALONG_ROAD_TOL, along_road_check, along_road_report
+from ebike_ocp.checks.reintegration import (
+    ALONG_ROAD_TOL,
+    along_road_check,
+    along_road_report,
+    integrate_plan,
+)
 from ebike_ocp.mesh import Road
 from ebike_ocp.model import rider_model, smooth_cadence_radps
 from ebike_ocp.model.integrate import rk4_distance_step
@@ -192,3 +197,17 @@ def test_the_audits_rides_match_a_fine_reference(climb_plan, climb_route, paper_
         y = rk4_distance_step(y, h, *ctrl, grade, wind, smooth_cadence_radps, p, rider)
     assert np.max(np.abs(rides.end_v_mps - y[1])) < 5e-3
     assert np.max(np.abs(rides.time_s - y[0])) < 5e-3
+
+
+def test_the_checkers_ride_cuts_its_steps_at_the_roads_edges(climb_plan, climb_route,
+                                                            paper_params) -> None:
+    """The independent re-integration on a road whose 7 m cells fall between the plan's
+    nodes: its 2 m steps, cut at every edge, ride as 0.5 m steps do. (Uniform 2 m steps
+    sampling the road at their midpoints rode part of each step across an edge on the wrong
+    grade: the top speed 0.018 m/s low on the climb's 125 m plan, measured 2026-12-24.)"""
+    road = Road.from_route(climb_route, paper_params, 7.0)
+    coarse, fine = (integrate_plan(climb_plan, paper_params, road=road, step_m=h, restart=True)
+                    for h in (2.0, 0.5))
+    assert abs(coarse.max_v_mps - fine.max_v_mps) < 1e-4
+    assert abs(coarse.max_abs_v_error_mps - fine.max_abs_v_error_mps) < 1e-4
+    assert abs(coarse.travel_time_s - fine.travel_time_s) < 1e-3

@@ -65,19 +65,6 @@ class IntegrationCheck:
         }
 
 
-def _steps(x: np.ndarray, step_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                  np.ndarray]:
-    """Each segment between the nodes ``x`` in steps of at most ``step_m`` (a refined mesh has
-    segments of very different lengths), all steps in one flat list: the steps per segment,
-    and each step's segment, its index inside the segment and its length."""
-    n_steps = np.maximum(1, np.ceil(np.diff(x) / step_m - 1e-9).astype(int))
-    seg = np.repeat(np.arange(len(x) - 1), n_steps)
-    first = np.concatenate([[0], np.cumsum(n_steps)[:-1]])
-    k_in = np.arange(len(seg)) - first[seg]
-    h_step = np.diff(x)[seg] / n_steps[seg]
-    return n_steps, seg, k_in, h_step
-
-
 def integrate_plan(
     plan: Plan,
     params: Params,
@@ -98,7 +85,9 @@ def integrate_plan(
     then never exceeds v_max and the check compares times and states.
 
     ``road``: the road the plan was computed for (e.g. ``OcpResult.mesh.road()``, the NLP's
-    per-collocation-cell grades); default the plan's segment grades. Riding a plan on the
+    per-collocation-cell grades); default the plan's segment grades. Each segment is cut at
+    the road's cell edges and each piece ridden in equal steps of at most ``step_m``
+    (:meth:`Road.steps`). Riding a plan on the
     real road, with feedback, is the simulator's job.
 
     ``restart``: every segment is ridden from the plan's state at its start (speed, SOF,
@@ -112,12 +101,11 @@ def integrate_plan(
     t = plan.table
     x = t["distance_m"].to_numpy(float)
     pr, pem, fb = (t[c].to_numpy(float) for c in ("p_rider_w", "p_em_w", "brake_n"))
-    n_steps, seg, k_in, h_step = _steps(x, step_m)
-    if road is not None:
-        grade, headwind = road.at(x[seg] + (k_in + 0.5) * h_step)
-    else:
-        grade = t["grade"].to_numpy(float)[seg]
-        headwind = _headwinds(plan, params)[seg]
+    if road is None:  # the plan's own segments as the road
+        road = Road(x, t["grade"].to_numpy(float)[:-1], _headwinds(plan, params)[:-1])
+    steps = road.steps(x, step_m)  # cut at the road's cell edges: no step straddles a grade
+    n_steps, seg, k_in, h_step = steps.count, steps.owner, steps.index_in_interval, steps.h_m
+    grade, headwind = steps.grade, steps.headwind_mps
 
     rider = rider_model(params)
     v_cap = params.limits.v_max_mps

@@ -39,6 +39,29 @@ def default_scheme() -> CollocationScheme:
     return collocation_scheme(DEFAULT_DEGREE, DEFAULT_SCHEME)
 
 
+#: A road edge this close to a node is the node (a rounding: 32.4 / 3 against 3 * 3.6 m), m.
+SAME_POINT_M = 1e-6
+
+
+@dataclass(frozen=True)
+class RoadSteps:
+    """The integration steps that ride the intervals between some nodes on a road, flat and in
+    order along it: each step's length, m, grade, -, headwind, m/s, and interval
+    (``owner``); ``count``: the steps of each interval. No step straddles a cell edge."""
+
+    h_m: np.ndarray
+    grade: np.ndarray
+    headwind_mps: np.ndarray
+    owner: np.ndarray
+    count: np.ndarray
+
+    @property
+    def index_in_interval(self) -> np.ndarray:
+        """Each step's place in its interval (0 for an interval's first step)."""
+        return np.arange(len(self.owner)) - np.repeat(np.cumsum(self.count) - self.count,
+                                                      self.count)
+
+
 @dataclass(frozen=True)
 class Road:
     """A piecewise-constant road: grade and headwind (m/s) on the cells between ``edges_m``."""
@@ -62,6 +85,27 @@ class Road:
         """Grade and headwind at positions ``x_m`` (the cell containing each)."""
         i = np.clip(np.searchsorted(self.edges_m, x_m, side="right") - 1, 0, len(self.grade) - 1)
         return self.grade[i], self.headwind_mps[i]
+
+    def steps(self, nodes_m: np.ndarray, step_m: float) -> RoadSteps:
+        """The steps that ride each interval between ``nodes_m`` (increasing) on this road:
+        the interval cut at the road's cell edges, each piece in equal steps of at most
+        ``step_m``, each with its cell's grade and headwind. (A step whose midpoint samples
+        the road would ride the wrong grade for part of any step across an edge.)"""
+        x = np.asarray(nodes_m, dtype=float)
+        n = len(x) - 1
+        edges = self.edges_m[(self.edges_m > x[0]) & (self.edges_m < x[-1])]
+        j = np.searchsorted(x, edges)
+        gap = np.minimum(np.abs(edges - x[np.minimum(j, n)]),
+                         np.abs(edges - x[np.maximum(j - 1, 0)]))
+        cuts = np.union1d(x, edges[gap > SAME_POINT_M])  # no sliver between edge and node
+        length = np.diff(cuts)
+        owner = np.clip(np.searchsorted(x, cuts[:-1], side="right") - 1, 0, n - 1)
+        parts = np.maximum(1, np.ceil(length / step_m - 1e-9)).astype(int)
+        grade, wind = self.at(cuts[:-1] + 0.5 * length)
+        step_owner = np.repeat(owner, parts)
+        return RoadSteps(h_m=np.repeat(length / parts, parts), grade=np.repeat(grade, parts),
+                         headwind_mps=np.repeat(wind, parts), owner=step_owner,
+                         count=np.bincount(step_owner, minlength=n))
 
 
 class UniformRoadLookup:

@@ -27,8 +27,6 @@ ASSIST_THRESHOLD_W = 5.0
 BRAKE_THRESHOLD_N = 5.0
 #: A cut this close to a node would only make a sliver, m.
 SLIVER_M = 0.25
-#: A road edge this close to a node is the node (rounding), m.
-SAME_POINT_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -100,27 +98,14 @@ class RideSteps:
 
 
 def ride_steps(nodes_m: np.ndarray, road: Road, step_m: float) -> RideSteps:
-    """The steps that ride each interval between ``nodes_m`` on ``road``: the interval cut at
-    the road's cell edges, each piece in equal steps of at most ``step_m``."""
-    x = np.asarray(nodes_m, dtype=float)
-    n = len(x) - 1
-    edges = road.edges_m[(road.edges_m > x[0]) & (road.edges_m < x[-1])]
-    # an edge a rounding away from a node is that node (32.4 / 3 against 3 * 3.6 m): no
-    # sliver piece between them
-    j = np.searchsorted(x, edges)
-    gap = np.minimum(np.abs(edges - x[np.minimum(j, n)]), np.abs(edges - x[np.maximum(j - 1, 0)]))
-    cuts = np.union1d(x, edges[gap > SAME_POINT_M])
-    length = np.diff(cuts)
-    owner = np.clip(np.searchsorted(x, cuts[:-1], side="right") - 1, 0, n - 1)
-    parts = np.maximum(1, np.ceil(length / step_m - 1e-9)).astype(int)
-    grade, wind = road.at(cuts[:-1] + 0.5 * length)
-    step_owner = np.repeat(owner, parts)
-    count = np.bincount(step_owner, minlength=n)
-    row = np.arange(len(step_owner)) - np.repeat(np.cumsum(count) - count, count)
-    out = [np.zeros((int(count.max()), n)) for _ in range(3)]
-    for a, per_piece in zip(out, (length / parts, grade, wind), strict=True):
-        a[row, step_owner] = np.repeat(per_piece, parts)
-    return RideSteps(h_m=out[0], grade=out[1], headwind_mps=out[2], count=count)
+    """The steps that ride each interval between ``nodes_m`` on ``road``
+    (:meth:`~ebike_ocp.mesh.Road.steps`), an interval a column."""
+    flat = road.steps(nodes_m, step_m)
+    row, n = flat.index_in_interval, len(flat.count)
+    out = [np.zeros((int(flat.count.max()), n)) for _ in range(3)]
+    for a, per_step in zip(out, (flat.h_m, flat.grade, flat.headwind_mps), strict=True):
+        a[row, flat.owner] = per_step
+    return RideSteps(h_m=out[0], grade=out[1], headwind_mps=out[2], count=flat.count)
 
 
 def splittable(mesh: MeshInputs, road: Road, settings: OcpSettings) -> np.ndarray:
