@@ -63,6 +63,22 @@ def test_no_coarse_start_on_a_short_route(short_climb: Route, cp_params: Params)
     assert "coarse_start" not in plan.summary
 
 
+@pytest.mark.parametrize(("ebike", "every"), [("paper", 5), ("eu-pedelec", 2),
+                                              ("us-class-3", 2)])
+def test_a_motor_with_a_cut_off_starts_from_every_second_node(ebike: str, every: int) -> None:
+    """By default the coarse start takes every 5th node, every 2nd for a motor whose assist
+    fades with speed (docs/performance.md); a setting given wins."""
+    from ebike_ocp.cli.common import resolve_rider_params
+    from ebike_ocp.model import motor_model
+    from ebike_ocp.ocp.solve import coarse_start_every
+
+    params = resolve_rider_params(None, "trained-amateur", ebike=ebike)[0]
+    assert motor_model(params).fades_with_speed == (every == 2)
+    assert coarse_start_every(params, OcpSettings()) == every
+    assert coarse_start_every(params, OcpSettings(coarse_start_every=4)) == 4
+    assert coarse_start_every(params, OcpSettings.accurate()) == 1
+
+
 @pytest.mark.parametrize(("field", "value"), [("coarse_start_every", 0),
                                               ("coarse_start_every", 2.5),
                                               ("coarse_start_mu", 0.0),

@@ -27,7 +27,11 @@ from ebike_ocp.ocp.refine import (
     transfer_duals,
     transfer_solution,
 )
-from ebike_ocp.ocp.settings import OcpSettings
+from ebike_ocp.ocp.settings import (
+    COARSE_START_EVERY,
+    FADING_MOTOR_COARSE_START_EVERY,
+    OcpSettings,
+)
 from ebike_ocp.ocp.transcription import (
     BATTERY_ENERGY_PRICE_S_PER_WH,
     BRAKE_WORK_PRICE_S_PER_WH,
@@ -313,6 +317,16 @@ class CoarseStart:
         return transfer_solution(self.tr, self.mesh, self.w, tr, mesh)
 
 
+def coarse_start_every(params: Params, settings: OcpSettings) -> int:
+    """The coarse start's node spacing: the setting's, or by default
+    :data:`~ebike_ocp.ocp.settings.COARSE_START_EVERY` (a motor with an assist cut-off:
+    :data:`~ebike_ocp.ocp.settings.FADING_MOTOR_COARSE_START_EVERY`)."""
+    if settings.coarse_start_every is not None:
+        return settings.coarse_start_every
+    return (FADING_MOTOR_COARSE_START_EVERY if motor_model(params).fades_with_speed
+            else COARSE_START_EVERY)
+
+
 def coarse_start(route: Route, params: Params, settings: OcpSettings, mesh: MeshInputs,
                  x_initial: np.ndarray, cold: dict[str, Any], warm: dict[str, Any]
                  ) -> CoarseStart | None:
@@ -320,7 +334,7 @@ def coarse_start(route: Route, params: Params, settings: OcpSettings, mesh: Mesh
     so the solution transfers interval by interval) from the initial guess, and return it
     in ``mesh``'s layout; None where it does not pay (a short route, the setting at 1) or
     the coarse solve fails (the first mesh then starts from the initial guess)."""
-    k = settings.coarse_start_every
+    k = coarse_start_every(params, settings)
     if k <= 1 or mesh.n_intervals < COARSE_START_MIN_INTERVALS:
         return None
     scheme = collocation_scheme(settings.degree, settings.scheme)
