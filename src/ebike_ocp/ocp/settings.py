@@ -22,10 +22,13 @@ DEFAULT_IPOPT_OPTIONS: dict[str, Any] = DEFAULT_OPTIONS
 #: the refinement's options (5.3 s).
 COARSE_START_EVERY = 5
 #: ... and for a motor whose assist fades with speed (an EU pedelec's 25 km/h cut-off): every
-#: 2nd node. The fifth's solution lies far from the first mesh's (the coarse plan 1.9 % slower
-#: on the EU century; the first mesh 687 iterations from it, 200 of them restoring
-#: feasibility), the half's nearer. The EU century, back to back: 1,337 -> 1,042 iterations,
-#: 97.0 -> 75.2 s of CPU (docs/performance.md).
+#: 2nd node, itself solved from every 5th of its nodes (``ocp.solve.coarse_start``). The
+#: fifth's solution lies far from the first mesh's (the coarse plan 1.9 % slower on the EU
+#: century; the first mesh 687 iterations from it, 200 of them restoring feasibility), the
+#: half's nearer; but the half from the initial guess failed on the US class 1's century (the
+#: uniform fallback too), hence its own coarse start. CPU of the century's solve (every 5th ->
+#: every 2nd nested): EU pedelec 97.0 -> 75.0 s, US class 1 132.4 -> 103.9 s, US class 3
+#: 38.9 -> 37.7 s, s-pedelec 84.2 -> 67.3 s (docs/performance.md).
 FADING_MOTOR_COARSE_START_EVERY = 2
 
 
