@@ -63,22 +63,6 @@ def test_no_coarse_start_on_a_short_route(short_climb: Route, cp_params: Params)
     assert "coarse_start" not in plan.summary
 
 
-@pytest.mark.parametrize(("ebike", "every"), [("paper", 5), ("eu-pedelec", 2),
-                                              ("us-class-3", 2)])
-def test_a_motor_with_a_cut_off_starts_from_every_second_node(ebike: str, every: int) -> None:
-    """By default the coarse start takes every 5th node, every 2nd for a motor whose assist
-    fades with speed (docs/performance.md); a setting given wins."""
-    from ebike_ocp.cli.common import resolve_rider_params
-    from ebike_ocp.model import motor_model
-    from ebike_ocp.ocp.solve import coarse_start_every
-
-    params = resolve_rider_params(None, "trained-amateur", ebike=ebike)[0]
-    assert motor_model(params).fades_with_speed == (every == 2)
-    assert coarse_start_every(params, OcpSettings()) == every
-    assert coarse_start_every(params, OcpSettings(coarse_start_every=4)) == 4
-    assert coarse_start_every(params, OcpSettings.accurate()) == 1
-
-
 @pytest.mark.parametrize(("field", "value"), [("coarse_start_every", 0),
                                               ("coarse_start_every", 2.5),
                                               ("coarse_start_mu", 0.0),
@@ -177,27 +161,3 @@ def test_which_failures_fall_back(status: str, first_mesh: str, retried: bool) -
     passed = _Pass(raw, 1000, None, 0.1)
     got = _terrain_failure(passed, None, OcpSettings(first_mesh=first_mesh), None)
     assert (got is not None) == retried
-
-
-def test_a_coarse_start_at_every_second_node_starts_from_its_own(climb_route: Route,
-                                                                 cp_params: Params,
-                                                                 monkeypatch) -> None:
-    """A motor with a cut-off: the coarse mesh of every 2nd node is itself solved from every
-    5th of its nodes (on the climb only once the size threshold is lowered: its 240-interval
-    first mesh halves to 120), its work counted in the coarse start's."""
-    from ebike_ocp.ocp import solve as ocp_solve
-    from ebike_ocp.params.ebike import with_ebike
-
-    monkeypatch.setattr(ocp_solve, "COARSE_START_MIN_INTERVALS", 100)
-    plan = solve_route(climb_route, with_ebike(cp_params, "eu-pedelec"),
-                       OcpSettings(refine_rounds=0)).plan
-    c = plan.summary["coarse_start"]
-    inner = c["started_from"]
-    assert c["every_nth_node"] == 2 and inner["every_nth_node"] == 5
-    assert inner["n_intervals"] == int(np.ceil(c["n_intervals"] / 5))
-    assert c["warm_start"] == "coarse mesh (primal)" and inner["warm_start"] == "initial guess"
-    assert c["iterations"] > inner["iterations"] > 0
-    # (the totals also hold the last mesh's passes of the elapsed-time fixed point)
-    assert plan.summary["iterations_total"] >= (c["iterations"]
-                                                + plan.summary["mesh_refinement"][0]["iterations"])
-    assert plan.converged

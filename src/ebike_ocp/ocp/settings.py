@@ -14,24 +14,6 @@ from ebike_ocp.ocp.ipopt import DEFAULT_OPTIONS
 DEFAULT_IPOPT_OPTIONS: dict[str, Any] = DEFAULT_OPTIONS
 
 
-#: The coarse start's mesh: every this many nodes of the first mesh. On the century's default
-#: plan (1,518 first-mesh intervals then): from the initial guess 150 IPOPT iterations, 4.2 s
-#: of CPU for the first mesh; from every 5th node's solve (304 intervals, 92 iterations,
-#: 0.5 s) 96 more, 2.6 s in all. Every 3rd node 3.0 s, 4th 3.2 s, 6th 3.4 s, 8th 3.7 s;
-#: mu_init 1e-4 against 1e-3 (3.3 s), 1e-5 (3.7 s), 1e-6 (3.8 s) and a primal-dual start with
-#: the refinement's options (5.3 s).
-COARSE_START_EVERY = 5
-#: ... and for a motor whose assist fades with speed (an EU pedelec's 25 km/h cut-off): every
-#: 2nd node, itself solved from every 5th of its nodes (``ocp.solve.coarse_start``). The
-#: fifth's solution lies far from the first mesh's (the coarse plan 1.9 % slower on the EU
-#: century; the first mesh 687 iterations from it, 200 of them restoring feasibility), the
-#: half's nearer; but the half from the initial guess failed on the US class 1's century (the
-#: uniform fallback too), hence its own coarse start. CPU of the century's solve (every 5th ->
-#: every 2nd nested): EU pedelec 97.0 -> 75.0 s, US class 1 132.4 -> 103.9 s, US class 3
-#: 38.9 -> 37.7 s, s-pedelec 84.2 -> 67.3 s (docs/performance.md).
-FADING_MOTOR_COARSE_START_EVERY = 2
-
-
 @dataclass(frozen=True)
 class OcpSettings:
     """How the problem is posed and transcribed.
@@ -67,9 +49,7 @@ class OcpSettings:
     coarse_start_every: the first mesh's solve starts from the solution of a coarse mesh made
     of every this many of its nodes (``ocp.solve.coarse_start``: a fifth of the intervals
     solve in a fraction of the time, and the first mesh then starts near its answer; 1: from
-    the initial guess; None: :data:`COARSE_START_EVERY`, or
-    :data:`FADING_MOTOR_COARSE_START_EVERY` for a motor with an assist cut-off);
-    coarse_start_mu: IPOPT's first barrier parameter from that start (a
+    the initial guess); coarse_start_mu: IPOPT's first barrier parameter from that start (a
     primal start: the coarse multipliers do not fit the first mesh's finer structure).
     """
 
@@ -97,7 +77,12 @@ class OcpSettings:
     # start). Before that rider: 1.0 x +0.20 %, 1.25 x +0.10 %, 2.0 x -0.01 %.
     terrain_intervals_per_uniform: float = 1.5
     max_memory_mb: float | None = None
-    coarse_start_every: int | None = None
+    # On the century's default plan (1,518 first-mesh intervals): from the initial guess 150
+    # IPOPT iterations, 4.2 s of CPU for the first mesh; from every 5th node's solve (304
+    # intervals, 92 iterations, 0.5 s) 96 more, 2.6 s in all. Every 3rd node 3.0 s, 4th 3.2 s,
+    # 6th 3.4 s, 8th 3.7 s; mu_init 1e-4 against 1e-3 (3.3 s), 1e-5 (3.7 s), 1e-6 (3.8 s) and a
+    # primal-dual start with the refinement's options (5.3 s)
+    coarse_start_every: int = 5
     coarse_start_mu: float = 1e-4
 
     def __post_init__(self) -> None:
@@ -140,9 +125,9 @@ class OcpSettings:
                 and 0.1 <= self.terrain_intervals_per_uniform <= 10.0):
             raise InputError("terrain_intervals_per_uniform must lie in 0.1..10, got "
                              f"{self.terrain_intervals_per_uniform}")
-        every = self.coarse_start_every
-        if every is not None and not (isinstance(every, int) and 1 <= every <= 50):
-            raise InputError(f"coarse_start_every must be an integer in 1..50, got {every!r}")
+        if not (isinstance(self.coarse_start_every, int) and 1 <= self.coarse_start_every <= 50):
+            raise InputError("coarse_start_every must be an integer in 1..50, got "
+                             f"{self.coarse_start_every!r}")
         if not (math.isfinite(self.coarse_start_mu) and 0.0 < self.coarse_start_mu <= 1.0):
             raise InputError(f"coarse_start_mu must lie in (0, 1], got {self.coarse_start_mu!r}")
         if not (math.isfinite(self.sof_max) and 0.0 < self.sof_max <= 1.0):

@@ -27,11 +27,7 @@ from ebike_ocp.ocp.refine import (
     transfer_duals,
     transfer_solution,
 )
-from ebike_ocp.ocp.settings import (
-    COARSE_START_EVERY,
-    FADING_MOTOR_COARSE_START_EVERY,
-    OcpSettings,
-)
+from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.transcription import (
     BATTERY_ENERGY_PRICE_S_PER_WH,
     BRAKE_WORK_PRICE_S_PER_WH,
@@ -317,55 +313,32 @@ class CoarseStart:
         return transfer_solution(self.tr, self.mesh, self.w, tr, mesh)
 
 
-def coarse_start_every(params: Params, settings: OcpSettings) -> int:
-    """The coarse start's node spacing: the setting's, or by default
-    :data:`~ebike_ocp.ocp.settings.COARSE_START_EVERY` (a motor with an assist cut-off:
-    :data:`~ebike_ocp.ocp.settings.FADING_MOTOR_COARSE_START_EVERY`)."""
-    if settings.coarse_start_every is not None:
-        return settings.coarse_start_every
-    return (FADING_MOTOR_COARSE_START_EVERY if motor_model(params).fades_with_speed
-            else COARSE_START_EVERY)
-
-
 def coarse_start(route: Route, params: Params, settings: OcpSettings, mesh: MeshInputs,
                  x_initial: np.ndarray, cold: dict[str, Any], warm: dict[str, Any]
                  ) -> CoarseStart | None:
     """Solve every ``settings.coarse_start_every``-th node of ``mesh`` (a mesh it refines,
     so the solution transfers interval by interval) from the initial guess, and return it
     in ``mesh``'s layout; None where it does not pay (a short route, the setting at 1) or
-    the coarse solve fails (the first mesh then starts from the initial guess). A coarse mesh
-    closer than every :data:`COARSE_START_EVERY`-th node (a motor with a cut-off) starts in
-    turn from its own coarse start, so that no large mesh starts from the initial guess."""
-    k = coarse_start_every(params, settings)
+    the coarse solve fails (the first mesh then starts from the initial guess)."""
+    k = settings.coarse_start_every
     if k <= 1 or mesh.n_intervals < COARSE_START_MIN_INTERVALS:
         return None
     scheme = collocation_scheme(settings.degree, settings.scheme)
     idx = np.unique(np.r_[np.arange(0, len(mesh.nodes_m), k), len(mesh.nodes_m) - 1])
     coarse = mesh_on_nodes(route, mesh.nodes_m[idx], params, scheme)
-    inner = (coarse_start(route, params,
-                          dataclasses.replace(settings, coarse_start_every=COARSE_START_EVERY),
-                          coarse, x_initial, cold, warm)
-             if k < COARSE_START_EVERY else None)
-    tr = _build(params, settings, coarse.n_intervals, cold if inner is None else inner.options)
-    solvers = _Solvers(tr, cold, warm, {"cold" if inner is None else "guess": tr.solver},
-                       guess_options=None if inner is None else inner.options)
-    passed = solve_pass(solvers, coarse, x_initial, settings, max_time_passes=1,
-                        guess=None if inner is None else inner.on(tr, coarse))
+    tr = _build(params, settings, coarse.n_intervals, cold)
+    passed = solve_pass(_Solvers(tr, cold, warm, {"cold": tr.solver}), coarse, x_initial,
+                        settings, max_time_passes=1)
     if not passed.raw["stats"].get("success", False):
         return None
     parts = tr.unpack(passed.raw["w"])
-    before = {} if inner is None else inner.record  # its work counts as this start's
     record = {"n_intervals": coarse.n_intervals, "every_nth_node": k,
               "travel_time_s": float(np.sum(travel_time_s(
                   parts["nodes"][0][:-1], parts["collocation"][0], tr.scheme, coarse.h_m))),
-              "iterations": passed.iterations + before.get("iterations", 0),
-              "solver_status": passed.raw["return_status"],
-              "warm_start": passed.warm_start,
-              "build_time_s": passed.build_time_s + before.get("build_time_s", 0.0),
-              "solve_time_s": passed.raw["solve_time_s"] + before.get("solve_time_s", 0.0)}
-    record["round_time_s"] = record["build_time_s"] + record["solve_time_s"]
-    if inner is not None:
-        record["started_from"] = inner.record
+              "iterations": passed.iterations, "solver_status": passed.raw["return_status"],
+              "warm_start": passed.warm_start, "build_time_s": passed.build_time_s,
+              "solve_time_s": passed.raw["solve_time_s"],
+              "round_time_s": passed.build_time_s + passed.raw["solve_time_s"]}
     return CoarseStart(tr, coarse, passed.raw["w"],
                        {**ipopt.NEAR_SOLUTION_OPTIONS, **cold, "mu_init": settings.coarse_start_mu},
                        record)
