@@ -87,8 +87,8 @@ def integrate_plan(
     ``road``: the road the plan was computed for (e.g. ``OcpResult.mesh.road()``, the NLP's
     per-collocation-cell grades); default the plan's segment grades. Each segment is cut at
     the road's cell edges and each piece ridden in equal steps of at most ``step_m``
-    (:meth:`Road.steps`). Riding a plan on the
-    real road, with feedback, is the simulator's job.
+    (:meth:`Road.steps`). Riding a plan on the real road, with feedback, is the simulator's
+    job.
 
     ``restart``: every segment is ridden from the plan's state at its start (speed, SOF,
     SOC; the time runs on), not from where the previous segment's ride ended: what each
@@ -104,8 +104,7 @@ def integrate_plan(
     if road is None:  # the plan's own segments as the road
         road = Road(x, t["grade"].to_numpy(float)[:-1], _headwinds(plan, params)[:-1])
     steps = road.steps(x, step_m)  # cut at the road's cell edges: no step straddles a grade
-    n_steps, seg, k_in, h_step = steps.count, steps.owner, steps.index_in_interval, steps.h_m
-    grade, headwind = steps.grade, steps.headwind_mps
+    n_steps, seg, k_in = steps.count, steps.owner, steps.index_in_interval
 
     rider = rider_model(params)
     v_cap = params.limits.v_max_mps
@@ -117,8 +116,8 @@ def integrate_plan(
         i = seg[j]
         if restart and k_in[j] == 0:
             y = np.concatenate([y[:1], start[i]])
-        y = rk4_distance_step(y, h_step[j], pr[i], pem[i], fb[i], grade[j], headwind[j],
-                              cadence_of, params, rider)
+        y = rk4_distance_step(y, steps.h_m[j], pr[i], pem[i], fb[i], steps.grade[j],
+                              steps.headwind_mps[j], cadence_of, params, rider)
         if limiter and y[1] > v_cap:
             y[1] = v_cap
         path[j + 1] = y
