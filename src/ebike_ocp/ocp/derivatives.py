@@ -110,7 +110,8 @@ def _scatter(values: ca.MX, sp: ca.Sparsity, gathers: list[np.ndarray]) -> ca.MX
 
 
 def windowed_nlp(window: ca.Function, *, w: ca.MX, par: ca.MX, windows: list[ca.MX],
-                 f_linear: ca.MX, columns: np.ndarray
+                 f_linear: ca.MX, columns: np.ndarray,
+                 derivatives: dict[str, ca.Function] | None = None,
                  ) -> tuple[dict[str, ca.MX], dict[str, Any]]:
     """The NLP ``{x: w, p: par, f, g}`` and ``nlpsol``'s ``grad_f``, ``jac_g`` and
     ``hess_lag`` options for it: constraints ``vec(G)`` and objective ``sum(F) + f_linear``
@@ -118,10 +119,11 @@ def windowed_nlp(window: ca.Function, *, w: ca.MX, par: ca.MX, windows: list[ca.
     windows' decision variables first), MX expressions of ``w`` and ``par``; ``columns`` (N x
     the window's length): the entry of ``w`` each of window i's variables is, -1 where it is
     a parameter (:func:`contiguous_columns` for windows side by side); ``f_linear``: the rest
-    of the objective, linear in ``w`` (its Hessian is not added)."""
+    of the objective, linear in ``w`` (its Hessian is not added); ``derivatives``: the
+    window's :func:`window_derivatives`, if made already."""
     n = int(windows[0].size2())
     n_x = int(w.numel())
-    fun = window_derivatives(window)
+    fun = derivatives if derivatives is not None else window_derivatives(window)
     n_g = int(fun["g"].numel_out(0))
     G = fun["g"].map(n, "serial")(*windows)
     f = ca.sum2(fun["f"].map(n, "serial")(*windows)) + f_linear

@@ -17,6 +17,7 @@ Decision variables are scaled to order one and stored interval by interval
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,7 +43,7 @@ from ebike_ocp.model.motor_thermal import (
     rated_power_w,
     thermal_of,
 )
-from ebike_ocp.ocp.derivatives import contiguous_columns, windowed_nlp
+from ebike_ocp.ocp.derivatives import contiguous_columns, window_derivatives, windowed_nlp
 from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider, RiderParameters
 
 N_STATES = 3  # v, SOF, SOC: the states of every NLP
@@ -557,6 +558,21 @@ def _window_function(p: Params, scheme: CollocationScheme, scaling: Scaling,
                        ["z", "par", "rider", "secondary"], ["g", "f"])
 
 
+@functools.lru_cache(maxsize=8)
+def _window_parts(p: Params, degree: int, scheme: str, rider_parameters: bool
+                  ) -> tuple[ca.Function, dict[str, ca.Function]]:
+    """One interval's window function and its derivatives' (:func:`window_derivatives`),
+    which depend on the parameters and the scheme but not on the mesh: built once for every
+    NLP of a route's solve (the coarse start, the meshes, the refinement's windows), 20 of
+    the 37 ms of a 100-interval NLP's build."""
+    sch = collocation_scheme(degree, scheme)
+    scaling = Scaling.for_params(p)
+    interval = _interval_function(p, sch, scaling, rider_parameters)
+    n_w = N_CONTROLS + n_states(p) * degree + (0 if sch.scheme == "radau" else n_states(p))
+    window = _window_function(p, sch, scaling, interval, n_w, n_rider_parameters(p))
+    return window, window_derivatives(window)
+
+
 def _nlpsol(nlp: dict[str, ca.MX], ipopt_options: dict[str, Any],
             derivatives: dict[str, Any]) -> ca.Function:
     """IPOPT on ``nlp`` with the windows' derivatives (:mod:`ebike_ocp.ocp.derivatives`)."""
@@ -657,7 +673,6 @@ def build_transcription(
     sch = collocation_scheme(degree, scheme)
     scaling = Scaling.for_params(p)
     N, d = n_intervals, degree
-    interval = _interval_function(p, sch, scaling, rider_parameters)
     radau = sch.scheme == "radau"
     ns = n_states(p)
     n_w = N_CONTROLS + ns * d + (0 if radau else ns)
@@ -682,7 +697,7 @@ def build_transcription(
     # Each interval's constraints and share of the objective depend only on its window of w:
     # its start state beside its block (ocp.derivatives), and with a step limit the interval
     # before's rider power ahead of them (the first interval's: the parameter before the start).
-    window = _window_function(p, sch, scaling, interval, n_w, n_rider)
+    window, window_funs = _window_parts(p, degree, scheme, rider_parameters)
     columns = contiguous_columns(N, ns + n_w, n_w)
     z = ca.vertcat(X0, W)
     if window_lead(p):
@@ -694,7 +709,7 @@ def build_transcription(
     # The rest of the objective is linear: the battery energy left at the finish.
     f_linear = secondary_weight * secondary_objective(p, ends[2, N - 1], 0.0, 0.0)
     nlp, derivatives = windowed_nlp(window, w=w, par=par, windows=windows, f_linear=f_linear,
-                                    columns=columns)
+                                    columns=columns, derivatives=window_funs)
 
     solver = _nlpsol(nlp, ipopt_options or {}, derivatives)
     return Transcription(
