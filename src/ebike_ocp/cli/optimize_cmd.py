@@ -73,8 +73,9 @@ _MaxMemoryMb = Annotated[float, typer.Option(
     "--max-memory-mb", help="Refuse an NLP whose memory estimate exceeds this, MB.")]
 _Accurate = Annotated[bool, typer.Option(
     "--accurate", help="Refine the mesh wherever a held control's ride ends off the plan's speed, "
-                       "from a uniform first mesh, and measure what the secondary criterion costs "
-                       "(the last 0.2 % of travel time, at many times the cost).")]
+                       "from a uniform first mesh, every refined mesh solved whole (not in "
+                       "windows), and measure what the secondary criterion costs (the last "
+                       "0.2 % of travel time, at many times the cost).")]
 _FromRide = Annotated[Path, typer.Option(
     "--from-ride", help="A partial ride (GPX or FIT with positions) of this route: plan the rest "
                         "from where it ends, the rider's fatigue from its power (fresh without), "

@@ -51,6 +51,11 @@ class OcpSettings:
     solve in a fraction of the time, and the first mesh then starts near its answer; 1: from
     the initial guess); coarse_start_mu: IPOPT's first barrier parameter from that start (a
     primal start: the coarse multipliers do not fit the first mesh's finer structure).
+
+    refine_in_windows: a refined mesh is solved only in windows around the intervals the
+    audit cut, each window's ends held at the plan's states (``ocp.windows``: on the century
+    a tenth of the whole refined solve's time, for 0.4 s of travel time); False
+    (:meth:`accurate`) solves every refined mesh whole.
     """
 
     dx_m: float = 125.0
@@ -84,6 +89,7 @@ class OcpSettings:
     # primal-dual start with the refinement's options (5.3 s)
     coarse_start_every: int = 5
     coarse_start_mu: float = 1e-4
+    refine_in_windows: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dx_m) and 1.0 <= self.dx_m <= 5000.0):
@@ -136,10 +142,11 @@ class OcpSettings:
     @classmethod
     def accurate(cls, **overrides: Any) -> OcpSettings:
         """``--accurate``: the uniform first mesh refined wherever a ride ends off the plan's
-        speed, and the secondary criterion's cost measured (the default of 2026-12-22: on the
-        century 4,945 intervals, 16,104.3 s, over a minute)."""
+        speed, every refined mesh solved whole, and the secondary criterion's cost measured (the
+        default of 2026-12-22: on the century 4,945 intervals, 16,104.3 s, over a minute)."""
         return cls(**{"first_mesh": "uniform", "refine_off_speed": True,
-                      "measure_secondary_cost": True, "coarse_start_every": 1, **overrides})
+                      "measure_secondary_cost": True, "coarse_start_every": 1,
+                      "refine_in_windows": False, **overrides})
 
     def ipopt_options(self) -> dict[str, Any]:
         """IPOPT's defaults with this setting's overrides (no rider model's preferences:

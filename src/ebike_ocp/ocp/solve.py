@@ -8,6 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ebike_ocp.errors import InfeasibleError
@@ -38,7 +39,9 @@ from ebike_ocp.ocp.transcription import (
     motor_heat_columns,
     travel_time_s,
     variable_bounds,
+    window_lead,
 )
+from ebike_ocp.ocp.windows import solve_in_windows, windows_on
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
@@ -133,7 +136,7 @@ def solve_mesh(
         args["x0"] = np.clip(tr.pack(states, controls, coll.transpose(0, 2, 1)), lbx, ubx)
     guess_time = time.perf_counter() - t0
     raw = ipopt.run(tr.solver, args)
-    raw.update(lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, guess_time_s=guess_time)
+    raw.update(lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, guess_time_s=guess_time, elapsed_s=elapsed_s)
     return raw
 
 
@@ -156,9 +159,10 @@ def solve_route(
     :func:`first_mesh` (terrain-aware or uniform), :func:`solve_pass` (build, IPOPT, and for a
     rider with a long-ride decline the elapsed-time fixed point), :func:`audit_between_rows`
     (every interval ridden on the road under its controls), :func:`refined_mesh` (cut where
-    a row breaks the speed cap or assists while braking, solved again primal-dual warm), and
-    :func:`report_passes`. The end-speed test is reported, and refined on only with
-    ``settings.refine_off_speed`` (``--accurate``).
+    a row breaks the speed cap or assists while braking, solved again in windows around the
+    cuts, :func:`refined_in_windows`, or whole), and :func:`report_passes`. The end-speed
+    test is reported, and refined on only with ``settings.refine_off_speed``
+    (``--accurate``).
     """
     settings = settings or OcpSettings()
     road = Road.from_route(route, params, settings.road_step_m)
@@ -191,9 +195,11 @@ def solve_route(
         stopped = (None if fine is None else
                    refinement_budget_stop(mesh.n_intervals, fine.n_intervals, settings))
         if fine is not None and stopped is None:
-            # one pass of the elapsed-time fixed point per mesh that is refined: the refined
-            # mesh's solve starts from this one's times
-            solvers, passed = refined_pass(solvers, mesh, passed.raw, fine, x_initial, settings)
+            if in_windows(params, settings) and _fixed_point_open(passed):
+                # the windows share the mesh's reference times: its fixed point closed first
+                passed = _fixed_point_closed(solvers, mesh, x_initial, settings, passed)
+                continue  # audited again: the plan moved
+            solvers, passed = _refine(solvers, mesh, passed, fine, audit, x_initial, settings)
             mesh = fine
             refinements += 1
             continue
@@ -374,6 +380,7 @@ class _Pass:
     warm_start: str = "initial guess"
     reference: np.ndarray | None = None
     fixed_point_run: bool = False  # the fixed point iterated here, not one pass of it
+    windows: dict[str, Any] | None = None  # solved in windows (ocp.windows): their record
 
 
 def _iterations_of(raw: dict[str, Any], info: dict[str, Any] | None) -> int:
@@ -532,6 +539,99 @@ def refined_pass(solvers: _Solvers, mesh: MeshInputs, raw: dict[str, Any], fine:
                                     start=_Warm(w, lam_x, lam_g))
 
 
+def _refine(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine: MeshInputs,
+            audit: Audit, x_initial: np.ndarray, settings: OcpSettings
+            ) -> tuple[_Solvers, _Pass]:
+    """The refined mesh ``fine`` solved from ``passed``'s solution on ``mesh``: in windows
+    (:func:`refined_in_windows`) or whole (:func:`refined_pass`: one pass of the elapsed-time
+    fixed point per mesh that is refined, the refined mesh's solve starting from this one's
+    times)."""
+    if in_windows(solvers.tr.params, settings):
+        return refined_in_windows(solvers, mesh, passed, fine, audit, x_initial, settings)
+    return refined_pass(solvers, mesh, passed.raw, fine, x_initial, settings)
+
+
+def in_windows(params: Params, settings: OcpSettings) -> bool:
+    """A refined mesh is solved in windows (:mod:`ebike_ocp.ocp.windows`) unless the settings
+    ask for it whole (``--accurate``), the NLP couples each interval to the one before (the
+    followable step limit: a window's first step would be free) or the scheme is Legendre's
+    (its end states are not collocation points: carried onto a refined mesh by interpolation,
+    the intervals outside the windows would not keep their solution exactly)."""
+    return (settings.refine_in_windows and window_lead(params) == 0
+            and settings.scheme == "radau")
+
+
+def _fixed_point_closed(solvers: _Solvers, mesh: MeshInputs, x_initial: np.ndarray,
+                        settings: OcpSettings, passed: _Pass) -> _Pass:
+    """The mesh solved again, warm, until the long-ride decline's reference times agree with
+    the plan's (a pass of its own in the summary)."""
+    raw = passed.raw
+    return solve_pass(solvers, mesh, x_initial, settings,
+                      start=_Warm(raw["w"], raw["lam_x"], raw["lam_g"]),
+                      max_time_passes=TIME_REFERENCE_MAX_PASSES)
+
+
+def refined_in_windows(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine: MeshInputs,
+                       audit: Audit, x_initial: np.ndarray, settings: OcpSettings
+                       ) -> tuple[_Solvers, _Pass]:
+    """The refined mesh ``fine`` solved only in windows around the intervals ``audit`` cut,
+    their ends held (:mod:`ebike_ocp.ocp.windows`); the whole refined mesh, as
+    :func:`refined_pass`, where a window fails."""
+    p = solvers.tr.params
+    tr = _build(p, settings, fine.n_intervals, solvers.warm)
+    raw = passed.raw
+    lam_x, lam_g = transfer_duals(solvers.tr, mesh, raw["lam_x"], raw["lam_g"], tr, fine)
+    start = {"w": transfer_solution(solvers.tr, mesh, raw["w"], tr, fine), "lam_x": lam_x,
+             "lam_g": lam_g}
+    old_ref = raw.get("elapsed_s")
+    reference = (None if old_ref is None
+                 else np.interp(fine.nodes_m[1:], mesh.nodes_m[1:], np.asarray(old_ref)))
+    lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min, settings.sof_max)
+    lbg, ubg = constraint_bounds(tr)
+    done = solve_in_windows(tr, fine, windows_on(mesh, audit.split, fine), start,
+                            {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}, reference,
+                            settings, lambda n: _build(p, settings, n, solvers.warm))
+    fine_solvers = _Solvers(tr, solvers.cold, solvers.warm, {"warm": tr.solver})
+    if not done.success:  # the whole refined mesh, from the same start
+        again = solve_pass(fine_solvers, fine, x_initial, settings,
+                           start=_Warm(start["w"], lam_x, lam_g))
+        again.raw["solve_time_s"] += done.raw["solve_time_s"]
+        return fine_solvers, dataclasses.replace(
+            again, iterations=again.iterations + done.iterations,
+            build_time_s=again.build_time_s + done.build_time_s,
+            warm_start=f"primal-dual (windows failed: {done.raw['return_status']})")
+    done.raw["g"] = constraint_values(tr, fine, done.raw["w"], reference)
+    info = _windows_fixed_point(tr, fine, done.raw, reference)
+    return fine_solvers, _Pass(done.raw, done.iterations, info,
+                               tr.build_time_s + done.build_time_s, "windows (ends held)",
+                               _reference_of(tr, fine, done.raw["w"]), windows=done.record)
+
+
+def constraint_values(tr: Transcription, mesh: MeshInputs, w: np.ndarray,
+                      elapsed_s: np.ndarray | None) -> np.ndarray:
+    """The NLP's constraints at ``w`` on ``mesh`` (its parameters as :func:`solve_mesh` sets
+    them, the long-ride decline at ``elapsed_s``)."""
+    grades, winds = mesh.point_inputs(tr.scheme.degree)
+    par = tr.parameter_vector(grades, winds, h_m=mesh.h_m, elapsed_s=elapsed_s)
+    g = ca.Function("g", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])
+    return np.asarray(g(w, par), dtype=float).ravel()
+
+
+def _windows_fixed_point(tr: Transcription, mesh: MeshInputs, raw: dict[str, Any],
+                         reference: np.ndarray | None) -> dict[str, Any] | None:
+    """The elapsed-time fixed point's report of a plan stitched from windows: its times
+    against the reference it was solved on (None: no long-ride decline)."""
+    if reference is None:
+        return None
+    rider = rider_model(tr.params)
+    times = interval_ref_times_s(tr, mesh, raw["w"])
+    mismatch = float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times)
+                                   - rider.max_crank_power_w(1.0, 0.0, reference))))
+    return {"method": "fixed point: CP(t) at the previous pass's times (NLP parameters)",
+            "passes": 1, "ipopt_iterations_all_passes": int(raw["iterations"]),
+            "max_cp_mismatch_w": mismatch, "converged": mismatch <= TIME_REFERENCE_TOL_W}
+
+
 def _round_record(mesh: MeshInputs, plan: Plan, passed: _Pass, audit: Audit
                   ) -> dict[str, Any]:
     """summary.json's ``mesh_refinement`` entry of one pass."""
@@ -550,7 +650,8 @@ def _round_record(mesh: MeshInputs, plan: Plan, passed: _Pass, audit: Audit
             **({"time_reference_passes": info["passes"]} if "passes" in info else {}),
             "build_time_s": passed.build_time_s,
             "solve_time_s": passed.raw["solve_time_s"],
-            "round_time_s": passed.build_time_s + passed.raw["solve_time_s"]}
+            "round_time_s": passed.build_time_s + passed.raw["solve_time_s"],
+            **({"windows": passed.windows} if passed.windows is not None else {})}
 
 
 def secondary_cost(plan: Plan, solvers: _Solvers, mesh: MeshInputs, raw: dict[str, Any],

@@ -1,0 +1,149 @@
+"""The refined mesh solved in windows around the cut intervals (ocp.windows): which windows,
+their meshes, the stitched plan against the refined mesh solved whole, and the fallback."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ebike_ocp.mesh import collocation_scheme, mesh_on_nodes
+from ebike_ocp.ocp import OcpSettings, solve_route
+from ebike_ocp.ocp import windows as win_mod
+from ebike_ocp.params import Params
+from ebike_ocp.params.riders import load_rider
+from ebike_ocp.routes import Route
+
+
+@given(st.lists(st.booleans(), min_size=1, max_size=80), st.integers(0, 6))
+@settings(max_examples=200, deadline=None)
+def test_windows_cover_every_cut_interval_and_no_more_than_the_margin(cut: list[bool],
+                                                                      margin: int) -> None:
+    cut_a = np.array(cut)
+    runs = win_mod.window_runs(cut_a, margin)
+    inside = np.zeros(cut_a.size, dtype=bool)
+    for a, b in runs:
+        assert 0 <= a < b <= cut_a.size
+        inside[a:b] = True
+    assert np.all(inside[cut_a])  # every cut interval is in a window
+    # sorted, disjoint and not touching (touching windows are one)
+    assert all(runs[k][1] < runs[k + 1][0] for k in range(len(runs) - 1))
+    cuts = np.flatnonzero(cut_a)
+    for i in np.flatnonzero(inside):  # each interval of a window is near a cut one
+        assert np.min(np.abs(cuts - i)) <= margin
+    assert len(runs) == 0 or cut_a.any()
+
+
+def test_a_window_mesh_is_the_refined_mesh_s_own_intervals(climb_route: Route) -> None:
+    p = Params()
+    scheme = collocation_scheme(3, "radau")
+    fine = mesh_on_nodes(climb_route, np.linspace(0.0, 5000.0, 81), p, scheme)
+    coarse = mesh_on_nodes(climb_route, fine.nodes_m[::4], p, scheme)
+    cut = np.zeros(coarse.n_intervals, dtype=bool)
+    cut[[3, 12]] = True
+    wins = win_mod.windows_on(coarse, cut, fine, margin=1)
+    assert [(w.first, w.end) for w in wins] == [(8, 20), (44, 56)]
+    for w in wins:
+        assert w.mesh.nodes_m[0] == fine.nodes_m[w.first]
+        assert w.mesh.nodes_m[-1] == fine.nodes_m[w.end]
+        for mine, whole in zip(w.mesh.point_inputs(3), fine.point_inputs(3), strict=True):
+            np.testing.assert_array_equal(mine, whole[w.first:w.end])
+
+
+@pytest.fixture(scope="module")
+def windowed_and_whole(climb_route: Route) -> tuple[Any, Any]:
+    """The climb's default plan (the trained amateur: a long-ride decline, so the windows
+    share the fixed point's reference times), refined in windows and refined whole."""
+    p = load_rider("trained-amateur").apply(Params())
+    windowed = solve_route(climb_route, p, OcpSettings())
+    whole = solve_route(climb_route, p, OcpSettings(refine_in_windows=False))
+    return windowed, whole
+
+
+def test_the_windows_plan_is_the_whole_refinement_s_to_a_few_hundredths(
+        windowed_and_whole) -> None:
+    windowed, whole = windowed_and_whole
+    s = windowed.plan.summary
+    rounds = s["mesh_refinement"]
+    win = [r for r in rounds if "windows" in r]
+    assert win and win[0]["warm_start"] == "windows (ends held)"
+    record = win[0]["windows"]
+    assert record["count"] >= 1 and 0 < record["intervals"] < record["of_intervals"]
+    assert all(st_ in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+               for st_ in record["statuses"])
+    # a window cannot move charge or fatigue to the rest of the ride: a little slower than
+    # the refined mesh solved whole, never by more than 0.05 % on the climb
+    t_w, t_whole = windowed.plan.travel_time_s, whole.plan.travel_time_s
+    assert t_whole - 0.5 <= t_w <= t_whole * 1.0005
+    assert s["constraint_violation"] < 1e-6  # stitched, still a solution of the refined NLP
+    assert s["iterations_total"] == sum(r["iterations"] for r in rounds) + s.get(
+        "coarse_start", {}).get("iterations", 0)
+    # the long-ride decline's reference: one fixed point for the stitched plan
+    assert s["elapsed_time_reference"]["converged"]
+    assert s["optimality"].startswith("locally optimal")
+
+
+def test_outside_its_windows_the_plan_is_the_first_mesh_s(climb_route: Route,
+                                                          windowed_and_whole) -> None:
+    """The first mesh's plan (its fixed point closed, as before the windows: the plan of
+    ``refine_rounds=0``) row for row wherever no window lies, the windows' ends included."""
+    windowed, _ = windowed_and_whole
+    p = load_rider("trained-amateur").apply(Params())
+    first = solve_route(climb_route, p, OcpSettings(refine_rounds=0)).plan.table
+    spans = [span for r in windowed.plan.summary["mesh_refinement"] if "windows" in r
+             for span in r["windows"]["spans_m"]]
+    tab = windowed.plan.table
+    x = tab["distance_m"].to_numpy(float)
+    outside = np.ones(x.size, dtype=bool)  # the states: a window's end rows are held
+    before = np.ones(x.size, dtype=bool)  # the controls: a row's belong to the interval after
+    for a, b in spans:
+        outside &= ~((x > a) & (x < b))
+        before &= ~((x >= a) & (x < b))
+    before[-1] = False  # the finish's row repeats the last interval's controls
+    assert 0 < before.sum() <= outside.sum() < x.size
+    theirs = first.set_index("distance_m")
+    mine_soc = tab[outside].set_index("distance_m")["soc"].to_numpy(float)
+    saved = mine_soc - theirs.loc[tab[outside]["distance_m"], "soc"].to_numpy(float)
+    # the SOC: the charge a window saves is carried on, so the rest of the ride holds the
+    # first mesh's SOC plus what the windows before it saved, never less
+    assert np.all(saved >= -1e-7) and np.all(np.diff(saved) >= -1e-7)
+    for rows, cols in ((outside, ("v_mps", "sof")),
+                       (before, ("p_rider_w", "p_em_w", "brake_n"))):
+        mine = tab[rows].set_index("distance_m")
+        for col in cols:
+            np.testing.assert_allclose(mine[col].to_numpy(float),
+                                       theirs.loc[mine.index, col].to_numpy(float),
+                                       rtol=0, atol=1e-7, err_msg=col)
+
+
+def test_what_solves_its_refined_meshes_whole() -> None:
+    from ebike_ocp.ocp.solve import in_windows
+
+    p = Params()
+    assert in_windows(p, OcpSettings())
+    assert not in_windows(p, OcpSettings.accurate())  # --accurate
+    # Legendre's end states are not collocation points: not carried over exactly
+    assert not in_windows(p, OcpSettings(scheme="legendre"))
+    # the followable step limit ties each interval's power to the one before
+    assert not in_windows(p.replace(limits={"rider_step_max_w": 50.0}), OcpSettings())
+
+
+def test_a_window_that_fails_falls_back_to_the_whole_refined_mesh(
+        climb_route: Route, monkeypatch: pytest.MonkeyPatch, windowed_and_whole) -> None:
+    real = win_mod._solve_window
+
+    def failing(*args: Any, **kwargs: Any) -> tuple[dict[str, Any], float]:
+        raw, built_s = real(*args, **kwargs)
+        return {**raw, "success": False, "return_status": "Maximum_Iterations_Exceeded"}, built_s
+
+    monkeypatch.setattr(win_mod, "_solve_window", failing)
+    p = load_rider("trained-amateur").apply(Params())
+    res = solve_route(climb_route, p, OcpSettings())
+    rounds = res.plan.summary["mesh_refinement"]
+    assert any(r["warm_start"].startswith("primal-dual (windows failed") for r in rounds)
+    assert res.plan.converged
+    _, whole = windowed_and_whole
+    assert res.plan.travel_time_s == pytest.approx(whole.plan.travel_time_s, abs=0.05)
