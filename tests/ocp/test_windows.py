@@ -105,12 +105,16 @@ def test_outside_its_windows_the_plan_is_the_first_mesh_s(climb_route: Route,
     before[-1] = False  # the finish's row repeats the last interval's controls
     assert 0 < before.sum() <= outside.sum() < x.size
     theirs = first.set_index("distance_m")
-    mine_soc = tab[outside].set_index("distance_m")["soc"].to_numpy(float)
-    saved = mine_soc - theirs.loc[tab[outside]["distance_m"], "soc"].to_numpy(float)
+    mine_rows = tab[outside].set_index("distance_m")
+    saved = mine_rows["soc"].to_numpy(float) - theirs.loc[mine_rows.index, "soc"].to_numpy(float)
     # the SOC: the charge a window saves is carried on, so the rest of the ride holds the
     # first mesh's SOC plus what the windows before it saved, never less
     assert np.all(saved >= -1e-7) and np.all(np.diff(saved) >= -1e-7)
-    for rows, cols in ((outside, ("v_mps", "sof")),
+    # the SOF: a window that ends less fatigued leaves the rest of the ride less fatigued
+    # (carried on through its dynamics), never more
+    assert np.all(mine_rows["sof"].to_numpy(float)
+                  <= theirs.loc[mine_rows.index, "sof"].to_numpy(float) + 1e-7)
+    for rows, cols in ((outside, ("v_mps",)),
                        (before, ("p_rider_w", "p_em_w", "brake_n"))):
         mine = tab[rows].set_index("distance_m")
         for col in cols:
@@ -147,3 +151,34 @@ def test_a_window_that_fails_falls_back_to_the_whole_refined_mesh(
     assert res.plan.converged
     _, whole = windowed_and_whole
     assert res.plan.travel_time_s == pytest.approx(whole.plan.travel_time_s, abs=0.05)
+
+
+@pytest.mark.parametrize("rider", ["paper", "trained-amateur"])
+def test_carrying_a_state_on_keeps_every_collocation_equation(climb_route: Route,
+                                                              rider: str) -> None:
+    """The rest of a plan ridden again from a lower SOF (carry_on): the SOF's collocation
+    equations of every interval after it hold as they did (both rider models' SOF rates are
+    affine in SOF, and it enters no other state's rate), the SOF lower all the way, the
+    other states unchanged."""
+    from ebike_ocp.ocp.solve import constraint_values
+
+    p = Params() if rider == "paper" else load_rider(rider).apply(Params())
+    res = solve_route(climb_route, p, OcpSettings(refine_rounds=0, coarse_start_every=1))
+    tr, mesh, w = res.transcription, res.mesh, np.array(res.w)
+    elapsed = np.cumsum(mesh.h_m / 8.0)  # any reference: the NLP's parameters, held fixed
+    grades, winds = mesh.point_inputs(tr.scheme.degree)
+    par = tr.parameter_vector(grades, winds, h_m=mesh.h_m, elapsed_s=elapsed)
+    before = constraint_values(tr, mesh, w, elapsed)
+    node = 40
+    changed = w.copy()
+    changed[tr.node_state_slice(0).start + 1] -= 0.02  # the start, so nothing before breaks
+    win_mod.carry_on(tr, changed, par, 1, 0, -0.02)
+    after = constraint_values(tr, mesh, changed, elapsed)
+    rows = (np.arange(tr.n_intervals)[:, None] * tr.n_g
+            + tr.n_states * np.arange(tr.scheme.degree)[None, :] + 1).ravel()
+    np.testing.assert_allclose(after[rows], before[rows], rtol=0, atol=1e-12)
+    nodes_b = np.array([w[tr.node_state_slice(k)] for k in range(node, tr.n_intervals + 1)])
+    nodes_a = np.array([changed[tr.node_state_slice(k)] for k in range(node,
+                                                                        tr.n_intervals + 1)])
+    assert np.all(nodes_a[:, 1] <= nodes_b[:, 1]) and np.any(nodes_a[:, 1] < nodes_b[:, 1])
+    np.testing.assert_array_equal(np.delete(nodes_a, 1, axis=1), np.delete(nodes_b, 1, axis=1))

@@ -83,6 +83,8 @@ class WindowedSolve:
     build_time_s: float
     record: dict[str, Any]
     success: bool
+    moved: list[float]  # where a window ended with less fatigue or heat than the plan, m
+    # (the rest of the ride carried on from there: :func:`carry_on`)
 
 
 def window_mesh(fine: MeshInputs, first: int, end: int) -> MeshInputs:
@@ -109,6 +111,9 @@ def windows_on(mesh: MeshInputs, cut: np.ndarray, fine: MeshInputs,
 
 
 SOC = 2  # the state of charge's row among the states (v, SOF, SOC, T_m)
+#: A window's end SOF or temperature this far (scaled) below the plan's is reported (every
+#: drop is carried on through the rest of the ride, :func:`carry_on`).
+RESOURCE_TOL = 1e-6
 
 
 def _vector_rows(tr: Transcription, first: int, end: int) -> slice:
@@ -130,14 +135,22 @@ def _soc_entries(tr: Transcription, first: int) -> np.ndarray:
 def _held_bounds(trw: Transcription, x_start: np.ndarray, x_end: np.ndarray,
                  soc_headroom: float, settings: OcpSettings) -> tuple[np.ndarray, np.ndarray]:
     """A window's variable bounds: the route's, with its first state fixed and its last held
-    (physical values in ``x_start``, ``x_end``: every state the NLP carries), the SOC at the
-    end at least the plan's and at most ``soc_headroom`` above it."""
+    (physical values in ``x_start``, ``x_end``: every state the NLP carries): the speed at the
+    plan's, the SOF and the motor's temperature at most the plan's, the SOC at least the
+    plan's and at most ``soc_headroom`` above it. Held from one side only, a window is never
+    made to spend a resource its finer mesh does not need (held exactly it did: fatigue
+    through the lifted excess power while coasting, charge by assisting against the brake)."""
     lbx, ubx = variable_bounds(trw, x_start[:3], None, settings.sof_max)
     xs = trw.scaling.state
     lbx[:trw.n_states] = ubx[:trw.n_states] = x_start / xs
     last = trw.node_state_slice(trw.n_intervals)
-    lbx[last] = ubx[last] = x_end / xs
+    held = x_end / xs
+    lbx[last.start] = ubx[last.start] = held[0]  # the speed
+    lbx[last.start + SOC] = held[SOC]
     ubx[last.start + SOC] = (x_end[SOC] + soc_headroom) / xs[SOC]
+    for k in range(1, trw.n_states):  # SOF, and the motor's temperature if carried
+        if k != SOC:
+            ubx[last.start + k] = min(ubx[last.start + k], held[k])
     return lbx, ubx
 
 
@@ -169,6 +182,60 @@ def _solve_window(tr: Transcription, win: Window, now: dict[str, np.ndarray],
     return raw, trw.build_time_s
 
 
+def _state_entries(tr: Transcription, state: int, first: int) -> tuple[np.ndarray, np.ndarray]:
+    """For each interval from ``first`` on (Radau): the variables of ``state`` at its d
+    collocation points (the last its end node), (n, d), and at its start node, (n,)."""
+    ns, d = tr.n_states, tr.scheme.degree
+    k = np.arange(first, tr.n_intervals)
+    points = ns + tr.n_w * k[:, None] + N_CONTROLS + ns * np.arange(d)[None, :] + state
+    starts = np.where(k == 0, state, np.roll(points[:, -1], 1))
+    if first > 0:
+        starts[0] = ns + tr.n_w * (first - 1) + N_CONTROLS + ns * (d - 1) + state
+    return points, starts
+
+
+def _entries(matrix: Any) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``entry(rows, cols)``: the entries of a sparse CasADi matrix at broadcast index
+    arrays (0 where not stored)."""
+    sp = matrix.sparsity()
+    n_rows = int(matrix.size1())
+    colind = np.asarray(sp.colind())
+    cols = np.repeat(np.arange(int(matrix.size2())), np.diff(colind))
+    keys = cols.astype(np.int64) * n_rows + np.asarray(sp.row(), dtype=np.int64)  # sorted
+    values = np.asarray(matrix.nonzeros(), dtype=float)
+
+    def entry(rows: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        want = np.asarray(columns, np.int64) * n_rows + np.asarray(rows, np.int64)
+        at = np.clip(np.searchsorted(keys, want), 0, keys.size - 1)
+        return np.where(keys[at] == want, values[at], 0.0)
+
+    return entry
+
+
+def carry_on(tr: Transcription, w: np.ndarray, par: np.ndarray, state: int, first: int,
+             change: float) -> None:
+    """Ride the rest of the plan from node ``first`` on with ``state`` (SOF or the motor's
+    temperature) changed there by ``change`` (scaled), everything else as it is: in place
+    in ``w``. Exact for a state whose rate is affine in itself and enters no other state's
+    rate (both models' SOF, Eq. 3 and the W' balance; the one-node motor temperature): each
+    interval's collocation equations of that state are then linear in it, so the change
+    carried through interval k is its start's change times -J_uu^-1 J_u0 of the
+    equations' Jacobian (one evaluation of the NLP's, at ``w``)."""
+    if first >= tr.n_intervals or change == 0.0:
+        return
+    _, jac = tr.derivatives["jac_g"](w, par)
+    entry = _entries(jac)
+    points, starts = _state_entries(tr, state, first)
+    ns, d = tr.n_states, tr.scheme.degree
+    k = np.arange(first, tr.n_intervals)
+    rows = tr.n_g * k[:, None] + ns * np.arange(d)[None, :] + state  # its collocation rows
+    J_uu = entry(rows[:, :, None], points[:, None, :])  # (n, d, d)
+    J_u0 = entry(rows, starts[:, None])  # (n, d)
+    gain = -np.linalg.solve(J_uu, J_u0[:, :, None])[:, :, 0]  # (n, d): per unit start change
+    start_change = change * np.concatenate([[1.0], np.cumprod(gain[:-1, -1])])
+    w[points] += gain * start_change[:, None]
+
+
 def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
                      start: dict[str, np.ndarray], bounds: dict[str, np.ndarray],
                      reference: np.ndarray | None, settings: OcpSettings,
@@ -184,9 +251,12 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
     each refined interval's reference time for the long-ride decline (None: no decline);
     ``build(n)``: a warm-start NLP of n intervals. Stops at the first window that fails."""
     now = {k: np.array(start[k], dtype=float) for k in ("w", "lam_x", "lam_g")}
+    grades, winds = fine.point_inputs(tr.scheme.degree)
+    par = tr.parameter_vector(grades, winds, h_m=fine.h_m, elapsed_s=reference)
     w, lam_x, lam_g = now["w"], now["lam_x"], now["lam_g"]
     iterations, build_s, solve_s = 0, 0.0, 0.0
     statuses: list[str] = []
+    moved: list[float] = []
     success = True
     for win in windows:
         raw, built_s = _solve_window(tr, win, now, reference, settings, build)
@@ -197,13 +267,21 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
         if not raw["success"]:
             success = False
             break
-        end_soc = w[tr.node_state_slice(win.end)][SOC]
+        held = w[tr.node_state_slice(win.end)].copy()
+        end_soc = held[SOC]
         rows = _vector_rows(tr, win.first, win.end)
         w[rows], lam_x[rows] = raw["w"][tr.n_states:], raw["lam_x"][tr.n_states:]
         lam_g[tr.n_g * win.first: tr.n_g * win.end] = raw["lam_g"]
         rise = w[tr.node_state_slice(win.end)][SOC] - end_soc
         after = _soc_entries(tr, win.end)
         w[after] += rise  # the rest of the ride with the charge the window saved
+        ended = w[tr.node_state_slice(win.end)]
+        for state in range(1, tr.n_states):  # less fatigue or heat than the plan had there
+            drop = float(held[state] - ended[state])
+            if state != SOC and win.end < tr.n_intervals and drop > 0.0:
+                carry_on(tr, w, par, state, win.end, -drop)
+                if drop > RESOURCE_TOL:
+                    moved.append(float(fine.nodes_m[win.end]))
     worst = next((s for s in statuses if s not in ipopt.CONVERGED), None)
     stats = {"iter_count": iterations, "success": success,
              "return_status": worst or max(statuses, key=list(ipopt.CONVERGED).index)}
@@ -217,5 +295,6 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
               "spans_m": [[float(win.mesh.nodes_m[0]), float(win.mesh.nodes_m[-1])]
                           for win in windows],
               "iterations": int(iterations), "statuses": statuses,
+              "rest_ridden_again_from_m": moved,
               "ends": "held at the plan's states (the SOC at least the plan's)"}
-    return WindowedSolve(raw_out, iterations, build_s, record, success)
+    return WindowedSolve(raw_out, iterations, build_s, record, success, moved)
