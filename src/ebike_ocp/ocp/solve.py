@@ -697,6 +697,9 @@ def report_passes(plan: Plan, rounds: list[dict[str, Any]], mesh: MeshInputs, pa
     if fallback is not None:
         s["first_mesh_fallback"] = fallback
     extra = [r for r in (coarse, fallback) if r is not None]
+    if s["optimality"] == "locally optimal" and any("windows" in r for r in rounds):
+        # not a KKT point of the whole refined NLP: of each window's, its ends held
+        s["optimality"] = "locally optimal, refined in windows with their ends held"
     if passed.time_reference is not None:
         s["elapsed_time_reference"] = {**passed.time_reference,
                                        "passes_all_meshes": int(sum(

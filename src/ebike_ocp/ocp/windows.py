@@ -5,10 +5,12 @@ in 8 stretches near the speed cap); solving the whole refined mesh again for the
 of the default plan's time on road the cut does not touch. Here each stretch of cut intervals,
 widened by :data:`WINDOW_MARGIN_INTERVALS` of the mesh's intervals on each side, is solved
 alone on the refined nodes: its first state is the plan's state there (fixed, as a route's
-start is) and so is its last (v, SOF, SOC and the motor's temperature held at the plan's
-values), so that the stitched plan stays continuous and the rest of the ride is unchanged.
-Outside the windows the refined mesh's intervals are the mesh's own and keep their solution,
-multipliers and constraint values exactly.
+start is) and its last is held (the speed at the plan's, the SOF and the motor's temperature
+at most the plan's, the SOC at least the plan's), so that the stitched plan stays continuous.
+Outside the windows the refined mesh's intervals are the mesh's own and keep their solution
+and multipliers, except that a window ending with more charge, less fatigue or a cooler
+motor than the plan had there passes it on: the rest of the ride is carried on from it
+(:func:`carry_on`, exact for states whose rates are affine in themselves).
 
 What it gives up: a window cannot move charge or fatigue to the rest of the ride, so the plan
 is locally optimal on each window with its ends held, not on the whole refined mesh. On the
