@@ -130,3 +130,14 @@ def test_settings_name_the_field_and_value_they_refuse() -> None:
     default = OcpSettings()
     assert not default.refine_off_speed and not default.measure_secondary_cost
     assert default.first_mesh == "terrain"
+
+
+@pytest.mark.parametrize("solver", ["no-such", "ma57"])
+def test_an_option_ipopt_refuses_is_bad_input_not_a_failed_solve(short_climb: Route,
+                                                                 solver: str) -> None:
+    """An option IPOPT refuses when the solver is made (an unknown name) or when it runs (a
+    linear solver the wheel lacks: its Invalid_Option left the counters unset, and the solve
+    was reported infeasible after 23,687,824 iterations, exit 3): one line naming the
+    settings, InputError (exit 2)."""
+    with pytest.raises(InputError, match=r"Invalid_Option.*OcpSettings\.ipopt"):
+        solve_route(short_climb, Params(), OcpSettings(ipopt={"linear_solver": solver}))

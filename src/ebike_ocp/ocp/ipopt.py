@@ -14,6 +14,7 @@ import sys
 import time
 from typing import Any
 
+from ebike_ocp.errors import InputError
 from ebike_ocp.plan.status import Status
 
 #: IPOPT over every NLP of the project, unless a setting or a rider model says otherwise.
@@ -156,6 +157,9 @@ def run(solver: Any, args: dict[str, Any]) -> dict[str, Any]:
     solve_time = time.perf_counter() - t0
     stats = solver.stats()
     return_status = str(stats.get("return_status", "unknown"))
+    if return_status == "Invalid_Option":  # bad input, not a failed solve (its counts unset)
+        raise InputError("IPOPT refused an option it was given (Invalid_Option): check the "
+                         "names and values of OcpSettings.ipopt")
     return {
         "w": np.asarray(sol["x"]).ravel(),
         "g": np.asarray(sol["g"]).ravel(),

@@ -24,6 +24,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ebike_ocp.errors import InputError
 from ebike_ocp.mesh.collocation import CollocationScheme, collocation_scheme
 from ebike_ocp.model import (
     dt_dx_s_per_m,
@@ -577,7 +578,13 @@ def _nlpsol(nlp: dict[str, ca.MX], ipopt_options: dict[str, Any],
             derivatives: dict[str, Any]) -> ca.Function:
     """IPOPT on ``nlp`` with the windows' derivatives (:mod:`ebike_ocp.ocp.derivatives`)."""
     opts = {"ipopt": ipopt_options, "print_time": False, **derivatives}
-    return ca.nlpsol("ebike_ocp", "ipopt", nlp, opts)
+    try:
+        return ca.nlpsol("ebike_ocp", "ipopt", nlp, opts)
+    except RuntimeError as exc:
+        if "Invalid options" not in str(exc):
+            raise
+        raise InputError("IPOPT refused an option it was given (Invalid_Option): check the "
+                         "names and values of OcpSettings.ipopt") from None
 
 
 def travel_time_s(x0_v_mps: Any, coll_v_mps: Any, scheme: CollocationScheme, h_m: Any) -> Any:
