@@ -131,8 +131,28 @@ def test_what_solves_its_refined_meshes_whole() -> None:
     assert not in_windows(p, OcpSettings.accurate())  # --accurate
     # Legendre's end states are not collocation points: not carried over exactly
     assert not in_windows(p, OcpSettings(scheme="legendre"))
-    # the followable step limit ties each interval's power to the one before
-    assert not in_windows(p.replace(limits={"rider_step_max_w": 50.0}), OcpSettings())
+    # the followable step limit: windows too, tied to the powers before and after them
+    assert in_windows(p.replace(limits={"rider_step_max_w": 50.0}), OcpSettings())
+
+
+def test_a_followable_plan_refined_in_windows_keeps_its_steps(climb_route: Route) -> None:
+    """With the step limit a window's first step starts from the power before it and its last
+    interval's power is bounded by the step into the plan after it: the stitched plan has no
+    jump over the limit anywhere, at the windows' edges included."""
+    from ebike_ocp.metrics.followable import rider_power_steps
+
+    p = load_rider("trained-amateur").apply(Params()).replace(
+        limits={"rider_step_max_w": 50.0, "climb_min_power_w": 50.0})
+    windowed = solve_route(climb_route, p, OcpSettings())
+    whole = solve_route(climb_route, p, OcpSettings(refine_in_windows=False))
+    rounds = windowed.plan.summary["mesh_refinement"]
+    assert any(r["warm_start"] == "windows (ends held)" for r in rounds)
+    for res in (windowed, whole):
+        steps = rider_power_steps(res.plan.table, "nlp", {"rider_step_max_w": 50.0,
+                                                          "climb_min_power_w": 50.0})
+        assert steps["jumps_over_step"] == 0 and steps["zero_rows_on_climbs"] == 0
+        assert res.plan.summary["constraint_violation"] < 1e-6
+    assert windowed.plan.travel_time_s <= whole.plan.travel_time_s * 1.0005
 
 
 def test_a_window_that_fails_falls_back_to_the_whole_refined_mesh(
@@ -182,3 +202,46 @@ def test_carrying_a_state_on_keeps_every_collocation_equation(climb_route: Route
                                                                         tr.n_intervals + 1)])
     assert np.all(nodes_a[:, 1] <= nodes_b[:, 1]) and np.any(nodes_a[:, 1] < nodes_b[:, 1])
     np.testing.assert_array_equal(np.delete(nodes_a, 1, axis=1), np.delete(nodes_b, 1, axis=1))
+
+
+def test_a_window_steps_from_the_power_before_it_and_into_the_power_after_it(
+        climb_route: Route, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A window solved between a plan whose power after it is 200 W above the window's own:
+    its last interval's power ends within the step of it, and its first within the step of
+    the power before; without those ties (_step_links cut) it does not."""
+    from ebike_ocp.ocp.solve import _build, solver_options
+
+    p = load_rider("trained-amateur").apply(Params()).replace(
+        limits={"rider_step_max_w": 50.0, "climb_min_power_w": 50.0})
+    settings = OcpSettings(refine_rounds=0)
+    res = solve_route(climb_route, p, settings)
+    tr, mesh = res.transcription, res.mesh
+    # a window that ends on steady grade (a change under a point: the step is the limit)
+    steady = np.flatnonzero(np.abs(np.diff(mesh.grade)) < 0.005) + 1
+    end = int(steady[(steady > 60) & (steady < mesh.n_intervals - 5)][0])
+    first = end - 30
+    w = np.array(res.w)
+    us0 = float(tr.scaling.control[0])
+    nxt = tr.block_slice(end).start
+    w[nxt] += 200.0 / us0  # the plan after the window now starts 200 W higher
+    now = {"w": w, "lam_x": np.array(res.lam_x), "lam_g": np.array(res.lam_g)}
+    win = win_mod.Window(first, end, win_mod.window_mesh(mesh, first, end))
+    _, warm = solver_options(p, settings)
+
+    def last_and_first(links: bool) -> tuple[float, float]:
+        if not links:
+            monkeypatch.setattr(win_mod, "_step_links", lambda *a: (None, None))
+        raw, _ = win_mod._solve_window(tr, mesh, win, now, None, settings,
+                                       lambda n: _build(p, settings, n, warm))
+        assert raw["success"]
+        trw_blocks = raw["w"][tr.n_states:].reshape(end - first, tr.n_w)
+        return float(trw_blocks[-1, 0]) * us0, float(trw_blocks[0, 0]) * us0
+
+    p_next = float(w[nxt]) * us0
+    p_before = float(w[tr.block_slice(first - 1).start]) * us0
+    dg_first = abs(mesh.grade[first] - mesh.grade[first - 1])
+    reach_first = 50.0 + p.total_mass_kg * 9.81 * 14.0 * (dg_first if dg_first >= 0.01 else 0.0)
+    last, first_p = last_and_first(True)
+    assert abs(last - p_next) <= 50.0 and abs(first_p - p_before) <= reach_first + 1e-6
+    last_free, _ = last_and_first(False)
+    assert abs(last_free - p_next) > 60.0  # untied, the window keeps its own power

@@ -39,7 +39,6 @@ from ebike_ocp.ocp.transcription import (
     motor_heat_columns,
     travel_time_s,
     variable_bounds,
-    window_lead,
 )
 from ebike_ocp.ocp.windows import solve_in_windows, windows_on
 from ebike_ocp.params import Params, ebike_summary
@@ -553,12 +552,10 @@ def _refine(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine: MeshInputs
 
 def in_windows(params: Params, settings: OcpSettings) -> bool:
     """A refined mesh is solved in windows (:mod:`ebike_ocp.ocp.windows`) unless the settings
-    ask for it whole (``--accurate``), the NLP couples each interval to the one before (the
-    followable step limit: a window's first step would be free) or the scheme is Legendre's
-    (its end states are not collocation points: carried onto a refined mesh by interpolation,
-    the intervals outside the windows would not keep their solution exactly)."""
-    return (settings.refine_in_windows and window_lead(params) == 0
-            and settings.scheme == "radau")
+    ask for it whole (``--accurate``) or the scheme is Legendre's (its end states are not
+    collocation points: carried onto a refined mesh by interpolation, the intervals outside
+    the windows would not keep their solution exactly)."""
+    return settings.refine_in_windows and settings.scheme == "radau"
 
 
 def _fixed_point_closed(solvers: _Solvers, mesh: MeshInputs, x_initial: np.ndarray,

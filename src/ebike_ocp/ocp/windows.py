@@ -37,7 +37,9 @@ from ebike_ocp.ocp.transcription import (
     N_CONTROLS,
     Transcription,
     constraint_bounds,
+    step_and_floor_w,
     variable_bounds,
+    window_lead,
 )
 
 #: Intervals of the mesh added on each side of a run of cut intervals. On the century's
@@ -156,9 +158,35 @@ def _held_bounds(trw: Transcription, x_start: np.ndarray, x_end: np.ndarray,
     return lbx, ubx
 
 
-def _solve_window(tr: Transcription, win: Window, now: dict[str, np.ndarray],
-                  reference: np.ndarray | None, settings: OcpSettings,
-                  build: Callable[[int], Transcription]) -> tuple[dict[str, Any], float]:
+def _step_links(tr: Transcription, fine: MeshInputs, win: Window, w: np.ndarray
+                ) -> tuple[tuple[float, np.ndarray] | None, tuple[float, float] | None]:
+    """With the followable step limit, a window's ties to the plan around it: the rider power
+    and collocation grades of the interval before it (its first step's origin, as an MPC
+    re-plan's, :meth:`Transcription.parameter_vector`), and the range its last interval's
+    power must lie in for the step into the interval after it (W; None where the window
+    starts or ends the route, or there is no limit)."""
+    p = tr.params
+    if not window_lead(p):
+        return None, None
+    us0 = float(tr.scaling.control[0])
+    B = tr.scheme.B[1:]
+    grades = fine.point_inputs(tr.scheme.degree)[0]
+    before = (None if win.first == 0 else
+              (float(w[tr.block_slice(win.first - 1)][0]) * us0, grades[win.first - 1]))
+    if win.end >= tr.n_intervals:
+        return before, None
+    step, _, grade_step = step_and_floor_w(p, grades[win.end - 1:win.end + 1], B)
+    v0 = float(w[tr.node_state_slice(win.end)][0]) * float(tr.scaling.state[0])
+    reach = float(step[1]) + p.total_mass_kg * p.environment.gravity_mps2 * v0 * float(
+        grade_step[1])
+    p_next = float(w[tr.block_slice(win.end)][0]) * us0
+    return before, (p_next - reach, p_next + reach)
+
+
+def _solve_window(tr: Transcription, fine: MeshInputs, win: Window,
+                  now: dict[str, np.ndarray], reference: np.ndarray | None,
+                  settings: OcpSettings, build: Callable[[int], Transcription]
+                  ) -> tuple[dict[str, Any], float]:
     """One window solved primal-dual warm from ``now`` (the refined mesh's w, lam_x, lam_g as
     stitched so far): IPOPT's raw result on the window's NLP and its build time."""
     trw = build(win.n_intervals)
@@ -173,11 +201,17 @@ def _solve_window(tr: Transcription, win: Window, now: dict[str, np.ndarray],
     lbx, ubx = _held_bounds(trw, now["w"][node] * xs,
                             now["w"][tr.node_state_slice(win.end)] * xs, max(headroom, 0.0),
                             settings)
+    step_from, last_power = _step_links(tr, fine, win, now["w"])
+    if last_power is not None:  # the step into the plan after the window
+        k = trw.block_slice(trw.n_intervals - 1).start
+        us0 = float(trw.scaling.control[0])
+        lbx[k] = max(lbx[k], last_power[0] / us0)
+        ubx[k] = min(ubx[k], last_power[1] / us0)
     lbg, ubg = constraint_bounds(trw)
     grades, winds = win.mesh.point_inputs(trw.scheme.degree)
     par = trw.parameter_vector(grades, winds, h_m=win.mesh.h_m,
                                elapsed_s=None if reference is None
-                               else reference[win.first:win.end])
+                               else reference[win.first:win.end], step_from=step_from)
     raw = ipopt.run(trw.solver, {"p": par, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg,
                                  "x0": np.clip(w0, lbx, ubx), "lam_x0": lam_x0,
                                  "lam_g0": lam_g0})
@@ -261,7 +295,7 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
     moved: list[float] = []
     success = True
     for win in windows:
-        raw, built_s = _solve_window(tr, win, now, reference, settings, build)
+        raw, built_s = _solve_window(tr, fine, win, now, reference, settings, build)
         iterations += raw["iterations"]
         build_s += built_s
         solve_s += raw["solve_time_s"]
