@@ -54,7 +54,7 @@ class OcpSettings:
 
     refine_in_windows: a refined mesh is solved only in windows around the intervals the
     audit cut, each window's ends held at the plan's states (``ocp.windows``: on the century
-    a tenth of the whole refined solve's time, for 0.4 s of travel time); False
+    a quarter of the whole refined solve's time, for 0.4 s of travel time); False
     (:meth:`accurate`), and the Legendre scheme, solve every refined mesh whole.
     """
 

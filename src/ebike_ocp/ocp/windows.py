@@ -15,7 +15,8 @@ motor than the plan had there passes it on: the rest of the ride is carried on f
 What it gives up: a window cannot move charge or fatigue to the rest of the ride, so the plan
 is locally optimal on each window with its ends held, not on the whole refined mesh. On the
 century's default plan that costs 0.4 s of 16,277 s against the refined mesh solved whole,
-for a tenth of its time (docs/performance.md); ``--accurate`` solves the refined meshes whole.
+whose time the windows take a quarter of (0.46 against 1.79 s, builds included; closing the
+fixed point first adds 0.7 s: docs/performance.md); ``--accurate`` solves them whole.
 
 The windows share the reference times of the long-ride decline with the rest of the plan (the
 mesh's, carried onto the refined intervals), so the plan is one fixed point of it; the caller
