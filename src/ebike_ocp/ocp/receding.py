@@ -179,23 +179,13 @@ class ShrinkingHorizonPlanner:
         tr = self.transcription
         if tail.offset == 0 or not has_step_limit(self.params):
             return None
-        p_w = float(base_w[tr.block_slice(tail.offset - 1).start] * tr.scaling.control[0])
-        return p_w, self._grades[tail.offset - 1]
+        return tr.rider_power_w(base_w, tail.offset - 1), self._grades[tail.offset - 1]
 
     def _to_tail(self, tail: _Tail, full: np.ndarray) -> np.ndarray:
-        tr = self.transcription
-        if tail.offset == 0:
-            return full.copy()
-        head = full[tr.node_state_slice(tail.offset)]
-        return np.concatenate([head, full[tr.n_states + tr.n_w * tail.offset:]])
+        return self.transcription.span(full, tail.offset)
 
     def _from_tail(self, tail: _Tail, base: np.ndarray, sub: np.ndarray) -> np.ndarray:
-        tr = self.transcription
-        out = base.copy()
-        if tail.offset == 0:
-            return sub.copy()
-        out[tr.n_states + tr.n_w * tail.offset:] = sub[tr.n_states:]
-        return out
+        return self.transcription.with_span(base, tail.offset, sub)
 
     def initial_plan(self) -> OcpResult:
         """The open-loop plan from the parameters' initial state (cold start)."""

@@ -203,10 +203,7 @@ def solve_route(
             refinements += 1
             continue
         if _fixed_point_open(passed):  # the final mesh: the fixed point to its tolerance
-            raw = passed.raw
-            passed = solve_pass(solvers, mesh, x_initial, settings,
-                                start=_Warm(raw["w"], raw["lam_x"], raw["lam_g"]),
-                                max_time_passes=TIME_REFERENCE_MAX_PASSES)
+            passed = _fixed_point_closed(solvers, mesh, x_initial, settings, passed)
             continue
         break
     raw = passed.raw

@@ -306,6 +306,33 @@ class Transcription:
         start = ns + self.n_w * (node - 1) + offset
         return slice(start, start + ns)
 
+    def span(self, w: np.ndarray, first: int, end: int | None = None) -> np.ndarray:
+        """The variables (or their multipliers) of intervals [first, end) (default: to the
+        finish) in the layout of an NLP of those intervals alone: the state at node
+        ``first``, then their blocks (an MPC re-plan's tail, a refinement's window)."""
+        w = np.asarray(w, dtype=float)
+        end = self.n_intervals if end is None else end
+        blocks = w[self.n_states + self.n_w * first: self.n_states + self.n_w * end]
+        return np.concatenate([w[self.node_state_slice(first)], blocks])
+
+    def with_span(self, w: np.ndarray, first: int, sub: np.ndarray,
+                  start_too: bool | None = None) -> np.ndarray:
+        """``w`` with the intervals a span NLP from node ``first`` covers replaced by its
+        answer ``sub`` (:meth:`span`'s layout); the state at node ``first`` too where
+        ``start_too`` (default: if it is the route's start; a later node's state is the
+        interval before's)."""
+        out = np.array(w, dtype=float)
+        sub = np.asarray(sub, dtype=float)
+        start = self.n_states + self.n_w * first
+        out[start:start + sub.size - self.n_states] = sub[self.n_states:]
+        if first == 0 if start_too is None else start_too:
+            out[self.node_state_slice(first)] = sub[:self.n_states]
+        return out
+
+    def rider_power_w(self, w: np.ndarray, interval: int) -> float:
+        """The rider power of ``interval`` in the scaled variables ``w``, W."""
+        return float(w[self.block_slice(interval).start]) * float(self.scaling.control[0])
+
     @property
     def n_variables(self) -> int:
         return self.n_states + self.n_w * self.n_intervals

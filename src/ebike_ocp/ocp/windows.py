@@ -121,22 +121,6 @@ SOC = 2  # the state of charge's row among the states (v, SOF, SOC, T_m)
 RESOURCE_TOL = 1e-6
 
 
-def _vector_rows(tr: Transcription, first: int, end: int) -> slice:
-    """The variables of intervals [first, end) of ``tr`` (after its first node's state)."""
-    return slice(tr.n_states + tr.n_w * first, tr.n_states + tr.n_w * end)
-
-
-def _soc_entries(tr: Transcription, first: int) -> np.ndarray:
-    """Where the SOC sits in ``tr``'s variables after the node ``first``: at the collocation
-    points of the intervals from ``first`` on (a Radau interval's last point is its end
-    node; a Legendre interval's end node follows them), and at the start if ``first`` is 0."""
-    ns, d = tr.n_states, tr.scheme.degree
-    points = N_CONTROLS + ns * np.arange(d + (0 if tr.radau else 1)) + SOC
-    blocks = tr.n_states + tr.n_w * np.arange(first, tr.n_intervals)
-    out = (blocks[:, None] + points[None, :]).ravel()
-    return np.r_[SOC, out] if first == 0 else out
-
-
 def _held_bounds(trw: Transcription, x_start: np.ndarray, x_end: np.ndarray,
                  soc_headroom: float, settings: OcpSettings) -> tuple[np.ndarray, np.ndarray]:
     """A window's variable bounds: the route's, with its first state fixed and its last held
@@ -169,18 +153,17 @@ def _step_links(tr: Transcription, fine: MeshInputs, win: Window, w: np.ndarray
     p = tr.params
     if not window_lead(p):
         return None, None
-    us0 = float(tr.scaling.control[0])
     B = tr.scheme.B[1:]
     grades = fine.point_inputs(tr.scheme.degree)[0]
     before = (None if win.first == 0 else
-              (float(w[tr.block_slice(win.first - 1)][0]) * us0, grades[win.first - 1]))
+              (tr.rider_power_w(w, win.first - 1), grades[win.first - 1]))
     if win.end >= tr.n_intervals:
         return before, None
     step, _, grade_step = step_and_floor_w(p, grades[win.end - 1:win.end + 1], B)
     v0 = float(w[tr.node_state_slice(win.end)][0]) * float(tr.scaling.state[0])
     reach = float(step[1]) + p.total_mass_kg * p.environment.gravity_mps2 * v0 * float(
         grade_step[1])
-    p_next = float(w[tr.block_slice(win.end)][0]) * us0
+    p_next = tr.rider_power_w(w, win.end)
     return before, (p_next - reach, p_next + reach)
 
 
@@ -191,13 +174,13 @@ def _solve_window(tr: Transcription, fine: MeshInputs, win: Window,
     """One window solved primal-dual warm from ``now`` (the refined mesh's w, lam_x, lam_g as
     stitched so far): IPOPT's raw result on the window's NLP and its build time."""
     trw = build(win.n_intervals)
-    rows = _vector_rows(tr, win.first, win.end)
     node = tr.node_state_slice(win.first)
-    w0 = np.concatenate([now["w"][node], now["w"][rows]])
-    lam_x0 = np.concatenate([np.zeros(tr.n_states), now["lam_x"][rows]])
+    w0 = tr.span(now["w"], win.first, win.end)
+    lam_x0 = tr.span(now["lam_x"], win.first, win.end)
+    lam_x0[:tr.n_states] = 0.0  # the window's start is fixed: no multiplier carried
     lam_g0 = now["lam_g"][tr.n_g * win.first: tr.n_g * win.end]
     xs = tr.scaling.state
-    after = _soc_entries(tr, win.end)  # the SOC after the window's last node
+    after = _state_entries(tr, SOC, win.end)[0]  # the SOC after the window's last node
     headroom = 1.0 - float(np.max(now["w"][after], initial=0.0)) * xs[SOC]
     lbx, ubx = _held_bounds(trw, now["w"][node] * xs,
                             now["w"][tr.node_state_slice(win.end)] * xs, max(headroom, 0.0),
@@ -220,13 +203,14 @@ def _solve_window(tr: Transcription, fine: MeshInputs, win: Window,
 
 
 def _state_entries(tr: Transcription, state: int, first: int) -> tuple[np.ndarray, np.ndarray]:
-    """For each interval from ``first`` on (Radau): the variables of ``state`` at its d
-    collocation points (the last its end node), (n, d), and at its start node, (n,)."""
+    """For each interval from ``first`` on (Radau, the windows' scheme): the variables of
+    ``state`` at its d collocation points (the last its end node), (n, d), and at its start
+    node, (n,); empty from the finish."""
     ns, d = tr.n_states, tr.scheme.degree
     k = np.arange(first, tr.n_intervals)
     points = ns + tr.n_w * k[:, None] + N_CONTROLS + ns * np.arange(d)[None, :] + state
     starts = np.where(k == 0, state, np.roll(points[:, -1], 1))
-    if first > 0:
+    if first > 0 and k.size:
         starts[0] = ns + tr.n_w * (first - 1) + N_CONTROLS + ns * (d - 1) + state
     return points, starts
 
@@ -306,12 +290,11 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
             break
         held = w[tr.node_state_slice(win.end)].copy()
         end_soc = held[SOC]
-        rows = _vector_rows(tr, win.first, win.end)
-        w[rows], lam_x[rows] = raw["w"][tr.n_states:], raw["lam_x"][tr.n_states:]
+        w[:] = tr.with_span(w, win.first, raw["w"], start_too=False)
+        lam_x[:] = tr.with_span(lam_x, win.first, raw["lam_x"], start_too=False)
         lam_g[tr.n_g * win.first: tr.n_g * win.end] = raw["lam_g"]
         rise = w[tr.node_state_slice(win.end)][SOC] - end_soc
-        after = _soc_entries(tr, win.end)
-        w[after] += rise  # the rest of the ride with the charge the window saved
+        w[_state_entries(tr, SOC, win.end)[0]] += rise  # the rest with the charge it saved
         ended = w[tr.node_state_slice(win.end)]
         for state in range(1, tr.n_states):  # less fatigue or heat than the plan had there
             drop = float(held[state] - ended[state])
