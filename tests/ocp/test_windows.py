@@ -186,14 +186,13 @@ def test_carrying_a_state_on_keeps_every_collocation_equation(climb_route: Route
     res = solve_route(climb_route, p, OcpSettings(refine_rounds=0, coarse_start_every=1))
     tr, mesh, w = res.transcription, res.mesh, np.array(res.w)
     elapsed = np.cumsum(mesh.h_m / 8.0)  # any reference: the NLP's parameters, held fixed
-    grades, winds = mesh.point_inputs(tr.scheme.degree)
-    par = tr.parameter_vector(grades, winds, h_m=mesh.h_m, elapsed_s=elapsed)
-    before = constraint_values(tr, mesh, w, elapsed)
+    par = tr.parameters_on(mesh, elapsed_s=elapsed)
+    before = constraint_values(tr, w, par)
     node = 40
     changed = w.copy()
     changed[tr.node_state_slice(0).start + 1] -= 0.02  # the start, so nothing before breaks
     win_mod.carry_on(tr, changed, par, 1, 0, -0.02)
-    after = constraint_values(tr, mesh, changed, elapsed)
+    after = constraint_values(tr, changed, par)
     rows = (np.arange(tr.n_intervals)[:, None] * tr.n_g
             + tr.n_states * np.arange(tr.scheme.degree)[None, :] + 1).ravel()
     np.testing.assert_allclose(after[rows], before[rows], rtol=0, atol=1e-12)

@@ -118,9 +118,8 @@ def solve_mesh(
     :func:`solve_with_time_reference`)."""
     p = tr.params
     t0 = time.perf_counter()
-    grades, winds = mesh.point_inputs(tr.scheme.degree)
-    par = tr.parameter_vector(grades, winds, h_m=mesh.h_m, secondary=secondary,
-                              assist_ratio=assist_ratio, elapsed_s=elapsed_s)
+    par = tr.parameters_on(mesh, secondary=secondary, assist_ratio=assist_ratio,
+                           elapsed_s=elapsed_s)
     lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min, settings.sof_max)
     lbg, ubg = constraint_bounds(tr)
     args: dict[str, Any] = {"p": par, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
@@ -524,15 +523,21 @@ def refined_mesh(route: Route, params: Params, mesh: MeshInputs, split: np.ndarr
     return mesh_on_nodes(route, nodes, params, scheme)
 
 
+def _carried_onto(solvers: _Solvers, mesh: MeshInputs, raw: dict[str, Any], fine: MeshInputs,
+                  settings: OcpSettings) -> tuple[_Solvers, _Warm]:
+    """The refined mesh's NLP (warm-start options) and ``mesh``'s solution ``raw`` carried
+    onto it, primal-dual (:func:`transfer_solution`, :func:`transfer_duals`)."""
+    tr = _build(solvers.tr.params, settings, fine.n_intervals, solvers.warm)
+    w = transfer_solution(solvers.tr, mesh, raw["w"], tr, fine)
+    lam_x, lam_g = transfer_duals(solvers.tr, mesh, raw["lam_x"], raw["lam_g"], tr, fine)
+    return _Solvers(tr, solvers.cold, solvers.warm, {"warm": tr.solver}), _Warm(w, lam_x, lam_g)
+
+
 def refined_pass(solvers: _Solvers, mesh: MeshInputs, raw: dict[str, Any], fine: MeshInputs,
                  x_initial: np.ndarray, settings: OcpSettings) -> tuple[_Solvers, _Pass]:
     """Build the refined mesh's NLP and solve it from the coarse solution, primal-dual."""
-    tr_fine = _build(solvers.tr.params, settings, fine.n_intervals, solvers.warm)
-    w = transfer_solution(solvers.tr, mesh, raw["w"], tr_fine, fine)
-    lam_x, lam_g = transfer_duals(solvers.tr, mesh, raw["lam_x"], raw["lam_g"], tr_fine, fine)
-    fine_solvers = _Solvers(tr_fine, solvers.cold, solvers.warm, {"warm": tr_fine.solver})
-    return fine_solvers, solve_pass(fine_solvers, fine, x_initial, settings,
-                                    start=_Warm(w, lam_x, lam_g))
+    fine_solvers, start = _carried_onto(solvers, mesh, raw, fine, settings)
+    return fine_solvers, solve_pass(fine_solvers, fine, x_initial, settings, start=start)
 
 
 def _refine(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine: MeshInputs,
@@ -572,41 +577,35 @@ def refined_in_windows(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine:
     their ends held (:mod:`ebike_ocp.ocp.windows`); the whole refined mesh, as
     :func:`refined_pass`, where a window fails."""
     p = solvers.tr.params
-    tr = _build(p, settings, fine.n_intervals, solvers.warm)
     raw = passed.raw
-    lam_x, lam_g = transfer_duals(solvers.tr, mesh, raw["lam_x"], raw["lam_g"], tr, fine)
-    start = {"w": transfer_solution(solvers.tr, mesh, raw["w"], tr, fine), "lam_x": lam_x,
-             "lam_g": lam_g}
+    fine_solvers, start = _carried_onto(solvers, mesh, raw, fine, settings)
+    tr = fine_solvers.tr
     old_ref = raw.get("elapsed_s")
     reference = (None if old_ref is None
                  else np.interp(fine.nodes_m[1:], mesh.nodes_m[1:], np.asarray(old_ref)))
     lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min, settings.sof_max)
     lbg, ubg = constraint_bounds(tr)
-    done = solve_in_windows(tr, fine, windows_on(mesh, audit.split, fine), start,
-                            {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}, reference,
+    par = tr.parameters_on(fine, elapsed_s=reference)
+    done = solve_in_windows(tr, fine, windows_on(mesh, audit.split, fine), vars(start),
+                            {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}, reference, par,
                             settings, lambda n: _build(p, settings, n, solvers.warm))
-    fine_solvers = _Solvers(tr, solvers.cold, solvers.warm, {"warm": tr.solver})
     if not done.success:  # the whole refined mesh, from the same start
-        again = solve_pass(fine_solvers, fine, x_initial, settings,
-                           start=_Warm(start["w"], lam_x, lam_g))
+        again = solve_pass(fine_solvers, fine, x_initial, settings, start=start)
         again.raw["solve_time_s"] += done.raw["solve_time_s"]
         return fine_solvers, dataclasses.replace(
             again, iterations=again.iterations + done.iterations,
             build_time_s=again.build_time_s + done.build_time_s,
             warm_start=f"primal-dual (windows failed: {done.raw['return_status']})")
-    done.raw["g"] = constraint_values(tr, fine, done.raw["w"], reference)
+    done.raw["g"] = constraint_values(tr, done.raw["w"], par)
     info = _windows_fixed_point(tr, fine, done.raw, reference)
     return fine_solvers, _Pass(done.raw, done.iterations, info,
                                tr.build_time_s + done.build_time_s, "windows (ends held)",
                                _reference_of(tr, fine, done.raw["w"]), windows=done.record)
 
 
-def constraint_values(tr: Transcription, mesh: MeshInputs, w: np.ndarray,
-                      elapsed_s: np.ndarray | None) -> np.ndarray:
-    """The NLP's constraints at ``w`` on ``mesh`` (its parameters as :func:`solve_mesh` sets
-    them, the long-ride decline at ``elapsed_s``)."""
-    grades, winds = mesh.point_inputs(tr.scheme.degree)
-    par = tr.parameter_vector(grades, winds, h_m=mesh.h_m, elapsed_s=elapsed_s)
+def constraint_values(tr: Transcription, w: np.ndarray, par: np.ndarray) -> np.ndarray:
+    """The NLP's constraints at ``w`` with the parameters ``par``
+    (:meth:`Transcription.parameters_on`)."""
     g = ca.Function("g", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])
     return np.asarray(g(w, par), dtype=float).ravel()
 
@@ -617,13 +616,23 @@ def _windows_fixed_point(tr: Transcription, mesh: MeshInputs, raw: dict[str, Any
     against the reference it was solved on (None: no long-ride decline)."""
     if reference is None:
         return None
-    rider = rider_model(tr.params)
-    times = interval_ref_times_s(tr, mesh, raw["w"])
-    mismatch = float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times)
-                                   - rider.max_crank_power_w(1.0, 0.0, reference))))
+    mismatch = cp_mismatch_w(tr.params, interval_ref_times_s(tr, mesh, raw["w"]), reference)
+    return time_reference_report(1, int(raw["iterations"]), mismatch)
+
+
+def cp_mismatch_w(p: Params, times_s: np.ndarray, reference_s: np.ndarray) -> float:
+    """The largest difference of the rider's CP(t) between a plan's own interval times and
+    the reference times it was solved on, W (the elapsed-time fixed point's measure)."""
+    rider = rider_model(p)
+    return float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times_s)
+                               - rider.max_crank_power_w(1.0, 0.0, reference_s))))
+
+
+def time_reference_report(passes: int, iterations: int, mismatch_w: float) -> dict[str, Any]:
+    """summary.json's report of the elapsed-time fixed point."""
     return {"method": "fixed point: CP(t) at the previous pass's times (NLP parameters)",
-            "passes": 1, "ipopt_iterations_all_passes": int(raw["iterations"]),
-            "max_cp_mismatch_w": mismatch, "converged": mismatch <= TIME_REFERENCE_TOL_W}
+            "passes": passes, "ipopt_iterations_all_passes": iterations,
+            "max_cp_mismatch_w": mismatch_w, "converged": bool(mismatch_w <= TIME_REFERENCE_TOL_W)}
 
 
 def _round_record(mesh: MeshInputs, plan: Plan, passed: _Pass, audit: Audit
@@ -768,9 +777,7 @@ def solve_with_time_reference(
         total_solve += raw["solve_time_s"]
         iterations += int(raw["stats"].get("iter_count", 0))
         times = interval_ref_times_s(tr, mesh, raw["w"])
-        cp_ref = rider.max_crank_power_w(1.0, 0.0, reference)
-        cp_new = rider.max_crank_power_w(1.0, 0.0, times)
-        mismatch = float(np.max(np.abs(cp_new - cp_ref)))
+        mismatch = cp_mismatch_w(p, times, reference)
         reference = times
         if mismatch <= TIME_REFERENCE_TOL_W or not raw["stats"].get("success", False):
             break
@@ -778,14 +785,7 @@ def solve_with_time_reference(
             tr = warm_solver()
         warm = _Warm(raw["w"], raw["lam_x"], raw["lam_g"])
     raw["solve_time_s"] = total_solve
-    info = {
-        "method": "fixed point: CP(t) at the previous pass's times (NLP parameters)",
-        "passes": passes,
-        "ipopt_iterations_all_passes": iterations,
-        "max_cp_mismatch_w": mismatch,
-        "converged": bool(mismatch <= TIME_REFERENCE_TOL_W),
-    }
-    return raw, info
+    return raw, time_reference_report(passes, iterations, mismatch)
 
 
 @dataclass

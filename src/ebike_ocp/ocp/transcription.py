@@ -26,6 +26,7 @@ import numpy as np
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.mesh.collocation import CollocationScheme, collocation_scheme
+from ebike_ocp.mesh.road import MeshInputs
 from ebike_ocp.model import (
     dt_dx_s_per_m,
     energy_capacity_j,
@@ -290,6 +291,12 @@ class Transcription:
                            floor[:, None], grade_step[:, None]]).ravel()
         return np.concatenate([route, [before], rider_factors(rider, self.params.rider),
                                [force_limit_factor, secondary]])
+
+    def parameters_on(self, mesh: MeshInputs, **options: Any) -> np.ndarray:
+        """:meth:`parameter_vector` for ``mesh``: its grades and headwinds at the collocation
+        points and its interval lengths; ``options`` as there."""
+        grades, winds = mesh.point_inputs(self.scheme.degree)
+        return self.parameter_vector(grades, winds, h_m=mesh.h_m, **options)
 
     def block_slice(self, interval: int) -> slice:
         """The scaled decision variables of one interval's block."""

@@ -192,10 +192,9 @@ def _solve_window(tr: Transcription, fine: MeshInputs, win: Window,
         lbx[k] = max(lbx[k], last_power[0] / us0)
         ubx[k] = min(ubx[k], last_power[1] / us0)
     lbg, ubg = constraint_bounds(trw)
-    grades, winds = win.mesh.point_inputs(trw.scheme.degree)
-    par = trw.parameter_vector(grades, winds, h_m=win.mesh.h_m,
-                               elapsed_s=None if reference is None
-                               else reference[win.first:win.end], step_from=step_from)
+    par = trw.parameters_on(win.mesh, step_from=step_from,
+                            elapsed_s=None if reference is None
+                            else reference[win.first:win.end])
     raw = ipopt.run(trw.solver, {"p": par, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg,
                                  "x0": np.clip(w0, lbx, ubx), "lam_x0": lam_x0,
                                  "lam_g0": lam_g0})
@@ -259,7 +258,7 @@ def carry_on(tr: Transcription, w: np.ndarray, par: np.ndarray, state: int, firs
 
 def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
                      start: dict[str, np.ndarray], bounds: dict[str, np.ndarray],
-                     reference: np.ndarray | None, settings: OcpSettings,
+                     reference: np.ndarray | None, par: np.ndarray, settings: OcpSettings,
                      build: Callable[[int], Transcription]) -> WindowedSolve:
     """Solve each window of the refined mesh ``fine`` (NLP ``tr``), first to last, and stitch
     the answers into ``start`` (the mesh's solution carried onto ``fine``: w, lam_x, lam_g,
@@ -270,10 +269,9 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
     spent there had to burn the difference: on the climb with the EU pedelec, assist against
     the brake in 35 intervals. ``bounds``: the whole NLP's lbx, ubx, lbg, ubg; ``reference``:
     each refined interval's reference time for the long-ride decline (None: no decline);
-    ``build(n)``: a warm-start NLP of n intervals. Stops at the first window that fails."""
+    ``par``: the whole NLP's parameters on ``fine`` with it; ``build(n)``: a warm-start NLP
+    of n intervals. Stops at the first window that fails."""
     now = {k: np.array(start[k], dtype=float) for k in ("w", "lam_x", "lam_g")}
-    grades, winds = fine.point_inputs(tr.scheme.degree)
-    par = tr.parameter_vector(grades, winds, h_m=fine.h_m, elapsed_s=reference)
     w, lam_x, lam_g = now["w"], now["lam_x"], now["lam_g"]
     iterations, build_s, solve_s = 0, 0.0, 0.0
     statuses: list[str] = []
