@@ -35,3 +35,20 @@ def test_at_most_20_type_ignores_each_with_a_reason() -> None:
                     found.append((f"{path.relative_to(REPO)}:{i + 1}", reason))
     assert len(found) <= MAX_TYPE_IGNORES, [f for f, _ in found]
     assert [f for f, ok in found if not ok] == [], "type: ignore without a reason"
+
+
+def test_ipopt_is_built_run_and_read_only_in_the_solver_seam() -> None:
+    """Issue 20's solver seam: ``casadi.nlpsol`` is called, and a solver's ``stats()`` read,
+    in ``ocp/ipopt.py`` alone (its ``build`` and ``run``), so that every NLP gets the same
+    option handling (an option IPOPT refuses is bad input), the same memory setting for
+    MUMPS and one reading of IPOPT's answer."""
+    seam = REPO / "src" / "ebike_ocp" / "ocp" / "ipopt.py"
+    outside = []
+    for path in sorted((REPO / "src" / "ebike_ocp").rglob("*.py")):
+        if path == seam:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr in ("nlpsol", "stats")):
+                outside.append(f"{path.relative_to(REPO)}:{node.lineno} .{node.func.attr}()")
+    assert outside == [], outside

@@ -28,6 +28,7 @@ from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import mesh_inputs
 from ebike_ocp.metrics.intensity import NP_WINDOW_S
 from ebike_ocp.model import rider_model
+from ebike_ocp.ocp import ipopt
 from ebike_ocp.ocp.diagnostics import describe_failure
 from ebike_ocp.ocp.infeasibility import explain_failure
 from ebike_ocp.ocp.refine import transfer_duals, transfer_solution
@@ -37,6 +38,7 @@ from ebike_ocp.ocp.solve import (
     TIME_REFERENCE_MAX_PASSES,
     TIME_REFERENCE_TOL_W,
     OcpResult,
+    cp_mismatch_w,
     interval_ref_times_s,
     make_plan,
     solve_route,
@@ -480,14 +482,11 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     x_all = tr.nlp["x"] if aux is None else ca.vertcat(tr.nlp["x"], aux)
     nlp: dict[str, Any] = {"x": x_all, "p": tr.nlp["p"], "f": f,
                            "g": ca.vertcat(tr.nlp["g"], extra)}
-    opts: dict[str, Any] = {
-        "ipopt": {**settings.ipopt_options(), **(WARM_START if warm is None else warm)},
-        "print_time": False}
-    solver = ca.nlpsol(name, "ipopt", nlp, opts)
+    solver = ipopt.build(nlp, {**settings.ipopt_options(), **(WARM_START if warm is None
+                                                               else warm)}, name=name)
     build_s = time.perf_counter() - t0
     p = tr.params
     rider = rider_model(p)
-    grades, winds = mesh.point_inputs(tr.scheme.degree)
     init = p.initial
     lbx, ubx = variable_bounds(tr, np.array([init.v_mps, init.sof, init.soc]),
                                settings.soc_final_min, settings.sof_max)
@@ -498,32 +497,29 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     lam_g = np.append(start.lam_g, np.zeros(n_extra) if lam_extra is None else lam_extra)
     elapsed = (interval_ref_times_s(tr, mesh, start.w) if rider.uses_elapsed_time else None)
     solve_s, iterations, mismatch, k = 0.0, 0, 0.0, 0
-    sol: dict[str, Any] = {}
+    run: dict[str, Any] = {}
     for k in range(1, max(passes, 1) + 1):  # noqa: B007 (reported below)
-        t1 = time.perf_counter()
-        sol = solver(x0=w, lam_x0=lam_x, lam_g0=lam_g,
-                     p=tr.parameter_vector(grades, winds, h_m=mesh.h_m, secondary=secondary,
-                                           elapsed_s=elapsed),
-                     lbx=lbx, ubx=ubx, lbg=lbg_all, ubg=ubg_all)
-        solve_s += time.perf_counter() - t1
-        iterations += int(solver.stats().get("iter_count", 0))
-        w = np.asarray(sol["x"]).ravel()
-        lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
-        if elapsed is None or not solver.stats().get("success", False):
+        run = ipopt.run(solver, {"x0": w, "lam_x0": lam_x, "lam_g0": lam_g,
+                                 "p": tr.parameters_on(mesh, secondary=secondary,
+                                                       elapsed_s=elapsed),
+                                 "lbx": lbx, "ubx": ubx, "lbg": lbg_all, "ubg": ubg_all})
+        solve_s += run["solve_time_s"]
+        iterations += run["iterations"]
+        w, lam_x, lam_g = run["w"], run["lam_x"], run["lam_g"]
+        if elapsed is None or not run["success"]:
             break
         times = interval_ref_times_s(tr, mesh, w[: w.size - n_aux])
-        mismatch = float(np.max(np.abs(rider.max_crank_power_w(1.0, 0.0, times)
-                                       - rider.max_crank_power_w(1.0, 0.0, elapsed))))
+        mismatch = cp_mismatch_w(p, times, elapsed)
         elapsed = times
         if mismatch <= TIME_REFERENCE_TOL_W:
             break
-    g = np.asarray(sol["g"]).ravel()
+    g = run["g"]
     w, lam_x = w[: w.size - n_aux], lam_x[: lam_x.size - n_aux]
     lbx, ubx = lbx[: lbx.size - n_aux], ubx[: ubx.size - n_aux]
     raw: dict[str, Any] = {
         "w": w, "g": g[: g.size - n_extra], "lam_x": lam_x,
         "lam_g": lam_g[: lam_g.size - n_extra],
-        "lbg": lbg, "ubg": ubg, "lbx": lbx, "ubx": ubx, "stats": solver.stats(),
+        "lbg": lbg, "ubg": ubg, "lbx": lbx, "ubx": ubx, "stats": run["stats"],
         "solve_time_s": solve_s, "guess_time_s": 0.0,
     }
     plan = make_plan(tr, mesh, raw, route, settings)

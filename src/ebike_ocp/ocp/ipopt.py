@@ -145,6 +145,27 @@ def keep_freed_memory() -> bool:
         libc.mallopt(m_trim_threshold, HEAP_TRIM_THRESHOLD_B))
 
 
+def build(nlp: dict[str, Any], ipopt_options: dict[str, Any], *, name: str = "ebike_ocp",
+          **casadi_options: Any) -> Any:
+    """IPOPT on the NLP ``nlp`` ({x, p, f, g}: ``casadi.nlpsol``), with ``ipopt_options``
+    and CasADi's own ``casadi_options`` (the transcription's derivative functions). An option
+    IPOPT does not know is bad input (InputError), not a traceback."""
+    import casadi as ca  # here: the settings are read without CasADi
+
+    opts = {"ipopt": ipopt_options, "print_time": False, **casadi_options}
+    try:
+        return ca.nlpsol(name, "ipopt", nlp, opts)
+    except RuntimeError as exc:
+        if "Invalid options" not in str(exc):
+            raise
+        raise InputError(INVALID_OPTION) from None
+
+
+#: What a user reads when IPOPT refuses an option (at the build or at the solve).
+INVALID_OPTION = ("IPOPT refused an option it was given (Invalid_Option): check the names and "
+                  "values of OcpSettings.ipopt")
+
+
 def run(solver: Any, args: dict[str, Any]) -> dict[str, Any]:
     """Run a built ``casadi.nlpsol`` on ``args`` (x0, p, bounds, multipliers): the raw
     result with IPOPT's answer read once (``return_status``, ``iterations``, ``success``,
@@ -158,8 +179,7 @@ def run(solver: Any, args: dict[str, Any]) -> dict[str, Any]:
     stats = solver.stats()
     return_status = str(stats.get("return_status", "unknown"))
     if return_status == "Invalid_Option":  # bad input, not a failed solve (its counts unset)
-        raise InputError("IPOPT refused an option it was given (Invalid_Option): check the "
-                         "names and values of OcpSettings.ipopt")
+        raise InputError(INVALID_OPTION)
     return {
         "w": np.asarray(sol["x"]).ravel(),
         "g": np.asarray(sol["g"]).ravel(),

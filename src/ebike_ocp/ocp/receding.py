@@ -28,6 +28,7 @@ import numpy as np
 
 from ebike_ocp.mesh import MeshInputs, collocation_scheme, mesh_inputs
 from ebike_ocp.model import rider_model
+from ebike_ocp.ocp import ipopt
 from ebike_ocp.ocp.initial_guess import initial_guess
 from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.solve import OcpResult, interval_ref_times_s, make_plan
@@ -203,14 +204,14 @@ class ShrinkingHorizonPlanner:
         uses_time = rider_model(p).uses_elapsed_time
         elapsed = np.cumsum(np.diff(mesh.nodes_m) / states[0, 1:])
         par = tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed)
-        sol = tr.solver(x0=w0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        if uses_time and tr.solver.stats().get("success", False):
+        bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        raw = ipopt.run(tr.solver, {"x0": w0, "p": par, **bounds})
+        if uses_time and raw["success"]:
             # a long-ride decline: once more with the plan's own times (solve.py's fixed point)
-            elapsed = interval_ref_times_s(tr, mesh, np.asarray(sol["x"]).ravel())
+            elapsed = interval_ref_times_s(tr, mesh, raw["w"])
             par = tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed)
-            sol = tr.solver(x0=sol["x"], p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        raw = self._raw(sol, tr.solver.stats(), lbx, ubx, lbg, ubg, time.perf_counter() - t1)
-        raw["guess_time_s"] = guess_time
+            raw = ipopt.run(tr.solver, {"x0": raw["w"], "p": par, **bounds})
+        raw.update(bounds, solve_time_s=time.perf_counter() - t1, guess_time_s=guess_time)
         plan = make_plan(tr, mesh, raw, self.route, self.settings)
         result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
         if plan.converged:
@@ -218,18 +219,6 @@ class ShrinkingHorizonPlanner:
             n_rider = n_rider_parameters(self.params)
             self._last_inputs = self._warm_inputs = np.append(rider_inputs(par, n_rider), 0.0)
         return result
-
-    @staticmethod
-    def _raw(sol: Any, stats: Any, lbx: Any, ubx: Any, lbg: Any, ubg: Any,
-             solve_time: float) -> dict[str, Any]:
-        return {
-            "w": np.asarray(sol["x"]).ravel(),
-            "g": np.asarray(sol["g"]).ravel(),
-            "lam_x": np.asarray(sol["lam_x"]).ravel(),
-            "lam_g": np.asarray(sol["lam_g"]).ravel(),
-            "lbg": lbg, "ubg": ubg, "lbx": lbx, "ubx": ubx,
-            "stats": stats, "solve_time_s": solve_time, "guess_time_s": 0.0,
-        }
 
     def tail_for(self, node: int) -> _Tail:
         """The smallest NLP of the ladder that covers nodes ``node`` .. N."""
@@ -288,14 +277,10 @@ class ShrinkingHorizonPlanner:
         inputs = np.append(rider_inputs(par, n_rider_parameters(self.params)),
                            headwind_offset_mps)
         solver = tail.recovery if self._far_from_warm(inputs) else tail.solver
-        t0 = time.perf_counter()
-        sol = solver(
-            x0=np.clip(w0, lbx, ubx), lam_x0=lam_x0, lam_g0=lam_g0,
-            p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
-        )
-        solve_time = time.perf_counter() - t0
-        stats = solver.stats()
-        sub = self._raw(sol, stats, lbx, ubx, lbg, ubg, solve_time)
+        bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        sub = ipopt.run(solver, {"x0": np.clip(w0, lbx, ubx), "lam_x0": lam_x0,
+                                 "lam_g0": lam_g0, "p": par, **bounds})
+        sub.update(bounds, guess_time_s=0.0)
         raw = self._whole_route(tail, base, sub, k, node)
         w, lam_x, lam_g = raw["w"], raw["lam_x"], raw["lam_g"]
         params = (self.params if rider is None

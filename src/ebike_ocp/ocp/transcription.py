@@ -24,7 +24,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ebike_ocp.errors import InputError
 from ebike_ocp.mesh.collocation import CollocationScheme, collocation_scheme
 from ebike_ocp.mesh.road import MeshInputs
 from ebike_ocp.model import (
@@ -45,6 +44,7 @@ from ebike_ocp.model.motor_thermal import (
     rated_power_w,
     thermal_of,
 )
+from ebike_ocp.ocp import ipopt
 from ebike_ocp.ocp.derivatives import contiguous_columns, window_derivatives, windowed_nlp
 from ebike_ocp.params import RIDER_FATIGUE_FIELDS, Params, Rider, RiderParameters
 
@@ -611,14 +611,7 @@ def _window_parts(p: Params, degree: int, scheme: str, rider_parameters: bool
 def _nlpsol(nlp: dict[str, ca.MX], ipopt_options: dict[str, Any],
             derivatives: dict[str, Any]) -> ca.Function:
     """IPOPT on ``nlp`` with the windows' derivatives (:mod:`ebike_ocp.ocp.derivatives`)."""
-    opts = {"ipopt": ipopt_options, "print_time": False, **derivatives}
-    try:
-        return ca.nlpsol("ebike_ocp", "ipopt", nlp, opts)
-    except RuntimeError as exc:
-        if "Invalid options" not in str(exc):
-            raise
-        raise InputError("IPOPT refused an option it was given (Invalid_Option): check the "
-                         "names and values of OcpSettings.ipopt") from None
+    return ipopt.build(nlp, ipopt_options, **derivatives)
 
 
 def travel_time_s(x0_v_mps: Any, coll_v_mps: Any, scheme: CollocationScheme, h_m: Any) -> Any:
