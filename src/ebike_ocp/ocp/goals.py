@@ -36,12 +36,11 @@ from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.solve import (
     REFINE_WARM_START_OPTIONS,
     TIME_REFERENCE_MAX_PASSES,
-    TIME_REFERENCE_TOL_W,
     OcpResult,
-    cp_mismatch_w,
     interval_ref_times_s,
     make_plan,
     solve_route,
+    time_fixed_point,
 )
 from ebike_ocp.ocp.transcription import (
     MOTOR_USE_PENALTY,
@@ -471,7 +470,8 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     """``start``'s NLP (same transcription and mesh) with objective ``f`` and the constraint
     rows ``lb_extra <= extra <= ub_extra`` appended, warm-started from ``start``. For a rider
     with a long-ride decline, CP(t) is taken at the previous solution's times, repeated up to
-    ``passes`` times until the decline agrees within TIME_REFERENCE_TOL_W (as solve_route).
+    ``passes`` times until the decline agrees within TIME_REFERENCE_TOL_W (as solve_route:
+    :func:`~ebike_ocp.ocp.solve.time_fixed_point`).
     ``aux``: one scalar variable appended to the NLP's (free, >= 0, started at ``aux_start``;
     the rows define it), dropped from the solution returned. ``warm``: IPOPT's warm-start
     options (None: WARM_START); ``lam_extra``: the rows' starting multipliers (None: zeros)."""
@@ -495,24 +495,27 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     lbx, ubx = np.append(lbx, [0.0] * n_aux), np.append(ubx, [np.inf] * n_aux)
     w, lam_x = np.append(start.w, [aux_start] * n_aux), np.append(start.lam_x, [0.0] * n_aux)
     lam_g = np.append(start.lam_g, np.zeros(n_extra) if lam_extra is None else lam_extra)
-    elapsed = (interval_ref_times_s(tr, mesh, start.w) if rider.uses_elapsed_time else None)
-    solve_s, iterations, mismatch, k = 0.0, 0, 0.0, 0
-    run: dict[str, Any] = {}
-    for k in range(1, max(passes, 1) + 1):  # noqa: B007 (reported below)
-        run = ipopt.run(solver, {"x0": w, "lam_x0": lam_x, "lam_g0": lam_g,
-                                 "p": tr.parameters_on(mesh, secondary=secondary,
-                                                       elapsed_s=elapsed),
-                                 "lbx": lbx, "ubx": ubx, "lbg": lbg_all, "ubg": ubg_all})
-        solve_s += run["solve_time_s"]
-        iterations += run["iterations"]
-        w, lam_x, lam_g = run["w"], run["lam_x"], run["lam_g"]
-        if elapsed is None or not run["success"]:
-            break
-        times = interval_ref_times_s(tr, mesh, w[: w.size - n_aux])
-        mismatch = cp_mismatch_w(p, times, elapsed)
-        elapsed = times
-        if mismatch <= TIME_REFERENCE_TOL_W:
-            break
+    run_args = {"lbx": lbx, "ubx": ubx, "lbg": lbg_all, "ubg": ubg_all}
+    runs: list[dict[str, Any]] = []
+
+    def solve_once(reference_s: np.ndarray | None) -> dict[str, Any]:
+        last = runs[-1] if runs else {"w": w, "lam_x": lam_x, "lam_g": lam_g}
+        runs.append(ipopt.run(solver, {
+            "x0": last["w"], "lam_x0": last["lam_x"], "lam_g0": last["lam_g"],
+            "p": tr.parameters_on(mesh, secondary=secondary, elapsed_s=reference_s),
+            **run_args}))
+        return runs[-1]
+
+    if rider.uses_elapsed_time:
+        run, report = time_fixed_point(
+            solve_once, lambda x: interval_ref_times_s(tr, mesh, x[: x.size - n_aux]), p,
+            interval_ref_times_s(tr, mesh, start.w), passes)
+        k, mismatch = report["passes"], report["max_cp_mismatch_w"]
+    else:
+        run, k, mismatch = solve_once(None), 1, None
+    iterations = sum(r["iterations"] for r in runs)
+    solve_s = run["solve_time_s"]  # of every pass
+    w, lam_x, lam_g = run["w"], run["lam_x"], run["lam_g"]
     g = run["g"]
     w, lam_x = w[: w.size - n_aux], lam_x[: lam_x.size - n_aux]
     lbx, ubx = lbx[: lbx.size - n_aux], ubx[: ubx.size - n_aux]
@@ -527,5 +530,5 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     s["goal_nlp"] = {"build_time_s": build_s, "passes": k, "ipopt_iterations": iterations,
                      "extra_rows": g[g.size - n_extra:].tolist(),
                      "extra_multipliers": lam_g[lam_g.size - n_extra:].tolist(),
-                     "max_cp_mismatch_w": mismatch if elapsed is not None else None}
+                     "max_cp_mismatch_w": mismatch}
     return OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)

@@ -31,7 +31,7 @@ from ebike_ocp.model import rider_model
 from ebike_ocp.ocp import ipopt
 from ebike_ocp.ocp.initial_guess import initial_guess
 from ebike_ocp.ocp.settings import OcpSettings
-from ebike_ocp.ocp.solve import OcpResult, interval_ref_times_s, make_plan
+from ebike_ocp.ocp.solve import OcpResult, interval_ref_times_s, make_plan, time_fixed_point
 from ebike_ocp.ocp.transcription import (
     N_CONTROLS,
     Transcription,
@@ -55,6 +55,9 @@ WARM_START_OPTIONS: dict[str, Any] = {
     "mu_init": 1e-6,
 }
 MIN_TAIL_INTERVALS = 8  # the smallest NLP of the ladder
+#: The first plan's passes of the elapsed-time fixed point at most (a rider with a long-ride
+#: decline): the re-plans refresh the reference from the last plan's times as they go.
+FIRST_PLAN_TIME_PASSES = 2
 # IPOPT stopped by a budget, not by trouble: the next re-plan resumes from where it stopped
 RESUMABLE = ("Maximum_WallTime_Exceeded", "Maximum_Iterations_Exceeded",
              "Maximum_CpuTime_Exceeded")
@@ -201,22 +204,31 @@ class ShrinkingHorizonPlanner:
         w0 = np.clip(tr.pack(states, controls, coll.transpose(0, 2, 1)), lbx, ubx)
         guess_time = time.perf_counter() - t0
         t1 = time.perf_counter()
-        uses_time = rider_model(p).uses_elapsed_time
-        elapsed = np.cumsum(np.diff(mesh.nodes_m) / states[0, 1:])
-        par = tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed)
         bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        raw = ipopt.run(tr.solver, {"x0": w0, "p": par, **bounds})
-        if uses_time and raw["success"]:
-            # a long-ride decline: once more with the plan's own times (solve.py's fixed point)
-            elapsed = interval_ref_times_s(tr, mesh, raw["w"])
-            par = tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed)
-            raw = ipopt.run(tr.solver, {"x0": raw["w"], "p": par, **bounds})
+        runs: list[dict[str, Any]] = []
+
+        def solve_once(elapsed_s: np.ndarray) -> dict[str, Any]:
+            # a pass after the first starts from its primal solution (no multipliers: the
+            # cold solver's options)
+            runs.append(ipopt.run(tr.solver, {
+                "x0": runs[-1]["w"] if runs else w0,
+                "p": tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed_s),
+                **bounds}))
+            return runs[-1]
+
+        # a long-ride decline: the fixed point of solve.py, from the guess's times (two passes
+        # at most: each re-plan refreshes the reference from the last plan's times)
+        raw, _ = time_fixed_point(solve_once, lambda w: interval_ref_times_s(tr, mesh, w), p,
+                                  np.cumsum(np.diff(mesh.nodes_m) / states[0, 1:]),
+                                  FIRST_PLAN_TIME_PASSES if rider_model(p).uses_elapsed_time
+                                  else 1)
         raw.update(bounds, solve_time_s=time.perf_counter() - t1, guess_time_s=guess_time)
         plan = make_plan(tr, mesh, raw, self.route, self.settings)
         result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], tr, mesh)
         if plan.converged:
             self.last = self.warm = result
             n_rider = n_rider_parameters(self.params)
+            par = tr.parameter_vector(self._grades, self._winds)  # its rider: the nominal
             self._last_inputs = self._warm_inputs = np.append(rider_inputs(par, n_rider), 0.0)
         return result
 

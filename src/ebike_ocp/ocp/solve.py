@@ -750,14 +750,13 @@ def solve_with_time_reference(
     """:func:`solve_mesh` from ``warm`` (primal-dual), ``guess_w`` (primal) or the initial
     guess; for a rider with a long-ride decline, re-solved (warm) with the plan's own times
     as the reference until the decline they imply agrees with the reference's within
-    :data:`TIME_REFERENCE_TOL_W` (the second value reports it; None for other riders). The
-    one place the elapsed-time fixed point is written. ``warm_solver``: the transcription
+    :data:`TIME_REFERENCE_TOL_W` (the second value reports it; None for other riders;
+    iterated by :func:`time_fixed_point`). ``warm_solver``: the transcription
     with warm-start options for the passes after a cold first one (default ``tr``);
     ``max_passes``: at most this many (default :data:`TIME_REFERENCE_MAX_PASSES`; 1 on a mesh
     that is refined next, whose solve goes on from its times)."""
     p = tr.params
-    rider = rider_model(p)
-    if not rider.uses_elapsed_time:
+    if not rider_model(p).uses_elapsed_time:
         return solve_mesh(tr, mesh, x_initial, settings, warm_start=warm, guess_w=guess_w), None
     start_w = warm.w if warm is not None else guess_w
     if start_w is not None:
@@ -765,25 +764,46 @@ def solve_with_time_reference(
     else:
         v = guess_speeds_mps(mesh.nodes_m, mesh.grade, mesh.headwind_mps, p, x_initial)
         reference = np.cumsum(np.diff(mesh.nodes_m) / v)
-    total_solve = 0.0
-    iterations = 0
-    raw: dict[str, Any] = {}
-    mismatch = np.inf
-    passes = 0
+    done: list[dict[str, Any]] = []  # the passes so far
+
+    def solve_once(elapsed_s: np.ndarray) -> dict[str, Any]:
+        nonlocal tr, warm
+        if done:  # the next passes start from the last one
+            if warm is None and warm_solver is not None:
+                tr = warm_solver()
+            warm = _Warm(done[-1]["w"], done[-1]["lam_x"], done[-1]["lam_g"])
+        done.append(solve_mesh(tr, mesh, x_initial, settings, warm_start=warm,
+                               guess_w=guess_w if warm is None else None, elapsed_s=elapsed_s))
+        return done[-1]
+
     limit = TIME_REFERENCE_MAX_PASSES if max_passes is None else max_passes
-    for passes in range(1, limit + 1):  # noqa: B007 (reported below)
-        raw = solve_mesh(tr, mesh, x_initial, settings, warm_start=warm,
-                         guess_w=guess_w if warm is None else None, elapsed_s=reference)
+    return time_fixed_point(solve_once, lambda w: interval_ref_times_s(tr, mesh, w), p,
+                            reference, limit)
+
+
+def time_fixed_point(solve_once: Callable[[np.ndarray], dict[str, Any]],
+                     times_of: Callable[[np.ndarray], np.ndarray], p: Params,
+                     reference_s: np.ndarray, max_passes: int
+                     ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The elapsed-time fixed point of a rider with a long-ride decline, the one place it is
+    iterated: ``solve_once(reference)`` (an IPOPT run, :func:`ipopt.run`'s result, with CP(t)
+    at each interval's reference time; warm from its last run: the caller's business), until
+    CP(t) at the solution's own times ``times_of(w)`` agrees with the reference's within
+    :data:`TIME_REFERENCE_TOL_W`, a run fails or ``max_passes`` are done. The last run's
+    result (its solve time that of all) and :func:`time_reference_report`'s report; the
+    reference the last run was solved on is the result's ``elapsed_s``."""
+    total_solve, iterations, mismatch, passes = 0.0, 0, np.inf, 0
+    raw: dict[str, Any] = {}
+    for passes in range(1, max(max_passes, 1) + 1):  # noqa: B007 (reported below)
+        raw = solve_once(reference_s)
+        raw["elapsed_s"] = reference_s
         total_solve += raw["solve_time_s"]
         iterations += int(raw["stats"].get("iter_count", 0))
-        times = interval_ref_times_s(tr, mesh, raw["w"])
-        mismatch = cp_mismatch_w(p, times, reference)
-        reference = times
+        times = times_of(raw["w"])
+        mismatch = cp_mismatch_w(p, times, reference_s)
+        reference_s = times
         if mismatch <= TIME_REFERENCE_TOL_W or not raw["stats"].get("success", False):
             break
-        if warm is None and warm_solver is not None:  # the next passes start from this one
-            tr = warm_solver()
-        warm = _Warm(raw["w"], raw["lam_x"], raw["lam_g"])
     raw["solve_time_s"] = total_solve
     return raw, time_reference_report(passes, iterations, mismatch)
 
