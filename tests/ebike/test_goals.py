@@ -7,15 +7,18 @@ import json
 
 import pytest
 
+from ebike_ocp.checks.reintegration import integrate_plan
 from ebike_ocp.cli import main
 from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.goals import solve_goal
 from ebike_ocp.params import Params, with_ebike
+from ebike_ocp.params.riders import load_rider
 from ebike_ocp.plan.goal import RideGoal, parse_duration, rider_work_j
 from ebike_ocp.support.durations import format_duration
 
 EU = with_ebike(Params(), "eu-pedelec")
+CP = load_rider("trained-amateur").apply(Params())  # the default rider of every command
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +38,20 @@ def test_target_time_ten_percent_slower_meets_it_with_less_work(short_climb, fas
     assert s["fastest_time_s"] == pytest.approx(fastest.travel_time_s)
     # effort as defined: the work the summary reports is the table's
     assert s["rider_work_wh"] == pytest.approx(rider_work_j(plan.table) / 3600.0)
+
+
+def test_target_time_plan_fatigue_is_the_riders(short_climb) -> None:
+    """The least-work plan's SOF is the fatigue its own power gives (the critical-power rider,
+    whose W' balance runs on a lifted excess power e >= P - P_c): ridden again from each row's
+    state under the row's controls (checks.reintegration), every row ends on the next row's
+    SOF. Under the work objective the excess once floated above its bound where the SOF did
+    not bind: on mt-tam-climb in 36 min the plan's SOF was 0.67 at the finish, 0.05 ridden.
+    (On the paper's bike: a held row's assist is what the NLP delivers, no cut-off's fade.)"""
+    fastest = solve_goal(short_climb, CP, OcpSettings(), RideGoal()).plan
+    result = solve_goal(short_climb, CP, OcpSettings(),
+                        RideGoal("target-time", target_time_s=1.1 * fastest.travel_time_s))
+    check = integrate_plan(result.plan, CP, road=result.mesh.road(), restart=True)
+    assert check.max_abs_sof_error < 2e-3
 
 
 def test_target_time_faster_than_possible_names_the_fastest(short_climb, fastest) -> None:

@@ -43,6 +43,8 @@ from ebike_ocp.ocp.solve import (
     time_fixed_point,
 )
 from ebike_ocp.ocp.transcription import (
+    EXCESS_POWER_PENALTY,
+    EXCESS_ROW,
     MOTOR_USE_PENALTY,
     N_CONTROLS,
     ROAD_EXTRA,
@@ -253,14 +255,25 @@ def _secant_target(target: float, under: tuple[float, float] | None,
     return under[0] + min(max(frac, 0.05), 0.95) * (over[0] - under[0])
 
 
+def least_work_objective(tr: Transcription) -> tuple[ca.MX, ca.MX]:
+    """The travel time, s, and the least-work goals' objective on ``tr``: the rider's work
+    (in WORK_UNIT_J) with the fastest plan's small prices on motor use and on the rider's
+    lifted excess power. Without the last nothing holds the excess on its bound
+    max(P_rider - P_c, 0) where the SOF does not bind (the work does not depend on it): it
+    floated above, and the plan's SOF was fatigue the rider never had (mt-tam-climb in 36 min:
+    0.67 at the finish, 0.05 ridden again from the plan's own power)."""
+    total_time, work = time_and_work(tr)
+    U = ca.reshape(tr.nlp["x"][tr.n_states:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
+    return total_time, (work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
+                        + EXCESS_POWER_PENALTY * ca.sum2(U[EXCESS_ROW, :]))
+
+
 def _target_time_rows(tr: Transcription, goal: RideGoal, g: Any, lb: np.ndarray,
                       ub: np.ndarray) -> tuple[Any, Any, np.ndarray, np.ndarray]:
     """The target-time goal's objective (rider work, and a small penalty on motor use) and
     its travel-time row before the rows ``g`` (bounds ``lb``, ``ub``)."""
     assert goal.target_time_s is not None
-    total_time, work = time_and_work(tr)
-    U = ca.reshape(tr.nlp["x"][tr.n_states:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
-    f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
+    total_time, f = least_work_objective(tr)
     return (f, ca.vertcat(total_time, g), np.append(-np.inf, lb),
             np.append(goal.target_time_s, ub))
 
@@ -452,9 +465,7 @@ def _least_effort_on(route: Route, settings: OcpSettings, goal: RideGoal, start:
     """The least-work NLP on ``start``'s transcription and mesh, from ``start``."""
     assert goal.target_time_s is not None
     tr = start.transcription
-    total_time, work = time_and_work(tr)
-    U = ca.reshape(tr.nlp["x"][tr.n_states:], tr.n_w, tr.n_intervals)[0:N_CONTROLS, :]
-    f = work / WORK_UNIT_J + MOTOR_USE_PENALTY * ca.sum2(U[1, :] + U[2, :])
+    total_time, f = least_work_objective(tr)
     # a rider with a long-ride decline: CP(t) at the start's times (one pass: a ride to a
     # target time rides below the rider's limits, where the decline seldom binds)
     return _with_rows(route, settings, start, f, total_time, np.array([-np.inf]),
