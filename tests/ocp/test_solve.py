@@ -112,11 +112,24 @@ def test_failed_solve_is_never_labelled_optimal(climb_route, paper_params) -> No
 
 @pytest.mark.parametrize(
     ("kwargs", "fragment"),
-    [({"dx_m": 0.0}, "--dx"), ({"soc_final_min": 1.5}, "--soc-final"), ({"degree": 0}, "degree")],
+    [({"dx_m": 0.0}, "ocp.dx_m = 0: must lie between 1 and 5000 m"),
+     ({"soc_final_min": 1.5}, "ocp.soc_final_min = 1.5: must lie between 0 and 1"),
+     ({"sof_max": 0.0}, r"ocp.sof_max = 0: must lie in \(0, 1\]"),
+     ({"max_memory_mb": -1.0}, "ocp.max_memory_mb = -1.0: must be a positive"),
+     ({"degree": 0}, "degree")],
 )
 def test_bad_settings_are_input_errors(kwargs: dict, fragment: str) -> None:
+    """The library names the field and its value (issue 21); the CLI says its flag."""
     with pytest.raises(InputError, match=fragment):
         OcpSettings(**kwargs)
+
+
+def test_mpc_mesh_step_is_checked_before_the_budget_divides_by_it(tmp_path) -> None:
+    """``mpc --dx 0`` was a ZeroDivisionError traceback (the NLP budget's interval count)."""
+    from ebike_ocp.cli import main
+
+    rc = main(["mpc", "mt-tam-climb", "--dx", "0", "--out", str(tmp_path / "m")])
+    assert rc == 2 and not (tmp_path / "m").exists()
 
 
 def test_wind_slows_a_ride_into_it_and_the_plan_carries_it(short_climb, paper_params) -> None:

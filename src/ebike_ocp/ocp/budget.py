@@ -57,7 +57,8 @@ def check_nlp_budget(
 ) -> tuple[float, float]:
     """The estimate (MB, s); InputError naming it and the options to change beyond the limit."""
     if max_memory_mb is not None and not (math.isfinite(max_memory_mb) and max_memory_mb > 0):
-        raise InputError(f"--max-memory-mb must be a positive number of MB, got {max_memory_mb!r}")
+        raise InputError.bad_value("ocp.max_memory_mb", max_memory_mb,
+                                   "must be a positive number of MB")
     n = n_intervals_for(length_m, dx_m)
     mem, secs = nlp_estimate(n, degree)
     if max_memory_mb is not None and mem > max_memory_mb:

@@ -14,6 +14,10 @@ from ebike_ocp.ocp.ipopt import DEFAULT_OPTIONS
 DEFAULT_IPOPT_OPTIONS: dict[str, Any] = DEFAULT_OPTIONS
 
 
+#: The mesh step a plan may ask for, m (``OcpSettings.dx_m``, the MPC's ``MpcConfig.dx_m``).
+MIN_DX_M, MAX_DX_M = 1.0, 5000.0
+
+
 @dataclass(frozen=True)
 class OcpSettings:
     """How the problem is posed and transcribed.
@@ -92,8 +96,10 @@ class OcpSettings:
     refine_in_windows: bool = True
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.dx_m) and 1.0 <= self.dx_m <= 5000.0):
-            raise InputError(f"--dx must lie between 1 and 5000 m, got {self.dx_m:g}")
+        if not (math.isfinite(self.dx_m) and MIN_DX_M <= self.dx_m <= MAX_DX_M):
+            raise InputError.bad_value("ocp.dx_m", self.dx_m,
+                                       f"must lie between {MIN_DX_M:g} and {MAX_DX_M:g} m",
+                                       shown=f"{self.dx_m:g}")
         if self.scheme not in ("radau", "legendre"):
             raise InputError(f"collocation scheme must be radau or legendre, got {self.scheme!r}")
         if not 1 <= self.degree <= 9:
@@ -111,13 +117,14 @@ class OcpSettings:
         if self.soc_final_min is not None and not (
             math.isfinite(self.soc_final_min) and 0.0 <= self.soc_final_min <= 1.0
         ):
-            raise InputError(f"--soc-final must lie between 0 and 1, got {self.soc_final_min:g}")
+            raise InputError.bad_value("ocp.soc_final_min", self.soc_final_min,
+                                       "must lie between 0 and 1", shown=f"{self.soc_final_min:g}")
 
         if self.max_memory_mb is not None and not (
             math.isfinite(self.max_memory_mb) and self.max_memory_mb > 0.0
         ):
-            raise InputError(
-                f"--max-memory-mb must be a positive number of MB, got {self.max_memory_mb!r}")
+            raise InputError.bad_value("ocp.max_memory_mb", self.max_memory_mb,
+                                       "must be a positive number of MB")
         if self.first_mesh not in ("terrain", "uniform"):
             raise InputError(f"first_mesh must be terrain or uniform, got {self.first_mesh!r}")
         tw = self.terrain_weights
@@ -137,7 +144,8 @@ class OcpSettings:
         if not (math.isfinite(self.coarse_start_mu) and 0.0 < self.coarse_start_mu <= 1.0):
             raise InputError(f"coarse_start_mu must lie in (0, 1], got {self.coarse_start_mu!r}")
         if not (math.isfinite(self.sof_max) and 0.0 < self.sof_max <= 1.0):
-            raise InputError(f"--effort must lie in (0, 1], got {self.sof_max:g}")
+            raise InputError.bad_value("ocp.sof_max", self.sof_max, "must lie in (0, 1]",
+                                       shown=f"{self.sof_max:g}")
 
     @classmethod
     def accurate(cls, **overrides: Any) -> OcpSettings:
