@@ -19,6 +19,7 @@ from ebike_ocp.params import Params
 from ebike_ocp.params.ebike import with_ebike
 from ebike_ocp.params.riders import load_rider
 from ebike_ocp.plan.goal import IntensityGoal, RideGoal, parse_duration
+from ebike_ocp.routes import load_route
 
 CP = load_rider("trained-amateur").apply(Params())
 FTP = CP.rider.cp_w  # CP = 1.00 x FTP
@@ -115,3 +116,30 @@ def test_cli_target_if_writes_np_if_tss(tmp_path, capsys, short_climb_csv) -> No
         assert np.isfinite(s[key])
     assert s["intensity_factor"] <= 0.75 * (1 + 1e-4)
     assert s["goal"]["intensity"]["if_max"] == 0.75
+
+
+def test_a_flat_short_route_keeps_the_bound_its_rows_were_calibrated_past(tmp_path) -> None:
+    """On 5 km of flat road the NLP's NP bound (all of S over T - 30 s) is far from the plan's
+    NP (the rolling mean from the 30th second: the start's surge is outside it), and the
+    calibrated row went to IF 1.52: once refused as if the user had typed it ("--target-if
+    must lie in (0, 1.5], got 1.517..."). The rows' targets are not the goal: the plan keeps
+    IF <= 0.75, computed again on the 1-s grid."""
+    flat = tmp_path / "flat5000.csv"
+    flat.write_text("distance_m,elevation_m\n0,10\n5000,10\n")
+    route = load_route(str(flat))
+    plan = solve_goal(route, CP, OcpSettings(),
+                      RideGoal(intensity=IntensityGoal(if_max=0.75))).plan
+    assert plan.converged
+    assert _figures(plan)["intensity_factor"] <= 0.75 + 1e-3
+
+
+def test_an_intensity_goal_on_a_ride_shorter_than_np_s_window_is_refused(tmp_path,
+                                                                         capsys) -> None:
+    """NP is a 30-s rolling mean: a ride of 8 s has none, and the bound's rows (T - 30 s)
+    forced the plan to coast for 30 s at 0 W. Refused, exit 2, nothing written."""
+    short = tmp_path / "short.csv"
+    short.write_text("distance_m,elevation_m\n0,10\n100,10\n")
+    out = tmp_path / "out"
+    rc = main(["optimize", str(short), "--target-if", "0.75", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "needs a ride of more than 30 s" in err and not out.exists()

@@ -24,7 +24,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ebike_ocp.errors import InfeasibleError
+from ebike_ocp.errors import InfeasibleError, InputError
 from ebike_ocp.mesh import mesh_inputs
 from ebike_ocp.metrics.intensity import NP_WINDOW_S
 from ebike_ocp.model import rider_model
@@ -189,10 +189,13 @@ def _bounded_effort(route: Route, params: Params, settings: OcpSettings,
     return result
 
 
-def _intensity_rows(tr: Transcription, caps: IntensityGoal, ftp_w: float,
-                    window: np.ndarray) -> tuple[ca.MX, ca.MX, np.ndarray, np.ndarray]:
+def _intensity_rows(tr: Transcription, caps: IntensityGoal, ftp_w: float, window: np.ndarray,
+                    targets: dict[str, float | None]
+                    ) -> tuple[ca.MX, ca.MX, np.ndarray, np.ndarray]:
     """The intensity goal's constraint rows (>= 0 where met) and its auxiliary variable, the
-    ride time T (its link row first, as the effort bound's).
+    ride time T (its link row first, as the effort bound's). ``targets``: the rows' IF and TSS
+    (``if_max``, ``tss_max``: the goal's, or as calibrated; not goals a user set, so not held
+    to their ranges).
 
     With S = sum_i (P_i / FTP)^4 dt_i (a sum of per-interval terms: a sparse Hessian) and
     NP^4 <= S FTP^4 / (T - 30 s) for any ride (``ebike_ocp.metrics.intensity``):
@@ -208,12 +211,13 @@ def _intensity_rows(tr: Transcription, caps: IntensityGoal, ftp_w: float,
     rows = [(t_aux - total_time) / TIME_UNIT_S]
     lb, ub = [0.0], [0.0]
     win = NP_WINDOW_S
-    if caps.if_max is not None:
-        rows.append((caps.if_max ** 4 * (t_aux - win) - s4) / TIME_UNIT_S)
+    if_max, tss_max = targets["if_max"], targets["tss_max"]
+    if if_max is not None:
+        rows.append((if_max ** 4 * (t_aux - win) - s4) / TIME_UNIT_S)
         lb.append(0.0)
         ub.append(np.inf)
-    if caps.tss_max is not None:
-        rows.append(((36.0 * caps.tss_max / t_aux) ** 2 * (t_aux - win) - s4) / TIME_UNIT_S)
+    if tss_max is not None:
+        rows.append(((36.0 * tss_max / t_aux) ** 2 * (t_aux - win) - s4) / TIME_UNIT_S)
         lb.append(0.0)
         ub.append(np.inf)
     idx = np.flatnonzero(window)
@@ -278,16 +282,17 @@ def _target_time_rows(tr: Transcription, goal: RideGoal, g: Any, lb: np.ndarray,
             np.append(goal.target_time_s, ub))
 
 
-def _calibrated(eff: IntensityGoal, caps: IntensityGoal,
-                brackets: dict[str, list[tuple[float, float] | None]]) -> IntensityGoal:
+def _calibrated(targets: dict[str, float | None], caps: IntensityGoal,
+                brackets: dict[str, list[tuple[float, float] | None]]
+                ) -> dict[str, float | None]:
     """The rows' targets moved by the secant on the last plans' figures (:func:`_secant_target`
     for each bound the goal has)."""
-    targets = {}
+    moved = dict(targets)
     for key, margin in (("if_max", 0.998), ("tss_max", 0.996)):
         if getattr(caps, key) is not None:
             under, over = brackets[key]
-            targets[key] = _secant_target(getattr(caps, key), under, over, margin)
-    return dataclasses.replace(eff, **targets)
+            moved[key] = _secant_target(getattr(caps, key), under, over, margin)
+    return moved
 
 
 def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: RideGoal,
@@ -307,16 +312,23 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
         base.plan.summary["goal"] = goal.to_dict()
         base.plan.summary["intensity_goal"] = {**report, "binding": False}
         return base
+    if (caps.if_max is not None or caps.tss_max is not None) and (
+            base.plan.travel_time_s <= NP_WINDOW_S):
+        raise InputError(
+            f"an intensity goal (IF, TSS) needs a ride of more than {NP_WINDOW_S:g} s (NP is "
+            f"a {NP_WINDOW_S:g}-s rolling mean): the fastest ride of this route takes "
+            f"{format_duration(base.plan.travel_time_s)}")
     tr = base.transcription
     start = base
     window = _easy_window(tr, base.mesh, base.w, caps)
-    result, n_passes, eff, kept, calibrations = base, 0, caps, None, 0
+    result, n_passes, kept, calibrations = base, 0, None, 0
+    eff: dict[str, float | None] = {"if_max": caps.if_max, "tss_max": caps.tss_max}
     # per bound: the (row target, plan's figure) of the last plan under it and over it
     brackets: dict[str, list[tuple[float, float] | None]] = {"if_max": [None, None],
                                                              "tss_max": [None, None]}
     for _ in range(INTENSITY_MAX_WINDOW_PASSES + INTENSITY_CALIBRATIONS):
         n_passes += 1
-        g, t_aux, lb, ub = _intensity_rows(tr, eff, ftp, window)
+        g, t_aux, lb, ub = _intensity_rows(tr, caps, ftp, window, eff)
         if goal.kind == "target-time":
             f, g, lb, ub = _target_time_rows(tr, goal, g, lb, ub)
             secondary, passes = 0.0, 1
@@ -335,8 +347,9 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
             continue
         rep = intensity_report(caps, result.plan.table, ftp)
         for key, got in (("if_max", rep["intensity_factor"]), ("tss_max", rep["tss"])):
-            if getattr(caps, key) is not None:
-                brackets[key][0 if got <= getattr(caps, key) else 1] = (getattr(eff, key), got)
+            row = eff[key]
+            if row is not None:  # the goal has this bound
+                brackets[key][0 if got <= getattr(caps, key) else 1] = (row, got)
         if rep["ok"]:
             kept = result
         # NP's bound is conservative by the Jensen gap of the 30-s window (rider power that
