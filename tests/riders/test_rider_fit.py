@@ -115,6 +115,26 @@ def test_cli_fit_writes_a_usable_rider_file_and_figure(tmp_path: Path,
     assert read_activity(ride).cadence_rpm is not None
 
 
+@pytest.mark.parametrize("where", ["folder", "under a file", "figure a folder"])
+def test_cli_fit_bad_output_paths_exit_2_before_any_work(tmp_path: Path, where: str,
+                                                         capsys: pytest.CaptureFixture[str]
+                                                         ) -> None:
+    """--out a folder, --out under a file, --figure a folder: each was a traceback (exit 1),
+    the last after the rider file was written. Now one line, exit 2, nothing written."""
+    ride = tmp_path / "ride.tcx"
+    write_tcx(ride, all_out_ride(TRUE, 1500))
+    (tmp_path / "afile").write_text("")
+    args = {"folder": ["--out", str(tmp_path)],
+            "under a file": ["--out", str(tmp_path / "afile" / "me.toml")],
+            "figure a folder": ["--out", str(tmp_path / "new" / "me.toml"),
+                                "--figure", str(tmp_path)]}[where]
+    before = sorted(tmp_path.rglob("*"))
+    assert main(["rider", "fit", str(ride), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and ("is a folder, not a file" in err or "not a folder" in err)
+    assert sorted(tmp_path.rglob("*")) == before
+
+
 def test_cli_fit_on_the_real_files_says_no_maximal_efforts(tmp_path: Path,
                                                            capsys: pytest.CaptureFixture[str]
                                                            ) -> None:

@@ -46,27 +46,18 @@ def fit_command(
 ) -> None:
     """Fit CdA and Crr by least squares of the virtual elevation against the recorded one,
     over laps and segments, leaving out stops, braking and wind-struck segments."""
-    from ebike_ocp.cli.common import resolve_params
-    from ebike_ocp.io.atomic import atomic_path, check_output_file, write_text_atomic
+    from ebike_ocp.cli.common import checked_text_and_figure, resolve_params, write_text_and_figure
     from ebike_ocp.report.after_ride import plot_virtual_elevation
     from ebike_ocp.ride.fit_drag import fit_drag
     from ebike_ocp.ride.recording import read_recording
 
     if not 30.0 <= mass_kg <= 300.0:
         raise InputError(f"--mass must lie in [30, 300] kg (rider and bike), got {mass_kg:g}")
-    fig_path = figure if figure is not None else (out.with_suffix(".png") if out else None)
-    for path, option in ((out, "--out"), (fig_path, "--figure")):
-        if path is not None:
-            check_output_file(path, option)
+    fig_path = checked_text_and_figure(out, figure)  # before any work
     p = resolve_params(params_file)
     fit = fit_drag([read_recording(f) for f in ride_files], mass_kg, p)
     text = drag_toml(fit, p, ", ".join(f.name for f in ride_files))
-    fig = plot_virtual_elevation(fit)
-    if out is not None:
-        write_text_atomic(out, text)
-    if fig_path is not None:
-        with atomic_path(fig_path) as tmp:
-            fig.savefig(tmp, format="png", dpi=110)
+    write_text_and_figure(out, text, fig_path, plot_virtual_elevation(fit))
     if as_json:
         typer.echo(json.dumps(fit.as_dict(), indent=2))
         return

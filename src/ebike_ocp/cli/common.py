@@ -8,7 +8,7 @@ and the feasibility check (NumPy, the model) are imported when a command calls t
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -136,3 +136,37 @@ def intensity_line(s: dict) -> str:
            + f", VI {s['variability_index']:.2f}, work {s['rider_work_kj']:.0f} kJ")
     statement = s.get("intensity", {}).get("statement")
     return fig + (f"; {statement}" if statement else "")
+
+
+def checked_text_and_figure(out: Path | None, figure: Path | None) -> Path | None:
+    """``--out`` (a file) and ``--figure`` (default: beside ``--out``, .png) checked before
+    any work (InputError: a folder, a parent that is a file, a folder that cannot be
+    written); the figure's path (None: no figure)."""
+    from ebike_ocp.io.atomic import check_output_file
+
+    fig_path = figure if figure is not None else (out.with_suffix(".png") if out else None)
+    for path, option in ((out, "--out"), (fig_path, "--figure")):
+        if path is not None:
+            check_output_file(path, option)
+    return fig_path
+
+
+def write_text_and_figure(out: Path | None, text: str, fig_path: Path | None,
+                          fig: Any) -> list[Path]:
+    """Write the text file and the matplotlib figure (PNG), each atomically, the text only
+    once the figure is drawn into its temporary file (a failing figure leaves neither); the
+    paths written."""
+    from ebike_ocp.io.atomic import atomic_path, write_text_atomic
+
+    written = []
+    if fig_path is None:
+        if out is not None:
+            write_text_atomic(out, text)
+            written.append(out)
+        return written
+    with atomic_path(fig_path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+        if out is not None:
+            write_text_atomic(out, text)
+            written.append(out)
+    return [*written, fig_path]

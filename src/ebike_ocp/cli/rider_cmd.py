@@ -7,8 +7,8 @@ from pathlib import Path
 import typer
 
 from ebike_ocp.cli import rider_app
+from ebike_ocp.cli.common import checked_text_and_figure, write_text_and_figure
 from ebike_ocp.errors import InputError
-from ebike_ocp.io.atomic import atomic_path, write_text_atomic
 from ebike_ocp.params.riders import RIDER_PRESETS, rider_to_toml
 
 
@@ -37,6 +37,7 @@ def fit_command(
 
     if mass_kg is not None and not 20.0 <= mass_kg <= 250.0:
         raise InputError(f"--mass must lie in [20, 250] kg, got {mass_kg:g}")
+    fig_path = checked_text_and_figure(out, figure)  # before any work: nothing half written
     activities = [read_activity(p) for p in ride_files]
     mass, mass_label = _mass_of(activities, mass_kg)
     fit = fit_rider(activities, mass_kg=mass)
@@ -51,14 +52,7 @@ def fit_command(
     text = rider_to_toml(spec, comments={"mass_kg": f"{mass_label[0]}: {mass_label[1]}"}
                          if mass_label[0] == ASSUMED else None)
     fig = plot_rider_fit(fit)
-    fig_path = figure if figure is not None else (out.with_suffix(".png") if out else None)
-    if out is not None:
-        write_text_atomic(out, text)
-        lines.append(f"wrote {out}")
-    if fig_path is not None:
-        with atomic_path(fig_path) as tmp:
-            fig.savefig(tmp, format="png", dpi=110)
-        lines.append(f"wrote {fig_path}")
+    lines += [f"wrote {p}" for p in write_text_and_figure(out, text, fig_path, fig)]
     typer.echo("\n".join(lines))
 
 
