@@ -280,3 +280,15 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
     _, err = proc.communicate(timeout=300)
     assert (proc.returncode, err) == (130, "interrupted (SIGINT); nothing written\n")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("group", [[], ["rider"], ["route"], ["bike"]])
+def test_a_bare_group_prints_its_help_once(group: list[str],
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """``ebike-ocp`` and ``ebike-ocp rider`` (no command) print their help, once, exit 0
+    (typer prints it before raising; the entry point printed it again)."""
+    from ebike_ocp.cli import main
+
+    assert main(group) == 0
+    out = capsys.readouterr().out
+    assert out.count("Usage") == 1

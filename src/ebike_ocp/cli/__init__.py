@@ -215,8 +215,7 @@ def _run(argv: list[str] | None) -> int:
         # vendors click in recent versions, so recognise them by their interface.
         if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):
             ctx = getattr(exc, "ctx", None)
-            if type(exc).__name__ == "NoArgsIsHelpError" and ctx is not None:
-                typer.echo(ctx.get_help())
+            if type(exc).__name__ == "NoArgsIsHelpError":  # typer has printed the help
                 return 0
             command = f"{ctx.command_path}: " if ctx is not None else ""
             typer.echo(f"error: {command}{exc.format_message()}", err=True)
