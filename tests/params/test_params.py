@@ -106,3 +106,17 @@ def test_toml_template_round_trips(tmp_path: Path, name: str) -> None:
     f = tmp_path / "p.toml"
     f.write_text(params_to_toml(PARAMETER_SETS[name]))
     assert load_params(f).to_dict() == PARAMETER_SETS[name].to_dict()
+
+
+def test_a_rider_table_that_only_names_the_model_stands(tmp_path: Path) -> None:
+    """``[rider] model = "force-fatigue"`` is the paper's rider (the base set's values): it
+    was taken for no rider table and the default preset (critical power) rode instead."""
+    from ebike_ocp.cli.common import resolve_rider_params
+
+    f = tmp_path / "p.toml"
+    f.write_text('[rider]\nmodel = "force-fatigue"\n')
+    params, spec = resolve_rider_params(f, None)
+    assert params.rider.model == "force-fatigue" and spec.name.startswith("rider of")
+    f.write_text("[battery]\ncapacity_ah = 10.0\n")  # no [rider]: the default preset rides
+    params, _ = resolve_rider_params(f, None)
+    assert params.rider.model == "critical-power"

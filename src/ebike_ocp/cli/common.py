@@ -99,12 +99,24 @@ def resolve_rider_params(
     Without ``--rider`` the default preset rides, unless the parameter file sets the rider
     itself (its [rider] table then stands)."""
     params = resolve_params(params_file, base=base, ebike=ebike)
-    if rider is None and params.rider != get_parameter_set(base).rider:
+    if rider is None and _sets_the_rider(params_file, params, base):
         spec = RiderSpec.of(params.rider, f"rider of {params_file}",
                             {"all": f"the [rider] table of {params_file}"})
         return params, spec
     spec = load_rider(rider)
     return spec.apply(params), spec
+
+
+def _sets_the_rider(params_file: Path | None, params: Params, base: str) -> bool:
+    """The parameter file has a [rider] table (even one that only names the model, whose
+    values are then the base set's: ``[rider] model = "force-fatigue"`` is the paper's
+    rider), or its rider differs from the base set's."""
+    if params_file is None:
+        return False
+    from ebike_ocp.params.toml_file import read_toml
+
+    return "rider" in read_toml(params_file, "parameter file") or (
+        params.rider != get_parameter_set(base).rider)
 
 
 def attach_rider(summary: dict, spec: RiderSpec, params: Params, ride_s: float) -> None:
