@@ -11,8 +11,14 @@ import pytest
 from ebike_ocp.errors import InputError
 from ebike_ocp.mesh import Road, collocation_scheme, mesh_on_nodes
 from ebike_ocp.ocp import OcpSettings, solve_route
-from ebike_ocp.ocp.solve import COARSE_START_MIN_INTERVALS, refined_mesh
-from ebike_ocp.params import Params
+from ebike_ocp.ocp.solve import (
+    COARSE_START_EVERY,
+    COARSE_START_EVERY_FADING_MOTOR,
+    COARSE_START_MIN_INTERVALS,
+    coarse_every,
+    refined_mesh,
+)
+from ebike_ocp.params import Params, with_ebike
 from ebike_ocp.params.riders import load_rider
 from ebike_ocp.routes import Route
 
@@ -70,6 +76,16 @@ def test_no_coarse_start_on_a_short_route(short_climb: Route, cp_params: Params)
 def test_coarse_start_settings_are_checked(field: str, value: float) -> None:
     with pytest.raises(InputError, match=field):
         OcpSettings(**{field: value})
+
+
+def test_the_coarse_start_spacing_is_chosen_by_the_motor(cp_params: Params) -> None:
+    """Every 5th node on the paper's bike, every 3rd where the assist fades at a cut-off (its
+    coarse plan is farther from the first mesh's answer: docs/performance.md); a setting wins."""
+    eu = with_ebike(cp_params, "eu-pedelec")
+    assert coarse_every(OcpSettings(), cp_params) == COARSE_START_EVERY == 5
+    assert coarse_every(OcpSettings(), eu) == COARSE_START_EVERY_FADING_MOTOR == 3
+    assert coarse_every(OcpSettings(coarse_start_every=4), eu) == 4
+    assert OcpSettings.accurate().coarse_start_every == 1
 
 
 def test_an_interval_over_the_cap_is_cut_at_every_road_edge(climb_route: Route,

@@ -53,8 +53,10 @@ class OcpSettings:
     coarse_start_every: the first mesh's solve starts from the solution of a coarse mesh made
     of every this many of its nodes (``ocp.solve.coarse_start``: a fifth of the intervals
     solve in a fraction of the time, and the first mesh then starts near its answer; 1: from
-    the initial guess); coarse_start_mu: IPOPT's first barrier parameter from that start (a
-    primal start: the coarse multipliers do not fit the first mesh's finer structure).
+    the initial guess; None: by the motor, ``ocp.solve.coarse_every``: every 3rd node for a
+    drive whose assist fades at a cut-off speed, every 5th otherwise); coarse_start_mu:
+    IPOPT's first barrier parameter from that start (a primal start: the coarse multipliers
+    do not fit the first mesh's finer structure).
 
     refine_in_windows: a refined mesh is solved only in windows around the intervals the
     audit cut, each window's ends held at the plan's states (``ocp.windows``: on the century
@@ -91,7 +93,7 @@ class OcpSettings:
     # intervals, 92 iterations, 0.5 s) 96 more, 2.6 s in all. Every 3rd node 3.0 s, 4th 3.2 s,
     # 6th 3.4 s, 8th 3.7 s; mu_init 1e-4 against 1e-3 (3.3 s), 1e-5 (3.7 s), 1e-6 (3.8 s) and a
     # primal-dual start with the refinement's options (5.3 s)
-    coarse_start_every: int = 5
+    coarse_start_every: int | None = None
     coarse_start_mu: float = 1e-4
     refine_in_windows: bool = True
 
@@ -138,9 +140,10 @@ class OcpSettings:
                 and 0.1 <= self.terrain_intervals_per_uniform <= 10.0):
             raise InputError("terrain_intervals_per_uniform must lie in 0.1..10, got "
                              f"{self.terrain_intervals_per_uniform}")
-        if not (isinstance(self.coarse_start_every, int) and 1 <= self.coarse_start_every <= 50):
-            raise InputError("coarse_start_every must be an integer in 1..50, got "
-                             f"{self.coarse_start_every!r}")
+        if self.coarse_start_every is not None and not (
+                isinstance(self.coarse_start_every, int) and 1 <= self.coarse_start_every <= 50):
+            raise InputError("coarse_start_every must be an integer in 1..50 or None (by the "
+                             f"motor), got {self.coarse_start_every!r}")
         if not (math.isfinite(self.coarse_start_mu) and 0.0 < self.coarse_start_mu <= 1.0):
             raise InputError(f"coarse_start_mu must lie in (0, 1], got {self.coarse_start_mu!r}")
         if not (math.isfinite(self.sof_max) and 0.0 < self.sof_max <= 1.0):

@@ -298,6 +298,26 @@ def first_mesh(route: Route, params: Params, settings: OcpSettings, road: Road) 
 COARSE_START_MIN_INTERVALS = 200
 
 
+#: The coarse start's nodes: every this many of the first mesh's (``coarse_every``). Measured
+#: on the bundled century, IPOPT iterations of the coarse mesh + the first mesh from it
+#: (docs/performance.md): the paper's bike every 3rd node 3.0 s of the first pass, 5th 2.6 s;
+#: a drive whose assist fades at a cut-off speed (its coarse plan is far from the first
+#: mesh's: the EU pedelec's 1.9 % slower, the paper bike's 0.6 %) the EU pedelec every 5th
+#: 383 + 687, 4th 449 + 531, 3rd 405 + 399, 2nd 497 + 332 (whole plan 99 / 68 / 62 / 79 s
+#: of CPU, loaded); the US class 1 first mesh 516 -> 344 from every 3rd, class 2 583 -> 443,
+#: the S-pedelec 572 -> 351.
+COARSE_START_EVERY = 5
+COARSE_START_EVERY_FADING_MOTOR = 3
+
+
+def coarse_every(settings: OcpSettings, params: Params) -> int:
+    """The coarse start's node spacing: ``settings.coarse_start_every``, or by the motor."""
+    if settings.coarse_start_every is not None:
+        return settings.coarse_start_every
+    fading = motor_model(params).fades_with_speed
+    return COARSE_START_EVERY_FADING_MOTOR if fading else COARSE_START_EVERY
+
+
 @dataclass(frozen=True)
 class CoarseStart:
     """A coarse mesh's solution (``w`` on ``tr``, ``mesh``) as the first mesh's starting
@@ -321,7 +341,7 @@ def coarse_start(route: Route, params: Params, settings: OcpSettings, mesh: Mesh
     so the solution transfers interval by interval) from the initial guess, and return it
     in ``mesh``'s layout; None where it does not pay (a short route, the setting at 1) or
     the coarse solve fails (the first mesh then starts from the initial guess)."""
-    k = settings.coarse_start_every
+    k = coarse_every(settings, params)
     if k <= 1 or mesh.n_intervals < COARSE_START_MIN_INTERVALS:
         return None
     scheme = collocation_scheme(settings.degree, settings.scheme)
