@@ -12,6 +12,9 @@ from ebike_ocp.studies.comparison import NamedRun
 
 
 def test_compare_progress_counts_every_run_as_it_arrives(capsys) -> None:
+    from ebike_ocp.cli.feedback import set_quiet
+
+    set_quiet(False)  # as main() does before a command (a test before may have run --quiet)
     runs = [NamedRun(n, n.upper(), lambda done, n=n: n) for n in "abc"]
     with compare_cmd.run_progress(runs) as done:
         for r in runs:

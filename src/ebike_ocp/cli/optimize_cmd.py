@@ -171,7 +171,8 @@ def _report(s: dict, ride: Any = None) -> None:
     from ebike_ocp.support.durations import format_duration
 
     refined = s.get("mesh_refinement", [])
-    mesh = (f"dx {s['dx_m']:.1f} m ({s['n_intervals']} intervals)" if len(refined) <= 1 else
+    mesh = (f"dx {s['distance_m'] / s['n_intervals']:.1f} m ({s['n_intervals']} intervals)"
+            if len(refined) <= 1 else
             f"dx {s['distance_m'] / refined[0]['n_intervals']:.1f} m refined to "
             f"{s['n_intervals']} intervals (down to {s['min_dx_m']:.1f} m) where the ride "
             "showed a defect")

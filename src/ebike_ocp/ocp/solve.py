@@ -913,7 +913,7 @@ def _nlp_summary(tr: Transcription, mesh: MeshInputs, route: Route, settings: Oc
         "optimality": ("locally optimal" if status == Status.LOCALLY_OPTIMAL.value else
                        "locally optimal (to IPOPT's acceptable tolerance)"
                        if status == Status.ACCEPTABLE.value else status),
-        "dx_m": mesh.dx_m,
+        "dx_m": settings.dx_m,  # the step asked for (the mesh: n_intervals, min_dx_m)
         "n_intervals": mesh.n_intervals,
         "rider_work_wh": rider_work_j(table) / 3600.0,
         "battery_used_wh": battery_used_wh(table, p),
