@@ -120,3 +120,11 @@ def test_a_rider_table_that_only_names_the_model_stands(tmp_path: Path) -> None:
     f.write_text("[battery]\ncapacity_ah = 10.0\n")  # no [rider]: the default preset rides
     params, _ = resolve_rider_params(f, None)
     assert params.rider.model == "critical-power"
+
+
+def test_a_bike_without_modes_offers_only_the_free_split(tmp_path: Path) -> None:
+    """The paper's bike has no assist modes: 'auto' (a mode per section) is not offered."""
+    f = tmp_path / "p.toml"
+    f.write_text('[motor]\nassist_mode = "foo"\n')
+    with pytest.raises(InputError, match=r"known: '' \(free split\)\)$"):
+        load_params(f)

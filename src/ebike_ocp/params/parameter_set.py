@@ -196,11 +196,12 @@ def _validate_motor(m: Motor) -> None:
             f"parameter motor.assist_mode_names must be distinct and not 'auto', got {names!r}"
         )
     if m.assist_mode not in ("", "auto", *names):
-        known = ", ".join(["'' (free split)", "auto", *names])
+        known = ", ".join(["'' (free split)", *(["auto", *names] if names else [])])
         raise InputError(f"parameter motor.assist_mode {m.assist_mode!r} is not a mode of this "
                          f"bike (known: {known})")
     if m.assist_mode == "auto" and not names:
-        raise InputError("parameter motor.assist_mode 'auto' needs motor.assist_mode_names")
+        raise InputError("parameter motor.assist_mode 'auto' needs motor.assist_mode_names "
+                         "(this bike has no assist modes: a free split of rider and motor)")
     if m.pedal_required and not math.isfinite(m.assist_ratio_max):
         raise InputError(
             "parameter motor.assist_ratio_max must be finite when motor.pedal_required is true "
