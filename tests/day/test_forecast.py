@@ -156,3 +156,13 @@ def test_the_wind_is_met_at_the_plans_own_times(tmp_path: Path) -> None:
     late = start_at("2027-05-10T10:00")
     with pytest.raises(InputError, match="hours"):
         ride_the_forecast(route, fc, late, method)
+
+
+@pytest.mark.parametrize("name", ["wind.csv", "wind.json", "wind"])
+def test_an_empty_forecast_file_is_called_empty(tmp_path, name: str) -> None:
+    """An empty --wind file was "not JSON (Expecting value ...)" whatever its name: the
+    format test asked whether its first character ("") is in "[{", which it always is."""
+    f = tmp_path / name
+    f.write_text("\n  \n")
+    with pytest.raises(InputError, match="an empty file"):
+        read_forecast(f)

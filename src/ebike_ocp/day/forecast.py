@@ -217,7 +217,10 @@ def read_forecast(path: str | Path, local_zone: str | None = None) -> WindForeca
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"ride_day.wind {path}: cannot read it ({exc.strerror})") from None
-    if p.suffix.lower() == ".json" or text.lstrip()[:1] in "[{":
+    if not text.strip():
+        raise InputError(f"ride_day.wind {source}: an empty file")
+    # (a tuple, not the string "[{": the empty string is in every string)
+    if p.suffix.lower() == ".json" or text.lstrip()[:1] in ("[", "{"):
         try:
             obj = json.loads(text)
         except json.JSONDecodeError as exc:
