@@ -27,6 +27,10 @@ def test_mpc_command_writes_trace_summary_and_figures(tmp_path) -> None:
         assert key in s, key
     assert s["scenario"]["capacity_factor"] == 0.8
     assert s["breaches"]["battery_empty_time_s"] == 0.0
+    # the ride's positions, as a plan's: `export` (and `review`) take an MPC ride's folder
+    assert {"lat_deg", "lon_deg"} <= set(trace.columns) and (out / "track.csv").is_file()
+    assert main(["export", str(out), "--format", "gpx"]) == 0
+    assert (out / "plan.gpx").stat().st_size > 1000
 
 
 def test_mpc_compare_writes_table_and_report(tmp_path) -> None:

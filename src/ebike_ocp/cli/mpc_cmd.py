@@ -158,7 +158,7 @@ def _ride(day: RideDay, params: Any, rider_spec: Any, goal: Any, sc: Any, cfg: A
                 lambda res: res.trace, times="the MPC ride's own")
             _annotate(run, goal, rider_spec, params, rte)
             day_lines = wind_lines(run.trace) + attach_ride_day(run.trace, windy, ride_start)
-            paths = write_mpc_outputs(run, out_dir)
+            paths = write_mpc_outputs(run, out_dir, route=rte)
     return run, comp, day_lines, paths
 
 

@@ -22,7 +22,9 @@ from ebike_ocp.plan.plan import plan_csv_text
 from ebike_ocp.plan.results import ClosedLoopComparison, MpcRun
 from ebike_ocp.plan.status import status_label
 from ebike_ocp.plan.summary import write_summary
+from ebike_ocp.plan.table import add_positions, route_track_table
 from ebike_ocp.report.figures import save_figure
+from ebike_ocp.routes import Route
 from ebike_ocp.support.durations import format_duration
 
 
@@ -94,17 +96,25 @@ def replan_times_figure(run: MpcRun) -> Figure:
     return fig
 
 
-def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True) -> dict[str, Path]:
+def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True,
+                      route: Route | None = None) -> dict[str, Path]:
     """trace: plan.csv (plan schema + planned/first-plan/estimate columns), summary.json,
-    replans.csv, mpc.png, replan_times.png."""
+    replans.csv, mpc.png, replan_times.png; with ``route`` (one with positions) the trace's
+    rows get their positions and track.csv the route's, as a plan's (so that ``export`` and
+    ``review`` take an MPC ride's folder too)."""
     out = Path(out_dir)
+    table = run.trace.table if route is None else add_positions(run.trace.table, route)
+    track = route_track_table(route) if route is not None else None
     figs = {}
     if figures:
         figs = {"figure": (actual_vs_plan_figure(run), out / "mpc.png"),
                 "replan_figure": (replan_times_figure(run), out / "replan_times.png")}
     paths: dict[str, Path] = {"plan": out / "plan.csv", "summary": out / "summary.json",
                               "replans": out / "replans.csv"}
-    write_text_atomic(paths["plan"], plan_csv_text(run.trace.table))
+    write_text_atomic(paths["plan"], plan_csv_text(table))
+    if track is not None:
+        paths["track"] = out / "track.csv"
+        write_text_atomic(paths["track"], track.to_csv(index=False, float_format="%.7f"))
     write_summary(paths["summary"], run.summary)
     rec = pd.DataFrame([dataclasses.asdict(r) for r in run.records])
     write_text_atomic(paths["replans"], rec.to_csv(index=False, float_format="%.6g"))
