@@ -202,3 +202,14 @@ def test_tcx_power_round_trips_on_the_1s_grid(watts: list[int], step: int) -> No
         act = read_activity(path)
     np.testing.assert_array_equal(act.power_w, power)
     assert act.n_samples == len(sparse)
+
+
+def test_a_lower_bound_p_max_is_not_below_the_files_best_5_s() -> None:
+    """The indoor trainer file alone: the least squares gave P_max 283 W, its best 5 s is
+    297 W. A lower bound below the data says less than the data: raised until the curve
+    reaches the best 5 s, and the label says from what to what."""
+    fit = fit_rider([read_activity(INDOOR)])
+    label, why = fit.labels["p_max_w"]
+    assert label == "lower bound"
+    assert fit.model_w[0] >= fit.mmp_w[0] - 0.5 and fit.rider.p_max_w >= fit.mmp_w[0]
+    assert "raised from the fit's" in why

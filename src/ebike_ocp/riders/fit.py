@@ -20,11 +20,12 @@ over :data:`RMS_LIMIT_PCT`, or files that disagree); the CLI refuses it (exit 3)
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import brentq, least_squares
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.model.critical_power import power_duration_w
@@ -53,6 +54,8 @@ DISAGREE_PCT = 5.0
 # best 20 min: Allen & Coggan's power profile puts 5-s power at 3-5 x FTP in every category, so a
 # lower ratio means no maximal sprint in the files.
 PMAX_NEAR_5S = 1.05
+#: A lower-bound P_max is raised to reach the best 5 s, but not past this many times it.
+P_MAX_RAISE_LIMIT = 4.0
 SPRINT_PER_20MIN = 2.5
 _LO = np.array([30.0, 500.0, 60.0])  # the box the fit may roam: CP, W', P_max
 _HI = np.array([700.0, 100000.0, 3000.0])
@@ -164,6 +167,8 @@ def fit_rider(
     fit = RiderFit(rider=rider, durations_s=durations, mmp_w=mmp, model_w=model,
                    std_errors=std, maximal_efforts=True)
     fit.statements = _assess(fit, activities)
+    if fit.labels["p_max_w"][0] == LOWER_BOUND:
+        _raise_p_max_to_the_data(fit)
     fit.refusals += _on_bounds(sol.x)
     if fit.rms_residual_pct > RMS_LIMIT_PCT:
         fit.refusals.append(
@@ -172,6 +177,34 @@ def fit_rider(
     if compare_files and len(activities) > 1:
         fit.refusals += _disagreements(fit, activities, mass_kg)
     return fit
+
+
+def _raise_p_max_to_the_data(fit: RiderFit) -> None:
+    """A lower bound on P_max is at least what the files hold: the least P_max whose curve
+    reaches their best power at the shortest duration (5 s). The least squares in log power
+    can leave the curve below it there (the indoor trainer file: P_max 283 W, its best 5 s
+    297 W, +5 % at 5 s); a lower bound under the data says less than the data. The label
+    says so; the rest of the curve (CP, W') is the fit's."""
+    r = fit.rider
+    t, best = float(fit.durations_s[0]), float(fit.mmp_w[0])
+
+    def short_w(p_max_w: float) -> float:
+        return float(power_duration_w(t, dataclasses.replace(r, p_max_w=p_max_w))) - best
+
+    if short_w(r.p_max_w) >= 0.0:
+        return
+    hi = 2.0 * r.p_max_w
+    while short_w(hi) < 0.0 and hi < P_MAX_RAISE_LIMIT * best:
+        hi *= 2.0
+    if short_w(hi) < 0.0:  # W' too small for any sprint to reach it: leave the fit's
+        return
+    p_max_w = float(brentq(short_w, r.p_max_w, hi, xtol=0.1))
+    fit.rider = dataclasses.replace(r, p_max_w=p_max_w)
+    fit.model_w = np.asarray(power_duration_w(fit.durations_s, fit.rider), dtype=float)
+    label, why = fit.labels["p_max_w"]
+    fit.labels["p_max_w"] = (label, f"{why}; raised from the fit's {r.p_max_w:.0f} W to "
+                                    f"{p_max_w:.0f} W, the least whose curve reaches the "
+                                    f"files' best {t:.0f} s ({best:.0f} W)")
 
 
 def _on_bounds(x: np.ndarray) -> list[str]:
@@ -281,7 +314,7 @@ def _assess(fit: RiderFit, activities: Sequence[Activity]) -> list[str]:
             "too high and W' too low"
         )
     if r.p_max_w < PMAX_NEAR_5S * p5s or p5s < SPRINT_PER_20MIN * p20:
-        why = (f"P_max {r.p_max_w:.0f} W is near the files' best 5 s ({p5s:.0f} W, "
+        why = (f"the fit's P_max {r.p_max_w:.0f} W is near the files' best 5 s ({p5s:.0f} W, "
                f"{p5s / p20:.1f} x the best 20 min; a maximal sprint is 3-5 x): no maximal "
                "sprint in the files")
         labels["p_max_w"] = (LOWER_BOUND, why)
