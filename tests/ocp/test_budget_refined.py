@@ -69,5 +69,5 @@ def test_refinement_stops_at_the_memory_limit(refined, climb_route: Route, paper
 def test_a_bad_limit_is_an_input_error() -> None:
     from ebike_ocp.errors import InputError
 
-    with pytest.raises(InputError, match="max-memory-mb"):
+    with pytest.raises(InputError, match=r"ocp\.max_memory_mb = -1\.0"):
         OcpSettings(max_memory_mb=-1.0)

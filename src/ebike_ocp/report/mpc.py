@@ -22,7 +22,6 @@ from ebike_ocp.plan.plan import plan_csv_text
 from ebike_ocp.plan.results import ClosedLoopComparison, MpcRun
 from ebike_ocp.plan.status import status_label
 from ebike_ocp.plan.summary import write_summary
-from ebike_ocp.plan.table import add_positions, route_track_table
 from ebike_ocp.report.figures import save_figure
 from ebike_ocp.routes import Route
 from ebike_ocp.support.durations import format_duration
@@ -102,6 +101,9 @@ def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True,
     replans.csv, mpc.png, replan_times.png; with ``route`` (one with positions) the trace's
     rows get their positions and track.csv the route's, as a plan's (so that ``export`` and
     ``review`` take an MPC ride's folder too)."""
+    # (here: plan.table reads the route through the model, which a report's import must not)
+    from ebike_ocp.plan.table import add_positions, route_track_table
+
     out = Path(out_dir)
     table = run.trace.table if route is None else add_positions(run.trace.table, route)
     track = route_track_table(route) if route is not None else None
