@@ -42,7 +42,7 @@ from ebike_ocp.mpc.estimator import DEFAULT_FACTOR_LEVELS, SofEstimator
 from ebike_ocp.mpc.wind import HeadwindEstimator
 from ebike_ocp.ocp import OcpSettings
 from ebike_ocp.ocp.receding import ShrinkingHorizonPlanner
-from ebike_ocp.ocp.settings import MAX_DX_M, MIN_DX_M
+from ebike_ocp.ocp.settings import check_mesh_step
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.plan.stats import ReplanRecord
@@ -128,10 +128,7 @@ class MpcConfig:
     replan: bool = True
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.dx_m) and MIN_DX_M <= self.dx_m <= MAX_DX_M):
-            raise InputError.bad_value("mpc.dx_m", self.dx_m,
-                                       f"must lie between {MIN_DX_M:g} and {MAX_DX_M:g} m",
-                                       shown=f"{self.dx_m:g}")
+        check_mesh_step("mpc.dx_m", self.dx_m)
         if not (math.isfinite(self.replan_every_m) and self.replan_every_m > 0):
             raise InputError.bad_value("mpc.replan_every_m", self.replan_every_m,
                                        "must be positive", shown=f"{self.replan_every_m:g}")

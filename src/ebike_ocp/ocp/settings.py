@@ -18,6 +18,14 @@ DEFAULT_IPOPT_OPTIONS: dict[str, Any] = DEFAULT_OPTIONS
 MIN_DX_M, MAX_DX_M = 1.0, 5000.0
 
 
+def check_mesh_step(field_name: str, dx_m: float) -> None:
+    """InputError naming ``field_name`` unless ``dx_m`` is a mesh step a plan may ask for."""
+    if not (math.isfinite(dx_m) and MIN_DX_M <= dx_m <= MAX_DX_M):
+        raise InputError.bad_value(field_name, dx_m,
+                                   f"must lie between {MIN_DX_M:g} and {MAX_DX_M:g} m",
+                                   shown=f"{dx_m:g}")
+
+
 @dataclass(frozen=True)
 class OcpSettings:
     """How the problem is posed and transcribed.
@@ -98,10 +106,7 @@ class OcpSettings:
     refine_in_windows: bool = True
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.dx_m) and MIN_DX_M <= self.dx_m <= MAX_DX_M):
-            raise InputError.bad_value("ocp.dx_m", self.dx_m,
-                                       f"must lie between {MIN_DX_M:g} and {MAX_DX_M:g} m",
-                                       shown=f"{self.dx_m:g}")
+        check_mesh_step("ocp.dx_m", self.dx_m)
         if self.scheme not in ("radau", "legendre"):
             raise InputError(f"collocation scheme must be radau or legendre, got {self.scheme!r}")
         if not 1 <= self.degree <= 9:
