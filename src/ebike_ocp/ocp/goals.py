@@ -274,8 +274,8 @@ def least_work_objective(tr: Transcription) -> tuple[ca.MX, ca.MX]:
 
 def _target_time_rows(tr: Transcription, goal: RideGoal, g: Any, lb: np.ndarray,
                       ub: np.ndarray) -> tuple[Any, Any, np.ndarray, np.ndarray]:
-    """The target-time goal's objective (rider work, and a small penalty on motor use) and
-    its travel-time row before the rows ``g`` (bounds ``lb``, ``ub``)."""
+    """The target-time goal's objective (:func:`least_work_objective`) and its travel-time
+    row before the rows ``g`` (bounds ``lb``, ``ub``)."""
     assert goal.target_time_s is not None
     total_time, f = least_work_objective(tr)
     return (f, ca.vertcat(total_time, g), np.append(-np.inf, lb),

@@ -206,14 +206,14 @@ class ShrinkingHorizonPlanner:
         t1 = time.perf_counter()
         bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         runs: list[dict[str, Any]] = []
+        pars: list[np.ndarray] = []  # each run's parameters (the last one's rider: below)
 
         def solve_once(elapsed_s: np.ndarray) -> dict[str, Any]:
             # a pass after the first starts from its primal solution (no multipliers: the
             # cold solver's options)
-            runs.append(ipopt.run(tr.solver, {
-                "x0": runs[-1]["w"] if runs else w0,
-                "p": tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed_s),
-                **bounds}))
+            pars.append(tr.parameter_vector(self._grades, self._winds, elapsed_s=elapsed_s))
+            runs.append(ipopt.run(tr.solver, {"x0": runs[-1]["w"] if runs else w0,
+                                              "p": pars[-1], **bounds}))
             return runs[-1]
 
         # a long-ride decline: the fixed point of solve.py, from the guess's times (two passes
@@ -228,8 +228,8 @@ class ShrinkingHorizonPlanner:
         if plan.converged:
             self.last = self.warm = result
             n_rider = n_rider_parameters(self.params)
-            par = tr.parameter_vector(self._grades, self._winds)  # its rider: the nominal
-            self._last_inputs = self._warm_inputs = np.append(rider_inputs(par, n_rider), 0.0)
+            self._last_inputs = self._warm_inputs = np.append(rider_inputs(pars[-1], n_rider),
+                                                              0.0)
         return result
 
     def tail_for(self, node: int) -> _Tail:
