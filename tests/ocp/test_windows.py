@@ -230,7 +230,8 @@ def test_a_window_steps_from_the_power_before_it_and_into_the_power_after_it(
     def last_and_first(links: bool) -> tuple[float, float]:
         if not links:
             monkeypatch.setattr(win_mod, "_step_links", lambda *a: (None, None))
-        raw, _ = win_mod._solve_window(tr, mesh, win, now, None, settings,
+        grades = mesh.point_inputs(tr.scheme.degree)[0]
+        raw, _ = win_mod._solve_window(tr, grades, win, now, None, settings,
                                        lambda n: _build(p, settings, n, warm))
         assert raw["success"]
         trw_blocks = raw["w"][tr.n_states:].reshape(end - first, tr.n_w)

@@ -471,13 +471,19 @@ def _rates_per_metre(p: Params, x: Any, road: tuple[Any, Any], controls: tuple[A
     return ca.vertcat(*rates_x)
 
 
+def step_allowance_w(p: Params, step_w: Any, grade_step: Any, v0_mps: Any) -> Any:
+    """The rider-power step an interval may take from the one before, W (numpy or CasADi):
+    the limit ``step_w`` plus the weight times the start speed times the grade change
+    ``grade_step`` (what a change of grade asks of the power: :func:`step_and_floor_w`)."""
+    return step_w + p.total_mass_kg * p.environment.gravity_mps2 * v0_mps * grade_step
+
+
 def _step_margins(p: Params, extra: Any, v0_mps: Any, p_rider: Any, before_w: Any,
                   scale_w: Any) -> list[Any]:
     """|P_rider - the interval before's ``before_w``| <= the step limit, as two scaled
-    margins; the limit (``extra``: the interval's extra parameters) grows by the weight times
-    the start speed times the grade change (what a change of grade asks for)."""
-    weight_n = p.total_mass_kg * p.environment.gravity_mps2
-    step = extra[STEP_ROW] + weight_n * v0_mps * extra[GRADE_STEP_ROW]
+    margins; the limit (``extra``: the interval's extra parameters) as
+    :func:`step_allowance_w`."""
+    step = step_allowance_w(p, extra[STEP_ROW], extra[GRADE_STEP_ROW], v0_mps)
     change = p_rider - before_w
     return [(step - change) / scale_w, (step + change) / scale_w]
 

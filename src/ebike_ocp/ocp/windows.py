@@ -38,6 +38,7 @@ from ebike_ocp.ocp.transcription import (
     N_CONTROLS,
     Transcription,
     constraint_bounds,
+    step_allowance_w,
     step_and_floor_w,
     variable_bounds,
     window_lead,
@@ -143,36 +144,35 @@ def _held_bounds(trw: Transcription, x_start: np.ndarray, x_end: np.ndarray,
     return lbx, ubx
 
 
-def _step_links(tr: Transcription, fine: MeshInputs, win: Window, w: np.ndarray
+def _step_links(tr: Transcription, grades: np.ndarray, win: Window, w: np.ndarray
                 ) -> tuple[tuple[float, np.ndarray] | None, tuple[float, float] | None]:
     """With the followable step limit, a window's ties to the plan around it: the rider power
     and collocation grades of the interval before it (its first step's origin, as an MPC
     re-plan's, :meth:`Transcription.parameter_vector`), and the range its last interval's
     power must lie in for the step into the interval after it (W; None where the window
-    starts or ends the route, or there is no limit)."""
+    starts or ends the route, or there is no limit). ``grades``: the refined mesh's at its
+    collocation points (N x d)."""
     p = tr.params
     if not window_lead(p):
         return None, None
-    B = tr.scheme.B[1:]
-    grades = fine.point_inputs(tr.scheme.degree)[0]
     before = (None if win.first == 0 else
               (tr.rider_power_w(w, win.first - 1), grades[win.first - 1]))
     if win.end >= tr.n_intervals:
         return before, None
-    step, _, grade_step = step_and_floor_w(p, grades[win.end - 1:win.end + 1], B)
+    step, _, grade_step = step_and_floor_w(p, grades[win.end - 1:win.end + 1], tr.scheme.B[1:])
     v0 = float(w[tr.node_state_slice(win.end)][0]) * float(tr.scaling.state[0])
-    reach = float(step[1]) + p.total_mass_kg * p.environment.gravity_mps2 * v0 * float(
-        grade_step[1])
+    reach = float(step_allowance_w(p, step[1], grade_step[1], v0))
     p_next = tr.rider_power_w(w, win.end)
     return before, (p_next - reach, p_next + reach)
 
 
-def _solve_window(tr: Transcription, fine: MeshInputs, win: Window,
+def _solve_window(tr: Transcription, grades: np.ndarray, win: Window,
                   now: dict[str, np.ndarray], reference: np.ndarray | None,
                   settings: OcpSettings, build: Callable[[int], Transcription]
                   ) -> tuple[dict[str, Any], float]:
     """One window solved primal-dual warm from ``now`` (the refined mesh's w, lam_x, lam_g as
-    stitched so far): IPOPT's raw result on the window's NLP and its build time."""
+    stitched so far; ``grades``: its collocation points'): IPOPT's raw result on the
+    window's NLP and its build time."""
     trw = build(win.n_intervals)
     node = tr.node_state_slice(win.first)
     w0 = tr.span(now["w"], win.first, win.end)
@@ -185,7 +185,7 @@ def _solve_window(tr: Transcription, fine: MeshInputs, win: Window,
     lbx, ubx = _held_bounds(trw, now["w"][node] * xs,
                             now["w"][tr.node_state_slice(win.end)] * xs, max(headroom, 0.0),
                             settings)
-    step_from, last_power = _step_links(tr, fine, win, now["w"])
+    step_from, last_power = _step_links(tr, grades, win, now["w"])
     if last_power is not None:  # the step into the plan after the window
         k = trw.block_slice(trw.n_intervals - 1).start
         us0 = float(trw.scaling.control[0])
@@ -277,8 +277,9 @@ def solve_in_windows(tr: Transcription, fine: MeshInputs, windows: list[Window],
     statuses: list[str] = []
     moved: list[float] = []
     success = True
+    grades = fine.point_inputs(tr.scheme.degree)[0]  # once for every window's step ties
     for win in windows:
-        raw, built_s = _solve_window(tr, fine, win, now, reference, settings, build)
+        raw, built_s = _solve_window(tr, grades, win, now, reference, settings, build)
         iterations += raw["iterations"]
         build_s += built_s
         solve_s += raw["solve_time_s"]
