@@ -1,8 +1,9 @@
-"""A lazy package (``support.lazy``) names each export three times: the imports under
-``TYPE_CHECKING`` (for the type checker and import-linter), the module map ``_EXPORTS`` (for
-the run time) and ``__all__`` (for ruff and star imports). They must agree: the same names, each
-from the same module, the map's modules in the order of the imports (so that the two read
-side by side), and each name resolves to the object its module holds."""
+"""A lazy package (``support.lazy``) names each export twice: the imports under
+``TYPE_CHECKING`` (for the type checker and import-linter, each ``import name as name``, the
+explicit re-export a strict type checker asks for) and the module map ``_EXPORTS`` (for the run
+time), from which ``__all__`` is derived. They must agree: the same names, each from the same
+module, the map's modules in the order of the imports (so that the two read side by side), and
+each name resolves to the object its module holds."""
 
 from __future__ import annotations
 
@@ -22,8 +23,10 @@ def _type_checking_imports(path: Path) -> dict[str, str]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
     block = next(n for n in tree.body if isinstance(n, ast.If)
                  and isinstance(n.test, ast.Name) and n.test.id == "TYPE_CHECKING")
-    return {alias.name: node.module for node in block.body if isinstance(node, ast.ImportFrom)
-            for alias in node.names if node.module}
+    imports = [(alias, node.module) for node in block.body if isinstance(node, ast.ImportFrom)
+               for alias in node.names if node.module]
+    assert all(alias.asname == alias.name for alias, _ in imports), "import name as name"
+    return {alias.name: module for alias, module in imports}
 
 
 def _package(path: Path) -> str:

@@ -84,6 +84,20 @@ def test_every_preset_holds_at_most_78_pct_at_8_h_and_67_pct_at_24_h(name: str) 
     assert pd[8] >= 0.65
 
 
+@pytest.mark.parametrize("name", ["recreational", "trained-amateur", "elite"])
+def test_the_presets_sources_state_the_models_own_curve(name: str) -> None:
+    spec = RIDER_PRESETS[name]
+    r = spec.cp
+    assert r is not None
+    a_alone = dataclasses.replace(r, late_decline_w=0.0)
+    r4 = float(cpm.power_duration_w(4 * H, a_alone) / cpm.power_duration_w(H, a_alone))
+    r8, r24 = (float(cpm.power_duration_w(h * H, r)) / r.cp_w for h in (8, 24))
+    assert f"4-h power is {r4:.0%} of the 1-h power" in spec.sources["decline_w"]
+    late = spec.sources["late_decline_w"]
+    assert f"B = {r.late_decline_w / r.cp_w:.2f} x CP" in late
+    assert f"for 8 h is {r8:.0%} and for 24 h {r24:.0%} of CP" in late
+
+
 def test_a_rider_file_without_the_term_scales_it_with_cp() -> None:
     spec = rider_from_mapping({"mass_kg": 70, "cp_w": 400}, origin="t", default_name="t")
     assert spec.cp is not None

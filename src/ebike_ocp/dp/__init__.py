@@ -13,11 +13,20 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
-    from ebike_ocp.dp.backward_pass import backward
-    from ebike_ocp.dp.grid import StateGrid, check_memory, memory_estimate_mb
-    from ebike_ocp.dp.settings import DPSettings
-    from ebike_ocp.dp.solve import STAGES, DPResult, forward, solve_mesh_dp, solve_route_dp
-    from ebike_ocp.dp.table import TABLE_FORMAT, Decision, DPTable, interpolate
+    from ebike_ocp.dp.backward_pass import backward as backward
+    from ebike_ocp.dp.grid import StateGrid as StateGrid
+    from ebike_ocp.dp.grid import check_memory as check_memory
+    from ebike_ocp.dp.grid import memory_estimate_mb as memory_estimate_mb
+    from ebike_ocp.dp.settings import DPSettings as DPSettings
+    from ebike_ocp.dp.solve import STAGES as STAGES
+    from ebike_ocp.dp.solve import DPResult as DPResult
+    from ebike_ocp.dp.solve import forward as forward
+    from ebike_ocp.dp.solve import solve_mesh_dp as solve_mesh_dp
+    from ebike_ocp.dp.solve import solve_route_dp as solve_route_dp
+    from ebike_ocp.dp.table import TABLE_FORMAT as TABLE_FORMAT
+    from ebike_ocp.dp.table import Decision as Decision
+    from ebike_ocp.dp.table import DPTable as DPTable
+    from ebike_ocp.dp.table import interpolate as interpolate
 
 _EXPORTS = exports_of({
     "ebike_ocp.dp.backward_pass": ["backward"],
@@ -28,19 +37,4 @@ _EXPORTS = exports_of({
 })
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
-__all__ = [
-    "STAGES",
-    "TABLE_FORMAT",
-    "DPResult",
-    "DPSettings",
-    "DPTable",
-    "Decision",
-    "StateGrid",
-    "backward",
-    "check_memory",
-    "forward",
-    "interpolate",
-    "memory_estimate_mb",
-    "solve_mesh_dp",
-    "solve_route_dp",
-]
+__all__ = sorted(_EXPORTS)  # one list: the names and their modules above

@@ -9,11 +9,15 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
-    # MeshInputs and mesh_inputs live in ebike_ocp.mesh; re-exported for the NLP's callers.
-    from ebike_ocp.mesh import MeshInputs, mesh_inputs
-    from ebike_ocp.ocp.settings import DEFAULT_IPOPT_OPTIONS, OcpSettings
-    from ebike_ocp.ocp.solve import OcpResult, solve_mesh, solve_route
-    from ebike_ocp.ocp.transcription import Transcription, build_transcription
+    from ebike_ocp.mesh import MeshInputs as MeshInputs
+    from ebike_ocp.mesh import mesh_inputs as mesh_inputs
+    from ebike_ocp.ocp.settings import DEFAULT_IPOPT_OPTIONS as DEFAULT_IPOPT_OPTIONS
+    from ebike_ocp.ocp.settings import OcpSettings as OcpSettings
+    from ebike_ocp.ocp.solve import OcpResult as OcpResult
+    from ebike_ocp.ocp.solve import solve_mesh as solve_mesh
+    from ebike_ocp.ocp.solve import solve_route as solve_route
+    from ebike_ocp.ocp.transcription import Transcription as Transcription
+    from ebike_ocp.ocp.transcription import build_transcription as build_transcription
 
 _EXPORTS = exports_of({
     "ebike_ocp.mesh": ["MeshInputs", "mesh_inputs"],
@@ -23,14 +27,4 @@ _EXPORTS = exports_of({
 })
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
-__all__ = [
-    "DEFAULT_IPOPT_OPTIONS",
-    "MeshInputs",
-    "OcpResult",
-    "OcpSettings",
-    "Transcription",
-    "build_transcription",
-    "mesh_inputs",
-    "solve_mesh",
-    "solve_route",
-]
+__all__ = sorted(_EXPORTS)  # one list: the names and their modules above

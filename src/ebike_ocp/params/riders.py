@@ -112,8 +112,18 @@ _LATE = (
 )
 
 
-def _preset(name: str, rider: CpRider, sources: dict[str, str], notes: str) -> RiderSpec:
-    return RiderSpec(name=name, model=CRITICAL_POWER, cp=rider, sources=sources, notes=(notes,))
+def _cp_preset(name: str, rider: CpRider, who: str, *, cp_w: str, w_prime_j: str, p_max_w: str,
+               mass_kg: str, power_ratios: tuple[float, float, float]) -> RiderSpec:
+    """A critical-power preset with its sources. ``power_ratios`` are what the sources state:
+    the 4-h power over the 1-h power with the long-ride term A alone, and the 8-h and 24-h
+    power over CP with the late drop B too (a test holds them to the model's curve); B's share
+    of CP is the rider's own."""
+    r4, r8, r24 = power_ratios
+    sources = {"cp_w": cp_w, "w_prime_j": w_prime_j, "p_max_w": p_max_w, "mass_kg": mass_kg,
+               "decline_w": _DECLINE.format(r4=r4),
+               "late_decline_w": _LATE.format(b=rider.late_decline_w / rider.cp_w, r8=r8,
+                                              r24=r24)}
+    return RiderSpec(name=name, model=CRITICAL_POWER, cp=rider, sources=sources, notes=(who,))
 
 
 RIDER_PRESETS: dict[str, RiderSpec] = {
@@ -125,48 +135,31 @@ RIDER_PRESETS: dict[str, RiderSpec] = {
         notes=("the paper's rider exactly as in the paper; at 90 rpm it holds about 494 W "
                "indefinitely, which no human does",),
     ),
-    "recreational": _preset(
+    "recreational": _cp_preset(
         "recreational",
         CpRider(mass_kg=85.0, cp_w=170.0, w_prime_j=14000.0, p_max_w=750.0, decline_w=15.0,
                 late_decline_w=17.0),
-        {
-            "cp_w": f"{_ACSM}: 2.0 W/kg FTP, untrained to fair (CP = FTP)",
-            "w_prime_j": _JONES,
-            "p_max_w": f"{_ACSM}: 5-s power of about 9 W/kg, untrained to fair",
-            "mass_kg": "assumption: an adult recreational rider",
-            "decline_w": _DECLINE.format(r4=0.86),
-            "late_decline_w": _LATE.format(b=0.10, r8=0.72, r24=0.58),
-        },
         "a fit commuter or weekend rider",
-    ),
-    "trained-amateur": _preset(
+        cp_w=f"{_ACSM}: 2.0 W/kg FTP, untrained to fair (CP = FTP)", w_prime_j=_JONES,
+        p_max_w=f"{_ACSM}: 5-s power of about 9 W/kg, untrained to fair",
+        mass_kg="assumption: an adult recreational rider", power_ratios=(0.86, 0.72, 0.58)),
+    "trained-amateur": _cp_preset(
         "trained-amateur",
         CpRider(mass_kg=75.0, cp_w=260.0, w_prime_j=20000.0, p_max_w=1100.0, decline_w=18.0,
                 late_decline_w=31.0),
-        {
-            "cp_w": f"{_ACSM}: 3.5 W/kg FTP, a category 3-4 amateur (CP = FTP)",
-            "w_prime_j": _JONES,
-            "p_max_w": f"{_ACSM}: 5-s power of about 15 W/kg, category 3-4",
-            "mass_kg": "assumption: a trained adult amateur",
-            "decline_w": _DECLINE.format(r4=0.89),
-            "late_decline_w": _LATE.format(b=0.12, r8=0.77, r24=0.64),
-        },
         "a club rider who trains with power",
-    ),
-    "elite": _preset(
+        cp_w=f"{_ACSM}: 3.5 W/kg FTP, a category 3-4 amateur (CP = FTP)", w_prime_j=_JONES,
+        p_max_w=f"{_ACSM}: 5-s power of about 15 W/kg, category 3-4",
+        mass_kg="assumption: a trained adult amateur", power_ratios=(0.89, 0.77, 0.64)),
+    "elite": _cp_preset(
         "elite",
         CpRider(mass_kg=68.0, cp_w=400.0, w_prime_j=25000.0, p_max_w=1500.0, decline_w=16.0,
                 late_decline_w=124.0),
-        {
-            "cp_w": f"{_LEO}: CP of professional road cyclists 5.5-6.4 W/kg (5.9 W/kg)",
-            "w_prime_j": f"{_LEO}: W' of professionals 15-30 kJ",
-            "p_max_w": f"{_ACSM}: 5-s power of about 22 W/kg, world class",
-            "mass_kg": f"{_LEO}: professional road cyclists 65-72 kg",
-            "decline_w": _DECLINE.format(r4=0.93),
-            "late_decline_w": _LATE.format(b=0.31, r8=0.78, r24=0.61),
-        },
         "a professional road cyclist",
-    ),
+        cp_w=f"{_LEO}: CP of professional road cyclists 5.5-6.4 W/kg (5.9 W/kg)",
+        w_prime_j=f"{_LEO}: W' of professionals 15-30 kJ",
+        p_max_w=f"{_ACSM}: 5-s power of about 22 W/kg, world class",
+        mass_kg=f"{_LEO}: professional road cyclists 65-72 kg", power_ratios=(0.93, 0.78, 0.61)),
 }
 DEFAULT_RIDER = "trained-amateur"
 

@@ -11,9 +11,12 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
-    from ebike_ocp.report.comparison import comparison_markdown, write_comparison
-    from ebike_ocp.report.figures import plot_plan, plot_plans, save_figure
-    from ebike_ocp.report.validation import write_validation
+    from ebike_ocp.report.comparison import comparison_markdown as comparison_markdown
+    from ebike_ocp.report.comparison import write_comparison as write_comparison
+    from ebike_ocp.report.figures import plot_plan as plot_plan
+    from ebike_ocp.report.figures import plot_plans as plot_plans
+    from ebike_ocp.report.figures import save_figure as save_figure
+    from ebike_ocp.report.validation import write_validation as write_validation
 
 _EXPORTS = exports_of({
     "ebike_ocp.report.comparison": ["comparison_markdown", "write_comparison"],
@@ -22,11 +25,4 @@ _EXPORTS = exports_of({
 })
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
-__all__ = [
-    "comparison_markdown",
-    "plot_plan",
-    "plot_plans",
-    "save_figure",
-    "write_comparison",
-    "write_validation",
-]
+__all__ = sorted(_EXPORTS)  # one list: the names and their modules above

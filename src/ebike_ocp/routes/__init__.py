@@ -12,9 +12,11 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
-    from ebike_ocp.routes.bundled import BUNDLED_ROUTES, DEFAULT_ROUTE, bundled_route_path
-    from ebike_ocp.routes.loader import load_route
-    from ebike_ocp.routes.route import Route
+    from ebike_ocp.routes.bundled import BUNDLED_ROUTES as BUNDLED_ROUTES
+    from ebike_ocp.routes.bundled import DEFAULT_ROUTE as DEFAULT_ROUTE
+    from ebike_ocp.routes.bundled import bundled_route_path as bundled_route_path
+    from ebike_ocp.routes.loader import load_route as load_route
+    from ebike_ocp.routes.route import Route as Route
 
 _EXPORTS = exports_of({
     "ebike_ocp.routes.bundled": ["BUNDLED_ROUTES", "DEFAULT_ROUTE", "bundled_route_path"],
@@ -23,4 +25,4 @@ _EXPORTS = exports_of({
 })
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
-__all__ = ["BUNDLED_ROUTES", "DEFAULT_ROUTE", "Route", "bundled_route_path", "load_route"]
+__all__ = sorted(_EXPORTS)  # one list: the names and their modules above

@@ -13,9 +13,13 @@ from typing import TYPE_CHECKING
 from ebike_ocp.support.lazy import exports_of, lazy_exports
 
 if TYPE_CHECKING:
-    from ebike_ocp.studies.sweep.engine import SweepRun, run_sweep
-    from ebike_ocp.studies.sweep.presets import PRESET_AXES, register_preset_axis
-    from ebike_ocp.studies.sweep.spec import SweepSpec, load_spec, parse_spec
+    from ebike_ocp.studies.sweep.engine import SweepRun as SweepRun
+    from ebike_ocp.studies.sweep.engine import run_sweep as run_sweep
+    from ebike_ocp.studies.sweep.presets import PRESET_AXES as PRESET_AXES
+    from ebike_ocp.studies.sweep.presets import register_preset_axis as register_preset_axis
+    from ebike_ocp.studies.sweep.spec import SweepSpec as SweepSpec
+    from ebike_ocp.studies.sweep.spec import load_spec as load_spec
+    from ebike_ocp.studies.sweep.spec import parse_spec as parse_spec
 
 _EXPORTS = exports_of({
     "ebike_ocp.studies.sweep.engine": ["SweepRun", "run_sweep"],
@@ -24,12 +28,4 @@ _EXPORTS = exports_of({
 })
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
-__all__ = [
-    "PRESET_AXES",
-    "SweepRun",
-    "SweepSpec",
-    "load_spec",
-    "parse_spec",
-    "register_preset_axis",
-    "run_sweep",
-]
+__all__ = sorted(_EXPORTS)  # one list: the names and their modules above
