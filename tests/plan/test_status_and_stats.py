@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from ebike_ocp.io.json_text import finite_or_null
 from ebike_ocp.plan.stats import DpStats, NlpStats
 from ebike_ocp.plan.status import Status, status_label
 
@@ -147,7 +148,11 @@ def test_every_method_carries_the_common_typed_summary(paper_params, tmp_path) -
     assert PlanSummary.from_dict(summaries["nlp"], SimStats).stats is None
     # one serialiser: what it writes reads back as the same summary
     path = write_summary(tmp_path / "summary.json", PlanSummary.from_dict(summaries["nlp"]))
-    assert json.loads(path.read_text()) == json.loads(json.dumps(summaries["nlp"]))
+    text = path.read_text()
+    assert json.loads(text) == finite_or_null(summaries["nlp"])
+    # strict JSON: the unlimited rider-power step (inf) is null, not Infinity
+    assert "Infinity" not in text and "NaN" not in text
+    assert json.loads(text)["params"]["limits"]["rider_step_max_w"] is None
     with pytest.raises(ValueError, match="common keys"):
         PlanSummary.from_dict({"method": "nlp"})
     with pytest.raises(ValueError, match="two sections"):

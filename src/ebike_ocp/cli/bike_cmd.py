@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
@@ -10,6 +9,7 @@ import typer
 from ebike_ocp.cli import CONTEXT, app
 from ebike_ocp.cli.options import ParamsOption
 from ebike_ocp.errors import InputError
+from ebike_ocp.io.json_text import json_text
 
 bike_app = typer.Typer(help="The bike: fit its drag and rolling resistance to rides.",
                        no_args_is_help=True, context_settings=CONTEXT)
@@ -59,7 +59,7 @@ def fit_command(
     text = drag_toml(fit, p, ", ".join(f.name for f in ride_files))
     write_text_and_figure(out, text, fig_path, plot_virtual_elevation(fit))
     if as_json:
-        typer.echo(json.dumps(fit.as_dict(), indent=2))
+        typer.echo(json_text(fit.as_dict()))
         return
     ex = ", ".join(f"{k.replace('_', ' ')} {v:.0f} s" for k, v in fit.excluded_s.items() if v)
     lines = [

@@ -9,6 +9,7 @@ import typer
 from ebike_ocp.cli import rider_app
 from ebike_ocp.cli.common import checked_text_and_figure, write_text_and_figure
 from ebike_ocp.errors import InputError
+from ebike_ocp.io.json_text import json_text
 from ebike_ocp.params.riders import RIDER_PRESETS, rider_to_toml
 
 
@@ -134,8 +135,6 @@ def show_command(
         "as power_duration, [seconds, watts] pairs from 1 s to 24 h."),
 ) -> None:
     """Check a rider (preset or file) and print its figures, sources and power-duration curve."""
-    import json
-
     from ebike_ocp.model import rider_model
     from ebike_ocp.params import Params
     from ebike_ocp.params.riders import load_rider
@@ -154,7 +153,7 @@ def show_command(
         out["cp_w"] = (spec.cp.cp_w if spec.cp is not None else float(
             model.sustainable_power_w(p.drivetrain.preferred_cadence_radps)))
         out["power_duration"] = [[float(t), round(float(w), 2)] for t, w in curve]
-        typer.echo(json.dumps(out, indent=1))
+        typer.echo(json_text(out, indent=1))
         return
     typer.echo(spec.headline())
     for key, src in spec.sources.items():

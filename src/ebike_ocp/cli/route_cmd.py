@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
-
 import typer
 
 from ebike_ocp.cli import route_app
 from ebike_ocp.cli.common import resolve_route
 from ebike_ocp.errors import InputError
+from ebike_ocp.io.json_text import json_text
 
 
 @route_app.command("info")
@@ -28,7 +27,7 @@ def route_info(
     summary["climbs"] = [c.to_dict(rte.distance_m, rte.elevation_m) for c in
                          find_climbs(rte.distance_m, rte.elevation_m, min_gain_m=climb_gain)]
     if as_json:
-        typer.echo(json.dumps(summary, indent=2))
+        typer.echo(json_text(summary))
         return
     typer.echo(f"route        {summary['name']}  ({summary['source']})")
     typer.echo(f"distance     {summary['distance_m'] / 1000:.2f} km")

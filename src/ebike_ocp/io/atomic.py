@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.io.json_text import json_text
 
 #: Name of the file listing the files of the result set a folder holds (written last).
 MANIFEST_NAME = ".ebike-ocp-set.json"
@@ -114,26 +115,15 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
 
 
 def write_json_atomic(path: str | os.PathLike, data: Any) -> None:
-    """Write ``data`` as indented JSON to ``path`` atomically."""
-    write_text_atomic(path, json.dumps(data, indent=2, default=_json_default) + "\n")
+    """Write ``data`` as indented, strict JSON to ``path`` atomically (non-finite numbers as
+    null: :mod:`ebike_ocp.io.json_text`)."""
+    write_text_atomic(path, json_text(data) + "\n")
 
 
 def write_with_atomic(path: str | os.PathLike, writer: Callable[[BinaryIO], None]) -> None:
     """Call ``writer`` with a binary file object and move the result onto ``path`` atomically."""
     with atomic_path(path) as tmp, tmp.open("wb") as fh:
         writer(fh)
-
-
-def _json_default(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
 # ---------------------------------------------------------------------------- checks before work

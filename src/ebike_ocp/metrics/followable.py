@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ebike_ocp.io.json_text import number_or
+
 STEP_W = 50.0  # issue 23: a jump a rider cannot follow
 GRADE_CHANGE = 0.01  # 1 point of grade: the road asks for a change
 CLIMB_GRADE = 0.02
@@ -80,8 +82,8 @@ def rider_power_steps(table: Any, method: str = "", limits: dict[str, Any] | Non
     jumps = step[steady] > STEP_W + TOL_W
     coast = (p[:n] < ZERO_W) & (m[:n] < ZERO_W) & (g[:n] > CLIMB_GRADE)
     lim = limits or {}
-    step_max = float(lim.get("rider_step_max_w", math.inf))
-    floor = float(lim.get("climb_min_power_w", 0.0))
+    step_max = number_or(lim.get("rider_step_max_w"), math.inf)  # null in a file: no limit
+    floor = number_or(lim.get("climb_min_power_w"), 0.0)
     limited = math.isfinite(step_max) or floor > 0.0
     if not limited:
         how = ("not limited: the fastest plan (limits.rider_step_max_w = inf); --followable "
