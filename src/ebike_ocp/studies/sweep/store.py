@@ -9,20 +9,10 @@ resumes with the cases it lacks.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 from ebike_ocp.io.atomic import write_json_atomic
-
-
-def _plain(value: Any) -> Any:
-    """JSON-safe: numpy scalars to Python, non-finite floats to None."""
-    if hasattr(value, "item") and not isinstance(value, list | dict | str):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 class ResultStore:
@@ -46,7 +36,7 @@ class ResultStore:
         return row if isinstance(row, dict) and row.get("key") == key else None
 
     def put(self, row: dict[str, Any]) -> None:
-        write_json_atomic(self.path(row["key"]), {k: _plain(v) for k, v in row.items()})
+        write_json_atomic(self.path(row["key"]), row)  # non-finite numbers as null
 
     def keys(self) -> set[str]:
         return {p.stem for p in self.folder.glob("*.json")} if self.folder.is_dir() else set()
