@@ -84,6 +84,7 @@ def test_easy_start_with_a_target_time(short_climb) -> None:
     assert plan.summary["intensity_goal"]["ok"]
 
 
+@pytest.mark.slow  # three bounded NLPs: about 5 s
 def test_a_target_time_too_fast_for_the_bounds_names_the_fastest_within_them(
         plans, short_climb) -> None:
     fastest, (caps, bounded), _ = plans

@@ -98,6 +98,7 @@ def test_optimize_export_of_a_route_without_positions_is_refused_before_work(
     assert not out_dir.exists()
 
 
+@pytest.mark.slow  # optimize and simulate as subprocesses: about 6 s
 def test_simulate_refuses_to_replace_the_plan_it_rides(climb_plan_dir: Path, tmp_path: Path,
                                                        capsys,
                                                        short_climb_csv: Path) -> None:

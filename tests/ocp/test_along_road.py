@@ -176,6 +176,7 @@ def test_long_routes_hold_the_speed_bound_along_the_road(name: str) -> None:
     assert plan.summary["secondary_criterion"]["time_cost_rel"] <= 1e-3
 
 
+@pytest.mark.slow  # a Python RK4 reference at 0.5 m over the climb: about 10 s
 def test_the_audits_rides_match_a_fine_reference(climb_plan, climb_route, paper_params) -> None:
     """Each interval ridden from the plan's state under its controls: the audit (steps of
     at most ``AUDIT_STEP_M``, cut at the road's edges) against the same ride in 0.05 m
@@ -199,6 +200,7 @@ def test_the_audits_rides_match_a_fine_reference(climb_plan, climb_route, paper_
     assert np.max(np.abs(rides.time_s - y[0])) < 5e-3
 
 
+@pytest.mark.slow  # the checker's rides at 1 m over the climb: about 7 s
 def test_the_checkers_ride_cuts_its_steps_at_the_roads_edges(climb_plan, climb_route,
                                                             paper_params) -> None:
     """The independent re-integration on a road whose 7 m cells fall between the plan's

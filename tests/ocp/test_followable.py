@@ -75,6 +75,7 @@ def test_the_counts_on_a_hand_made_table_and_what_each_method_says() -> None:
 LIMITS = {"rider_step_max_w": 50.0, "climb_min_power_w": 50.0}
 
 
+@pytest.mark.slow  # two DP solves of the rolling road: about 5 s
 def test_the_dp_forward_pass_prefers_rides_within_the_limits() -> None:
     from ebike_ocp.dp import solve_route_dp
 

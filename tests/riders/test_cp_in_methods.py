@@ -78,6 +78,7 @@ def test_simulator_rides_the_cp_rider_within_its_limits() -> None:
     assert t["sof"].between(0.0, 1.0 + 1e-9).all()
 
 
+@pytest.mark.slow  # a DP and two NLPs on the climb for each rider: about 10 s
 def test_dp_and_nlp_agree_with_the_cp_rider_as_with_the_papers() -> None:
     """Issue 12's must-show: both ride the route at 10 m with v <= v_max along it (issue
     10), the DP on its own 50 m stages, its forward pass a feedback law on the road

@@ -33,6 +33,7 @@ warm_start = false
 """
 
 
+@pytest.mark.slow  # a cluster, a killed worker and a restart: about 6 s
 def test_killing_a_worker_mid_sweep_loses_nothing_and_duplicates_nothing(
         tmp_path: Path, routes_dir: Path, write_spec) -> None:
     spec = load_spec(write_spec(tmp_path, MANY_CASES))
@@ -82,6 +83,7 @@ def _stop(proc: subprocess.Popen) -> None:
             proc.wait(timeout=15)
 
 
+@pytest.mark.slow  # starts a scheduler and a worker process: about 7 s
 def test_the_same_spec_runs_on_a_separately_started_scheduler_and_worker(
         tmp_path: Path, routes_dir: Path, write_spec, nlp_grid_spec, capsys) -> None:
     spec = write_spec(tmp_path, nlp_grid_spec)
@@ -130,6 +132,7 @@ def _slow_case(task, route=None):
     return {"key": task.key, "index": task.index, "status": "ok"}
 
 
+@pytest.mark.slow  # a sweep in a subprocess on a cluster: about 8 s
 def test_ctrl_c_cancels_the_cases_in_hand_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
     """A stop request while two long cases run: the loop over the results raises within a
     second or so, without waiting for them, and the finished case was delivered."""

@@ -91,6 +91,7 @@ def test_an_interrupted_sweep_runs_only_the_cases_it_lacks(
     assert run.table["ok"].all()
 
 
+@pytest.mark.slow  # a sweep of solves that fail: about 6 s
 def test_failing_cases_are_rows_with_their_reasons(
         tmp_path: Path, routes_dir: Path, write_spec) -> None:
     (routes_dir / "broken.csv").write_text("distance_m,elevation_m\n0,1\n", encoding="utf-8")
@@ -203,7 +204,10 @@ dsoc = 0.05
     assert (times.diff().dropna() < 0).all().all()  # both faster with the bigger battery
 
 
-@pytest.mark.parametrize(("signame", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+@pytest.mark.parametrize(("signame", "code"), [
+    ("SIGINT", 130),
+    pytest.param("SIGTERM", 143, marks=pytest.mark.slow),  # the same path as SIGINT's: 9 s
+])
 def test_a_signal_stops_the_sweep_and_the_rerun_finishes_it(
         tmp_path: Path, routes_dir: Path, write_spec, signame: str, code: int) -> None:
     import signal
