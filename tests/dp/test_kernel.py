@@ -10,7 +10,12 @@ import pytest
 
 from ebike_ocp.dp import DPSettings, StateGrid
 from ebike_ocp.dp.backward_pass import StageSolver, padded_rows
-from ebike_ocp.dp.kernel import LANES, backward_stage, reference_stage
+from ebike_ocp.dp.kernel import (
+    LANES,
+    backward_stage,
+    backward_stage_one_thread,
+    reference_stage,
+)
 from ebike_ocp.mesh import MeshInputs
 
 
@@ -50,6 +55,36 @@ def test_padded_kernel_gives_the_cut_kernels_values(params, dsoc):
         # float32 rounding of the same interpolation, compiled in another loop order
         assert np.all(np.abs(got[fin] - want[fin]) <= 4 * np.spacing(want[fin]))
         v_next = want
+    assert np.isfinite(v_next).any() and not np.isfinite(v_next).all()
+
+
+def test_the_one_thread_kernel_gives_the_parallel_kernels_bits(params):
+    """On one thread (2 cores) the kernel runs compiled without parallel loops: the same
+    operations in the same order, so the same float32 bits as the parallel kernel on all
+    its threads, stage after stage (and the same infeasible states)."""
+    import numba
+
+    settings = DPSettings(dsoc=0.024, dx_m=50.0)
+    grid = StateGrid.build(settings, params)
+    mesh = _mesh()
+    solver = StageSolver(mesh, grid, settings, params)
+    v_next = solver.terminal()
+    v_next[:, :, : len(grid.soc) // 5] = np.inf  # an infeasible low battery, as after a bound
+    threads = numba.get_num_threads()
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    try:
+        for i in range(mesh.n_intervals - 1, -1, -1):
+            args = solver.kernel_inputs(i)
+            vp, pad, n_out = padded_rows(v_next, args[3], args[6])
+            one, par = (np.empty((*v_next.shape[:2], n_out), dtype=np.float32)
+                        for _ in range(2))
+            backward_stage_one_thread(vp, pad, *args, one)
+            backward_stage(vp, pad, *args, par)
+            assert np.array_equal(one[:, :, :v_next.shape[2]].view(np.uint32),
+                                  par[:, :, :v_next.shape[2]].view(np.uint32))
+            v_next = np.ascontiguousarray(par[:, :, :v_next.shape[2]])
+    finally:
+        numba.set_num_threads(threads)
     assert np.isfinite(v_next).any() and not np.isfinite(v_next).all()
 
 
@@ -128,6 +163,7 @@ def test_a_solve_with_the_reference_kernel_rides_the_same(hilly, rider, monkeypa
 
     grid_soc = len(StateGrid.build(settings, p).soc)
     monkeypatch.setattr(backward_pass, "backward_stage", unpadded)
+    monkeypatch.setattr(backward_pass, "backward_stage_one_thread", unpadded)
     before = solve_route_dp(hilly, p, settings).plan.summary
     assert padded["dp_value_s"] == pytest.approx(before["dp_value_s"], abs=0.01)
     assert padded["travel_time_s"] == pytest.approx(before["travel_time_s"], abs=0.05)

@@ -21,7 +21,13 @@ import numba
 import numpy as np
 
 from ebike_ocp.dp.grid import StateGrid
-from ebike_ocp.dp.kernel import LANES, NO_SOC_SHIFT, backward_stage, sof_cells
+from ebike_ocp.dp.kernel import (
+    LANES,
+    NO_SOC_SHIFT,
+    backward_stage,
+    backward_stage_one_thread,
+    sof_cells,
+)
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.transitions import (
     Cadences,
@@ -374,8 +380,12 @@ class StageSolver:
         n_v, n_sof, n_soc = v_next.shape
         vp, pad, n_out = padded_rows(v_next, S, Sf, bounds)
         wide = np.empty((n_v, n_sof, n_out), dtype=np.float32)
-        numba.set_num_threads(self.threads.next())
-        backward_stage(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide)
+        threads = self.threads.next()
+        if threads == 1:  # the same loops compiled without a thread pool (kernel docstring)
+            backward_stage_one_thread(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide)
+        else:
+            numba.set_num_threads(threads)
+            backward_stage(vp, pad, dt, J, A, S, Jf, Af, Sf, coast, wide)
         out[...] = wide[:, :, :n_soc]
         self._last_start = start
         return out

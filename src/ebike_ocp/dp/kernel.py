@@ -19,6 +19,9 @@ rider: 1,773.717 s against 1,773.700 s); the flags bought no speed (the kernel w
 
 from __future__ import annotations
 
+import types
+from typing import Any
+
 import numpy as np
 from numba import njit, prange
 
@@ -181,6 +184,26 @@ def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragm
                     if j >= 0:
                         _relax_row(out, ob0 + isof * n_out, V, base + j * w, n_out, w,
                                    A[iv0, iv1, 0, isof], 0.0, d)
+
+
+def _without_threads(kernel: Any, name: str) -> Any:
+    """``kernel``'s Python function compiled again without parallel loops (``prange`` runs
+    as ``range``), under its own name (numba caches by name: the two compilations do not
+    share a cache file). The same operations in the same order, so the same bits
+    (tests/dp/test_kernel.py). Where the kernel runs on one thread (2 cores,
+    ``backward_pass.ONE_THREAD_UP_TO_CORES``) this is the one called, for two reasons
+    measured on the paper's grid: a fresh clone's first ``dp`` compiled the parallel kernel
+    for about 20 s (25.7-30.1 s against 7.7 s warm, on mt-tam-climb at dx 500 m), the serial
+    one in about 2.4 s; and it runs about 10 % faster on one thread (11.3 against 12.5 ms a
+    stage, no thread pool)."""
+    f = kernel.py_func
+    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
+    g.__qualname__ = name
+    g.__doc__ = f"{kernel.__name__} on one thread: see :func:`_without_threads`."
+    return njit(nogil=True, fastmath=FAST, cache=True)(g)
+
+
+backward_stage_one_thread = _without_threads(backward_stage, "backward_stage_one_thread")
 
 
 @njit(inline="always", cache=True)
