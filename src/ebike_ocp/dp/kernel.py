@@ -75,7 +75,9 @@ def _blend_min(out, o, V, x, row, n, a32, b, d):  # pragma: no cover - compiled
                 out[o + t] = min(out[o + t], d + V[x + t])
 
 
-@njit(parallel=True, fastmath=FAST, cache=True)
+# Serial (its prange runs as range): the tests' reference, whose parallel compilation cost a
+# fresh clone's test run 6.6 s and bought nothing there.
+@njit(fastmath=FAST, cache=True)
 def reference_stage(Vn3, dt, J, A, S, Jf, Af, Sf, coast_ok, out3):  # pragma: no cover - compiled
     """One backward step, state by state with the SOC range of each control cut to the grid
     (the kernel before :func:`backward_stage`; the tests hold that one to it):
