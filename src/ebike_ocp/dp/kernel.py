@@ -196,8 +196,8 @@ def _without_threads(kernel: Any, name: str) -> Any:
     ``backward_pass.ONE_THREAD_UP_TO_CORES``) this is the one called, for two reasons
     measured on the paper's grid: a fresh clone's first ``dp`` compiled the parallel kernel
     for about 20 s (25.7-30.1 s against 7.7 s warm, on mt-tam-climb at dx 500 m), the serial
-    one in about 2.4 s; and it runs about 10 % faster on one thread (11.3 against 12.5 ms a
-    stage, no thread pool)."""
+    one in about 2.4 s; and on one thread it needs no thread pool (a synthetic stage 11.3
+    against 12.5 ms; whole backward passes the same within the machine's noise)."""
     f = kernel.py_func
     g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
     g.__qualname__ = name
