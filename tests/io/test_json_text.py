@@ -69,3 +69,8 @@ def test_null_reads_back_as_the_absent_limit() -> None:
     assert isinstance(loaded, dict)
     steps = rider_power_steps(t, "nlp", loaded)
     assert not steps["limited"] and "not limited" in steps["how"]
+
+
+def test_compact_text_for_a_pages_json_parse() -> None:
+    text = json_text({"a": [1.0, math.nan], "b": {"c": math.inf}}, compact=True)
+    assert text == '{"a":[1.0,null],"b":{"c":null}}'

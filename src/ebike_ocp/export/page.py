@@ -17,7 +17,6 @@ ticks the box under the map.
 from __future__ import annotations
 
 import html
-import json
 from collections.abc import Callable
 from typing import Any
 
@@ -25,6 +24,7 @@ import numpy as np
 
 from ebike_ocp.export.cues import CUE_TABLE_CSS, CueSheet
 from ebike_ocp.export.positions import plan_track
+from ebike_ocp.io.json_text import json_text
 from ebike_ocp.support.durations import format_duration
 
 #: Map and profile drawing sizes (SVG user units).
@@ -208,7 +208,8 @@ def plan_page(sheet: CueSheet) -> str:
 
     data = _page_data(plan, d, x, series, rows_xy, projection, _section_of_rows(sheet, d.size),
                       plot_w)
-    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    # strict JSON (the page reads it with JSON.parse, which refuses NaN and Infinity)
+    payload = json_text(data, compact=True).replace("</", "<\\/")
     return _TEMPLATE.format(
         title=html.escape(f"Plan: {sheet.title}"),
         heading=html.escape(sheet.heading()),

@@ -31,9 +31,11 @@ def finite_or_null(value: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def json_text(data: Any, indent: int | None = 2) -> str:
-    """``data`` as strict JSON text (non-finite numbers as null)."""
-    return json.dumps(finite_or_null(data), indent=indent, allow_nan=False)
+def json_text(data: Any, indent: int | None = 2, *, compact: bool = False) -> str:
+    """``data`` as strict JSON text (non-finite numbers as null); ``compact``: on one line
+    without spaces (a page's embedded data, which its script reads with ``JSON.parse``)."""
+    return json.dumps(finite_or_null(data), indent=None if compact else indent,
+                      separators=(",", ":") if compact else None, allow_nan=False)
 
 
 def number_or(value: Any, default: float) -> float:

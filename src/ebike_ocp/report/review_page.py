@@ -9,13 +9,13 @@ numbers of :class:`ebike_ocp.ride.review.Review`; computes nothing.
 from __future__ import annotations
 
 import html
-import json
 import math
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from ebike_ocp.io.json_text import json_text
 from ebike_ocp.support.durations import format_duration
 
 W, H = 1300, 560  # the profile's drawing area, px
@@ -170,7 +170,7 @@ def review_html(title: str, sections: pd.DataFrame, totals: dict[str, Any],
         facts.append(("ride NP", f"{t['ride_np_w']:.0f} W"))
     fact_html = "".join(f'<div class="fact"><b>{html.escape(k)}</b> {html.escape(v)}</div>'
                         for k, v in facts)
-    data = json.dumps({"totals": totals, "n_sections": len(sections)}, default=float)
+    data = json_text({"totals": totals, "n_sections": len(sections)}, compact=True)
     note_html = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
