@@ -129,8 +129,8 @@ def main() -> None:
     for label, ride in variants.items():
         rec = read_recording(write_ride_fit(ride, out / "variant.fit"))
         f = fit_drag([rec], MASS_KG, paper)
-        print(f"{label}: CdA {100 * (f.cda_m2 / 0.32 - 1):+.2f} % (95 % {f.cda_ci_m2[0]:.4f} .. "
-              f"{f.cda_ci_m2[1]:.4f}), Crr {100 * (f.crr / 0.0045 - 1):+.2f} %")
+        print(f"{label}: CdA {100 * (f.cda.value / 0.32 - 1):+.2f} % (95 % {f.cda.ci95[0]:.4f} .. "
+              f"{f.cda.ci95[1]:.4f}), Crr {100 * (f.crr.value / 0.0045 - 1):+.2f} %")
     run(["bike", "fit", str(out / "synthetic_cda0.32_crr0.0045.gpx"), "--mass", str(MASS_KG),
          "--out", str(out / "synthetic_fit.toml")])
     run(["bike", "fit", str(FIELD), "--mass", str(MASS_KG), "--out", str(out / "field.toml")])

@@ -26,11 +26,11 @@ def test_known_drag_is_recovered_on_a_real_road(century_route, tmp_path: Path,
                                                 paper: Params, cda: float, crr: float) -> None:
     fit = fit_drag([read_recording(ride_file(century_route, tmp_path, cda, crr))], MASS_KG,
                    paper)
-    assert abs(fit.cda_m2 / cda - 1.0) < 0.03
-    assert abs(fit.crr / crr - 1.0) < 0.15
+    assert abs(fit.cda.value / cda - 1.0) < 0.03
+    assert abs(fit.crr.value / crr - 1.0) < 0.15
     assert fit.excluded_s["braking"] > 0  # the descent's braking was found and left out
-    lo, hi = fit.cda_ci_m2
-    assert lo < fit.cda_m2 < hi and hi - lo < 0.1 * cda
+    lo, hi = fit.cda.ci95
+    assert lo < fit.cda.value < hi and hi - lo < 0.1 * cda
     assert fit.rms_m < 0.5
 
 
@@ -41,7 +41,7 @@ def test_a_gusty_stretch_is_left_out(century_route, tmp_path: Path, paper: Param
     path = ride_file(century_route, tmp_path, 0.32, 0.0045, headwind=gust)
     fit = fit_drag([read_recording(path)], MASS_KG, paper)
     assert fit.excluded_s["outlier_segments"] > 300
-    assert abs(fit.cda_m2 / 0.32 - 1.0) < 0.03
+    assert abs(fit.cda.value / 0.32 - 1.0) < 0.03
 
 
 def test_virtual_elevation_step_is_the_rise_at_steady_speed(paper: Params) -> None:
@@ -98,9 +98,9 @@ def test_the_field_file_fits_with_an_honest_interval(paper: Params) -> None:
     # a real 78-min ride with a power meter (two laps of one loop, barometric elevation):
     # the fit runs, the interval holds the estimate, and a wide one is said to be uncertain
     fit = fit_drag([read_recording(FIELD)], 85.0, paper)
-    assert fit.cda_ci_m2[0] < fit.cda_m2 < fit.cda_ci_m2[1]
-    assert fit.crr_ci[0] < fit.crr < fit.crr_ci[1]
-    assert 0.05 < fit.cda_m2 < 0.8 and fit.n_segments >= 10
+    assert fit.cda.ci95[0] < fit.cda.value < fit.cda.ci95[1]
+    assert fit.crr.ci95[0] < fit.crr.value < fit.crr.ci95[1]
+    assert 0.05 < fit.cda.value < 0.8 and fit.n_segments >= 10
     assert fit.used_s > 0.8 * fit.total_s
     assert any("uncertain" in n for n in fit.notes)
 
@@ -124,6 +124,6 @@ def test_on_the_elevation_the_rider_climbed_the_fit_is_exact(century_route, tmp_
                                                                         truth))
     fit = fit_drag([read_recording(write_ride_fit(climbed, tmp_path / "c.fit"))], MASS_KG,
                    paper)
-    assert abs(fit.cda_m2 / 0.32 - 1.0) < 0.003
-    assert abs(fit.crr / 0.0045 - 1.0) < 0.01
-    assert fit.cda_ci_m2[0] < 0.32 < fit.cda_ci_m2[1]
+    assert abs(fit.cda.value / 0.32 - 1.0) < 0.003
+    assert abs(fit.crr.value / 0.0045 - 1.0) < 0.01
+    assert fit.cda.ci95[0] < 0.32 < fit.cda.ci95[1]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from ebike_ocp.params import Params
@@ -12,6 +14,7 @@ from ebike_ocp.sim.strategies.aggressive import (
     IDLE,
     PEDAL,
     REST,
+    Levels,
     next_motor_state,
     next_rider_state,
 )
@@ -21,8 +24,8 @@ CFG = AggressiveConfig()
 
 def test_table_iii_thresholds_are_the_defaults():
     c = CFG
-    assert (c.sof_low, c.sof_med, c.sof_high) == (0.2, 0.45, 0.85)
-    assert (c.soc_low, c.soc_med, c.soc_high) == (0.25, 0.4, 0.95)
+    assert c.sof == Levels(low=0.2, med=0.45, high=0.85)
+    assert c.soc == Levels(low=0.25, med=0.4, high=0.95)
     assert (c.v_min_mps, c.v_max_mps) == (5.0, 14.0)
 
 
@@ -83,7 +86,7 @@ def test_levels_default_to_the_paper_limits(flat):
 
 def test_rider_rests_when_fatigued_and_motor_helps(flat):
     """With a lower SOF_high the rider hits it on the flat: rests, the motor assists."""
-    cfg = AggressiveConfig(sof_high=0.5)
+    cfg = AggressiveConfig(sof=replace(AggressiveConfig().sof, high=0.5))
     res = simulate(flat.resample(10.0), Params(), AggressiveStrategy(cfg), SimSettings())
     modes = set(res.log["mode"])
     assert "rest/assist" in modes

@@ -22,14 +22,14 @@ def drag_toml(fit, p, source: str) -> str:
     return "\n".join([
         "# ebike-ocp: CdA and Crr fitted by `ebike-ocp bike fit` (Chung's virtual elevation)",
         f"# from {source}; mass {fit.mass_kg:g} kg (rider and bike);",
-        f"# CdA {fit.cda_m2:.4f} m2 (95 % {fit.cda_ci_m2[0]:.4f} .. {fit.cda_ci_m2[1]:.4f}),"
-        f" Crr {fit.crr:.5f} (95 % {fit.crr_ci[0]:.5f} .. {fit.crr_ci[1]:.5f}).",
+        f"# CdA {fit.cda.value:.4f} m2 (95 % {fit.cda.interval(4)}),"
+        f" Crr {fit.crr.value:.5f} (95 % {fit.crr.interval(5)}).",
         "# The model has C_d and A apart: A is kept and C_d = CdA / A.",
         "# Load with: ebike-ocp optimize --params THIS_FILE",
         "", "[bike]",
         f"frontal_area_m2 = {area!r}  # kept from the parameters the fit used",
-        f"drag_coefficient = {fit.cda_m2 / area!r}  # CdA / A",
-        f"rolling_resistance = {fit.crr!r}", ""])
+        f"drag_coefficient = {fit.cda.value / area!r}  # CdA / A",
+        f"rolling_resistance = {fit.crr.value!r}", ""])
 
 
 @bike_app.command("fit")
@@ -63,11 +63,9 @@ def fit_command(
         return
     ex = ", ".join(f"{k.replace('_', ' ')} {v:.0f} s" for k, v in fit.excluded_s.items() if v)
     lines = [
-        f"CdA  {fit.cda_m2:.4f} m²  +- {fit.cda_se_m2:.4f}  (95 %: {fit.cda_ci_m2[0]:.4f} .. "
-        f"{fit.cda_ci_m2[1]:.4f}; C_d {fit.cda_m2 / p.bike.frontal_area_m2:.3f} at A "
-        f"{p.bike.frontal_area_m2:g} m²)",
-        f"Crr  {fit.crr:.5f}  +- {fit.crr_se:.5f}  (95 %: {fit.crr_ci[0]:.5f} .. "
-        f"{fit.crr_ci[1]:.5f})",
+        f"CdA  {fit.cda.value:.4f} m²  +- {fit.cda.se:.4f}  (95 %: {fit.cda.interval(4)}; "
+        f"C_d {fit.cda.value / p.bike.frontal_area_m2:.3f} at A {p.bike.frontal_area_m2:g} m²)",
+        f"Crr  {fit.crr.value:.5f}  +- {fit.crr.se:.5f}  (95 %: {fit.crr.interval(5)})",
         f"{fit.n_segments} segments, {fit.used_s / 60:.0f} of {fit.total_s / 60:.0f} min used"
         + (f" (left out: {ex})" if ex else "") + f"; virtual elevation rms {fit.rms_m:.2f} m",
         f"drivetrain efficiency {p.bike.drivetrain_efficiency:g}, air density "

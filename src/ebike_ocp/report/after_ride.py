@@ -24,7 +24,7 @@ def plot_virtual_elevation(fit: DragFit) -> Figure:
         km = s.distance_m / 1000.0
         ax.plot(km, s.elevation_m, color="0.3", lw=1.0, label="recorded elevation")
         ax.plot(km, ve, color="tab:red", lw=1.0,
-                label=f"virtual elevation, CdA {fit.cda_m2:.3f} m², Crr {fit.crr:.4f}")
+                label=f"virtual elevation, CdA {fit.cda.value:.3f} m², Crr {fit.crr.value:.4f}")
         used = np.isfinite(ve)
         for lo, hi in _runs(~used):
             for a in (ax, ax_r):
@@ -34,9 +34,9 @@ def plot_virtual_elevation(fit: DragFit) -> Figure:
         ax.set_ylabel("elevation (m)")
         ax_r.set_ylabel("virtual - rec. (m)")
         ax_r.set_xlabel("distance (km); grey: left out (stops, braking, outliers)")
-        ax.set_title(f"{s.name}: CdA {fit.cda_m2:.3f} m² [{fit.cda_ci_m2[0]:.3f}, "
-                     f"{fit.cda_ci_m2[1]:.3f}], Crr {fit.crr:.4f} [{fit.crr_ci[0]:.4f}, "
-                     f"{fit.crr_ci[1]:.4f}] (95 %), rms {fit.rms_m:.2f} m", fontsize=9)
+        ax.set_title(f"{s.name}: CdA {fit.cda.value:.3f} m² [{fit.cda.interval(3, ', ')}], "
+                     f"Crr {fit.crr.value:.4f} [{fit.crr.interval(4, ', ')}] (95 %), "
+                     f"rms {fit.rms_m:.2f} m", fontsize=9)
         ax.legend(loc="best", fontsize=8)
     return fig
 

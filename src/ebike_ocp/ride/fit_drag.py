@@ -61,16 +61,33 @@ class RideSeries:
 
 
 @dataclass(frozen=True)
-class DragFit:
-    """The fit: CdA, m^2, and Crr, -, with standard errors and 95 % intervals (bootstrap over
-    segments), the rms misfit of the virtual elevation, m, and what was left out."""
+class Estimate:
+    """A fitted figure in its own unit, with its standard error and 95 % interval from the
+    bootstrap's draws."""
 
-    cda_m2: float
-    crr: float
-    cda_se_m2: float
-    crr_se: float
-    cda_ci_m2: tuple[float, float]
-    crr_ci: tuple[float, float]
+    value: float
+    se: float
+    ci95: tuple[float, float]
+
+    @classmethod
+    def from_draws(cls, value: float, draws: NDArray[np.float64]) -> Estimate:
+        """The estimate ``value`` with the spread of its bootstrap ``draws``."""
+        lo, hi = np.percentile(draws, [2.5, 97.5])
+        return cls(float(value), float(draws.std()), (float(lo), float(hi)))
+
+    def interval(self, digits: int, between: str = " .. ") -> str:
+        """The 95 % interval as text, ``digits`` decimals: ``0.3101 .. 0.3301``."""
+        lo, hi = self.ci95
+        return f"{lo:.{digits}f}{between}{hi:.{digits}f}"
+
+
+@dataclass(frozen=True)
+class DragFit:
+    """The fit: CdA, m^2, and Crr, -, each an :class:`Estimate` (bootstrap over segments),
+    the rms misfit of the virtual elevation, m, and what was left out."""
+
+    cda: Estimate
+    crr: Estimate
     rms_m: float
     n_segments: int
     used_s: float
@@ -84,9 +101,9 @@ class DragFit:
 
     def as_dict(self) -> dict:
         """JSON-ready figures (SI units)."""
-        return {"cda_m2": self.cda_m2, "cda_se_m2": self.cda_se_m2,
-                "cda_ci95_m2": list(self.cda_ci_m2), "crr": self.crr, "crr_se": self.crr_se,
-                "crr_ci95": list(self.crr_ci), "rms_misfit_m": self.rms_m,
+        return {"cda_m2": self.cda.value, "cda_se_m2": self.cda.se,
+                "cda_ci95_m2": list(self.cda.ci95), "crr": self.crr.value,
+                "crr_se": self.crr.se, "crr_ci95": list(self.crr.ci95), "rms_misfit_m": self.rms_m,
                 "n_segments": self.n_segments, "used_s": self.used_s,
                 "total_s": self.total_s, "excluded_s": self.excluded_s,
                 "mass_kg": self.mass_kg, "notes": self.notes}
@@ -253,13 +270,11 @@ def fit_drag(recordings: Sequence[Recording], mass_kg: float, p: Params) -> Drag
         blocks = [blk for blk, o in zip(blocks, out, strict=True) if not o]
         theta = _solve(blocks)
     draws = _bootstrap(blocks, np.random.default_rng(0))
-    lo95, hi95 = np.percentile(draws, [2.5, 97.5], axis=0)
     misfit = np.concatenate([y - x @ theta for y, x in blocks])
     notes = _statements(theta, draws, len(blocks))
     return DragFit(
-        cda_m2=float(theta[0]), crr=float(theta[1]), cda_se_m2=float(draws[:, 0].std()),
-        crr_se=float(draws[:, 1].std()), cda_ci_m2=(float(lo95[0]), float(hi95[0])),
-        crr_ci=(float(lo95[1]), float(hi95[1])), rms_m=float(np.sqrt(np.mean(misfit ** 2))),
+        cda=Estimate.from_draws(theta[0], draws[:, 0]),
+        crr=Estimate.from_draws(theta[1], draws[:, 1]), rms_m=float(np.sqrt(np.mean(misfit ** 2))),
         n_segments=len(blocks), used_s=float(sum(hi - lo for _, lo, hi in segs)),
         total_s=float(sum(s.time_s[-1] for s in series)), excluded_s=excluded,
         mass_kg=mass_kg, series=series, segments=segs,

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from ebike_ocp.params import Params, load_params
@@ -26,7 +27,8 @@ def default_variants() -> list[Variant]:
         ("baseline (90 rpm, real gears)", base, gears, AggressiveConfig()),
         ("baselines on the smooth drivetrain", base, smooth, AggressiveConfig()),
         ("70 rpm preferred cadence", load_params(base="paper-70rpm"), gears, AggressiveConfig()),
-        ("aggressive SOF_high 0.7", base, gears, AggressiveConfig(sof_high=0.7)),
+        ("aggressive SOF_high 0.7", base, gears,
+         AggressiveConfig(sof=replace(AggressiveConfig().sof, high=0.7))),
         ("battery 2 x 9.6 Ah", base.replace(battery={"capacity_ah": 19.2}), gears,
          AggressiveConfig()),
         ("battery 4.8 Ah", base.replace(battery={"capacity_ah": 4.8}), gears, AggressiveConfig()),

@@ -33,8 +33,18 @@ IDLE, ASSIST, GENERATE = "idle", "assist", "generate"
 
 
 @dataclass(frozen=True)
+class Levels:
+    """A state's three thresholds in Table III (fractions, low < med < high)."""
+
+    low: float
+    med: float
+    high: float
+
+
+@dataclass(frozen=True)
 class AggressiveConfig:
-    """Thresholds (Table III) and the levels the paper leaves open.
+    """Thresholds (Table III: ``sof`` and ``soc``, each a :class:`Levels`) and the levels the
+    paper leaves open.
 
     rider_force_n: the constant pedal force (reading: None = the force of a P_rider_max effort
     at the preferred cadence, 308 N with the defaults: "constant pedaling force to reach the
@@ -45,12 +55,8 @@ class AggressiveConfig:
     speed exceed it).
     """
 
-    sof_low: float = 0.2
-    sof_med: float = 0.45
-    sof_high: float = 0.85
-    soc_low: float = 0.25
-    soc_med: float = 0.4
-    soc_high: float = 0.95
+    sof: Levels = Levels(low=0.2, med=0.45, high=0.85)
+    soc: Levels = Levels(low=0.25, med=0.4, high=0.95)
     v_min_mps: float = 5.0
     v_max_mps: float = 14.0
     rider_force_n: float | None = None
@@ -64,8 +70,8 @@ def next_rider_state(state: str, v: float, sof: float, cfg: AggressiveConfig) ->
     """The rider's state after one step of Fig. 3."""
     at_vmax = v >= cfg.v_max_mps - cfg.v_max_tol_mps
     if state == PEDAL:
-        return REST if (at_vmax or sof > cfg.sof_high) else PEDAL
-    if (v < cfg.v_min_mps or sof < cfg.sof_low) and not at_vmax:
+        return REST if (at_vmax or sof > cfg.sof.high) else PEDAL
+    if (v < cfg.v_min_mps or sof < cfg.sof.low) and not at_vmax:
         return PEDAL
     return REST
 
@@ -75,16 +81,16 @@ def next_motor_state(
 ) -> tuple[str, str]:
     """The motor's (state, reason) after one step; ``reason`` names the rule that holds it."""
     if v >= cfg.v_max_mps - cfg.v_max_tol_mps:
-        return (GENERATE, "vmax") if soc < cfg.soc_high else (IDLE, "vmax")
+        return (GENERATE, "vmax") if soc < cfg.soc.high else (IDLE, "vmax")
     if v < cfg.v_min_mps and soc > 0.0:
         return ASSIST, "vmin"
-    if sof > cfg.sof_high and soc >= cfg.soc_med:
+    if sof > cfg.sof.high and soc >= cfg.soc.med:
         return ASSIST, "fatigue"
-    if soc < cfg.soc_low and sof <= cfg.sof_med:
+    if soc < cfg.soc.low and sof <= cfg.sof.med:
         return GENERATE, "low_soc"
-    if state == ASSIST and reason == "fatigue" and sof > cfg.sof_med and soc >= cfg.soc_low:
+    if state == ASSIST and reason == "fatigue" and sof > cfg.sof.med and soc >= cfg.soc.low:
         return ASSIST, "fatigue"
-    if state == GENERATE and reason == "low_soc" and soc < cfg.soc_med and sof <= cfg.sof_med:
+    if state == GENERATE and reason == "low_soc" and soc < cfg.soc.med and sof <= cfg.sof.med:
         return GENERATE, "low_soc"
     return IDLE, ""
 
