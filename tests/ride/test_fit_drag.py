@@ -15,7 +15,7 @@ from ebike_ocp.cli import main
 from ebike_ocp.errors import InputError
 from ebike_ocp.model import elevation_change_from_energy_m, resistance_force_n
 from ebike_ocp.params import Params, load_params
-from ebike_ocp.ride.fit_drag import fit_drag, params_for_mass, with_drag
+from ebike_ocp.ride.fit_drag import Estimate, fit_drag, params_for_mass, with_drag
 from ebike_ocp.ride.recording import read_recording
 
 from .conftest import MASS_KG, ride_file
@@ -127,3 +127,14 @@ def test_on_the_elevation_the_rider_climbed_the_fit_is_exact(century_route, tmp_
     assert abs(fit.cda.value / 0.32 - 1.0) < 0.003
     assert abs(fit.crr.value / 0.0045 - 1.0) < 0.01
     assert fit.cda.ci95[0] < 0.32 < fit.cda.ci95[1]
+
+
+def test_an_estimate_holds_its_draws_spread_and_writes_its_interval() -> None:
+    draws = np.random.default_rng(1).normal(0.32, 0.01, 4000)
+    est = Estimate.from_draws(0.321, draws)
+    assert est.value == 0.321 and est.se == pytest.approx(0.01, rel=0.05)
+    lo, hi = est.ci95
+    assert lo == pytest.approx(0.32 - 1.96 * 0.01, abs=1e-3)
+    assert hi == pytest.approx(0.32 + 1.96 * 0.01, abs=1e-3)
+    assert est.interval(3) == f"{lo:.3f} .. {hi:.3f}"
+    assert est.interval(4, ", ") == f"{lo:.4f}, {hi:.4f}"
