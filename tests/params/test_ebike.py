@@ -138,3 +138,11 @@ def test_template_of_a_class_names_the_class_sources(tmp_path: Path) -> None:
     f.write_text(params_to_toml(q))
     again = load_params(f)
     assert again.motor == q.motor and again.battery == q.battery
+
+
+def test_a_peak_lowered_below_its_rating_is_said_to_have_no_heat_limit() -> None:
+    p = Params().replace(motor={"p_motoring_max_w": 500.0})  # the paper's 800 W rating kept
+    line = describe_ebike(p)
+    assert "500 W peak (below its 800 W rating: no heat limit)" in line
+    assert "W rated" not in line
+    assert "800 W peak / 800 W rated" in describe_ebike(Params())

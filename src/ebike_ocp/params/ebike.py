@@ -327,8 +327,18 @@ def describe_ebike(p: Params) -> str:
     if m.assist_mode_names:
         mode = f", mode {m.assist_mode or 'free'}"
     wh = p.battery.open_circuit_voltage_v * p.battery.capacity_ah
-    return (f"bike {p.ebike}: {cut}, {m.p_motoring_max_w:.0f} W peak / {m.p_rated_w:.0f} W "
-            f"rated, {drive}, {regen}, {wh:.0f} Wh{mode}")
+    return (f"bike {p.ebike}: {cut}, {_power_rating(m)}, {drive}, {regen}, {wh:.0f} "
+            f"Wh{mode}")
+
+
+def _power_rating(m: Motor) -> str:
+    """The peak and the continuous rating as people quote them; a rating above the peak
+    (a peak lowered by a parameter file, its base's rating kept) is said to be so: such a
+    motor's heat never derates it (``model.motor_thermal.heat_can_bind``)."""
+    if m.p_rated_w > m.p_motoring_max_w:
+        return (f"{m.p_motoring_max_w:.0f} W peak (below its {m.p_rated_w:.0f} W rating: "
+                "no heat limit)")
+    return f"{m.p_motoring_max_w:.0f} W peak / {m.p_rated_w:.0f} W rated"
 
 
 def ebike_summary(p: Params) -> dict[str, Any]:
