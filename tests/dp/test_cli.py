@@ -84,3 +84,30 @@ def test_validation_says_plainly_whether_the_dp_beats_the_nlp():
     assert "does not beat the NLP beyond its grid error" in within
     assert "locally optimal" in within
     assert "locally optimal" in optimality_verdict(val(0.02))
+
+
+@pytest.mark.parametrize(("table", "says"), [
+    ("plan.csv", "would overwrite the result's own plan.csv"),
+    (".", "is the --out folder"),
+])
+def test_a_table_that_would_take_a_result_file_is_refused_before_any_work(
+        route_csv, tmp_path, capsys, table, says) -> None:
+    out = tmp_path / "out"
+    rc = main(["dp", str(route_csv), "--dv", "0.88", "--dsof", "0.084", "--dsoc", "0.048",
+               "--out", str(out), "--save-table", str(out / table)])
+    assert rc == 2
+    assert says in capsys.readouterr().err
+    assert not out.exists()  # nothing written (nor solved: the check comes first)
+
+
+def test_the_commit_refuses_an_extra_onto_one_of_the_sets_files(tmp_path) -> None:
+    from ebike_ocp.errors import InputError
+    from ebike_ocp.io.atomic import result_set
+
+    out = tmp_path / "out"
+    with pytest.raises(InputError, match=r"would overwrite the result's own cues\.csv"), \
+            result_set(out, extras={"table": out / "cues.csv"},
+                       extra_options={"table": "--save-table"}) as rs:
+        (rs.dir / "cues.csv").write_text("a cue sheet\n")  # a name the command did not declare
+        rs.extra("table").write_bytes(b"PK")
+    assert not out.exists()

@@ -111,6 +111,11 @@ _MaxMemory = Annotated[float, typer.Option(
                             "80 % of the memory available).")]
 
 
+#: The plan's files (report.plan_files): --save-table may not take one of their names in
+#: --out (the commit also refuses any other file of the set, such as an export's).
+_PLAN_FILES = ("plan.csv", "summary.json", "track.csv", "plan.png")
+
+
 @app.command()
 @option_groups
 def dp(
@@ -132,7 +137,7 @@ def dp(
     settings = grid.settings(soc_final=soc_final, max_memory_mb=max_memory_mb)
     extras = {"table": save_table} if save_table is not None else {}
     with result_set(out, extras=extras, extra_options={"table": "--save-table"},
-                    command="dp") as rs:
+                    command="dp", result_files=_PLAN_FILES) as rs:
         params, rider_spec = inputs.params_and_rider()
         echo_inputs(params, RideGoal(soc_final=soc_final), rider_spec)
         day = plan_run.read(inputs.load_route(), params)

@@ -21,7 +21,7 @@ import shutil
 import signal
 import tempfile
 import threading
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -221,8 +221,10 @@ class ResultSet:
     """
 
     def __init__(self, target: str | os.PathLike, *, extras: Mapping[str, str | os.PathLike]
-                 | None = None, command: str = "", manifest: str = MANIFEST_NAME) -> None:
+                 | None = None, command: str = "", manifest: str = MANIFEST_NAME,
+                 extra_options: Mapping[str, str] | None = None) -> None:
         self.target = Path(target)
+        self.extra_options = dict(extra_options or {})  # an extra's flag, for errors
         self.manifest = manifest  # the file listing this set's files (manifest_name)
         self.extras = {k: Path(v) for k, v in (extras or {}).items()}
         self.command = command
@@ -296,6 +298,9 @@ class ResultSet:
         """Swap the staged set in (see the class docstring); InputError if that fails."""
         staged = self.dir
         files = _files_under(staged)
+        for key, final in self.extras.items():  # an extra may not replace the set's own file
+            check_extra_path(final, self.target, self.extra_options.get(key, key), "--out",
+                             [self.manifest, *(str(f) for f in files)])
         (staged / self.manifest).write_text(
             json.dumps(self._manifest(files), indent=2) + "\n", encoding="utf-8")
         _apply_umask(staged / self.manifest)
@@ -387,6 +392,30 @@ class ResultSet:
             self._created_dirs.clear()
 
 
+def _inside(path: Path, folder: Path) -> Path | None:
+    """``path`` relative to ``folder`` if it is the folder or lies in it, else None."""
+    where, top = path.resolve(), folder.resolve()
+    if where == top:
+        return Path(".")
+    return where.relative_to(top) if top in where.parents else None
+
+
+def check_extra_path(path: Path, out_dir: Path, flag: str, option: str,
+                     taken: Iterable[str]) -> None:
+    """Raise InputError if the extra file ``path`` (one that may live outside the result
+    folder, ``--save-table``) is the folder ``out_dir`` itself or would overwrite one of the
+    result's own files there (``taken``: their names relative to the folder, the manifest
+    always among them)."""
+    rel = _inside(path, out_dir)
+    if rel is None:
+        return
+    if rel == Path("."):
+        raise InputError(f"{flag} {path}: is the {option} folder, not a file in it")
+    if str(rel) in set(taken):
+        raise InputError(f"{flag} {path}: would overwrite the result's own {rel} in the "
+                         f"{option} folder; give another name")
+
+
 @contextlib.contextmanager
 def result_set(
     out_dir: str | os.PathLike,
@@ -396,8 +425,11 @@ def result_set(
     extra_options: Mapping[str, str] | None = None,
     command: str = "",
     manifest: str = MANIFEST_NAME,
+    result_files: Iterable[str] = (),
 ) -> Iterator[ResultSet]:
     """Check the output paths now, yield a :class:`ResultSet`, commit it if the block succeeds.
+    ``result_files``: the names the command will write into the folder, as far as it knows
+    them before the work (an extra file may not take one; the commit checks again).
 
     Use it around the whole run so that a folder that cannot be written is refused before any
     work. On an exception (Ctrl-C and SIGTERM included) nothing is written and no temporary
@@ -405,8 +437,11 @@ def result_set(
     """
     check_output_dir(out_dir, option=option)
     for key, path in (extras or {}).items():
-        check_output_file(path, option=(extra_options or {}).get(key, key))
-    rs = ResultSet(out_dir, extras=extras, command=command, manifest=manifest)
+        flag = (extra_options or {}).get(key, key)
+        check_output_file(path, option=flag)
+        check_extra_path(Path(path), Path(out_dir), flag, option, [manifest, *result_files])
+    rs = ResultSet(out_dir, extras=extras, command=command, manifest=manifest,
+                   extra_options=extra_options)
     try:
         yield rs
         rs.commit()
