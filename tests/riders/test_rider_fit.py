@@ -213,3 +213,14 @@ def test_a_lower_bound_p_max_is_not_below_the_files_best_5_s() -> None:
     assert label == "lower bound"
     assert fit.model_w[0] >= fit.mmp_w[0] - 0.5 and fit.rider.p_max_w >= fit.mmp_w[0]
     assert "raised from the fit's" in why
+
+
+def test_w_prime_beside_a_lower_bound_cp_is_not_determined_not_a_lower_bound() -> None:
+    """The indoor file holds no maximal effort of 3-20 min: CP is a lower bound, and the W'
+    fitted with it came out high (41 kJ, above trained riders' 10-30 kJ), so calling it a
+    lower bound would say the opposite of what it is."""
+    fit = fit_rider([read_activity(INDOOR)])
+    assert fit.labels["cp_w"][0] == "lower bound"
+    label, why = fit.labels["w_prime_j"]
+    assert label == "not determined" and "too high or too low" in why
+    assert not any("W' are lower bounds" in s for s in fit.statements)

@@ -28,9 +28,10 @@ def fit_command(
         "in the file."),
 ) -> None:
     """Fit CP, W' and P_max to the files' mean-maximal power (5 s-30 min; the long-ride term
-    assumed); print each figure as fitted, lower bound or assumed with the reason, beside the
-    files' own FTP and weight; write the rider file and figure. A fit on a bound, with an rms
-    over 5 %, or from files that disagree is refused (exit 3) unless --force."""
+    assumed); print each figure as fitted, lower bound, not determined or assumed with the
+    reason, beside the files' own FTP and weight; write the rider file and figure. A fit on a
+    bound, with an rms over 5 %, or from files that disagree is refused (exit 3) unless
+    --force."""
     from ebike_ocp.errors import InfeasibleError
     from ebike_ocp.report.rider_fit import plot_rider_fit
     from ebike_ocp.riders.activity import read_activity

@@ -353,7 +353,7 @@ def rider_to_toml(spec: RiderSpec, *, comments: Mapping[str, str] | None = None)
     if spec.notes:
         lines.append("notes = [" + ", ".join(json.dumps(n) for n in spec.notes) + "]")
     own = {k: v for k, v in spec.sources.items() if k in _CP_FIELDS}
-    if own:  # loaded back as each figure's source (what it is: fitted, lower bound, assumed)
+    if own:  # loaded back as each figure's source (fitted, lower bound, not determined, assumed)
         lines.append("[rider.sources]")
         lines += [f"{k} = {json.dumps(v)}" for k, v in own.items()]
     return "\n".join(lines) + "\n"

@@ -12,10 +12,10 @@ to 20-30 min): past it the MMP of ordinary rides shows pacing and stops, not the
 The long-ride term A is **assumed** (the durable-power value of the presets, docs/model.md): a
 long easy ride cannot tell fatigue from pacing. The MMP curve bounds the rider's curve from
 below, equal to it only where the files hold a maximal effort, so each figure is labelled
-``fitted``, ``lower bound`` or ``assumed`` with its reason (:attr:`RiderFit.labels`), and a fit
-that cannot be trusted has its reasons in :attr:`RiderFit.refusals` (on a bound of the fit, rms
-over :data:`RMS_LIMIT_PCT`, or files that disagree); the CLI refuses it (exit 3) without
-``--force``.
+``fitted``, ``lower bound``, ``not determined`` or ``assumed`` with its reason
+(:attr:`RiderFit.labels`), and a fit that cannot be trusted has its reasons in
+:attr:`RiderFit.refusals` (on a bound of the fit, rms over :data:`RMS_LIMIT_PCT`, or files that
+disagree); the CLI refuses it (exit 3) without ``--force``.
 """
 
 from __future__ import annotations
@@ -61,6 +61,9 @@ _LO = np.array([30.0, 500.0, 60.0])  # the box the fit may roam: CP, W', P_max
 _HI = np.array([700.0, 100000.0, 3000.0])
 _NAMES = ("cp_w", "w_prime_j", "p_max_w")
 FITTED, LOWER_BOUND, ASSUMED = "fitted", "lower bound", "assumed"
+#: A figure the files cannot fix either way (W' beside a CP that is only a lower bound: the
+#: curve's long end fitted low lets W' come out high, as 41 kJ did on a 38-min trainer ride)
+NOT_DETERMINED = "not determined"
 
 
 @dataclass
@@ -74,7 +77,7 @@ class RiderFit:
     std_errors: dict[str, float]  # one standard error of each fitted parameter (same units)
     maximal_efforts: bool
     statements: list[str] = field(default_factory=list)
-    # field -> (FITTED | LOWER_BOUND | ASSUMED, the reason)
+    # field -> (FITTED | LOWER_BOUND | NOT_DETERMINED | ASSUMED, the reason)
     labels: dict[str, tuple[str, str]] = field(default_factory=dict)
     refusals: list[str] = field(default_factory=list)  # why the fit should not be used
     decline_fitted: bool = False  # A is always assumed (module docstring)
@@ -297,8 +300,10 @@ def _assess(fit: RiderFit, activities: Sequence[Activity]) -> list[str]:
         why = (f"the files hold no maximal effort between 3 and 20 min (best 3 min {p3:.0f} W, "
                f"best 20 min {p20:.0f} W)")
         labels["cp_w"] = (LOWER_BOUND, f"{why}: CP is a lower bound")
-        labels["w_prime_j"] = (LOWER_BOUND, f"{why}: W' is not determined")
-        out.append(f"{why}: CP and W' are lower bounds. Ride a 3-min and a 12-min all-out "
+        labels["w_prime_j"] = (NOT_DETERMINED, f"{why}: with CP only a lower bound, W' may "
+                                               "come out too high or too low")
+        out.append(f"{why}: CP is a lower bound and W' is not determined. Ride a 3-min and "
+                   "a 12-min all-out "
                    "effort (a CP test) to fit yourself")
     else:
         labels["cp_w"] = (FITTED, f"efforts from 3 to 20 min in the files ({p3:.0f} W, "
