@@ -28,6 +28,17 @@ def test_params_template_is_the_chosen_rider_on_the_chosen_bike(
     # (the ignore below: p.motor is a MotorParameters: the e-bike's is a Motor)
     assert p.motor.assist_cutoff_kmh == 25.0  # type: ignore[attr-defined]
     capsys.readouterr()
+
+
+def test_params_template_gives_the_chosen_riders_own_sources(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """The elite's figures with the elite's sources, not the trained amateur's defaults'."""
+    assert main(["params", "--rider", "elite"]) == 0
+    rider = capsys.readouterr().out.split("[rider]")[1].split("\n[")[0]
+    cp_line = next(line for line in rider.splitlines() if line.startswith("cp_w"))
+    assert cp_line.startswith("cp_w = 400.0") and "Leo et al. 2022" in cp_line
+    assert "trained-amateur" not in rider
+    assert "late_decline_w = 124.0  # assumption: the late drop B = 0.31 x CP" in rider
     assert main(["params", "--rider", "paper"]) == 0
     assert "cp_w" not in capsys.readouterr().out
     assert main(["params", "--rider", "nobody"]) == 2

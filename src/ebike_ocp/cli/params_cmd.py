@@ -33,8 +33,8 @@ def params_command(
     (the rider of --rider, else the commands' default rider, else that of --params)."""
     if out is not None:
         check_output_file(out, "--out")
-    params, _ = resolve_rider_params(params_file, rider, base=base, ebike=ebike)
-    text = params_to_toml(params)
+    params, spec = resolve_rider_params(params_file, rider, base=base, ebike=ebike)
+    text = params_to_toml(params, rider_sources=spec.sources)
     if out is None:
         typer.echo(text, nl=False)
     else:

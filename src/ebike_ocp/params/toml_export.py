@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Mapping
 
 from ebike_ocp.params.parameter_set import Params
 
@@ -17,8 +18,10 @@ def _toml_value(value: object) -> str:
     return json.dumps(value)
 
 
-def params_to_toml(p: Params) -> str:
-    """Every field of ``p`` as TOML, each with its source as a comment; round-trips."""
+def params_to_toml(p: Params, rider_sources: Mapping[str, str] | None = None) -> str:
+    """Every field of ``p`` as TOML, each with its source as a comment; round-trips.
+    ``rider_sources``: the sources of the rider ``p`` rides with (``RiderSpec.sources``: by
+    field, or ``"all"`` for every field), in place of the rider section's defaults'."""
     from ebike_ocp.params.ebike import EBIKE_CLASSES
 
     ebike = EBIKE_CLASSES.get(p.ebike)
@@ -43,5 +46,7 @@ def params_to_toml(p: Params) -> str:
                 same = getattr(comp, f.name) == getattr(getattr(ebike, section.name), f.name)
                 source = ebike.sources.get(f"{section.name}.{f.name}", source) if same else (
                     "override of the e-bike class")
+            if section.name == "rider" and rider_sources:
+                source = rider_sources.get(f.name, rider_sources.get("all", source))
             lines.append(f"{f.name} = {_toml_value(getattr(comp, f.name))}  # {source}")
     return "\n".join(lines) + "\n"
