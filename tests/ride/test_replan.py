@@ -63,6 +63,29 @@ def test_the_rest_continues_the_routes_distances(replan: Path, partial) -> None:
     assert track["distance_m"].iloc[0] == 0.0
 
 
+def test_the_rests_intensity_is_against_the_riders_ftp_not_the_refit(replan: Path) -> None:
+    """The rest's rider is refitted to continue his long-ride decline (a lower CP at the
+    rest's start); his FTP, and IF, TSS and the cue sheet's % CP with it, stay his own."""
+    s = json.loads((replan / "summary.json").read_text())
+    refit_cp = s["from_ride"]["decline"]["fitted_cp_w"]
+    assert s["params"]["rider"]["cp_w"] == pytest.approx(refit_cp) and refit_cp < 260.0
+    assert s["rider"]["ftp_w"] == 260.0  # the trained amateur's CP = FTP
+    assert s["intensity"]["intensity_factor"] == pytest.approx(s["np_w"] / 260.0)
+    from ebike_ocp.export.cues import threshold_power
+
+    assert threshold_power(s) == (260.0, "CP")
+
+
+def test_an_intensity_goal_on_the_rest_divides_by_the_riders_ftp(
+        partial, short_climb_csv: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rest-if"
+    assert main(["optimize", str(short_climb_csv), "--from-ride", str(partial[2]), "--soc",
+                 "0.4", "--dx", "250", "--target-if", "0.7", "--out", str(out), "-q"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    goal = s["intensity_goal"]
+    assert goal["ftp_w"] == 260.0 and goal["intensity_factor"] <= 0.7 * (1 + 1e-4)
+
+
 def test_sof_is_the_models_w_balance_of_the_rides_power(partial) -> None:
     route, ride, path = partial[0], partial[1], partial[2]
     p, _ = resolve_rider_params(None, None)  # the default rider: critical power

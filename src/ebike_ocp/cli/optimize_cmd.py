@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -117,6 +118,7 @@ def optimize(
         if assist_mode is not None:
             params = params.replace(motor={"assist_mode": assist_mode})
         echo_inputs(params, goal, rider_spec)
+        goal = _with_riders_ftp(goal, params, from_ride)  # before a refit of the rider
         rte, params, ride, whole = _start_from(inputs.load_route(), params, from_ride, soc)
         day = plan_run.read(rte, params)
         check_nlp_budget(rte.total_distance_m, settings.dx_m, settings.degree,
@@ -133,6 +135,19 @@ def optimize(
         files = day.write(plan, windy, rs.dir, rider_spec, params, route=rte)
     _report(files.summary, ride)
     files.echo(rs.final)
+
+
+def _with_riders_ftp(goal: Any, params: Any, from_ride: Path | None) -> Any:
+    """``goal`` with its intensity bounds divided by the rider's FTP (of ``params``, before
+    --from-ride refits the rider to continue his long-ride decline: a lower CP at the rest's
+    start, the same rider and FTP); unchanged without --from-ride or intensity bounds."""
+    caps = goal.intensity
+    if from_ride is None or caps is None or not caps.active:
+        return goal
+    from ebike_ocp.plan.goal import intensity_ftp_w
+
+    return dataclasses.replace(goal, intensity=dataclasses.replace(
+        caps, ftp_w=intensity_ftp_w(params)))
 
 
 def _start_from(rte: Any, params: Any, from_ride: Path | None, soc: float | None

@@ -75,7 +75,15 @@ def target_w(power_w: float) -> int:
 
 
 def threshold_power(summary: dict[str, Any]) -> tuple[float, str] | None:
-    """(threshold power W, 'CP' or 'FTP') from the plan's rider parameters, or None."""
+    """(threshold power W, 'CP' or 'FTP') from the plan's rider, or None: a critical-power
+    rider's FTP (= CP, summary.json's ``rider.ftp_w``: his own, also on the rest of a ride,
+    whose parameters hold a CP refitted to continue the long-ride decline), else the rider
+    parameters' threshold."""
+    block = summary.get("rider") or {}
+    ftp = block.get("ftp_w")
+    if (block.get("model") == "critical-power" and isinstance(ftp, int | float)
+            and math.isfinite(ftp) and ftp > 0):
+        return float(ftp), "CP"
     rider = (summary.get("params") or {}).get("rider") or {}
     for key, label in THRESHOLD_KEYS:
         value = rider.get(key)

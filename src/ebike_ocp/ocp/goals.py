@@ -306,7 +306,7 @@ def _with_intensity(route: Route, params: Params, settings: OcpSettings, goal: R
     target time too fast for them)."""
     caps = goal.intensity
     assert caps is not None
-    ftp = intensity_ftp_w(params)
+    ftp = intensity_ftp_w(params, caps)
     report = intensity_report(caps, base.plan.table, ftp)
     if report["ok"]:  # NP, IF and TSS on the 1-s grid already within the bounds
         base.plan.summary["goal"] = goal.to_dict()
@@ -378,7 +378,7 @@ def _intensity_result(route: Route, params: Params, settings: OcpSettings, goal:
     bounds) if it did not converge."""
     caps = goal.intensity
     assert caps is not None
-    ftp = intensity_ftp_w(params)
+    ftp = intensity_ftp_w(params, caps)
     s = result.plan.summary
     s["intensity_calibrations"] = calibrations
     f0 = base.plan.summary

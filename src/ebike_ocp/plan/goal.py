@@ -48,6 +48,10 @@ class IntensityGoal:
     tss_max: float | None = None
     easy_start_s: float | None = None
     easy_start_share: float = EASY_START_SHARE
+    #: the FTP the bounds divide by, W; None: the rider's (:func:`intensity_ftp_w`). Set for
+    #: the rest of a ride (``--from-ride``), whose rider is refitted to continue his
+    #: long-ride decline (a lower CP at its own start) while his FTP stays his.
+    ftp_w: float | None = None
 
     def __post_init__(self) -> None:
         if self.if_max is not None and not (math.isfinite(self.if_max)
@@ -294,11 +298,14 @@ def parse_duration(text: str, *, option: str = "goal.target_time_s",
     return total
 
 
-def intensity_ftp_w(p: Any) -> float:
-    """The FTP an intensity goal divides by, W (the FTP summary.json's IF and TSS use:
-    :func:`ebike_ocp.riders.summary.rider_ftp_w`); InputError for a rider without one."""
+def intensity_ftp_w(p: Any, goal: IntensityGoal | None = None) -> float:
+    """The FTP an intensity goal divides by, W: the goal's own (``goal.ftp_w``) or the rider's
+    (the FTP summary.json's IF and TSS use: :func:`ebike_ocp.riders.summary.rider_ftp_w`);
+    InputError for a rider without one."""
     from ebike_ocp.riders.summary import rider_ftp_w
 
+    if goal is not None and goal.ftp_w is not None:
+        return goal.ftp_w
     ftp = rider_ftp_w(p)
     if ftp is None:
         raise InputError("goal.intensity.if_max, goal.intensity.tss_max and "

@@ -37,7 +37,9 @@ def rider_summary(spec: RiderSpec, p: Params, ride_s: float) -> dict[str, Any]:
     out["parameters"] = {k: (list(v) if isinstance(v, tuple) else v)
                          for k, v in p.to_dict()["rider"].items() if k != "model"}
     out["power_duration"] = power_duration_pairs(p, ride_s)
-    ftp = rider_ftp_w(p)
+    # the rider's FTP: the spec's rider, the same as ``p``'s but for the rest of a ride,
+    # whose rider is refitted to continue the long-ride decline (ebike_ocp.ride.replan)
+    ftp = rider_ftp_w(spec.apply(p))
     if ftp is not None:
         out["ftp_w"], out["ftp_source"] = ftp
     return out
