@@ -12,7 +12,7 @@ from ebike_ocp.cli import main
 from ebike_ocp.errors import InputError
 from ebike_ocp.model.fatigue import sustainable_pedal_force_n
 from ebike_ocp.params import Params
-from ebike_ocp.params.cp_rider import CpRider
+from ebike_ocp.params.cp_rider import MAX_CP_W_PER_KG, MAX_PEAK_W_PER_KG, CpRider
 from ebike_ocp.params.riders import (
     CRITICAL_POWER,
     FORCE_FATIGUE,
@@ -64,9 +64,14 @@ def test_rider_file_round_trip_property(cp: float, w: float, over: float, mass: 
     rider = CpRider(cp_w=cp, w_prime_j=w, p_max_w=cp + over, mass_kg=mass,
                      decline_w=a * cp)
     spec = RIDER_PRESETS["elite"].__class__(name="x", model=CRITICAL_POWER, cp=rider)
+    human = cp / mass <= MAX_CP_W_PER_KG and (cp + over) / mass <= MAX_PEAK_W_PER_KG
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "x.toml"
         path.write_text(rider_to_toml(spec))
+        if not human:  # beyond any human per kilogram: refused, naming the figure
+            with pytest.raises(InputError, match="W/kg"):
+                load_rider_file(path)
+            return
         back = load_rider_file(path).cp
     for key, value in rider.to_dict().items():
         assert getattr(back, key) == pytest.approx(value, abs=0.051)
@@ -114,6 +119,11 @@ BAD_FILES = {
     "bad model": ('[rider]\nmass_kg = 70\ncp_w = 250\nmodel = "magic"\n', "rider.model"),
     "not TOML": ("[rider\nmass_kg = 70\n", "not valid TOML"),
     "extra section": ("[rider]\nmass_kg = 70\ncp_w = 250\n[bike]\nmass_kg = 20\n", "bike"),
+    # per kilogram beyond any human: 13 W/kg of CP, a 5-s peak of 50 W/kg
+    "superhuman CP": ("[rider]\nmass_kg = 50\ncp_w = 650\np_max_w = 1200\n",
+                      "rider.cp_w = 650 W is 13.0 W/kg"),
+    "superhuman peak": ("[rider]\nmass_kg = 60\ncp_w = 300\np_max_w = 3000\n",
+                        "rider.p_max_w = 3000 W is 50.0 W/kg"),
 }
 
 
@@ -136,3 +146,19 @@ def test_unknown_rider_name_and_missing_file_exit_2(capsys: pytest.CaptureFixtur
     assert "trained-amateur" in capsys.readouterr().err  # lists the presets
     assert main(["rider", "show", "/nonexistent/me.toml"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_a_parameter_files_superhuman_rider_is_refused_and_the_best_humans_load(
+        tmp_path: Path) -> None:
+    from ebike_ocp.errors import InputError
+    from ebike_ocp.params import load_params
+
+    bad = tmp_path / "p.toml"
+    bad.write_text('[rider]\nmodel = "critical-power"\nmass_kg = 50\ncp_w = 650\n'
+                   'w_prime_j = 40000\np_max_w = 2500\n')
+    with pytest.raises(InputError, match=r"rider\.cp_w = 650 W is 13\.0 W/kg"):
+        load_params(bad)
+    best = tmp_path / "best.toml"  # a world-class 6.4 W/kg CP and a 24 W/kg sprint load
+    best.write_text('[rider]\nmodel = "critical-power"\nmass_kg = 68\ncp_w = 435\n'
+                    'w_prime_j = 25000\np_max_w = 1630\n')
+    assert load_params(best).rider.cp_w == 435.0  # type: ignore[attr-defined]  # a CpRider

@@ -152,3 +152,27 @@ def validate_cp_rider(r: CpRider, origin: str = "rider") -> None:
             f"{origin}.decline_w ({r.decline_w:g}) is too large: at most "
             f"{MAX_DECLINE_PER_CP:g} x {origin}.cp_w = {MAX_DECLINE_PER_CP * r.cp_w:.1f} W"
         )
+
+
+#: The most a human rider's figures reach per kilogram of body mass: CP above 7 W/kg is beyond
+#: the world's best (professional road cyclists 5.5-6.4 W/kg: Leo et al. 2022, Eur J Appl
+#: Physiol 122:301-316), a 5-s peak above 30 W/kg beyond track sprinters' (about 24-25 W/kg
+#: world class: Allen & Coggan 2010, power profile table). A rider file beyond them is a typo
+#: or a unit slip (a plan for it would ask a human for what no human holds).
+MAX_CP_W_PER_KG = 7.0
+MAX_PEAK_W_PER_KG = 30.0
+
+
+def check_humanly_possible(r: CpRider, origin: str = "rider") -> None:
+    """InputError if a user's rider ``r`` (a rider file, a parameter file's [rider] table)
+    holds more power per kilogram than any human (:data:`MAX_CP_W_PER_KG`,
+    :data:`MAX_PEAK_W_PER_KG`). Not in :func:`validate_cp_rider`: a disturbed plant rider
+    (an MPC scenario's MVC +20 % on the elite) may go past them on purpose."""
+    for name, value, top in (("cp_w", r.cp_w, MAX_CP_W_PER_KG),
+                             ("p_max_w", r.p_max_w, MAX_PEAK_W_PER_KG)):
+        per_kg = value / r.mass_kg
+        if per_kg > top:
+            raise InputError(
+                f"{origin}.{name} = {value:g} W is {per_kg:.1f} W/kg at {origin}.mass_kg = "
+                f"{r.mass_kg:g} kg: beyond any human (at most {top:g} W/kg)")
+

@@ -23,6 +23,7 @@ from ebike_ocp.params.components import (
     Rider,
     RiderParameters,
 )
+from ebike_ocp.params.cp_rider import CpRider, check_humanly_possible
 from ebike_ocp.params.toml_file import read_toml
 
 # The sections whose implementation is chosen by a ``model`` name, and their registries.
@@ -325,4 +326,10 @@ def load_params(path: str | Path | None = None, *, base: str | Params = "paper")
             raise InputError(f"{path}: 'ebike' must name an e-bike class or file, got {spec!r}")
         near = path.parent / spec
         params = load_ebike(near if near.suffix.lower() == ".toml" else spec).apply(params)
-    return _apply_overrides(params, data, origin=str(path))
+    out = _apply_overrides(params, data, origin=str(path))
+    if "rider" in data and isinstance(out.rider, CpRider):  # the file's own rider
+        try:
+            check_humanly_possible(out.rider)
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from None
+    return out

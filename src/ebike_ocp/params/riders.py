@@ -17,7 +17,7 @@ from typing import Any
 
 from ebike_ocp.errors import InputError, named
 from ebike_ocp.params.components import RIDER_PARAMETER_CLASSES, Rider
-from ebike_ocp.params.cp_rider import CpRider
+from ebike_ocp.params.cp_rider import CpRider, check_humanly_possible
 from ebike_ocp.params.parameter_set import Params
 
 CRITICAL_POWER = "critical-power"  # the rider model names of model/rider.py's registry
@@ -331,9 +331,11 @@ def _make_cp_rider(values: Mapping[str, Any], origin: str) -> CpRider:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise InputError(f"{origin}: rider.{key} must be a number, got {value!r}")
     try:
-        return CpRider(**{k: float(v) for k, v in values.items()})
+        rider = CpRider(**{k: float(v) for k, v in values.items()})
+        check_humanly_possible(rider)
     except InputError as exc:
         raise InputError(f"{origin}: {exc}") from None
+    return rider
 
 
 def rider_to_toml(spec: RiderSpec, *, comments: Mapping[str, str] | None = None) -> str:
