@@ -112,5 +112,6 @@ def test_polar_night_and_day() -> None:
         start = resolve_start(parse_start_spec(f"{date}T12:00+01:00"), None)
         day = daylight_at(*svalbard, start)
         assert day.polar == polar and day.sunrise is None
-    night = daylight_at(*svalbard, resolve_start(parse_start_spec("2027-12-21T12:00Z"), None))
-    assert night.dark_from_s(start, 3600.0) == 0.0
+    night = resolve_start(parse_start_spec("2027-12-21T12:00Z"), None)
+    (span,) = daylight_at(*svalbard, night).dark_spans(night, 3600.0)
+    assert (span.begin_s, span.end_s) == (0.0, 3600.0)

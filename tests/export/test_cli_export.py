@@ -179,6 +179,22 @@ def test_a_december_afternoon_start_is_flagged_for_sunset(
     assert code == 0 and "dark" not in (plan_dir / "cues.md").read_text().lower()
 
 
+@pytest.mark.parametrize("start", ["2027-05-10T07:30+02:00", "2027-05-10T07:30Z"])
+def test_a_start_in_another_offset_is_one_warning_in_the_routes_zone(
+        climb_plan_dir: Path, tmp_path: Path, capsys, start: str) -> None:
+    """07:30+02:00 (or Z) in California is the evening (or night) before there: cues.md says
+    once that the whole ride is in the dark, with Pacific clock times, not "ends before
+    sunrise (15:05)" and "ends 29 min after sunset (05:08)" together."""
+    code, _, _ = run(["export", str(climb_plan_dir), "--start", start, "-f", "gpx", "-q",
+                      "--out", str(tmp_path / "e")], capsys)
+    assert code == 0
+    md = (tmp_path / "e" / "cues.md").read_text()
+    dark = [line for line in md.splitlines() if "dark:" in line]
+    assert len(dark) == 1 and "the whole ride is in the dark" in dark[0], dark
+    assert "after sunset (20:08 America/Los_Angeles)" in dark[0]
+    assert "15:05" not in md and "05:08" not in md
+
+
 def test_exports_beside_a_plan_do_not_outlive_it(tmp_path: Path, capsys,
                                                 short_climb_csv: Path) -> None:
     """`export PLAN_DIR` lists its files in the folder's result set: a new plan written there

@@ -1,13 +1,17 @@
 """Warnings for a ride planned to start before sunrise or to end after sunset, naming the
-section (and the kilometre) where the dark begins or ends."""
+section (and the kilometre) where the dark begins or ends: one statement per stretch of the
+ride in the dark (:meth:`ebike_ocp.day.Daylight.dark_spans`), its clock times those of the
+route's time zone."""
 
 from __future__ import annotations
 
+import datetime as dt
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
+    from ebike_ocp.day import Daylight, RideStart
     from ebike_ocp.export.cues import CueSheet
 
 
@@ -20,26 +24,60 @@ def _where(sheet: CueSheet, elapsed_s: float) -> str:
             f"at km {km:.1f}")
 
 
+def span_text(seconds: float) -> str:
+    """'under a minute', '29 min', '2 h 50 min', '3 h' (to the nearest minute)."""
+    m = round(abs(seconds) / 60.0)
+    if m == 0:
+        return "under a minute"
+    if m < 60:
+        return f"{m} min"
+    return f"{m // 60} h" + (f" {m % 60} min" if m % 60 else "")
+
+
+def _clock(day: Daylight, start: RideStart, when: dt.datetime) -> str:
+    """'20:09' in the route's zone, with the zone's name when the sheet's clock is another."""
+    text = f"{when.astimezone(day.tz):%H:%M}"
+    return text if day.zone == start.zone else f"{text} {day.zone}"
+
+
 def darkness_notes(sheet: CueSheet) -> list[str]:
-    """One line per warning (none for a ride in daylight, or without a start and position)."""
+    """One line per stretch of the ride in the dark (none for a ride in daylight, or without
+    a start and position)."""
     day, start = sheet.daylight, sheet.start
     if day is None or start is None or not sheet.sections:
         return []
-    date = start.time.date().isoformat()
-    if day.polar == "polar night":
-        return [f"dark: the sun does not rise at the route on {date}; the whole ride is in "
-                "the dark"]
+    total = sheet.travel_time_s
+    t0 = start.time.astimezone(dt.UTC)
+    t1 = t0 + dt.timedelta(seconds=total)
     notes = []
-    before_s = day.dark_before_s(start)
-    if before_s > 0.0 and day.sunrise is not None:
-        if before_s >= sheet.travel_time_s:
-            notes.append(f"dark: the ride ends before sunrise ({day.sunrise:%H:%M}); all of "
-                         "it is in the dark")
-        else:
-            notes.append(f"dark: starts {before_s / 60:.0f} min before sunrise "
-                         f"({day.sunrise:%H:%M}); daylight from {_where(sheet, before_s)}")
-    after_s = day.dark_from_s(start, sheet.travel_time_s)
-    if after_s is not None and day.sunset is not None:
-        notes.append(f"dark: ends {(sheet.travel_time_s - after_s) / 60:.0f} min after sunset "
-                     f"({day.sunset:%H:%M}); darkness begins in {_where(sheet, after_s)}")
+    for span in day.dark_spans(start, total):
+        dusk, dawn = span.sunset, span.sunrise
+        if span.begin_s <= 0.0 and span.end_s >= total:  # all of it
+            if dusk is None and dawn is None:
+                notes.append(f"dark: the sun does not rise at the route on "
+                             f"{day.local_date(start).isoformat()}; the whole ride is in the dark")
+                continue
+            parts = []
+            if dusk is not None:
+                parts.append(f"starts {span_text((t0 - dusk).total_seconds())} after sunset "
+                             f"({_clock(day, start, dusk)})")
+            if dawn is not None:
+                parts.append(f"ends {span_text((dawn - t1).total_seconds())} before sunrise "
+                             f"({_clock(day, start, dawn)})")
+            notes.append("dark: the whole ride is in the dark: it " + " and ".join(parts))
+        elif span.begin_s <= 0.0:  # starts in the dark, daylight comes
+            rise = f" ({_clock(day, start, dawn)})" if dawn is not None else ""
+            notes.append(f"dark: starts {span_text(span.end_s)} before sunrise{rise}; "
+                         f"daylight from {_where(sheet, span.end_s)}")
+        elif span.end_s >= total:  # ends in the dark
+            set_ = f" ({_clock(day, start, dusk)})" if dusk is not None else ""
+            notes.append(f"dark: ends {span_text(total - span.begin_s)} after sunset{set_}; "
+                         f"darkness begins in {_where(sheet, span.begin_s)}")
+        else:  # a night within the ride
+            set_ = f" ({_clock(day, start, dusk)})" if dusk is not None else ""
+            rise = f" ({_clock(day, start, dawn)})" if dawn is not None else ""
+            notes.append(f"dark: {span_text(span.end_s - span.begin_s)} in the dark, from "
+                         f"sunset{set_} to sunrise{rise}: darkness begins in "
+                         f"{_where(sheet, span.begin_s)}, daylight from "
+                         f"{_where(sheet, span.end_s)}")
     return notes
