@@ -144,6 +144,31 @@ def test_bad_start_is_refused_before_any_work(tmp_path: Path, capsys,
     assert "Traceback" not in err
 
 
+def test_export_refuses_a_local_start_on_a_plan_without_positions(tmp_path: Path,
+                                                                   capsys) -> None:
+    """A plan without positions has no time zone: `export --start 07:30` (or a dated local
+    time) is refused as `optimize --start 07:30` is (one line, exit 2, nothing written), not
+    read in UTC; an explicit offset is taken."""
+    route = tmp_path / "nopos.csv"
+    route.write_text("distance_m,elevation_m\n0,100\n1000,120\n2000,150\n3000,140\n")
+    plan = tmp_path / "plan"
+    assert run(["optimize", str(route), "--out", str(plan), "-q"], capsys)[0] == 0
+    refusals = []
+    for start in ("07:30", "2027-05-10T07:30"):
+        code, out, err = run(["export", str(plan), "--start", start, "-f", "zwo", "-q",
+                              "--out", str(tmp_path / "e")], capsys)
+        assert code == 2 and not (tmp_path / "e").exists(), (start, out, err)
+        assert len(err.strip().splitlines()) == 1 and "give the UTC offset" in err
+        assert "Traceback" not in err
+        refusals.append(err.replace(start, "START"))
+    code, _, opt_err = run(["optimize", str(route), "--start", "07:30", "--out",
+                            str(tmp_path / "o"), "-q"], capsys)
+    assert code == 2 and opt_err.replace("07:30", "START") == refusals[0]  # the one rule
+    code, out, _ = run(["export", str(plan), "--start", "2027-05-10T07:30Z", "-f", "zwo",
+                        "--out", str(tmp_path / "e")], capsys)
+    assert code == 0 and "start Mon 2027-05-10 07:30 (UTC+00:00)" in out
+
+
 def test_dated_start_in_the_routes_zone_in_the_summary(climb_plan_dir: Path) -> None:
     """`optimize mt-tam-climb --start 07:30`: today at 07:30 in California, the finish the
     travel time later, sunrise before sunset on that date, all with the zone's offset."""

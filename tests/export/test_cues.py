@@ -112,8 +112,17 @@ def test_bad_start_times_are_refused(text: str) -> None:
         parse_start(text)
 
 
+def test_a_local_start_needs_the_plans_position() -> None:
+    """Without positions there is no zone to read a local time in: refused, not taken as UTC."""
+    for text in ("07:30", "2027-05-10T07:30"):
+        with pytest.raises(InputError, match=r"no positions; give the UTC offset"):
+            parse_start(text)
+    start = parse_start("07:30Z")
+    assert start is not None and start.zone == "UTC+00:00"
+
+
 def _clock_s(text: str) -> int:
-    start = parse_start(text)
+    start = parse_start(f"{text}Z")  # a bare clock time at UTC (no position: no zone)
     assert start is not None
     return start.seconds_after_midnight
 

@@ -117,7 +117,7 @@ def test_printed_cue_sheet_fits_one_a4_page(page, tmp_path: Path) -> None:
     from .test_cues import synthetic_plan
 
     plan = synthetic_plan([(2500, 0.05 if i % 2 else -0.05) for i in range(40)])
-    sheet = CueSheet.from_plan(plan, start="07:30")
+    sheet = CueSheet.from_plan(plan, start="07:30Z")  # no positions: an offset
     assert len(sheet.sections) == 40
     html = tmp_path / "cues.html"
     html.write_text(sheet.to_html(), encoding="utf-8")

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, TypeVar
 import numpy as np
 import typer
 
-from ebike_ocp.day import RideStart, daylight_at, parse_start_spec, resolve_start
+from ebike_ocp.day import RideStart, daylight_at, start_at
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.cues import CueSheet
 from ebike_ocp.params import Params
@@ -34,7 +34,7 @@ def route_start(route: Route, start: str | None) -> RideStart | None:
         return None
     position = ((float(route.lat_deg[0]), float(route.lon_deg[0]))
                 if route.lat_deg is not None and route.lon_deg is not None else None)
-    return resolve_start(parse_start_spec(start), position)
+    return start_at(start, position)
 
 
 def attach_ride_day(plan: Plan, route: Route, ride_start: RideStart | None) -> list[str]:

@@ -5,7 +5,14 @@ no model, no method and no plan table (it imports only :mod:`ebike_ocp.errors`).
 """
 
 from ebike_ocp.day.daylight import Daylight, daylight_at
-from ebike_ocp.day.start import RideStart, StartSpec, parse_start_spec, resolve_start, zone_at
+from ebike_ocp.day.start import (
+    RideStart,
+    StartSpec,
+    parse_start_spec,
+    resolve_start,
+    start_at,
+    zone_at,
+)
 
 __all__ = [
     "Daylight",
@@ -14,5 +21,6 @@ __all__ = [
     "daylight_at",
     "parse_start_spec",
     "resolve_start",
+    "start_at",
     "zone_at",
 ]

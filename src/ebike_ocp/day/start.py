@@ -177,3 +177,16 @@ def resolve_start(spec: StartSpec, position: tuple[float, float] | None,
         raise InputError(f"ride_day.start {spec.text!r}: that clock time does not exist in {zone} "
                          f"on {day} (the clocks are put forward)")
     return RideStart(t, zone or "", "from the start position (timezonefinder)")
+
+
+def start_at(text: str, position: tuple[float, float] | None,
+             today: dt.date | None = None) -> RideStart:
+    """``--start`` as written, placed at the route's start ``position`` (or None for a route or
+    plan without positions): :func:`parse_start_spec` then :func:`resolve_start`, the one rule
+    of every command that takes ``--start``.
+
+    Raises:
+        InputError: a bad form, a local time without a zone to read it in, or one that does
+            not exist there.
+    """
+    return resolve_start(parse_start_spec(text), position, today)

@@ -6,7 +6,6 @@ export, so a target on the bike computer is the target printed on the sheet.
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as dt
 import html
 import io
@@ -16,7 +15,7 @@ from typing import Any
 
 import pandas as pd
 
-from ebike_ocp.day import Daylight, RideStart, daylight_at, parse_start_spec, resolve_start
+from ebike_ocp.day import Daylight, RideStart, daylight_at, start_at
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.darkness import darkness_notes
 from ebike_ocp.export.sections import (
@@ -45,21 +44,17 @@ def start_position(plan: Plan, track: pd.DataFrame | None = None) -> tuple[float
 
 def parse_start(text: str | None, position: tuple[float, float] | None = None,
                 today: dt.date | None = None) -> RideStart | None:
-    """The ride's start from ``--start`` (see :mod:`ebike_ocp.day.start`) at the route's start
-    ``position``; None for None. A bare ``HH:MM`` on a plan without positions is read in UTC
-    (as earlier versions did), and says so.
+    """The ride's start from ``--start`` at the route's start ``position`` (None for a plan
+    without positions), by the rule of the plan-writing commands
+    (:func:`ebike_ocp.day.start_at`); None for None.
 
     Raises:
-        InputError: not an accepted form.
+        InputError: not an accepted form, a local time on a plan without positions (give the
+            offset), or a local time that does not exist at the route.
     """
     if text is None:
         return None
-    spec = parse_start_spec(text)
-    if position is None and spec.offset is None:
-        spec = dataclasses.replace(spec, offset=dt.UTC)
-        start = resolve_start(spec, None, today)
-        return dataclasses.replace(start, note="the plan has no positions: read in UTC")
-    return resolve_start(spec, position, today)
+    return start_at(text, position, today)
 
 
 def format_clock(seconds_after_midnight: float, *, seconds: bool = False) -> str:
