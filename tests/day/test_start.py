@@ -66,6 +66,35 @@ def test_local_time_needs_a_zone_and_must_exist_there() -> None:
         resolve_start(parse_start_spec("2027-03-14T02:30"), MARIN)
 
 
+def test_a_local_time_the_clocks_pass_twice_is_refused() -> None:
+    """01:30 on 2027-11-07 in California happens at -07:00 and again at -08:00: refused (as
+    the hour that never happens is), the message giving both offsets to choose from; with an
+    offset either is taken, and the minutes either side of the repeated hour are not refused."""
+    with pytest.raises(InputError) as err:
+        resolve_start(parse_start_spec("2027-11-07T01:30"), MARIN)
+    text = str(err.value)
+    assert "happens twice" in text and "\n" not in text
+    assert "2027-11-07T01:30-07:00 (PDT) or 2027-11-07T01:30-08:00 (PST)" in text
+    with pytest.raises(InputError, match="happens twice"):
+        resolve_start(parse_start_spec("01:00"), MARIN, today=dt.date(2027, 11, 7))
+    for offset in ("-07:00", "-08:00"):
+        start = resolve_start(parse_start_spec(f"2027-11-07T01:30{offset}"), MARIN)
+        assert start.zone == "America/Los_Angeles" and start.iso().endswith(offset)
+    assert resolve_start(parse_start_spec("2027-11-07T00:59"), MARIN).iso().endswith("-07:00")
+    assert resolve_start(parse_start_spec("2027-11-07T02:00"), MARIN).iso().endswith("-08:00")
+    with pytest.raises(InputError, match="happens twice"):  # Europe's fall-back is at 03:00
+        resolve_start(parse_start_spec("2027-10-31T02:30"), BERN)
+
+
+def test_clock_times_across_the_fall_back_count_real_time() -> None:
+    """00:30 PDT plus 2 h is 01:30 PST (the clocks went back at 02:00 PDT), not 02:30 PST."""
+    start = resolve_start(parse_start_spec("2027-11-07T00:30"), MARIN)
+    assert start.iso(2 * 3600) == "2027-11-07T01:30:00-08:00"
+    assert start.summary(3600)["finish_time"] == "2027-11-07T01:30:00-07:00"
+    assert start.at(7200).astimezone(dt.UTC) - start.at(3600).astimezone(dt.UTC) == \
+        dt.timedelta(hours=1)
+
+
 @given(st.dates(dt.date(1990, 1, 1), dt.date(2090, 12, 31)), st.integers(0, 23),
        st.integers(0, 59), st.integers(-12 * 60, 14 * 60).map(lambda m: m - m % 15))
 def test_offset_start_round_trips(day: dt.date, h: int, m: int, offset_min: int) -> None:

@@ -169,6 +169,20 @@ def test_export_refuses_a_local_start_on_a_plan_without_positions(tmp_path: Path
     assert code == 0 and "start Mon 2027-05-10 07:30 (UTC+00:00)" in out
 
 
+@pytest.mark.parametrize(("start", "message"), [
+    ("2027-11-07T01:30", "happens twice in America/Los_Angeles"),
+    ("2027-03-14T02:30", "does not exist in America/Los_Angeles")])
+def test_a_local_time_the_clocks_skip_or_repeat_is_refused(
+        climb_plan_dir: Path, tmp_path: Path, capsys, start: str, message: str) -> None:
+    """optimize and export refuse a start at the fall-back's repeated hour (as the spring
+    gap's): one line, exit 2, nothing written."""
+    for args in (["optimize", "mt-tam-climb"], ["export", str(climb_plan_dir), "-f", "zwo"]):
+        code, _, err = run([*args, "--start", start, "-q", "--out", str(tmp_path / "o")],
+                           capsys)
+        assert code == 2 and message in err and not (tmp_path / "o").exists(), (args, err)
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
 def test_dated_start_in_the_routes_zone_in_the_summary(climb_plan_dir: Path) -> None:
     """`optimize mt-tam-climb --start 07:30`: today at 07:30 in California, the finish the
     travel time later, sunrise before sunset on that date, all with the zone's offset."""

@@ -10,7 +10,8 @@ Accepted (local time at the route's start unless an offset is given):
 
 The time zone is found offline from the start position with ``timezonefinder`` (its polygons
 ship in the package; no network). A route without positions has no zone: a local time there is
-refused, an explicit offset is accepted.
+refused, an explicit offset is accepted. A local time the clocks skip (put forward) or pass
+twice (put back) is refused: the offset says which moment is meant.
 """
 
 from __future__ import annotations
@@ -112,8 +113,13 @@ class RideStart:
     note: str
 
     def at(self, elapsed_s: float) -> dt.datetime:
-        """The clock time ``elapsed_s`` s after the start, in the start's zone (aware)."""
-        return (self.time + dt.timedelta(seconds=float(elapsed_s))).astimezone(self.time.tzinfo)
+        """The clock time ``elapsed_s`` s after the start, in the start's zone (aware).
+
+        Counted on the instant (in UTC), not on the wall clock: Python adds a timedelta to a
+        zoned datetime's clock reading and drops its ``fold``, which put 01:30-08:00 back at
+        01:30-07:00 and a ride across a change of the clocks an hour off."""
+        later = self.time.astimezone(dt.UTC) + dt.timedelta(seconds=float(elapsed_s))
+        return later.astimezone(self.time.tzinfo)
 
     def iso(self, elapsed_s: float = 0.0) -> str:
         """ISO 8601 with the offset, to the nearest second (``2027-05-10T07:30:00-07:00``)."""
@@ -156,7 +162,9 @@ def resolve_start(spec: StartSpec, position: tuple[float, float] | None,
     bare ``HH:MM``.
 
     Raises:
-        InputError: a local time on a route without positions (no zone to read it in).
+        InputError: a local time on a route without positions (no zone to read it in), one
+            that does not exist there (the clocks are put forward) or one that happens twice
+            (the clocks are put back: the offset tells which).
     """
     zone = zone_at(*position) if position is not None else None
     tz = ZoneInfo(zone) if zone is not None else None
@@ -176,6 +184,12 @@ def resolve_start(spec: StartSpec, position: tuple[float, float] | None,
     if t.astimezone(dt.UTC).astimezone(tz).replace(tzinfo=None) != t.replace(tzinfo=None):
         raise InputError(f"ride_day.start {spec.text!r}: that clock time does not exist in {zone} "
                          f"on {day} (the clocks are put forward)")
+    later = t.replace(fold=1)
+    if later.utcoffset() != t.utcoffset():  # the hour the clocks are put back: read twice
+        raise InputError(
+            f"ride_day.start {spec.text!r}: that clock time happens twice in {zone} on {day} "
+            f"(the clocks are put back); give the offset: {t.isoformat(timespec='minutes')} "
+            f"({t.tzname()}) or {later.isoformat(timespec='minutes')} ({later.tzname()})")
     return RideStart(t, zone or "", "from the start position (timezonefinder)")
 
 
