@@ -5,6 +5,7 @@ whatever offset the start was given in."""
 from __future__ import annotations
 
 import datetime as dt
+from pathlib import Path
 from zoneinfo import ZoneInfo
 
 import numpy as np
@@ -153,3 +154,24 @@ def test_polar_night_is_dark_all_ride_and_polar_day_never() -> None:
     assert (span.begin_s, span.end_s, span.sunset, span.sunrise) == (0.0, 3600.0, None, None)
     day = resolve_start(parse_start_spec("2027-06-21T23:00+01:00"), None)
     assert daylight_at(*svalbard, day).dark_spans(day, 3 * 3600.0) == []
+
+
+def test_gpx_and_fit_times_across_the_fall_back_are_real_time(tmp_path: Path) -> None:
+    """A 2 h ride from 00:30 PDT on 2027-11-07 ends at 01:30 PST: the GPX track's and the FIT
+    course's last stamps are 2 h after their first, not 3 h (the clock reading plus 2 h)."""
+    import gpxpy
+    from tests.export.test_decode import fit_messages
+
+    from ebike_ocp.export.fit import course_fit
+    from ebike_ocp.export.gpx import plan_gpx
+
+    sheet = sheet_at("2027-11-07T00:30", 7200.0)
+    points = gpxpy.parse(plan_gpx(sheet)).tracks[0].segments[0].points
+    assert points[0].time is not None and points[-1].time is not None
+    assert (points[-1].time - points[0].time).total_seconds() == pytest.approx(7200.0, abs=1.0)
+    assert points[-1].time.astimezone(dt.UTC) == dt.datetime(2027, 11, 7, 9, 30, tzinfo=dt.UTC)
+    path = tmp_path / "course.fit"
+    path.write_bytes(course_fit(sheet))
+    rec = fit_messages(path)["record"]
+    assert (rec[-1]["timestamp"] - rec[0]["timestamp"]).total_seconds() == pytest.approx(
+        7200.0, abs=1.0)

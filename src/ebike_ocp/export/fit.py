@@ -53,6 +53,14 @@ def start_datetime(sheet: CueSheet, today: dt.date | None = None) -> dt.datetime
     return start
 
 
+def stamp_at(t0: dt.datetime, elapsed_s: float) -> dt.datetime:
+    """``elapsed_s`` s after ``t0``, counted on the instant (UTC) and read in ``t0``'s zone: a
+    zoned datetime plus a timedelta is wall-clock arithmetic, an hour off across a change of
+    the clocks."""
+    return (t0.astimezone(dt.UTC) + dt.timedelta(seconds=float(elapsed_s))).astimezone(
+        t0.tzinfo)
+
+
 def _file_id(encoder: Encoder, kind: str, created: dt.datetime) -> None:
     encoder.on_mesg(_MESG["FILE_ID"], {
         "type": kind, "manufacturer": "development", "product": 0,
@@ -65,7 +73,7 @@ def course_fit(sheet: CueSheet, *, name: str | None = None,
     """A FIT course of the plan (see the module docstring); needs a plan with positions."""
     track = plan_track(sheet.plan, "a FIT course", sheet.track)
     t0 = start_datetime(sheet, today)
-    stamps = [t0 + dt.timedelta(seconds=float(t)) for t in track.time_s]
+    stamps = [stamp_at(t0, t) for t in track.time_s]
     enc = Encoder()
     _file_id(enc, "course", t0)
     enc.on_mesg(_MESG["COURSE"], {"name": (name or sheet.title)[:NAME_CHARS],
@@ -96,7 +104,7 @@ def course_fit(sheet: CueSheet, *, name: str | None = None,
     for j, s in enumerate(sheet.sections):
         lat, lon = track.position_at(s.start_m)
         enc.on_mesg(_MESG["COURSE_POINT"], {
-            "message_index": j, "timestamp": t0 + dt.timedelta(seconds=s.start_time_s),
+            "message_index": j, "timestamp": stamp_at(t0, s.start_time_s),
             "position_lat": _semicircles(lat),
             "position_long": _semicircles(lon),
             "distance": s.start_m,

@@ -16,7 +16,7 @@ import gpxpy.gpx
 import numpy as np
 
 from ebike_ocp.export.cues import CueSheet, target_w
-from ebike_ocp.export.fit import start_datetime
+from ebike_ocp.export.fit import stamp_at, start_datetime
 from ebike_ocp.export.positions import plan_track
 
 #: XML namespace of the plan's track-point extensions.
@@ -47,7 +47,7 @@ def plan_gpx(sheet: CueSheet, *, today: dt.date | None = None) -> str:
         gpx.waypoints.append(gpxpy.gpx.GPXWaypoint(
             latitude=lat, longitude=lon,
             elevation=float(np.interp(s.start_m, track.distance_m, track.elevation_m)),
-            time=t0 + dt.timedelta(seconds=s.start_time_s),
+            time=stamp_at(t0, s.start_time_s),
             name=sheet.label(s), description=sheet.describe(s), type=s.kind,
         ))
     trk = gpxpy.gpx.GPXTrack(name=sheet.title)
@@ -56,7 +56,7 @@ def plan_gpx(sheet: CueSheet, *, today: dt.date | None = None) -> str:
         pt = gpxpy.gpx.GPXTrackPoint(
             latitude=float(track.lat_deg[i]), longitude=float(track.lon_deg[i]),
             elevation=float(track.elevation_m[i]),
-            time=t0 + dt.timedelta(seconds=float(track.time_s[i])),
+            time=stamp_at(t0, track.time_s[i]),
         )
         for tag, value in (("target_w", targets[section_of[i]]), ("motor_w", round(motor[i]))):
             el = ET.Element(f"{{{OCP_NAMESPACE}}}{tag}")
