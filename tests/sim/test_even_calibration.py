@@ -1,14 +1,17 @@
-"""The even assist's calibration: the search's pieces, and its contract on a small route (the
-smallest assist within ASSIST_TOL_W whose ride ends with SOC <= soc_tol)."""
+"""The even assist's calibration: the search's pieces, and its contract on a small route and on
+the climb (the smallest assist within ASSIST_TOL_W whose ride's lowest SOC is <= soc_tol: the
+largest the battery sustains for the whole ride)."""
 
 from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 from tests.sim.conftest import hill_route
 
 from ebike_ocp.params import Params
+from ebike_ocp.params.riders import load_rider
 from ebike_ocp.routes import Route
 from ebike_ocp.sim import SimSettings, simulate
 from ebike_ocp.sim.strategies import EvenPacingStrategy, calibrate_even_assist
@@ -83,3 +86,28 @@ def test_an_empty_battery_has_nothing_to_spend(rolling) -> None:
     cfg, res = calibrate_even_assist(route, empty, ev.EvenConfig(regen_at_limit=False),
                                      SimSettings(dt_s=1.0))
     assert cfg.p_assist_w == 0.0 and res.plan.summary["final_soc"] == pytest.approx(SOC_TOL)
+
+
+def test_on_the_climb_with_regeneration_the_assist_lasts_the_whole_ride(climb_route) -> None:
+    """The climb's last 1.5 km descend: a ride that empties the battery on the climb refills it
+    there by regenerating at v_max and finishes with SOC over the tolerance. Judged by its final
+    SOC such a ride looked as if it had energy to spare, and the search ran up to P_max (800 W:
+    empty at km 12.6 of 20, 0:35:36, slower than even-no-regen); judged by its lowest SOC, the
+    calibrated ride holds its assist to the finish and a slightly larger one runs empty."""
+    p = load_rider("trained-amateur").apply(Params())  # the command line's default rider
+    s = SimSettings()
+    cfg, res = calibrate_even_assist(climb_route, p, ev.EvenConfig(regen_at_limit=True), s)
+    assert cfg.p_assist_w is not None and 0.0 < cfg.p_assist_w < 0.9 * p.motor.p_motoring_max_w
+    soc = res.log["soc"].to_numpy()
+    assert res.finished and res.counters["battery_limited_steps"] == 0  # never ran empty
+    assert 0.0 < soc.min() <= SOC_TOL  # ... though its lowest SOC uses the battery up
+    assert res.plan.summary["final_soc"] > SOC_TOL  # (the descent's regeneration at the end)
+    more = dataclasses.replace(cfg, p_assist_w=cfg.p_assist_w + 10.0)
+    over = simulate(climb_route, p, EvenPacingStrategy(more), s)
+    x, soc_over = over.log["distance_m"].to_numpy(), over.log["soc"].to_numpy()
+    empty = np.flatnonzero(soc_over < 1e-6)
+    assert over.counters["battery_limited_steps"] > 0 and empty.size  # it runs empty ...
+    assert x[empty[0]] < climb_route.total_distance_m - 1000.0  # ... before the finish
+    less = dataclasses.replace(cfg, p_assist_w=cfg.p_assist_w - ev.ASSIST_TOL_W)
+    under = simulate(climb_route, p, EvenPacingStrategy(less), s)
+    assert under.log["soc"].min() > SOC_TOL  # a watt less never comes near empty

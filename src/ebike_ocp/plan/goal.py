@@ -181,7 +181,8 @@ class RideGoal:
 STRATEGY_GOALS = {
     "aggressive": "the rule-based aggressive strategy (full assist while it lasts), no plan",
     "conservative": "the rule-based conservative strategy (assist rationed), no plan",
-    "even": "the rule-based even assist, calibrated to empty the battery at the finish",
+    "even": "the rule-based even assist, the largest constant assist the battery sustains "
+            "for the whole ride",
     "even-no-regen": "the rule-based even assist without regeneration, calibrated to empty "
                      "the battery at the finish",
 }

@@ -25,7 +25,8 @@ def simulate_strategy(
     settings: SimSettings | None = None,
 ) -> SimResult:
     """Ride ``route`` with the strategy called ``name`` (``plan``: a plan, or its folder / csv,
-    for the "plan" strategy). Even pacing is calibrated to empty the battery at the finish."""
+    for the "plan" strategy). Even pacing is calibrated to the largest constant assist the
+    battery sustains for the whole ride (:func:`ebike_ocp.sim.strategies.calibrate_even_assist`)."""
     if name not in STRATEGY_NAMES:
         raise InputError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")
     # imported here: the strategy names alone (the command line's help) need no simulator

@@ -2,15 +2,17 @@
 
 The rider holds the power they can sustain indefinitely (the pedal force at which fatigue and
 recovery balance, at the preferred cadence: about 494 W with the defaults); the motor gives a
-constant assist sized to empty the battery at the finish; at the speed limit the rider keeps
+constant assist, the largest the battery sustains for the whole ride (its lowest SOC, at the
+finish or, with regeneration, before a descent that refills it, just at empty); at the speed
+limit the rider keeps
 pedalling while the motor regenerates whatever holding v_max does not need (variant
 ``regen_at_limit=False``: the rider eases off and the motor idles instead, the brake doing the
 rest).
 
 Sizing the constant assist needs the ride's duration; :func:`calibrate_even_assist` finds it by
 riding the route repeatedly (a bracketed search on the assist power, steered by the battery
-model's cost of a watt, until the battery is just empty at the finish). That is hindsight no
-rider has, so it flatters this baseline, never the optimum.
+model's cost of a watt, until the ride's lowest SOC is just empty). That is hindsight no rider
+has, so it flatters this baseline, never the optimum.
 """
 
 from __future__ import annotations
@@ -87,10 +89,10 @@ COARSE_DT_FACTOR = 4.0  # the first estimate's ride: this many times the step (a
 
 @dataclass(frozen=True)
 class _Ride:
-    """What a calibration ride tells the search: its assist, W; its excess, the final SOC
-    over the tolerance (< 0 for a ride that emptied the battery before the finish: by how
-    much it fell short, extrapolated, see :func:`_ride_of`); and the seconds it held the
-    constant assist (strategy mode "even"), over which a watt more of assist costs SOC."""
+    """What a calibration ride tells the search: its assist, W; its excess, the ride's lowest
+    SOC over the tolerance (< 0 for a ride that emptied the battery: by how much it fell short,
+    extrapolated, see :func:`_ride_of`); and the seconds it held the constant assist (strategy
+    mode "even"), over which a watt more of assist costs SOC."""
 
     p_assist_w: float
     excess: float
@@ -122,15 +124,22 @@ def _inverse(u: Callable[[float], float], target: float, p_top: float) -> float:
 
 
 def _ride_of(res: SimResult, pa: float, soc_tol: float, u: Callable[[float], float]) -> _Ride:
-    """The search's view of a ride at assist ``pa``. A ride that emptied the battery is given
-    a negative excess: the SOC its assist would have drawn, from the step it ran empty to the
-    finish (so the search can interpolate across the root instead of bisecting blind)."""
+    """The search's view of a ride at assist ``pa``: its lowest SOC (over every step's start
+    and the finish) less ``soc_tol``. Not the final SOC: with regeneration at the speed limit
+    a ride that ran empty on a climb refills the battery on a later descent and may finish
+    above the tolerance (on mt-tam-climb, the default rider's, every assist tried from 526 W
+    up ran empty, at 800 W by km 12.7 of 20, and ended at SOC 0.052: the search ran up to
+    P_max, 800 W, slower than without regeneration). A ride that emptied the battery is given a
+    negative excess: the SOC its assist would have drawn, from the first step it ran empty to
+    the finish (so the search can interpolate across the root instead of bisecting blind).
+    Without regeneration the SOC never rises, its lowest is the final one, and the excess is
+    what it was when the final SOC was taken."""
     log = res.log
     even = (log["mode"] == "even").to_numpy()
     dt = log["dt_s"].to_numpy()
-    excess = res.plan.summary["final_soc"] - soc_tol
+    soc = log["soc"].to_numpy()  # (each step's start; the finish's is the summary's)
+    excess = min(float(np.min(soc, initial=np.inf)), res.plan.summary["final_soc"]) - soc_tol
     if excess <= 0.0:
-        soc = log["soc"].to_numpy()
         empty = np.flatnonzero(soc <= soc_tol)
         if empty.size:
             short = float(np.sum(dt[empty[0]:] * even[empty[0]:])) * u(pa)
@@ -183,11 +192,15 @@ def calibrate_even_assist(
     max_iter: int = 12,
     wrap: Callable[[Strategy], Strategy] | None = None,
 ) -> tuple[EvenConfig, SimResult]:
-    """The constant assist that leaves the battery just empty (SOC <= soc_tol) at the finish.
+    """The largest constant assist the battery sustains for the whole ride.
 
-    The smallest assist on [0, P_mot_max], within :data:`ASSIST_TOL_W`, whose ride ends with
-    SOC <= soc_tol (a larger one empties the battery before the finish and rides the end
-    unassisted): a bracketed search (:func:`_next_assist`) whose rides all use ``settings``.
+    The smallest assist on [0, P_mot_max], within :data:`ASSIST_TOL_W`, whose ride's lowest
+    SOC is <= soc_tol (a larger one empties the battery before the finish, or before a descent
+    that refills it, and rides on unassisted until then; a watt less never comes within the
+    tolerance of empty); P_mot_max if even its ride keeps the SOC above the tolerance. Without
+    regeneration the lowest SOC is the final one: the assist that leaves the battery just
+    empty at the finish. A bracketed search (:func:`_next_assist`) whose rides all use
+    ``settings``.
     Its first aim comes from an unassisted ride at :data:`COARSE_DT_FACTOR` times the step
     (an estimate, never part of the bracket), the next from the rides so far
     (:func:`_predict_root`): on the century 4 rides where bisection took 11.
@@ -207,7 +220,8 @@ def calibrate_even_assist(
 
     if params.initial.soc - soc_tol <= 1e-9:
         # (unassisted, the SOC never falls: a battery fuller than the tolerance needs no ride
-        # to know that it has energy to spend)
+        # to know that it has energy to spend; one at the tolerance cannot sustain any assist
+        # from the start, whatever a descent gives back later)
         unassisted, r0 = ride(0.0)
         if r0.excess <= 0.0:  # nothing to spend
             return dataclasses.replace(base, p_assist_w=0.0), unassisted
@@ -229,7 +243,7 @@ def calibrate_even_assist(
             lo = pa
         else:
             hi, best = pa, res
-    if best is None:  # no ride emptied the battery: full assist, if it leaves energy over
+    if best is None:  # no ride emptied the battery: full assist, if it lasts the whole ride
         best, r = ride(p_top)
         if r.excess > 0.0:
             return dataclasses.replace(base, p_assist_w=p_top), best
