@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pandas as pd
+import pytest
 
 from ebike_ocp.cli import main
 from ebike_ocp.plan.plan import PLAN_COLUMNS
@@ -27,6 +28,10 @@ def test_mpc_command_writes_trace_summary_and_figures(tmp_path) -> None:
         assert key in s, key
     assert s["scenario"]["capacity_factor"] == 0.8
     assert s["breaches"]["battery_empty_time_s"] == 0.0
+    # one ride, one work figure: the intensity figures on the simulator's steps (the rows
+    # missed the step account by 0.7 %)
+    assert s["rider_work_kj"] == pytest.approx(3.6 * s["rider_work_wh"], rel=1e-3)
+    assert s["intensity"]["record"] == "the method's own time steps"
     # the ride's positions, as a plan's: `export` (and `review`) take an MPC ride's folder
     assert {"lat_deg", "lon_deg"} <= set(trace.columns) and (out / "track.csv").is_file()
     assert main(["export", str(out), "--format", "gpx"]) == 0

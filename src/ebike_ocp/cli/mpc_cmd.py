@@ -184,8 +184,7 @@ def _annotate(run: Any, goal: Any, rider_spec: Any, params: Any, rte: Any) -> No
 
     run.summary["goal"] = goal.to_dict()
     attach_rider(run.summary, rider_spec, params, run.summary["travel_time_s"])
-    attach_intensity(run.summary, run.trace.table["time_s"].to_numpy(),
-                     run.trace.table["p_rider_w"].to_numpy())
+    attach_intensity(run.summary, *run.trace.rider_power_record())
     attach_rider_power_steps(run.trace.table, run.summary, params)
     run.summary["reproduce"] = provenance(rte.source)
 

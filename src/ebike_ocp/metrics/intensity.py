@@ -1,8 +1,10 @@
 """Intensity in a coach's terms: normalised power, intensity factor, TSS, variability index, work.
 
 Computed from a plan's or a ride's rider power, a piecewise-constant record (``power_w[i]`` held
-from ``time_s[i]`` to ``time_s[i + 1]``, as plan.csv's rows are), with the definitions of Allen &
-Coggan (*Training and Racing with a Power Meter*, 2nd ed. 2010) and TrainingPeaks:
+from ``time_s[i]`` to ``time_s[i + 1]``, as plan.csv's rows are; for a simulated ride its own time
+steps, whose work is the ride's energy account's: ``Plan.rider_power_record``), with the
+definitions of Allen & Coggan (*Training and Racing with a Power Meter*, 2nd ed. 2010) and
+TrainingPeaks:
 
 * **NP**, normalised power: the record resampled to 1 s (each second's mean power, the energy
   exact), its 30-s rolling (trailing) mean from the 30th second on, raised to the 4th power,
@@ -124,16 +126,21 @@ def effort_statement(time_s: np.ndarray, power_w: np.ndarray,
             "maximal": bool(maximal), "statement": text}
 
 
-def attach_intensity(summary: dict, time_s: np.ndarray, power_w: np.ndarray) -> None:
+def attach_intensity(summary: dict, time_s: np.ndarray, power_w: np.ndarray,
+                     record: str | None = None) -> None:
     """summary.json's ``np_w``, ``intensity_factor``, ``tss``, ``variability_index``,
     ``rider_work_kj`` and ``intensity`` (the figures, the FTP used, the effort statement),
-    with the FTP and curve of ``summary["rider"]`` when present."""
+    with the FTP and curve of ``summary["rider"]`` when present. ``record``: what the power
+    record is (``intensity.record``; :meth:`ebike_ocp.plan.plan.Plan.rider_power_record`
+    gives a plan's record and this: a simulated ride's steps, else the plan's rows)."""
     rider = summary.get("rider") or {}
     ftp = rider.get("ftp_w")
     fig = intensity(time_s, power_w, ftp)
     block: dict[str, object] = {**fig, "definition": "NP: 4th-power mean of the 30-s rolling "
                                 "mean on a 1-s grid (Allen & Coggan 2010); IF = NP / FTP; "
                                 "TSS = 100 x hours x IF^2; VI = NP / mean power"}
+    if record is not None:
+        block["record"] = record
     if ftp is not None:
         block["ftp_source"] = rider.get("ftp_source", "")
     if rider.get("power_duration"):

@@ -63,10 +63,17 @@ class Plan:
 
     ``summary`` always holds ``method``, ``status``, ``travel_time_s``, ``final_soc``,
     ``max_sof``, ``distance_m``, ``climbing_m`` and ``params`` (nested by component).
+    ``power_record``: the rider power at the method's own time steps when they are finer than
+    the rows (the simulator's step log: ``(time_s, p_rider_w)``, the times one longer, each
+    power held from its time to the next), the account the method's work figures come from;
+    None where the rows are the method's controls (NLP, DP) or a plan read from files. Not
+    written: plan.csv holds the rows.
     """
 
     table: pd.DataFrame
     summary: dict[str, Any] = field(default_factory=dict)
+    power_record: tuple[np.ndarray, np.ndarray] | None = field(
+        default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         missing = [c for c in PLAN_COLUMNS if c not in self.table.columns]
@@ -98,6 +105,17 @@ class Plan:
 
     def column(self, name: str) -> np.ndarray:
         return self.table[name].to_numpy(dtype=float)
+
+    def rider_power_record(self) -> tuple[np.ndarray, np.ndarray, str]:
+        """The rider power a summary's intensity figures (NP, IF, TSS, VI, work) are taken on,
+        and what it is: ``power_record`` if the method kept one, else the rows (``time_s``,
+        ``p_rider_w`` held over each row's segment). One ride, one account: a simulated ride's
+        ``rider_work_kj`` is its step account's ``rider_work_wh``, where its 50 m rows (each
+        the power at the instant the row's node was passed) missed it by up to 1.5 %."""
+        if self.power_record is not None:
+            t, p = self.power_record
+            return t, p, "the method's own time steps"
+        return self.column("time_s"), self.column("p_rider_w"), "the plan's rows"
 
     def write(self, out_dir: str | Path, *, table_csv: str | None = None) -> dict[str, Path]:
         """Write ``plan.csv`` and ``summary.json`` into ``out_dir`` (each atomically);

@@ -33,8 +33,7 @@ def write_plan_outputs(
     or here if there is none or it fails.
     """
     if len(plan.table) >= 2:  # every plan's NP, IF, TSS, VI, work (ebike_ocp.metrics.intensity)
-        attach_intensity(plan.summary, plan.table["time_s"].to_numpy(),
-                         plan.table["p_rider_w"].to_numpy())
+        attach_intensity(plan.summary, *plan.rider_power_record())
     # the motor's temperature on the plan (evaluated, not modelled: ebike_ocp.metrics.motor_heat)
     plan = dataclasses.replace(plan, table=attach_motor_heat(plan.table, plan.summary))
     # can a rider follow it: its rider-power steps (ebike_ocp.metrics.followable)

@@ -194,7 +194,7 @@ def simulate(
 
     log_df = pd.DataFrame(log)
     stats = _sim_stats(route, p, strategy, s, log_df, counters, energy, stalls, soc)
-    plan = _make_plan(rows, route, p, strategy, status, t, x, stats)
+    plan = _make_plan(rows, route, p, strategy, status, t, x, stats, log_df)
     plan.summary["final_soc"] = float(soc)  # the end state (a rider who gave up: where they are)
     plan.summary["final_sof"] = float(sof)
     return SimResult(plan=plan, log=log_df, counters=counters, stats=stats)
@@ -464,6 +464,7 @@ def _make_plan(
     t_end: float,
     x_end: float,
     stats: SimStats,
+    log: pd.DataFrame,
 ) -> Plan:
     arr = np.array(rows, dtype=float)
     if len(arr) < 2:
@@ -492,7 +493,10 @@ def _make_plan(
                            "motor_derated_steps)"),
     }
     summary = PlanSummary(common, stats, chosen, figures).to_dict()
-    return add_assist_modes(Plan(table=table, summary=summary), p)
+    # the intensity figures' record: the steps, whose work is the account's (not the rows')
+    steps = (None if log.empty else (np.append(log["time_s"].to_numpy(float), t_end),
+                                     log["p_rider_w"].to_numpy(float)))
+    return add_assist_modes(Plan(table=table, summary=summary, power_record=steps), p)
 
 
 def _describe(strategy: Strategy) -> dict[str, Any]:

@@ -138,7 +138,7 @@ def mpc_trace(r: Ride, mpc: MpcStrategy) -> Plan:
     fx = fp["distance_m"].to_numpy(float)
     for c in ("time_s", "v_mps", "sof", "soc"):
         t[f"first_plan_{c}"] = np.interp(x, fx, fp[c].to_numpy(float))
-    return Plan(table=t, summary=dict(r.plan.summary))
+    return Plan(table=t, summary=dict(r.plan.summary), power_record=r.plan.power_record)
 
 
 def run_mpc(
