@@ -87,7 +87,9 @@ def sweep(
     except KeyboardInterrupt:
         raise SweepInterruptedError(f"interrupted: the finished cases are stored in {out}/cases; "
                                "run the same command again to resume") from None
-    typer.echo(f"{len(run.table)} cases: {run.n_computed} run, {run.n_stored} from the store, "
-               f"{run.n_failed} failed (see {out}/failures.md)")
+    unread = (f", {run.n_unreadable} with a route that cannot be read" if run.n_unreadable
+              else "")
+    typer.echo(f"{len(run.table)} cases: {run.n_computed} run, {run.n_stored} from the store"
+               f"{unread}; {run.n_failed} failed (see {out}/failures.md)")
     typer.echo(f"wrote {out}/results.parquet, results.csv, failures.md and "
                f"{sum(1 for k in run.paths if k.startswith(('tradeoff', 'time_vs')))} figures")

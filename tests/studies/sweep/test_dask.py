@@ -109,7 +109,7 @@ def test_the_same_spec_runs_on_a_separately_started_scheduler_and_worker(
         out = tmp_path / "out"
         assert main(["sweep", str(spec), "--out", str(out), "--scheduler", address,
                      "--quiet"]) == 0
-        assert "12 cases: 12 run, 0 from the store, 0 failed" in capsys.readouterr().out
+        assert "12 cases: 12 run, 0 from the store; 0 failed" in capsys.readouterr().out
         import pandas as pd
 
         t = pd.read_parquet(out / "results.parquet")

@@ -164,7 +164,7 @@ def test_cli_sweep_writes_the_table_and_a_bad_spec_exits_2(
     spec = write_spec(tmp_path, nlp_grid_spec)
     out = tmp_path / "cli"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "0", "--quiet"]) == 0
-    assert "12 cases: 12 run, 0 from the store, 0 failed" in capsys.readouterr().out
+    assert "12 cases: 12 run, 0 from the store; 0 failed" in capsys.readouterr().out
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "0"]) == 0
     captured = capsys.readouterr()
     assert "12 cases: 0 run, 12 from the store" in captured.out
@@ -249,3 +249,38 @@ dx_m = 20.0
     run = run_sweep(load_spec(spec), out, n_workers=0)
     assert run.n_stored == stored and run.n_computed == 36 - stored
     assert run.table["ok"].all()  # the interrupted case was not stored as a failure
+
+
+def test_a_bad_route_files_reason_names_the_users_file_not_the_workers_copy(
+        tmp_path: Path, routes_dir: Path, write_spec) -> None:
+    (routes_dir / "broken.csv").write_text("distance_m,elevation_m\n0,1\n", encoding="utf-8")
+    spec = load_spec(write_spec(tmp_path, """
+[routes]
+files = ["routes/broken.csv"]
+[methods.nlp]
+dx_m = 100.0
+"""))
+    run = run_sweep(spec, tmp_path / "out", n_workers=0)
+    reason = str(run.table["reason"].iloc[0])
+    assert run.table["status"].iloc[0] == "bad_input"
+    assert "ebike-sweep-" not in reason and "broken.csv" in reason, reason
+    failures = (tmp_path / "out" / "failures.md").read_text()
+    assert "ebike-sweep-" not in failures
+    assert run.n_unreadable == 0  # read, then refused by the loader: a failed case
+
+
+def test_the_sweeps_count_says_where_a_missing_files_cases_went(
+        tmp_path: Path, routes_dir: Path, write_spec, capsys) -> None:
+    from ebike_ocp.cli import main
+
+    spec = write_spec(tmp_path, """
+[routes]
+files = ["routes/hill.csv", "routes/nowhere.gpx"]
+[methods.nlp]
+dx_m = 250.0
+""")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "0",
+                 "-q"]) == 0
+    out = capsys.readouterr().out
+    assert "2 cases: 1 run, 0 from the store, 1 with a route that cannot be read; 1 failed" \
+        in out, out

@@ -62,6 +62,11 @@ class SweepRun:
     def n_failed(self) -> int:
         return int((~self.table["ok"]).sum()) if len(self.table) else 0
 
+    @property
+    def n_unreadable(self) -> int:
+        """Cases whose route file cannot be read: neither run nor stored (failed rows)."""
+        return sum(1 for c in self.cases if not c.key)
+
 
 def _task(spec: SweepSpec, case: Case, src: RouteSource) -> CaseTask:
     return CaseTask(

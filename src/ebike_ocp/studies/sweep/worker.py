@@ -87,8 +87,11 @@ class _WorkerState:
             with tempfile.TemporaryDirectory(prefix="ebike-sweep-") as d:
                 path = Path(d) / f"{src.ref.name}{src.suffix}"
                 path.write_bytes(src.data)
-                route = load_route(path, step_m=task.route_step_m,
-                                   smoothing_window_m=task.route_smoothing_m)
+                try:
+                    route = load_route(path, step_m=task.route_step_m,
+                                       smoothing_window_m=task.route_smoothing_m)
+                except InputError as exc:  # said of the user's file, not of this copy
+                    raise InputError(str(exc).replace(str(path), src.ref.source)) from None
             self.routes[k] = route
             while len(self.routes) > ROUTE_CACHE_SIZE:
                 self.routes.popitem(last=False)
