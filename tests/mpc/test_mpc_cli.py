@@ -48,6 +48,9 @@ def test_mpc_compare_writes_table_and_report(tmp_path) -> None:
     assert {"travel_time_s", "rider_overask_steps", "battery_empty_time_s"} <= set(df.columns)
     md = (out / "comparison.md").read_text()
     assert "rider-strong" in md and "MPC" in md
+    # the MPC ride's positions and the route's track, as without --compare (export reads them)
+    assert (out / "track.csv").is_file()
+    assert {"lat_deg", "lon_deg"} <= set(pd.read_csv(out / "plan.csv").columns)
 
 
 def test_mpc_command_rejects_bad_scenario(tmp_path, capsys) -> None:

@@ -151,7 +151,7 @@ def _ride(day: RideDay, params: Any, rider_spec: Any, goal: Any, sc: Any, cfg: A
             run = comp.mpc
             _annotate(run, goal, rider_spec, params, rte)
             day_lines = attach_ride_day(run.trace, rte, ride_start)
-            paths = write_comparison_outputs(comp, out_dir)
+            paths = write_comparison_outputs(comp, out_dir, route=rte)
         else:
             run, windy = day.ride(
                 params, lambda r: run_mpc(r, params, sc, cfg, settings, progress=step),

@@ -177,10 +177,12 @@ def comparison_record(comp: ClosedLoopComparison) -> dict[str, Any]:
     }
 
 
-def write_comparison_outputs(comp: ClosedLoopComparison, out_dir: str | Path) -> dict[str, Path]:
-    """comparison.csv, comparison.json, comparison.md (plus the MPC ride's own files)."""
+def write_comparison_outputs(comp: ClosedLoopComparison, out_dir: str | Path, *,
+                             route: Route | None = None) -> dict[str, Path]:
+    """comparison.csv, comparison.json, comparison.md (plus the MPC ride's own files, with
+    the positions of ``route`` as :func:`write_mpc_outputs` gives them)."""
     out = Path(out_dir)
-    paths = write_mpc_outputs(comp.mpc, out)
+    paths = write_mpc_outputs(comp.mpc, out, route=route)
     df = comp.table()
     paths["comparison_csv"] = out / "comparison.csv"
     paths["comparison_json"] = out / "comparison.json"
