@@ -54,6 +54,9 @@ def test_validation_report_small(route_csv, params, tmp_path):
     # the NLP's mesh as it was: its first mesh's intervals, not a nominal "dx 125 m"
     first = v.nlp.summary["mesh_refinement"][0]["n_intervals"]
     assert f"the NLP on a first mesh of {first:,} intervals" in md
+    # the NLP's solve time of all its passes, as optimize prints it (was its last pass's)
+    total = v.nlp.summary["solve_time_total_s"]
+    assert f"| solve time (s) | {total:.2f} |" in md
     html = paths["report.html"].read_text()
     assert "data:image/png;base64," in html and 'src="fig/' not in html
     assert (tmp_path / "val" / "fig" / "trajectories.png").is_file()

@@ -95,7 +95,9 @@ def _tables(v: Validation) -> list[tuple[str, list[str], list[list[str]]]]:
         ["travel time (s)", _fmt(n.travel_time_s), _fmt(d.travel_time_s)],
         ["final SOC", _fmt(n.summary["final_soc"], ".3f"), _fmt(d.summary["final_soc"], ".3f")],
         ["max SOF", _fmt(n.summary["max_sof"], ".3f"), _fmt(d.summary["max_sof"], ".3f")],
-        ["solve time (s)", _fmt(n.summary["solve_time_s"], ".2f"),
+        # the NLP's every pass (as optimize prints it), not its last one's
+        ["solve time (s)", _fmt(n.summary.get("solve_time_total_s", n.summary["solve_time_s"]),
+                                ".2f"),
          _fmt(d.summary["solve_time_s"], ".2f")],
         ["drivetrain model", n.summary["drivetrain_model"], d.summary["drivetrain_model"]],
     ]
