@@ -138,3 +138,14 @@ def test_an_estimate_holds_its_draws_spread_and_writes_its_interval() -> None:
     assert hi == pytest.approx(0.32 + 1.96 * 0.01, abs=1e-3)
     assert est.interval(3) == f"{lo:.3f} .. {hi:.3f}"
     assert est.interval(4, ", ") == f"{lo:.4f}, {hi:.4f}"
+
+
+def test_a_crr_beyond_paved_road_is_said_and_a_road_one_is_not(
+        century_route, tmp_path: Path, paper: Params) -> None:
+    rough = fit_drag([read_recording(ride_file(century_route, tmp_path, 0.32, 0.02,
+                                               name="rough.gpx"))], MASS_KG, paper)
+    assert rough.crr.value > 0.012
+    assert any("more than a bicycle's on paved road" in n for n in rough.notes)
+    road = fit_drag([read_recording(ride_file(century_route, tmp_path, 0.32, 0.0045,
+                                              name="road.gpx"))], MASS_KG, paper)
+    assert not any("paved road" in n for n in road.notes)

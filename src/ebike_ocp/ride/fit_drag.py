@@ -42,6 +42,11 @@ BRAKE_RISE_MPS = 0.15  # virtual elevation rising this much faster than the road
 COAST_POWER_W = 30.0  # below this crank power the rider may be braking
 OUTLIER_Z = 3.5  # robust z-score of a segment's misfit that marks it as wind or a bad record
 N_BOOTSTRAP = 400
+#: Above this Crr a paved-road bicycle is unlikely: typical values are about 0.002-0.005 for
+#: road tyres and 0.005-0.008 for touring ones (Wilson 2004, Bicycling Science, 3rd ed.);
+#: 0.012, half again the touring tyres' top, is an assumption. The fit says so (a note, not a
+#: refusal: gravel is a real road)
+CRR_ROAD_MAX = 0.012
 _CDA_UNIT_M2 = 0.1  # the unit steps the design is taken with (inside the parameters' ranges)
 _CRR_UNIT = 0.01
 
@@ -302,6 +307,11 @@ def _statements(theta, draws, n_segments: int) -> list[str]:
     if theta[0] > 0.0 and spread / theta[0] > 0.1:
         notes.append(f"CdA is uncertain (+-{100 * spread / theta[0]:.0f} % at 95 %, "
                      f"{n_segments} segments): more laps at steady, different speeds narrow it")
+    if theta[1] > CRR_ROAD_MAX:
+        notes.append(f"Crr {theta[1]:.4f} is above {CRR_ROAD_MAX:g}, more than a bicycle's on "
+                     "paved road (typically 0.002-0.008 for road to touring tyres, Wilson "
+                     "2004): gravel, a soft tyre, a dragging brake, or a power or speed sensor "
+                     "that reads off; check before planning with it")
     notes.append("a wind that blows the same way over the whole ride cannot be told from drag: "
                  "fit on a still day or on out-and-back laps")
     return notes
