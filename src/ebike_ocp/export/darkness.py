@@ -40,6 +40,11 @@ def _clock(day: Daylight, start: RideStart, when: dt.datetime) -> str:
     return text if day.zone == start.zone else f"{text} {day.zone}"
 
 
+def _at(day: Daylight, start: RideStart, when: dt.datetime | None) -> str:
+    """' (20:09)' for a sunset or sunrise the stretch has (:func:`_clock`), '' for none."""
+    return "" if when is None else f" ({_clock(day, start, when)})"
+
+
 def darkness_notes(sheet: CueSheet) -> list[str]:
     """One line per stretch of the ride in the dark (none for a ride in daylight, or without
     a start and position)."""
@@ -59,25 +64,24 @@ def darkness_notes(sheet: CueSheet) -> list[str]:
                 continue
             parts = []
             if dusk is not None:
-                parts.append(f"starts {span_text((t0 - dusk).total_seconds())} after sunset "
-                             f"({_clock(day, start, dusk)})")
+                parts.append(f"starts {span_text((t0 - dusk).total_seconds())} after "
+                             f"sunset{_at(day, start, dusk)}")
             if dawn is not None:
-                parts.append(f"ends {span_text((dawn - t1).total_seconds())} before sunrise "
-                             f"({_clock(day, start, dawn)})")
+                parts.append(f"ends {span_text((dawn - t1).total_seconds())} before "
+                             f"sunrise{_at(day, start, dawn)}")
             notes.append("dark: the whole ride is in the dark: it " + " and ".join(parts))
         elif span.begin_s <= 0.0:  # starts in the dark, daylight comes
-            rise = f" ({_clock(day, start, dawn)})" if dawn is not None else ""
-            notes.append(f"dark: starts {span_text(span.end_s)} before sunrise{rise}; "
+            notes.append(f"dark: starts {span_text(span.end_s)} before "
+                         f"sunrise{_at(day, start, dawn)}; "
                          f"daylight from {_where(sheet, span.end_s)}")
         elif span.end_s >= total:  # ends in the dark
-            set_ = f" ({_clock(day, start, dusk)})" if dusk is not None else ""
-            notes.append(f"dark: ends {span_text(total - span.begin_s)} after sunset{set_}; "
+            notes.append(f"dark: ends {span_text(total - span.begin_s)} after "
+                         f"sunset{_at(day, start, dusk)}; "
                          f"darkness begins in {_where(sheet, span.begin_s)}")
         else:  # a night within the ride
-            set_ = f" ({_clock(day, start, dusk)})" if dusk is not None else ""
-            rise = f" ({_clock(day, start, dawn)})" if dawn is not None else ""
             notes.append(f"dark: {span_text(span.end_s - span.begin_s)} in the dark, from "
-                         f"sunset{set_} to sunrise{rise}: darkness begins in "
+                         f"sunset{_at(day, start, dusk)} to sunrise{_at(day, start, dawn)}: "
+                         "darkness begins in "
                          f"{_where(sheet, span.begin_s)}, daylight from "
                          f"{_where(sheet, span.end_s)}")
     return notes
