@@ -91,10 +91,17 @@ def test_an_interrupted_sweep_runs_only_the_cases_it_lacks(
     assert run.table["ok"].all()
 
 
+def _broken_route(routes_dir: Path) -> Path:
+    """A route file the loader refuses (one data row)."""
+    path = routes_dir / "broken.csv"
+    path.write_text("distance_m,elevation_m\n0,1\n", encoding="utf-8")
+    return path
+
+
 @pytest.mark.slow  # a sweep of solves that fail: about 6 s
 def test_failing_cases_are_rows_with_their_reasons(
         tmp_path: Path, routes_dir: Path, write_spec) -> None:
-    (routes_dir / "broken.csv").write_text("distance_m,elevation_m\n0,1\n", encoding="utf-8")
+    _broken_route(routes_dir)
     spec = load_spec(write_spec(tmp_path, """
 [routes]
 folders = ["routes"]
@@ -253,7 +260,7 @@ dx_m = 20.0
 
 def test_a_bad_route_files_reason_names_the_users_file_not_the_workers_copy(
         tmp_path: Path, routes_dir: Path, write_spec) -> None:
-    (routes_dir / "broken.csv").write_text("distance_m,elevation_m\n0,1\n", encoding="utf-8")
+    _broken_route(routes_dir)
     spec = load_spec(write_spec(tmp_path, """
 [routes]
 files = ["routes/broken.csv"]
