@@ -81,10 +81,16 @@ EXCESS_POWER_PENALTY = 1e-4
 # time is worth: where the battery's final SOC bound is active its multiplier (seconds per unit
 # SOC, about 1 s/Wh on the century) exceeds the price and the plan does not change at all; where
 # it is not, the plan spends no battery energy it cannot turn into time. A ride can lose at most
-# price * energy to them (0.01 s/Wh * 250 Wh = 2.5 s; 0.002 s/kJ of rider work * ~4 MJ = 8 s),
+# price * energy to them (0.01 s/Wh * 250 Wh = 2.5 s; 0.003 s/kJ of rider work * ~4 MJ = 12 s),
 # and measured it loses far less (docs/model.md; summary.json reports the cost of each solve).
+# A watt-hour of rider work (0.0108 s) is priced above a watt-hour of charge (0.01 s): the
+# chain, the motor and the battery lose some of the rider's energy on its way into the
+# battery, so pedalling into the regenerator at the speed cap never pays by the prices alone;
+# it pays only where the battery binds later, at its multiplier (the rider storing energy
+# for a climb). At 0.002 s/kJ (0.0072 s/Wh) it paid: Sa Calobra's descents at 50 km/h had
+# the rider at 140 W into the regenerator, 9.4 Wh after the last climb, finishing at 19 % SOC.
 BATTERY_ENERGY_PRICE_S_PER_WH = 0.01
-RIDER_WORK_PRICE_S_PER_KJ = 0.002
+RIDER_WORK_PRICE_S_PER_KJ = 0.003
 # The brake's work (force x distance, exact for a force held over an interval) is priced too:
 # assisting against the brake then pays twice, and where regeneration could take the energy
 # braking it away pays as well as losing it from the battery.
