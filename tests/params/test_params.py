@@ -128,3 +128,22 @@ def test_a_bike_without_modes_offers_only_the_free_split(tmp_path: Path) -> None
     f.write_text('[motor]\nassist_mode = "foo"\n')
     with pytest.raises(InputError, match=r"known: '' \(free split\)\)$"):
         load_params(f)
+
+
+def test_a_named_sets_own_values_carry_their_own_sources(tmp_path: Path) -> None:
+    """The exported template writes beside each value the source of that value: a named set's
+    change its own (70 rpm, not the default's "90 rpm"), a value from a file "override"."""
+    from ebike_ocp.params import params_to_toml
+
+    def line(text: str, key: str) -> str:
+        return next(ln for ln in text.splitlines() if ln.startswith(f"{key} = "))
+
+    cadence = line(params_to_toml(PARAMETER_SETS["paper-70rpm"]), "preferred_cadence_radps")
+    assert "70 rpm" in cadence and "90 rpm" not in cadence
+    assert "90 rpm" in line(params_to_toml(PARAMETER_SETS["paper"]), "preferred_cadence_radps")
+    f = tmp_path / "p.toml"
+    f.write_text("[bike]\nrolling_resistance = 0.008\n")
+    crr = line(params_to_toml(load_params(f)), "rolling_resistance")
+    default = repr(Params().bike.rolling_resistance)
+    assert crr.startswith(f"rolling_resistance = 0.008  # override of the default ({default}: ")
+    assert "override" not in params_to_toml(Params())

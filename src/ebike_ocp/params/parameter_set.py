@@ -280,6 +280,16 @@ PARAMETER_SETS: dict[str, Params] = {
 """Named parameter sets. ``paper``: the paper's values plus the documented assumptions.
 ``paper-70rpm``: the same rider at 70 rpm, where 500 W lasts the 2 minutes the paper reports."""
 
+#: The sources of the values a named set changes from ``paper`` ("section.field" -> source),
+#: which the TOML export writes beside them in place of the default's.
+PARAMETER_SET_SOURCES: dict[str, dict[str, str]] = {
+    "paper-70rpm": {
+        "drivetrain.preferred_cadence_radps":
+            "the paper-70rpm set: 70 rpm, the cadence at which the paper's 500 W lasts the "
+            "2 minutes it reports (docs/model.md)",
+    },
+}
+
 
 #: The limits of a plan a rider can follow (issue 23, docs/followable.md): rider power changes
 #: by at most 50 W between neighbouring rows of steady grade, and rider and motor together

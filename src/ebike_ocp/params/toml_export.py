@@ -18,6 +18,36 @@ def _toml_value(value: object) -> str:
     return json.dumps(value)
 
 
+# "hub" names the motor model (power at the wheel under the class's rules), which mid-drive
+# classes ride too: the comment says so, as a reader of an eu-pedelec file would ask.
+_MODEL_NOTES = {"motor": "the motor model: power at the wheel under the class's rules (a "
+                         "mid-drive's too, whose ratio is of crank powers)"}
+
+
+def _default_of(comp: object) -> object | None:
+    """The component with every field at its default, or None where it has no defaults."""
+    try:
+        return type(comp)()
+    except TypeError:
+        return None
+
+
+def _source(set_name: str, section: str, f: dataclasses.Field, value: object,
+            default: object | None) -> str:
+    """The source of ``section.f`` at ``value``: the named set's own where it changed the
+    field, the field's where the value is its default, and a plain "override" otherwise (a
+    value from a --params file or --set KEY=VALUE: the field's source describes another)."""
+    from ebike_ocp.params.parameter_set import PARAMETER_SET_SOURCES
+
+    own = PARAMETER_SET_SOURCES.get(set_name, {}).get(f"{section}.{f.name}")
+    if own is not None:
+        return own
+    source = str(f.metadata.get("source", ""))
+    if default is None or getattr(default, f.name) == value:
+        return source
+    return f"override of the default ({_toml_value(getattr(default, f.name))}: {source})"
+
+
 def params_to_toml(p: Params, rider_sources: Mapping[str, str] | None = None) -> str:
     """Every field of ``p`` as TOML, each with its source as a comment; round-trips.
     ``rider_sources``: the sources of the rider ``p`` rides with (``RiderSpec.sources``: by
@@ -38,9 +68,11 @@ def params_to_toml(p: Params, rider_sources: Mapping[str, str] | None = None) ->
         comp = getattr(p, section.name)
         lines += ["", f"[{section.name}]"]
         if hasattr(type(comp), "model"):
-            lines.append(f"model = {json.dumps(comp.model)}  # the {section.name} model")
+            note = _MODEL_NOTES.get(section.name, f"the {section.name} model")
+            lines.append(f"model = {json.dumps(comp.model)}  # {note}")
+        default = _default_of(comp)
         for f in dataclasses.fields(comp):
-            source = f.metadata.get("source", "")
+            source = _source(p.name, section.name, f, getattr(comp, f.name), default)
             if ebike is not None and section.name in ("motor", "battery"):
                 # the class's source, unless the value was overridden
                 same = getattr(comp, f.name) == getattr(getattr(ebike, section.name), f.name)
