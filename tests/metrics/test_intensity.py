@@ -90,3 +90,12 @@ def test_the_summary_says_when_a_plan_is_maximal() -> None:
     # under the curve everywhere but W' spent (a hard climb with an easy rest): maximal too
     spent = effort_statement(t, np.array([180.0, 180.0]), curve, max_sof=0.96)
     assert spent["maximal"] and "SOF" in spent["statement"]
+
+
+def test_a_ride_under_the_30_s_window_says_its_np_is_its_mean() -> None:
+    short, long_ = {"rider": {"ftp_w": 260.0}}, {"rider": {"ftp_w": 260.0}}
+    attach_intensity(short, np.array([0.0, 8.0]), np.array([950.0, 950.0]))
+    attach_intensity(long_, np.array([0.0, 30.0]), np.array([950.0, 950.0]))
+    assert short["np_w"] == pytest.approx(950.0)
+    assert "under NP's 30-s window" in short["intensity"]["note"]
+    assert "note" not in long_["intensity"]

@@ -146,8 +146,9 @@ def intensity_line(s: dict) -> str:
            + (f", IF {s['intensity_factor']:.2f}, TSS {s['tss']:.0f}"
               if "intensity_factor" in s else "")
            + f", VI {s['variability_index']:.2f}, work {s['rider_work_kj']:.0f} kJ")
-    statement = s.get("intensity", {}).get("statement")
-    return fig + (f"; {statement}" if statement else "")
+    block = s.get("intensity", {})
+    note, statement = block.get("note"), block.get("statement")
+    return fig + (f" ({note})" if note else "") + (f"; {statement}" if statement else "")
 
 
 def checked_text_and_figure(out: Path | None, figure: Path | None) -> Path | None:

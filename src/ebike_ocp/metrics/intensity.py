@@ -141,6 +141,9 @@ def attach_intensity(summary: dict, time_s: np.ndarray, power_w: np.ndarray,
                                 "TSS = 100 x hours x IF^2; VI = NP / mean power"}
     if record is not None:
         block["record"] = record
+    if fig["duration_s"] < NP_WINDOW_S:
+        block["note"] = (f"a ride of {fig['duration_s']:.0f} s, under NP's {NP_WINDOW_S}-s "
+                         "window: NP is its mean power, and IF and TSS say little")
     if ftp is not None:
         block["ftp_source"] = rider.get("ftp_source", "")
     if rider.get("power_duration"):
