@@ -10,7 +10,7 @@ from typing import Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.feedback import set_quiet
+from ebike_ocp.cli.feedback import notice, set_quiet
 from ebike_ocp.errors import EbikeOcpError, InputError
 from ebike_ocp.io.atomic import check_output_dir
 
@@ -69,8 +69,8 @@ def sweep(
         raise InputError("--workers sets up a local cluster; it cannot go with --scheduler")
     spec = load_spec(spec_file)
     check_output_dir(out)  # before any work: a folder that cannot be written is refused now
-    typer.echo(f"sweep {spec.name}: {spec.n_cases} cases ({len(spec.routes)} routes x "
-               f"{len(spec.overrides)} parameter sets x {len(spec.methods)} methods)", err=True)
+    notice(f"sweep {spec.name}: {spec.n_cases} cases ({len(spec.routes)} routes x "
+           f"{len(spec.overrides)} parameter sets x {len(spec.methods)} methods)")
 
     from ebike_ocp.studies.sweep.engine import run_sweep  # Dask, the solvers: once checked
 

@@ -171,11 +171,13 @@ def test_cli_sweep_writes_the_table_and_a_bad_spec_exits_2(
     spec = write_spec(tmp_path, nlp_grid_spec)
     out = tmp_path / "cli"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "0", "--quiet"]) == 0
-    assert "12 cases: 12 run, 0 from the store; 0 failed" in capsys.readouterr().out
+    quiet = capsys.readouterr()
+    assert "12 cases: 12 run, 0 from the store; 0 failed" in quiet.out
+    assert quiet.err == ""  # --quiet: stderr holds errors only
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "0"]) == 0
     captured = capsys.readouterr()
     assert "12 cases: 0 run, 12 from the store" in captured.out
-    assert "[12/12]" in captured.err
+    assert "[12/12]" in captured.err and "12 cases (" in captured.err
     bad = write_spec(tmp_path, "[routes]\nbundled = ['x']\n", "bad.toml")
     assert main(["sweep", str(bad), "--out", str(tmp_path / "bad")]) == 2
     err = capsys.readouterr().err.strip()
