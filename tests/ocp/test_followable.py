@@ -81,11 +81,15 @@ def test_the_dp_forward_pass_prefers_rides_within_the_limits() -> None:
 
     base = load_rider("trained-amateur").apply(Params())
     free, smooth = (solve_route_dp(_rolling(), q) for q in (base, base.replace(limits=LIMITS)))
-    n_free, n_smooth = (rider_power_steps(r.plan.table, "dp", LIMITS)["jumps_over_step"]
-                        for r in (free, smooth))
-    assert n_smooth < n_free / 2
+    s_free, s_smooth = (rider_power_steps(r.plan.table, "dp", LIMITS) for r in (free, smooth))
+    # one way of riding each stage steps the rider's power from the last row (dp.ride.LIMITED):
+    # the free plan's 28 jumps are gone, none over the limit
+    assert s_free["jumps_over_step"] > 10 and s_smooth["jumps_over_step"] == 0
+    assert s_smooth["largest_steady_grade_jump_w"] <= 50.0 + 1e-6
+    assert s_smooth["zero_rows_on_climbs"] == 0
+    assert smooth.plan.summary["forward_stages_by_way"]["limited"] > 0
     t0, t1 = (r.plan.summary["travel_time_s"] for r in (free, smooth))
-    assert 0.0 <= t1 - t0 < 0.02 * t0
+    assert 0.0 <= t1 - t0 < 0.01 * t0
 
 
 def test_the_simulator_limits_its_riders_steps() -> None:

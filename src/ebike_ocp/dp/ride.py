@@ -18,7 +18,12 @@ integrated together (one batch of RK4 steps per cell):
   pedalling (he never pedals into the brake);
 * ``eager``: the same, each cell aiming at v1 itself: the speed reaches v1 as fast as the
   motor's and the rider's limits allow, then holds it (a fast start, a surge out of a climb);
-* ``held``: the decision's rider power, motor command and brake held over the stage.
+* ``held``: the decision's rider power, motor command and brake held over the stage;
+* ``limited`` (a plan a rider can follow: ``limits.rider_step_max_w``): ``track`` with the
+  rider's power moving from the row before by at most the allowed step at each cell
+  (:func:`ebike_ocp.metrics.followable.allowed_step_w`, the NLP's limit), never coasting, the
+  motor taking the rest: whatever the value function's candidates do, one ride of each
+  keeps within the limits.
 
 The speed limit holds along every cell, and in the plan's own controls: where a cell's
 controls would carry the speed past v_max, the cell is split where the speed reaches it (the
@@ -49,12 +54,15 @@ from ebike_ocp.dp.transitions import (
     segment_time_s,
     wheel_power_needed_w,
 )
+from ebike_ocp.metrics.followable import allowed_step_w
 from ebike_ocp.model import mean_assist_factor, motor_model
 from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CadenceFn
 from ebike_ocp.params import Params
 
 WAYS = ("track", "eager", "held")
+#: The way of a plan a rider can follow (module docstring), ridden besides :data:`WAYS`.
+LIMITED = "limited"
 #: The shortest row a cap split leaves, m (a shorter remainder is taken by the limiter).
 MIN_ROW_M = 0.5
 
@@ -149,10 +157,12 @@ def held_controls(dec: Decision, v0: float, p: Params) -> tuple[float, float, fl
 
 def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np.ndarray,
                    h_m: float | np.ndarray, remaining_m: np.ndarray, grade: float, wind: float,
-                   p: Params
+                   p: Params, p_rider_floor: float | np.ndarray = 0.0
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rider power, motor command and brake force (B each) for one road cell from the states
-    ``y`` (4, B) at its start, aiming at ``v1`` ``remaining_m`` ahead (see the module)."""
+    ``y`` (4, B) at its start, aiming at ``v1`` ``remaining_m`` ahead (see the module).
+    ``p_rider_floor``: the least the rider eases off to where the cell brakes, W (the
+    ``limited`` way's step from the row before; else 0)."""
     v0 = y[1]
     v_t = np.clip(v0 + (v1 - v0) * h_m / remaining_m, p.limits.v_min_mps, p.limits.v_max_mps)
     dt = segment_time_s(v0, v_t, h_m)
@@ -161,8 +171,8 @@ def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np
     p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
     braking = brake_w > 0.0
     if np.any(braking):  # never pedal into the brake: the rider eases off first
-        p_rider = np.where(braking, np.maximum(0.0, p_rider - brake_w
-                                               / float(rider_wheel_power_w(1.0, p))), p_rider)
+        eased = np.maximum(p_rider_floor, p_rider - brake_w / float(rider_wheel_power_w(1.0, p)))
+        p_rider = np.where(braking, np.minimum(p_rider, eased), p_rider)
         p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
     top = np.asarray(motor_model(p).motoring_limit_w(0.0, p_rider), dtype=float) * factor
     p_em = np.minimum(p_em, top)
@@ -195,16 +205,19 @@ def _within_battery(y: np.ndarray, y1: np.ndarray, cmd: np.ndarray, brake: np.nd
 
 def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
                edges_m: np.ndarray, grade: np.ndarray, wind: np.ndarray, substeps: int,
-               cadence: CadenceFn, p: Params) -> StageRides:
+               cadence: CadenceFn, p: Params,
+               step_from: tuple[float, float] | None = None) -> StageRides:
     """Ride one stage over its road cells (``edges_m``, ``grade`` and ``wind`` per cell)
-    from ``y0`` under each decision each of the ``ways`` (:data:`WAYS`), all at once."""
+    from ``y0`` under each decision each of the ``ways`` (:data:`WAYS`, and :data:`LIMITED`
+    with ``step_from``: the rider power (W) and grade of the row before), all at once."""
     combos = [(d, w) for d in range(len(decisions)) for w in ways]
     n_b = len(combos)
     dec = [decisions[d] for d, _ in combos]
     is_held = np.array([w == "held" for _, w in combos])
     eager = np.array([w == "eager" for _, w in combos])
+    stepped = np.array([w == LIMITED for _, w in combos]) & (step_from is not None)
     v1 = np.array([d.v_target_mps for d in dec])
-    coast = np.array([d.coast for d in dec])
+    coast = np.array([d.coast for d in dec]) & ~stepped
     p_rider0 = np.array([d.p_rider_w for d in dec])
     held = np.array([held_controls(d, float(y0[1]), p) for d in dec]).T  # (3, B)
     y = np.repeat(np.asarray(y0, dtype=float)[:, None], n_b, axis=1)
@@ -214,14 +227,14 @@ def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
     states = np.empty((n_cells, 4, n_b))
     controls = np.empty((n_cells, 3, n_b))
     limiter_j = np.zeros(n_b)
-    split_x: np.ndarray | None = None
-    split_y: np.ndarray | None = None
-    split_c: np.ndarray | None = None
+    splits = _Splits(n_cells, n_b)
+    prev = (np.full(n_b, step_from[0]), float(step_from[1])) if step_from else None
     for k in range(n_cells):
         h = float(edges_m[k + 1] - edges_m[k])
         remaining = np.where(eager, h, x_end - float(edges_m[k]))
-        pr, cmd, brake = _cell_controls(y, v1, p_rider0, coast, h, remaining,
-                                        float(grade[k]), float(wind[k]), p)
+        p_in, floor = _stepped_power(prev, stepped, p_rider0, y[1], float(grade[k]), p)
+        pr, cmd, brake = _cell_controls(y, v1, p_in, coast, h, remaining,
+                                        float(grade[k]), float(wind[k]), p, floor)
         pr = np.where(is_held, held[0], pr)
         cmd = np.where(is_held, held[1], cmd)
         brake = np.where(is_held, held[2], brake)
@@ -239,8 +252,10 @@ def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
             held = np.where(is_held & limited, np.stack([pr, cmd, brake]), held)
         ctrl = np.stack([pr, cmd, brake])
         if np.any(work > 0.0):  # the limiter braked in the cell: split it where the cap binds
+            # the limited way's rider eases off at the cap by at most a step from this row
+            ease = np.where(stepped, np.maximum(pr - allowed_step_w(p, v_top, 0.0), 0.0), 0.0)
             cut = _split_at_cap(y, ctrl, coast, work > 0.0, h, substeps, float(grade[k]),
-                                float(wind[k]), cadence, p)
+                                float(wind[k]), cadence, p, ease)
             if cut is not None:
                 a, y_a, ctrl_b, y_b, work_b = cut
                 whole = cut[0] == 0.0  # the cell holds v_max from its start: one row
@@ -248,30 +263,71 @@ def ride_stage(y0: np.ndarray, decisions: list[Decision], ways: tuple[str, ...],
                 y1 = np.where(at, y_b, y1)
                 work = np.where(at, work_b, work)
                 ctrl = np.where(whole, ctrl_b, ctrl)
-                part = at & ~whole
-                if part.any():
-                    if split_x is None:
-                        split_x = np.full((n_cells, n_b), np.nan)
-                        split_y = np.zeros((n_cells, 4, n_b))
-                        split_c = np.zeros((n_cells, 3, n_b))
-                    assert split_y is not None and split_c is not None  # made with split_x
-                    split_x[k] = np.where(part, float(edges_m[k]) + a, np.nan)
-                    split_y[k] = y_a
-                    split_c[k] = ctrl_b
+                splits.store(k, at & ~whole, float(edges_m[k]) + a, y_a, ctrl_b)
         limiter_j += work
         states[k] = y1
         controls[k] = ctrl
+        if prev is not None:
+            prev = (splits.last_rider_w(k, ctrl[0]), float(grade[k]))
         y = y1
     return StageRides(y_end=y, limiter_j=limiter_j, ways=[w for _, w in combos],
                       decision=[d for d, _ in combos], x_m=np.asarray(edges_m[1:], dtype=float),
                       states=states, controls=controls, grade=np.asarray(grade, dtype=float),
                       headwind_mps=np.asarray(wind, dtype=float), x0_m=float(edges_m[0]),
-                      split_x_m=split_x, split_states=split_y, split_controls=split_c)
+                      split_x_m=splits.x_m, split_states=splits.states,
+                      split_controls=splits.controls)
+
+
+def _stepped_power(prev: tuple[np.ndarray, float] | None, stepped: np.ndarray,
+                   p_rider0: np.ndarray, v_mps: np.ndarray, grade: float, p: Params
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The rider power each way asks of a cell and the least it eases off to where the cell
+    brakes (W, B each): the limited way's (``stepped``) within the allowed step of ``prev``
+    (the row before's rider power, W, and grade) at the cell's starting speeds ``v_mps``; the
+    other ways' the decision's power ``p_rider0`` and 0."""
+    if prev is None:
+        return p_rider0, np.zeros_like(p_rider0)
+    allow = allowed_step_w(p, v_mps, grade - prev[1])
+    lo = np.maximum(prev[0] - allow, 0.0)
+    return (np.where(stepped, np.clip(p_rider0, lo, prev[0] + allow), p_rider0),
+            np.where(stepped, lo, 0.0))
+
+
+class _Splits:
+    """The cells of a stage split at the cap, made on the first split: where (m, NaN: not
+    split), the state there (n_cells, 4, B) and the controls that hold v_max after it."""
+
+    def __init__(self, n_cells: int, n_b: int) -> None:
+        self.shape = (n_cells, n_b)
+        self.x_m: np.ndarray | None = None
+        self.states: np.ndarray | None = None
+        self.controls: np.ndarray | None = None
+
+    def store(self, k: int, part: np.ndarray, x_m: np.ndarray, y_a: np.ndarray,
+              ctrl_b: np.ndarray) -> None:
+        """Cell ``k``'s splits, for the ways ``part`` whose cell splits inside."""
+        if not part.any():
+            return
+        n_cells, n_b = self.shape
+        if self.x_m is None or self.states is None or self.controls is None:
+            self.x_m = np.full((n_cells, n_b), np.nan)
+            self.states = np.zeros((n_cells, 4, n_b))
+            self.controls = np.zeros((n_cells, 3, n_b))
+        self.x_m[k] = np.where(part, x_m, np.nan)
+        self.states[k] = y_a
+        self.controls[k] = ctrl_b
+
+    def last_rider_w(self, k: int, rider_w: np.ndarray) -> np.ndarray:
+        """The rider power of cell ``k``'s last row, W: after a split, the holding controls'."""
+        if self.x_m is None or self.controls is None:
+            return rider_w
+        return np.where(np.isfinite(self.x_m[k]), self.controls[k][0], rider_w)
 
 
 def _split_at_cap(y: np.ndarray, ctrl: np.ndarray, coast: np.ndarray, capped: np.ndarray,
                   h_m: float, substeps: int, grade: float, wind: float, cadence: CadenceFn,
-                  p: Params) -> tuple[np.ndarray, ...] | None:
+                  p: Params, p_rider_floor: float | np.ndarray = 0.0
+                  ) -> tuple[np.ndarray, ...] | None:
     """One road cell (length ``h_m``, from the states ``y`` (4, B) under the controls
     ``ctrl`` (3, B)) split where its ride reaches v_max, for the ways ``capped`` whose ride
     the limiter braked: first the cell's controls up to that point, then the transition
@@ -280,7 +336,8 @@ def _split_at_cap(y: np.ndarray, ctrl: np.ndarray, coast: np.ndarray, capped: np
     Returns (a, y_a, ctrl_b, y_b, work_b): the split's distance into the cell (m; NaN where
     not split, 0 where the whole cell holds v_max), the state there, the holding controls,
     the state at the cell's end and the limiter's remaining energy (J); None if no way is
-    split (the cap is reached within :data:`MIN_ROW_M` of the cell's end)."""
+    split (the cap is reached within :data:`MIN_ROW_M` of the cell's end).
+    ``p_rider_floor``: the least the holding controls' rider eases off to, W."""
     v_top = p.limits.v_max_mps
     n_b = y.shape[1]
     h_s = h_m / substeps
@@ -311,7 +368,8 @@ def _split_at_cap(y: np.ndarray, ctrl: np.ndarray, coast: np.ndarray, capped: np
                                     v_cap_mps=v_top)
     rest = h_m - a0
     v_hold = np.full(n_b, v_top)
-    ctrl_b = np.stack(_cell_controls(y_a, v_hold, pr, coast, rest, rest, grade, wind, p))
+    ctrl_b = np.stack(_cell_controls(y_a, v_hold, pr, coast, rest, rest, grade, wind, p,
+                                     p_rider_floor))
     ctrl_b = np.where(at, ctrl_b, ctrl)
     steps_b = np.repeat((rest / substeps)[None, :], substeps, axis=0)
     y_b, work_b = integrate_segment(y_a, ctrl_b[0], ctrl_b[1], ctrl_b[2], g, w, steps_b,

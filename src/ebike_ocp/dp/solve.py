@@ -19,7 +19,7 @@ from ebike_ocp.dp.backward_pass import (
     band_times_s,
 )
 from ebike_ocp.dp.grid import StateGrid, check_memory, keep_value_limit_mb
-from ebike_ocp.dp.ride import MIN_ROW_M, WAYS, CellRows, StageRides, ride_stage
+from ebike_ocp.dp.ride import LIMITED, MIN_ROW_M, WAYS, CellRows, StageRides, ride_stage
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.dp.store import ValueStore, checkpoint_spacing
 from ebike_ocp.dp.table import Decision, DPTable
@@ -191,11 +191,12 @@ def forward(
     limiter_j = 0.0  # braked away inside segments to hold v_max, J
     every = max(1, n // 200)
     cells = CellRows()  # the ride's rows: road cells of tracked stages, held stages whole
-    ways = dict.fromkeys(WAYS, 0)  # stages ridden each way
     lookahead = settings.forward_law == "best"
-    # a plan a rider can follow (ebike_ocp.metrics.followable): the value function knows no previous
-    # rider power, so the limits choose among its candidate rides of each stage
+    # a plan a rider can follow (ebike_ocp.metrics.followable): the value function knows no
+    # previous rider power, so the limits choose among its candidate rides of each stage, one
+    # way of which (ride.LIMITED) steps the rider's power from the last row within them
     follow = lookahead and is_limited(p)
+    ways = dict.fromkeys(WAYS + ((LIMITED,) if follow else ()), 0)  # stages ridden each way
     n_candidates = max(settings.forward_candidates, 8) if follow else settings.forward_candidates
     last: tuple[float, float, float] | None = None  # the last row: P_rider, P_EM, grade
     for i in range(n):
@@ -217,7 +218,8 @@ def forward(
                          float(mesh.grade[i]), float(mesh.headwind_mps[i]))
             ways["held"] += 1
         else:
-            rides = _ride_ways(states[i], decs, i, mesh, road, settings, cadence, p)
+            rides = _ride_ways(states[i], decs, i, mesh, road, settings, cadence, p,
+                               (last[0], last[2]) if follow and last is not None else None)
             stage_rows, y1, extra, way = _best_ride(table, i, rides, states[i], p,
                                                     last if follow else None, follow)
             if follow:
@@ -281,18 +283,22 @@ def _followable_cost(cost: np.ndarray, rides: StageRides,
 
 
 def _ride_ways(y0: np.ndarray, decs: list[Decision], i: int, mesh: MeshInputs, road: Road,
-               settings: DPSettings, cadence: CadenceFn, p: Params) -> StageRides:
-    """Stage ``i`` ridden under each decision each way the forward law asks for."""
+               settings: DPSettings, cadence: CadenceFn, p: Params,
+               step_from: tuple[float, float] | None = None) -> StageRides:
+    """Stage ``i`` ridden under each decision each way the forward law asks for (and the
+    limited way, stepping from ``step_from``'s rider power and grade, where given)."""
     x0, x1 = float(mesh.nodes_m[i]), float(mesh.nodes_m[i + 1])
     edges = _cell_edges(road, x0, x1)
     grade, wind = road.at(0.5 * (edges[:-1] + edges[1:]))
     # RK4 steps of at most the stage over forward_substeps, never across a cell's edge
     substeps = max(1, int(np.ceil(np.max(np.diff(edges)) * settings.forward_substeps
                                   / (x1 - x0) - 1e-9)))
-    ways = WAYS if settings.forward_law == "best" else ("track",)
+    ways: tuple[str, ...] = WAYS if settings.forward_law == "best" else ("track",)
+    if step_from is not None:
+        ways = (*ways, LIMITED)
     # a held way may run away (a stall on a ramp): its lookahead is then inf
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return ride_stage(y0, decs, ways, edges, grade, wind, substeps, cadence, p)
+        return ride_stage(y0, decs, ways, edges, grade, wind, substeps, cadence, p, step_from)
 
 
 def _lookahead_s(table: DPTable, node: int, y: np.ndarray) -> np.ndarray:

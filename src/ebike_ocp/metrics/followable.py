@@ -7,8 +7,9 @@ drop to zero on a climb (grade over :data:`CLIMB_GRADE`). Where the parameters l
 (``limits.rider_step_max_w``, ``limits.climb_min_power_w``), the NLP enforces them
 (``ocp.transcription``: a path constraint on each interval's rider power and the one before
 it; the MPC's re-plans are that NLP, stepping from the last plan's power). The DP's state has
-no previous power: its forward pass chooses, among the value function's candidate rides of each
-stage, the fastest one whose steps keep within the limits (:func:`step_excess_w`). The
+no previous power: its forward pass rides each of the value function's candidate decisions of a
+stage also a way that steps from the last row within the limits (``dp.ride.LIMITED``), and keeps
+the fastest ride whose steps keep within them (:func:`step_excess_w`). The
 simulator limits the rate at which its rider changes power, whatever the strategy asks (the
 same allowance, row to row).
 """
@@ -92,8 +93,8 @@ def rider_power_steps(table: Any, method: str = "", limits: dict[str, Any] | Non
     elif method.startswith("dp"):
         how = ("applied by the DP's forward pass, not its value function (its state v, SOF, "
                "SOC has no previous rider power): each stage rides the fastest of the value "
-               "function's candidates whose steps keep within the limits, where one does; the "
-               "NLP (optimize) enforces them")
+               "function's candidates whose steps keep within the limits, each candidate "
+               "also ridden stepping from the last row; the NLP (optimize) enforces them")
     elif method.startswith("sim"):
         how = (f"applied by the simulator: its rider changes power by at most {step_max:g} W "
                "from one row to the next at steady grade (the strategy's command is limited), "
