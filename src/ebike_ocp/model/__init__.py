@@ -59,6 +59,7 @@ from ebike_ocp.model.forces import (
     headwind_mps,
     resistance_force_n,
     road_force_n,
+    steady_speed_mps,
 )
 from ebike_ocp.model.motor import (
     MOTOR_MODELS,
@@ -127,6 +128,7 @@ __all__ = [
     "select_gear",
     "smooth_cadence_radps",
     "sof_from_f_max_iso",
+    "steady_speed_mps",
     "sustainable_pedal_force_n",
     "threshold_force_n",
     "time_rates",

@@ -49,6 +49,34 @@ def road_force_n(grade: Any, p: Params) -> Any:
     return m_g * (p.bike.rolling_resistance + grade) * inv_hyp
 
 
+STEADY_SPEED_TOL_MPS = 1e-9  # steady_speed_mps: Newton's last step, m/s
+
+
+def steady_speed_mps(
+    p_wheel_w: np.ndarray, grade: np.ndarray, headwind: np.ndarray, p: Params
+) -> np.ndarray:
+    """Speed at which wheel power ``p_wheel_w`` (W) balances drag and road force on
+    ``grade`` (rise over run) against ``headwind`` (m/s), m/s (vectorised Newton, numpy).
+
+    Starts above any physical root and descends onto the largest one of
+    F_aero(v) v + F_road v - P = 0 (at least 0.05 m/s).
+    """
+    f_road = road_force_n(grade, p)
+    v = np.full(np.shape(grade), 30.0)
+    dv_eps = 1e-4
+    for _ in range(40):
+        f_res = (aero_force_n(v, headwind, p) + f_road) * v - p_wheel_w
+        df = (aero_force_n(v + dv_eps, headwind, p) + f_road) * (v + dv_eps) - p_wheel_w - f_res
+        v_next = np.maximum(v - f_res / np.maximum(df / dv_eps, 1e-3), 0.05)
+        # converged everywhere (quadratically, from above): the remaining sweeps change nothing
+        # a caller needs (the initial guess runs this ~60 times, its assist bisection)
+        done = np.max(np.abs(v_next - v), initial=0.0) < STEADY_SPEED_TOL_MPS
+        v = v_next
+        if done:
+            break
+    return v
+
+
 def resistance_force_n(v_mps: Any, grade: Any, headwind_mps: Any, p: Params) -> Any:
     """Total resistance, N: drag plus road force."""
     return aero_force_n(v_mps, headwind_mps, p) + road_force_n(grade, p)

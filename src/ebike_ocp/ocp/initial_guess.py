@@ -15,15 +15,14 @@ from __future__ import annotations
 import numpy as np
 
 from ebike_ocp.model import (
-    aero_force_n,
     battery_power_w,
     drive_power_w,
     dsoc_dt_per_s,
     motor_model,
     resistance_force_n,
     rider_model,
-    road_force_n,
     smooth_cadence_radps,
+    steady_speed_mps,
 )
 from ebike_ocp.params import Params
 
@@ -32,31 +31,6 @@ GUESS_ASSIST_SPAN = 0.10  # grade above the threshold at which the assist reache
 GUESS_SOC_RESERVE = 0.05  # the bisection empties the battery down to this
 GUESS_MIN_SPEED_MPS = 1.5
 BISECTION_STEPS = 30
-STEADY_SPEED_TOL_MPS = 1e-9  # Newton's last step, m/s
-
-
-def steady_speed_mps(
-    p_wheel_w: np.ndarray, grade: np.ndarray, headwind: np.ndarray, p: Params
-) -> np.ndarray:
-    """Speed at which wheel power balances drag and road force (vectorised Newton), m/s.
-
-    Starts above any physical root and descends onto the largest one of
-    F_aero(v) v + F_road v - P = 0.
-    """
-    f_road = road_force_n(grade, p)
-    v = np.full(np.shape(grade), 30.0)
-    dv_eps = 1e-4
-    for _ in range(40):
-        f_res = (aero_force_n(v, headwind, p) + f_road) * v - p_wheel_w
-        df = (aero_force_n(v + dv_eps, headwind, p) + f_road) * (v + dv_eps) - p_wheel_w - f_res
-        v_next = np.maximum(v - f_res / np.maximum(df / dv_eps, 1e-3), 0.05)
-        # converged everywhere (quadratically, from above): the remaining sweeps change nothing
-        # a guess needs, and this runs ~60 times per guess (the assist bisection)
-        done = np.max(np.abs(v_next - v), initial=0.0) < STEADY_SPEED_TOL_MPS
-        v = v_next
-        if done:
-            break
-    return v
 
 
 def initial_guess(

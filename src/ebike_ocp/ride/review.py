@@ -4,9 +4,12 @@ The ride is placed on the route by projection (:mod:`ebike_ocp.ride.align`); the
 it first reached each distance gives each section's actual time, the recorded speed and power
 between those times its actual speed, power and normalized power. A step of the ride is
 *moving* when the odometer shows at least :data:`MOVING_MPS`; the rest is stopped time.
-The cause of time lost is told where the data can tell it: stops, power below plan, or slower
-at the planned power (more drag or wind than planned). Arithmetic on recorded and planned
-numbers only: no model.
+The cause of time lost is told where the data can tell it: the stops, the ride's power against
+the plan's rider power (below, at or above it), the plan's motor power that a ride file does not
+show, and what is left (more drag or wind than planned). With the plan's parameters (its
+summary.json), the time lost while moving is shared out by the model
+(:func:`ebike_ocp.model.steady_speed_mps`, :func:`moving_shares_s`); the rest is arithmetic
+on recorded and planned numbers.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from numpy.typing import NDArray
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.sections import Section, plan_sections
+from ebike_ocp.model import drive_power_w, steady_speed_mps
+from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.ride.align import align_ride
 from ebike_ocp.ride.recording import Recording
@@ -31,6 +36,10 @@ MIN_STOP_SHARE = 0.2  # stops are named when they are at least this share of the
 MOTOR_W = 5.0  # a plan's motor power above this is assistance a ride file does not show
 ENDS_M = 100.0  # a section counts as ridden if the ride covers it to within this, m
 SERIES_STEP_M = 100.0
+#: What the time lost while moving is, beyond the ride's power and the plan's motor: what the
+#: plan's model of the bike did not know (its drag, the wind, the mass), and braking.
+REST_MORE = "more drag, wind or weight than planned, or braking"
+REST_LESS = "less drag, wind or weight than planned"
 
 
 @dataclass(frozen=True)
@@ -70,13 +79,90 @@ def normalized_power_w(power_1s: NDArray[np.float64]) -> float:
     return float(np.mean(roll**4) ** 0.25)
 
 
+def plan_params(plan: Plan) -> Params | None:
+    """The parameters ``plan`` was made with (its summary's ``params``: a null is a field
+    left at its default, such as no assist cut-off); None for a plan whose summary has none or
+    none this version reads."""
+    given = plan.summary.get("params")
+    if not isinstance(given, dict):
+        return None
+    try:
+        return Params().replace(**{k: {f: x for f, x in v.items() if x is not None}
+                                   if isinstance(v, dict) else v for k, v in given.items()})
+    except (InputError, TypeError, ValueError):
+        return None
+
+
+def moving_shares_s(sec: Section, p_ride_w: float, p: Params) -> tuple[float, float]:
+    """The model's share of a section's time lost while moving (s, < 0 for time won) to the
+    ride's rider power ``p_ride_w`` (W) in place of the plan's, and to riding without the
+    plan's motor power (a ride file shows none).
+
+    The steady speed of each of the four combinations (plan's or ride's rider power, plan's
+    motor or none) on the section's mean grade in still air (:func:`steady_speed_mps`, within
+    the plan's speed limits) gives its time over the section, scaled so that the plan's own
+    combination takes the plan's time; each change is the mean of its effect taken first and
+    taken second (the shares then add up to the model's whole difference)."""
+    pr = np.array([sec.p_rider_w, p_ride_w, sec.p_rider_w, p_ride_w])
+    em = np.array([sec.p_em_w, sec.p_em_w, 0.0, 0.0])
+    v = steady_speed_mps(drive_power_w(pr, em, p), np.full(4, sec.grade), np.zeros(4), p)
+    v = np.clip(v, p.limits.v_min_mps, p.limits.v_max_mps)
+    t_plan, t_power, t_motor, t_both = sec.split_s * v[0] / v
+    power = 0.5 * ((t_power - t_plan) + (t_both - t_motor))
+    motor = 0.5 * ((t_motor - t_plan) + (t_both - t_power))
+    return float(power), float(motor)
+
+
+def _minutes(lost_s: float) -> str:
+    """'lost 3.2 min', 'won 40 s': a share of time lost (s; < 0 won)."""
+    word = "lost" if lost_s >= 0.0 else "won"
+    x = abs(lost_s)
+    return f"{word} {x / 60:.1f} min" if x >= 60.0 else f"{word} {x:.0f} s"
+
+
+def _moving_cause(lost_s: float, moving_lost_s: float, p_plan_w: float, p_ride_w: float,
+                  p_em_plan_w: float, shares: tuple[float, float] | None) -> str:
+    """Why the ride was slower while moving: its power against the plan's rider power, the
+    plan's motor it lacked, and more (or less) drag or wind than planned; with the model's
+    ``shares`` (:func:`moving_shares_s`) each with the time it cost."""
+    watts = f"{p_ride_w:.0f} W for {p_plan_w:.0f} W"
+    level = ("below" if p_ride_w < (1 - POWER_TOLERANCE) * p_plan_w else
+             "above" if p_ride_w > (1 + POWER_TOLERANCE) * p_plan_w else "at")
+    motor = p_em_plan_w > MOTOR_W
+    if shares is None:  # words only: a plan without its parameters
+        if level == "below":
+            return f"power below plan ({watts})" + (
+                f", and the plan's motor added {p_em_plan_w:.0f} W (not in the ride file)"
+                if motor else "")
+        why = (f"the plan's motor added {p_em_plan_w:.0f} W (not in the ride file), or "
+               + REST_MORE if motor else REST_MORE)
+        return (f"power above plan ({watts}) and still slower: {why}" if level == "above" else
+                f"slower at equal {'rider ' if motor else ''}power: {why}")
+    power_s, motor_s = shares
+    rest_s = moving_lost_s - power_s - motor_s
+    why = [f"the plan's motor added {p_em_plan_w:.0f} W, not in the ride file "
+           f"({_minutes(motor_s)})"] if motor else []
+    if abs(rest_s) >= MIN_STOP_SHARE * lost_s or (not why and level != "below"):
+        why.append((REST_MORE if rest_s >= 0 else REST_LESS) + f" ({_minutes(rest_s)})")
+    if level == "below":
+        return f"power below plan ({watts}: {_minutes(power_s)})" + "".join(
+            f"; {w}" for w in why)
+    head = (f"power above plan ({watts}: {_minutes(power_s)}) and still slower"
+            if level == "above" else
+            f"slower at equal {'rider ' if motor else ''}power ({watts})")
+    return f"{head}: {'; '.join(why)}"
+
+
 def cause(lost_s: float, stopped_s: float, p_plan_w: float, p_ride_w: float | None,
-          v_plan_mps: float, v_moving_mps: float, p_em_plan_w: float = 0.0) -> str:
+          v_plan_mps: float, v_moving_mps: float, p_em_plan_w: float = 0.0,
+          shares: tuple[float, float] | None = None) -> str:
     """Why a section took longer (or shorter) than planned, in words: the stops (when they
-    account for at least :data:`MIN_STOP_SHARE` of the time lost) and why the ride was
-    slower while moving, the larger share first. ``p_em_plan_w``: the plan's mean motor
-    power there (a ride file records no motor power, so at equal rider power an assisted
-    plan is faster for that reason too)."""
+    account for at least :data:`MIN_STOP_SHARE` of the time lost ``lost_s``, s) and why the
+    ride was slower while moving, the larger share first. Powers in W, speeds in m/s.
+    ``p_em_plan_w``: the plan's mean motor power there (a ride file records no motor power,
+    so an assisted plan is faster for that reason too); ``shares``: the model's shares of the
+    time lost while moving to the ride's power and to the missing motor, s
+    (:func:`moving_shares_s`; None: the causes without figures)."""
     if lost_s <= 0.0:
         return "ahead of plan" + (" (power above plan)" if p_ride_w is not None
                                   and p_ride_w > (1 + POWER_TOLERANCE) * p_plan_w else "")
@@ -84,13 +170,9 @@ def cause(lost_s: float, stopped_s: float, p_plan_w: float, p_ride_w: float | No
     if v_moving_mps < v_plan_mps:
         if p_ride_w is None:
             moving = "slower while moving (no power recorded: cause not told)"
-        elif p_ride_w < (1 - POWER_TOLERANCE) * p_plan_w:
-            moving = f"power below plan ({p_ride_w:.0f} W for {p_plan_w:.0f} W)"
-        elif p_em_plan_w > MOTOR_W:
-            moving = (f"slower at equal rider power: the plan's motor added {p_em_plan_w:.0f} W"
-                      " (not in the ride file), or more drag or wind")
         else:
-            moving = "slower at equal power: more drag or wind than planned"
+            moving = _moving_cause(lost_s, lost_s - stopped_s, p_plan_w, p_ride_w,
+                                   p_em_plan_w, shares)
     length = f"{stopped_s / 60:.0f} min" if stopped_s >= 60.0 else f"{stopped_s:.0f} s"
     stops = f"stops ({length})" if stopped_s >= MIN_STOP_SHARE * lost_s else None
     parts = [x for x in ((stops, moving) if stopped_s >= 0.5 * lost_s else (moving, stops)) if x]
@@ -109,7 +191,8 @@ def review_ride(plan: Plan, track: pd.DataFrame, rec: Recording) -> Review:
     _, m_first = _first_reach(al.route_m, moving_cum)
     power = _power_grid(rec)
     s0, s1 = float(al.route_m[0]), float(al.route_m[-1])
-    rows = [_section_row(sec, x_first, t_first, m_first, power, s0, s1)
+    params = plan_params(plan)
+    rows = [_section_row(sec, x_first, t_first, m_first, power, (s0, s1), params)
             for sec in plan_sections(plan)]
     table = pd.DataFrame(rows)
     totals = _totals(table, rec, moving_cum, al.median_offset_m, s0, s1, plan, power)
@@ -120,13 +203,20 @@ def review_ride(plan: Plan, track: pd.DataFrame, rec: Recording) -> Review:
     totals["after_last_section_s"] = float(t[-1] - t_end)
     notes = [] if power is not None else ["the ride records no power: the causes that need "
                                           "power are not told"]
+    if power is not None and params is None:
+        notes.append("the plan's summary.json holds no parameters this version reads: the "
+                     "causes are told without the time each cost")
     notes += rec.notes
     return Review(sections=table, totals=totals,
                   series=_series(plan, x_first, t_first, power, s1), notes=notes)
 
 
-def _section_row(sec: Section, x_first, t_first, m_first, power, s0: float,
-                 s1: float) -> dict[str, Any]:
+def _section_row(sec: Section, x_first, t_first, m_first, power, span: tuple[float, float],
+                 params: Params | None) -> dict[str, Any]:
+    """A section's row: the plan's figures and, when the ride covers the section (``span``:
+    the route's distances it spans, m), the ride's, the time lost and its cause (with the
+    model's shares of it when the ride has power and ``params``, the plan's, are known)."""
+    s0, s1 = span
     row: dict[str, Any] = {
         "section": sec.index, "kind": sec.kind, "start_m": sec.start_m, "end_m": sec.end_m,
         "grade": sec.grade, "plan_time_s": sec.split_s, "plan_v_mps": sec.v_mps,
@@ -142,15 +232,19 @@ def _section_row(sec: Section, x_first, t_first, m_first, power, s0: float,
                ride_v_mps=sec.length_m / elapsed if elapsed > 0 else float("nan"),
                ride_v_moving_mps=sec.length_m / moving if moving > 0 else float("nan"),
                time_lost_s=elapsed - sec.split_s)
-    p_ride = None
+    p_ride, shares = None, None
     if power is not None:
         seg = power[int(np.floor(ta)):int(np.ceil(tb))]
         riding = seg[seg > 0.0]
         p_ride = float(np.sum(seg) / moving) if moving > 0 else float("nan")
         row.update(ride_p_w=p_ride, ride_np_w=normalized_power_w(seg),
                    ride_pedalling_s=float(riding.size))
+        if params is not None and np.isfinite(p_ride):
+            shares = moving_shares_s(sec, p_ride, params)
+            row.update(lost_to_power_s=shares[0], lost_to_motor_s=shares[1],
+                       lost_to_rest_s=moving - sec.split_s - sum(shares))
     row["cause"] = cause(row["time_lost_s"], row["ride_stopped_s"], sec.p_rider_w, p_ride,
-                         sec.v_mps, row["ride_v_moving_mps"], sec.p_em_w)
+                         sec.v_mps, row["ride_v_moving_mps"], sec.p_em_w, shares)
     return row
 
 
@@ -179,6 +273,9 @@ def _totals(table: pd.DataFrame, rec: Recording, moving_cum, offset_m: float, s0
     if power is not None:
         out["ride_mean_power_w"] = float(np.sum(power) / moving) if moving > 0 else None
         out["ride_np_w"] = normalized_power_w(power)
+    for share in ("lost_to_power_s", "lost_to_motor_s", "lost_to_rest_s"):
+        if share in ridden:  # the model's shares of the time lost while moving
+            out[share] = float(ridden[share].sum())
     return out
 
 
