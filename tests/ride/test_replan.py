@@ -97,6 +97,43 @@ def test_sof_is_the_models_w_balance_of_the_rides_power(partial) -> None:
     assert state.mean_power_w == pytest.approx(300.0, abs=2.0)
 
 
+def test_a_ride_within_the_riders_curve_is_not_capped(partial) -> None:
+    route, path = partial[0], partial[2]
+    p, _ = resolve_rider_params(None, None)
+    state = ride_state(route, p, read_recording(path), soc=0.5)
+    assert state.sof < 1.0 and state.sof_capped is None
+    assert not any("power-duration curve" in n for n in state.notes)
+
+
+def test_a_ride_beyond_the_riders_curve_is_capped_and_told(short_climb_csv: Path,
+                                                           tmp_path: Path, capsys) -> None:
+    route = load_route(short_climb_csv)
+    ride = simulate_ride(route, params_for_mass(load_params(), 85.0), 0.0, PARTIAL_M,
+                         power=lambda _g, _t: 400.0)  # 140 W above CP: W' gone in 2.4 min
+    path = write_ride_gpx(ride, tmp_path / "hard.gpx")
+    out = tmp_path / "rest"
+    assert main(["optimize", str(short_climb_csv), "--from-ride", str(path), "--soc", "0.4",
+                 "--dx", "250", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    s = json.loads((out / "summary.json").read_text())["from_ride"]
+    assert s["sof"] == 1.0 and "SOF 1.000 (from its power, capped at 1: see the note)" in printed
+    # the model's own W' balance, not clipped: where it empties and how far below 0 it ends
+    p, _ = resolve_rider_params(None, None)
+    w_bal = w_bal_series_j(ride.time_s, ride.p_rider_w, p.rider)
+    cap = s["sof_capped"]
+    assert cap["first_elapsed_s"] == pytest.approx(ride.time_s[np.argmax(w_bal <= 0.0)],
+                                                   abs=3.0)
+    assert cap["first_route_m"] == pytest.approx(ride.x_m[np.argmax(w_bal <= 0.0)], abs=30.0)
+    assert cap["w_prime_deficit_j"] == pytest.approx(-w_bal[-1], rel=0.02)
+    assert cap["capped_s"] == pytest.approx(ride.time_s[-1] - cap["first_elapsed_s"], abs=3.0)
+    note = next(n for n in s["notes"] if "beyond this rider's power-duration curve" in n)
+    assert f"note: {note}" in printed
+    assert f"{cap['w_prime_deficit_j'] / 1000:.1f} kJ of work above CP beyond the rider's W' " \
+           "of 20.0 kJ" in note
+    assert f"SOF reached 1 at km {cap['first_route_m'] / 1000:.1f}" in note
+    assert "ebike-ocp rider fit" in note and "--rider" in note
+
+
 def test_without_power_the_rider_is_fresh_and_told(partial, short_climb_csv: Path,
                                                    tmp_path: Path, capsys) -> None:
     out = tmp_path / "fresh"

@@ -20,8 +20,9 @@ def rest_from_ride(route: Route, params: Params, ride_file: Path,
 
     rec = read_recording(ride_file)
     rest, p_rest, state = replan_inputs(route, params, rec, soc)
-    sof_how = ("from its power" if state.mean_power_w is not None
-               else "assumed fresh: no power recorded")
+    sof_how = ("assumed fresh: no power recorded" if state.mean_power_w is None else
+               "from its power, capped at 1: see the note" if state.sof_capped else
+               "from its power")
     typer.echo(
         f"from the ride {ride_file.name}: km {state.ridden_from_m / 1000:.1f}-"
         f"{state.ridden_to_m / 1000:.1f} of {route.name} (median {state.median_offset_m:.0f} m "

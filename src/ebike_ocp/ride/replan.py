@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
@@ -70,6 +71,8 @@ class RideState:
         mean_power_w: the ride's mean power over its moving time, W (None: none recorded).
         decline: the long-ride decline continued (critical-power rider): the refitted
             rider's fields and the fit's largest CP error, W; None for other riders.
+        sof_capped: where the ride's power went beyond the rider's power-duration curve, so
+            that SOF was capped at 1 (:func:`sof_capped`); None if it did not.
         notes: what the reader and this module assumed, one sentence each.
     """
 
@@ -86,6 +89,7 @@ class RideState:
     median_offset_m: float
     mean_power_w: float | None
     decline: dict[str, Any] | None = None
+    sof_capped: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
@@ -137,20 +141,70 @@ def _power_1s(rec: Recording) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return grid, np.where(live, rec.power_w[ok][idx], 0.0), speed
 
 
-def sof_series(p: Params, time_s: np.ndarray, power_w: np.ndarray,
-               speed_mps: np.ndarray) -> np.ndarray:
-    """SOF at each second of a power record from fresh: the rider model's own step, each
-    second's power held over it at the model's cadence for the speed (clipped to [0, 1])."""
+def sof_record(p: Params, time_s: np.ndarray, power_w: np.ndarray,
+               speed_mps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """SOF at each time ``time_s`` (s) of a power record (W, with the speed in m/s) from
+    fresh: the rider model's own step, each second's power held over it at the model's
+    cadence for the speed, clipped to [0, 1]; and how far each step went beyond 1 (0 where
+    it did not: fatigue this rider has no room for, the power beyond his power-duration
+    curve; for the critical-power rider (P - CP) dt / W')."""
     rider = rider_model(p)
     cad = np.maximum(np.asarray(smooth_cadence_radps(speed_mps, p), dtype=float),
                      MIN_CADENCE_RADPS)
     sof = np.zeros(time_s.size)
+    beyond = np.zeros(time_s.size)
     for i in range(1, time_s.size):
         dt = float(time_s[i] - time_s[i - 1])
-        step = rider.sof_after(sof[i - 1], float(power_w[i - 1]), float(cad[i - 1]), dt,
-                               elapsed_s=float(time_s[i - 1]))
-        sof[i] = min(max(float(step), 0.0), 1.0)
-    return sof
+        step = float(rider.sof_after(sof[i - 1], float(power_w[i - 1]), float(cad[i - 1]), dt,
+                                     elapsed_s=float(time_s[i - 1])))
+        sof[i] = min(max(step, 0.0), 1.0)
+        beyond[i] = max(step - 1.0, 0.0)
+    return sof, beyond
+
+
+def sof_series(p: Params, time_s: np.ndarray, power_w: np.ndarray,
+               speed_mps: np.ndarray) -> np.ndarray:
+    """SOF at each second of a power record from fresh (:func:`sof_record`'s, in [0, 1])."""
+    return sof_record(p, time_s, power_w, speed_mps)[0]
+
+
+def sof_capped(p: Params, time_s: np.ndarray, sof: np.ndarray, beyond: np.ndarray,
+               route_m: np.ndarray) -> dict[str, Any] | None:
+    """Where a ride's power took the rider model beyond SOF 1 (:func:`sof_record`'s ``sof``
+    and ``beyond`` at ``time_s``, s, with the route's distance there, m): when and where SOF
+    first reached 1, the time held at the cap, s, and the SOF cut off (its sum; for a rider
+    with a W', that much of it in J: the work above CP the model has no W' for). None if the
+    ride stayed within the rider's curve."""
+    if not np.any(beyond > 0.0):
+        return None
+    first = int(np.argmax(beyond > 0.0))
+    dt = np.diff(time_s, prepend=time_s[0])
+    over = float(np.sum(beyond))
+    w_prime = getattr(p.rider, "w_prime_j", None)
+    return {"first_elapsed_s": float(time_s[first]), "first_route_m": float(route_m[first]),
+            "capped_s": float(np.sum(np.where(sof >= 1.0, dt, 0.0))), "sof_cut_off": over,
+            "w_prime_j": float(w_prime) if w_prime is not None else None,
+            "w_prime_deficit_j": over * float(w_prime) if w_prime is not None else None}
+
+
+def _capped_note(cap: dict[str, Any], ride_file: str, sof_end: float) -> str:
+    """The note of a ride beyond the rider's curve (:func:`sof_capped`): how far, the start
+    state it leaves, and what to do (a rider fitted to the rider's own files, or another)."""
+    from ebike_ocp.support.durations import format_duration
+
+    deficit = cap["w_prime_deficit_j"]
+    how_far = (f"{deficit / 1000:.1f} kJ of work above CP beyond the rider's W' of "
+               f"{cap['w_prime_j'] / 1000:.1f} kJ" if deficit is not None else
+               f"SOF cut off at 1 adding up to {cap['sof_cut_off']:.2f}")
+    suffixes = [x.lower() for x in Path(ride_file).suffixes if x.lower() != ".gz"]
+    fit = (f"ebike-ocp rider fit {ride_file}" if suffixes and suffixes[-1] in (".fit", ".tcx")
+           else "ebike-ocp rider fit on FIT or TCX files of the rider's rides")
+    return (f"the ride went beyond this rider's power-duration curve: its fatigue state SOF "
+            f"reached 1 at km {cap['first_route_m'] / 1000:.1f} "
+            f"({format_duration(cap['first_elapsed_s'])} in) and was capped at 1 for "
+            f"{format_duration(cap['capped_s'])}, {how_far}; the rest starts from SOF "
+            f"{sof_end:.3f}: whoever rode it is stronger than this rider ({fit}, or "
+            "--rider)")
 
 
 def continue_decline(p: Params, elapsed_s: float, horizon_s: float) -> tuple[Params, dict]:
@@ -243,8 +297,13 @@ def ride_state(route: Route, p: Params, rec: Recording, soc: float | None = None
     grid, power, speed = _power_1s(rec)
     dt = np.diff(rec.time_s)
     moving_s = float(np.sum(np.where(np.diff(rec.distance_m) >= MOVING_MPS * dt, dt, 0.0)))
+    cap = None
     if rec.has_power:
-        sof = float(sof_series(p, grid, power, speed)[-1])
+        sofs, beyond = sof_record(p, grid, power, speed)
+        sof = float(sofs[-1])
+        cap = sof_capped(p, grid, sofs, beyond, np.interp(grid, rec.time_s, al.route_m))
+        if cap is not None:
+            notes.append(_capped_note(cap, str(rec.path), sof))
         model = rider_model(p)
         sof_source = (f"the ride's recorded power through the {model.name} rider "
                       f"({model.state_meaning})")
@@ -264,7 +323,8 @@ def ride_state(route: Route, p: Params, rec: Recording, soc: float | None = None
         ride_file=str(rec.path), ridden_from_m=float(al.route_m[0]),
         ridden_to_m=float(al.route_m[-1]), elapsed_s=rec.elapsed_s, moving_s=moving_s,
         v_mps=v0, sof=sof, soc=soc_value, sof_source=sof_source, soc_source=soc_source,
-        median_offset_m=al.median_offset_m, mean_power_w=mean_power, notes=notes)
+        median_offset_m=al.median_offset_m, mean_power_w=mean_power, sof_capped=cap,
+        notes=notes)
 
 
 def replan_inputs(route: Route, p: Params, rec: Recording,
