@@ -124,6 +124,7 @@ def compare(
     with result_set(out, command="compare") as rs:
         params, rider_spec, rte = inputs.fastest_ride()
         check_nlp_budget(rte.total_distance_m, dx, 2, raise_hint="a shorter route")
+        inputs.echo_fastest_ride(params, rider_spec)  # accepted: a refusal prints nothing
         # the methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report import write_comparison
         from ebike_ocp.sim import SimSettings

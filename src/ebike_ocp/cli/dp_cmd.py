@@ -6,7 +6,7 @@ import contextlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -18,6 +18,10 @@ from ebike_ocp.cli.options import OutOption, QuietOption, RideInputs, SocFinalOp
 from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.dp.settings import DPSettings
 from ebike_ocp.io.atomic import result_set
+
+if TYPE_CHECKING:
+    from ebike_ocp.params import Params
+    from ebike_ocp.routes import Route
 
 STAGE_LABELS = {
     "prepare": "transition tables",
@@ -139,8 +143,10 @@ def dp(
     with result_set(out, extras=extras, extra_options={"table": "--save-table"},
                     command="dp", result_files=_PLAN_FILES) as rs:
         params, rider_spec = inputs.params_and_rider()
-        echo_inputs(params, RideGoal(soc_final=soc_final), rider_spec)
         day = plan_run.read(inputs.load_route(), params)
+        _check_memory(day.route, params, settings)
+        # the inputs are accepted: what is planned, on stdout (a refusal above prints nothing)
+        echo_inputs(params, RideGoal(soc_final=soc_final), rider_spec)
         from ebike_ocp.dp import STAGES, solve_route_dp  # numba: once the inputs are checked
 
         assert set(STAGE_LABELS) == set(STAGES)
@@ -154,6 +160,15 @@ def dp(
             files.paths["table"] = result.table.save(rs.extra("table"))
     _report(files.summary)
     files.echo(rs.final)
+
+
+def _check_memory(route: Route, params: Params, settings: DPSettings) -> None:
+    """Refuse (exit 2) before any output a grid too large for the memory limit, on the mesh
+    the DP will solve on (the solve checks it again: :func:`ebike_ocp.dp.grid.check_memory`)."""
+    from ebike_ocp.dp.grid import StateGrid, check_memory
+
+    n_segments = len(route.resample(settings.dx_m).distance_m) - 1
+    check_memory(StateGrid.build(settings, params), n_segments, settings)
 
 
 def _report(s: dict) -> None:

@@ -108,6 +108,8 @@ def optimize(
     """Solve for the ride goal (default the fastest ride); write plan.csv, summary.json and
     plan.png into OUT."""
     set_quiet(quiet)
+    if soc is not None and not 0.0 <= soc <= 1.0:  # an option: refused before any output
+        raise InputError(f"--soc must lie in [0, 1], got {soc:g}")
     plan_run.check(out, "nlp")
     chosen = {"dx_m": dx, "degree": degree, "scheme": scheme, "soc_final_min": soc_final,
               "max_memory_mb": max_memory_mb}
@@ -117,12 +119,17 @@ def optimize(
         params, rider_spec = inputs.params_and_rider()
         if assist_mode is not None:
             params = params.replace(motor={"assist_mode": assist_mode})
-        echo_inputs(params, goal, rider_spec)
+        header = (params, goal, rider_spec)  # the rider as given, before a refit
         goal = _with_riders_ftp(goal, params, from_ride)  # before a refit of the rider
-        rte, params, ride, whole = _start_from(inputs.load_route(), params, from_ride, soc)
+        rte, params, ride, whole, ride_lines = _start_from(inputs.load_route(), params,
+                                                           from_ride, soc)
         day = plan_run.read(rte, params)
         check_nlp_budget(rte.total_distance_m, settings.dx_m, settings.degree,
                          max_memory_mb=max_memory_mb)
+        # the inputs are accepted: what is planned, on stdout (a refusal above prints nothing)
+        echo_inputs(*header)
+        for line in ride_lines:
+            typer.echo(line)
         from ebike_ocp.ocp.goals import solve_goal  # the solver: once the inputs are checked
 
         with working(f"solving the NLP over {rte.name} (IPOPT)"):
@@ -151,20 +158,18 @@ def _with_riders_ftp(goal: Any, params: Any, from_ride: Path | None) -> Any:
 
 
 def _start_from(rte: Any, params: Any, from_ride: Path | None, soc: float | None
-                ) -> tuple[Any, Any, Any, Any]:
-    """What to plan: (the route, the parameters, the partial ride, the whole route). With
-    --from-ride the rest of the route from where the ride ends, its rider's fatigue and SOC;
-    else the route, with --soc the battery's state of charge at the start."""
-    if soc is not None and not 0.0 <= soc <= 1.0:
-        raise InputError(f"--soc must lie in [0, 1], got {soc:g}")
+                ) -> tuple[Any, Any, Any, Any, list[str]]:
+    """What to plan: (the route, the parameters, the partial ride, the whole route, the
+    ride's lines to print). With --from-ride the rest of the route from where the ride ends,
+    its rider's fatigue and SOC; else the route, with --soc (checked in [0, 1]) the battery's
+    state of charge at the start."""
     if from_ride is not None:
         from ebike_ocp.cli.from_ride import rest_from_ride
 
-        rest, params, ride = rest_from_ride(rte, params, from_ride, soc)
-        return rest, params, ride, rte
+        return rest_from_ride(rte, params, from_ride, soc)
     if soc is not None:
         params = params.replace(initial={"soc": soc})
-    return rte, params, None, rte
+    return rte, params, None, rte, []
 
 
 def _pass_notes(s: dict) -> list[str]:

@@ -100,12 +100,17 @@ class RideInputs:
 
     def fastest_ride(self) -> tuple[Params, RiderSpec, Route]:
         """The inputs of a command that plans the fastest ride (compare, validate): the
-        parameters and rider (said on stdout with the bike and the goal), the route, checked
-        against the speed floor."""
-        from ebike_ocp.plan.goal import RideGoal
-
+        parameters and rider, the route, checked against the speed floor (the command says
+        them on stdout, :meth:`echo_fastest_ride`, once its own checks pass)."""
         params, rider_spec = self.params_and_rider()
-        echo_inputs(params, RideGoal(), rider_spec)
         rte = self.load_route()
         check_speed_floor(rte, params)
         return params, rider_spec, rte
+
+    @staticmethod
+    def echo_fastest_ride(params: Params, rider_spec: RiderSpec) -> None:
+        """The first lines of a command that plans the fastest ride: the bike, the goal and
+        the rider (:func:`ebike_ocp.cli.common.echo_inputs`), once the inputs are accepted."""
+        from ebike_ocp.plan.goal import RideGoal
+
+        echo_inputs(params, RideGoal(), rider_spec)

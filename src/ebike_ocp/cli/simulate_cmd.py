@@ -50,8 +50,9 @@ def simulate(
             to_follow = Plan.read(plan)
             plan_goal = to_follow.summary.get("goal")
         goal = strategy_goal(strategy, plan_goal)
-        echo_inputs(params, goal["description"], rider_spec)
         day = plan_run.read(inputs.load_route(), params, speed_floor=False)
+        # the inputs are accepted: what is ridden, on stdout (a refusal above prints nothing)
+        echo_inputs(params, goal["description"], rider_spec)
         from ebike_ocp.sim import SimSettings, simulate_strategy
 
         settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)

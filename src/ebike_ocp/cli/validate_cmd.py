@@ -40,7 +40,8 @@ def validate(
     # docs/validation*.md pages) each replace only their own files
     with result_set(out, command="validate",
                     manifest=manifest_name("" if name == "report" else name)) as rs:
-        params, _, rte = inputs.fastest_ride()
+        params, rider_spec, rte = inputs.fastest_ride()
+        inputs.echo_fastest_ride(params, rider_spec)  # accepted: a refusal prints nothing
         # both methods and the report (CasADi, numba, matplotlib) once the inputs are checked
         from ebike_ocp.report.validation import summary_rows, write_validation
         from ebike_ocp.studies.validation import run_validation
