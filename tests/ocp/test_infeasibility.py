@@ -74,3 +74,56 @@ def test_unreachable_final_soc_names_the_highest_feasible(tmp_path: Path, capsys
     code = main(["optimize", str(route), "--params", str(params), "--soc-final",
                  f"{found - 0.001:.3f}", "--dx", "100", "--out", str(tmp_path / "o2")])
     assert code == 0, capsys.readouterr().err
+
+
+def _no_motor(rider: str) -> Params:
+    from ebike_ocp.params.riders import RIDER_PRESETS
+
+    return RIDER_PRESETS[rider].apply(Params()).replace(motor={"p_motoring_max_w": 0.0})
+
+
+def test_a_climb_beyond_the_riders_sustained_power_is_found_with_its_km() -> None:
+    """1.2 km at 30 % without a motor: 20 minutes at 1 m/s, within P_max (750 W) at every
+    moment but far above what the recreational rider averages over 20 minutes."""
+    from ebike_ocp.checks.feasibility import SustainedPowerShortfall, peak_power_shortfall
+
+    p = _no_motor("recreational")
+    ramp = _ramp(1200.0, 360.0, flat_m=300.0)
+    assert peak_power_shortfall(ramp, p) is None  # the bound of P_max alone passes it
+    short = speed_floor_shortfall(ramp, p)
+    assert isinstance(short, SustainedPowerShortfall)
+    assert 0.2 <= short.start_km <= 0.35 and short.end_km >= 1.45
+    assert short.grade == pytest.approx(0.3, abs=0.02)
+    assert short.duration_s == pytest.approx(1000 * (short.end_km - short.start_km), rel=1e-6)
+    # the rider's 20-minute power from the curve: CP 170 W plus W' / 1,200 s, about 181 W
+    assert 175.0 < short.rider_w < 190.0 and short.motor_w == 0.0
+    assert short.need_w > 270.0 and short.available_w < 0.5 * (short.need_w + 180.0)
+    text = short.describe(p)
+    assert "takes up to 20 min" in text and "power-duration curve" in text
+    assert "motor at most 0 W (motor.p_motoring_max_w)" in text
+
+
+def test_the_battery_bounds_the_motor_on_a_long_climb() -> None:
+    """8 km at 30 %: the 800 W motor would do, its 250 Wh over 2 h 17 min do not."""
+    from ebike_ocp.params.riders import RIDER_PRESETS
+
+    p = RIDER_PRESETS["recreational"].apply(Params())
+    short = speed_floor_shortfall(_ramp(8000.0, 2400.0, flat_m=300.0), p)
+    assert short is not None and getattr(short, "battery_bound", False)
+    assert "the battery's 250 Wh over 137 min" in short.describe(p)
+
+
+@pytest.mark.parametrize(("grade", "feasible"), [(0.25, True), (0.32, False)])
+def test_the_sustained_bound_never_refuses_what_the_nlp_rides(grade: float,
+                                                             feasible: bool) -> None:
+    """2 km without a motor, the trained amateur: at 25 % (the energy needed 0.87 of the
+    bound) the NLP rides it and the check passes; at 32 % (1.1 of it) the check refuses, and
+    the NLP finds no ride either. (At 27 %, 0.93 of the bound, the NLP still rides it: the
+    bound is close to the model's own limit.)"""
+    from ebike_ocp.ocp.solve import solve_route
+
+    p = _no_motor("trained-amateur")
+    ramp = _ramp(2000.0, 2000.0 * grade, flat_m=300.0)
+    short = speed_floor_shortfall(ramp, p)
+    assert (short is None) == feasible
+    assert solve_route(ramp, p, raise_on_failure=False).plan.converged == feasible

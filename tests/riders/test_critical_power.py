@@ -148,3 +148,29 @@ def test_sof_step_never_leaves_zero_to_one_at_available_power() -> None:
         assert np.all(nxt >= 0.0) and np.all(nxt <= 1.0 + 1e-12)
         rest = cpm.sof_step(sof, 0.0, t, 60.0, r)
         assert np.all(rest <= sof) and np.all(rest >= 0.0)
+
+
+def test_no_window_of_a_ride_holds_more_work_than_the_window_bound() -> None:
+    """``window_work_bound_j``, the check's bound on a long climb, holds for every window of a
+    ride the model allows, wherever in the ride it starts (here: all out, a rest, all out
+    again, from a rider with a long-ride decline), and lies between the fresh curve's work
+    and P_max T."""
+    from ebike_ocp.model import rider_model
+    from ebike_ocp.params import Params
+
+    rider = rider_model(RIDER_PRESETS["recreational"].apply(Params()))
+    r = rider.rider
+    dt = 1.0  # each step at the most the limit allows at both its ends (the DP's rule)
+    t = np.arange(0.0, 2 * 3600.0, dt)
+    sof, p = 0.0, np.empty(t.size)
+    for i, ti in enumerate(t):
+        resting = 1800.0 <= ti < 2400.0
+        p[i] = 0.5 * r.cp_w if resting else float(rider.step_power_limit_w(sof, dt, ti))
+        sof = float(cpm.sof_step(sof, p[i], ti, dt, r))
+    work = np.concatenate([[0.0], np.cumsum(p) * dt])
+    durations = np.array([10, 60, 300, 1200, 3600])
+    bound = cpm.window_work_bound_j(durations.astype(float), r)
+    for n, b in zip(durations, bound, strict=True):
+        assert np.max(work[n:] - work[:-n]) <= b * (1.0 + 1e-9)
+    assert np.all(bound >= durations * cpm.power_duration_w(durations.astype(float), r))
+    assert np.all(bound <= durations * r.p_max_w) and np.all(np.diff(bound) > 0.0)

@@ -124,6 +124,17 @@ def power_duration_w(duration_s: Any, r: CpRider) -> Any:
     return mean_cp_w(t, r) + r.w_prime_j / t * (1.0 - exp(-k * t))
 
 
+def window_work_bound_j(duration_s: Any, r: CpRider) -> Any:
+    """The most work, J, that any ``duration_s`` seconds of any ride the model allows hold,
+    whenever in the ride they start: CP T + W' (1 - exp(-T (P_max - CP) / W')), the
+    power-duration curve without its long-ride terms, times T. CP(t) <= CP at every time, so
+    the bound holds whatever elapsed time a method evaluates CP(t) at (the NLP and the DP use
+    a reference time profile); it is nondecreasing in T and at most P_max T."""
+    t = duration_s
+    k = (r.p_max_w - r.cp_w) / r.w_prime_j
+    return r.cp_w * t + r.w_prime_j * (1.0 - exp(-k * t))
+
+
 def ompd_power_w(duration_s: Any, r: CpRider) -> np.ndarray:
     """The omni-domain power-duration model as published (numpy only), W: the reference the
     rounded curve is tested against (Puchowicz et al. 2020, Eq. 1-2 with TCPmax = 30 min)."""
@@ -321,6 +332,10 @@ class CriticalPowerRider(RiderModel):
     def power_for_duration_w(self, duration_s: Any) -> Any:
         """The rider's power-duration curve at ``duration_s``, W (:func:`power_duration_w`)."""
         return power_duration_w(duration_s, self.rider)
+
+    def window_work_bound_j(self, duration_s: Any) -> Any:
+        """:func:`window_work_bound_j`: the most work any window of ``duration_s`` holds, J."""
+        return window_work_bound_j(duration_s, self.rider)
 
     def effort_margins(self, effort: float, ride_time_s: Any, rider_work_j: Any) -> list[Any]:
         """A ride at effort X averages at most X times the rider's power for its duration

@@ -206,6 +206,13 @@ class RiderModel(ABC):
         power-duration curve), or None for a model that does not state one."""
         return None
 
+    def window_work_bound_j(self, duration_s: Any) -> Any:
+        """The most crank work, J, that any ``duration_s`` seconds of any ride the model allows
+        can hold, wherever in the ride they fall (a bound of the power-duration kind that holds
+        for every window, not only from fresh), nondecreasing in the duration; None for a
+        model that states none (the feasibility check then bounds the rider by ``p_max_w``)."""
+        return None
+
     def fresh_power_for_duration_w(self, duration_s: float) -> float:
         """The highest constant power the rider holds from fresh for ``duration_s`` at the
         preferred cadence, W: the curve summary.json reports for every rider. Default: the
