@@ -33,6 +33,7 @@ FLAGS: dict[str, str] = {
     "dp.dv_mps": "--dv",
     "dp.dsof": "--dsof",
     "dp.dsoc": "--dsoc",
+    "dp.dp_rider_w": "--dp-rider",
     "dp.max_memory_mb": "--max-memory-mb",
     "ride_day.start": "--start",
     "ride_day.wind": "--wind",

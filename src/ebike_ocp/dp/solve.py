@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ebike_ocp.checks.feasibility import speed_floor_shortfall
 from ebike_ocp.dp.backward_pass import (
     DECLINE_BAND_W,
     Progress,
@@ -18,6 +19,7 @@ from ebike_ocp.dp.backward_pass import (
     _noop,
     band_times_s,
 )
+from ebike_ocp.dp.diagnosis import explain_no_ride
 from ebike_ocp.dp.grid import StateGrid, check_memory, keep_value_limit_mb
 from ebike_ocp.dp.ride import LIMITED, MIN_ROW_M, WAYS, CellRows, StageRides, ride_stage
 from ebike_ocp.dp.settings import DPSettings
@@ -505,10 +507,8 @@ def _one_pass(mesh: MeshInputs, grid: StateGrid, settings: DPSettings, params: P
     init = params.initial
     v_start = float(table.value_at(0, init.v_mps, init.sof, init.soc))
     if not np.isfinite(v_start):
-        raise InfeasibleError(
-            "DP: no feasible ride from the initial state on this grid "
-            "(the route may be too steep for the limits, or the grid too coarse)"
-        )
+        raise InfeasibleError(explain_no_ride(value, grid, mesh, params,
+                                              settings.soc_final_min))
     ride = forward(table, mesh, settings, params, progress, road)
     return _Pass(value, traced_peak, table, v_start, ride, t1)
 
@@ -658,7 +658,13 @@ def solve_route_dp(
     mesh = mesh_inputs(route, settings.dx_m, params, default_scheme())
     # The forward pass rides the route itself at 10 m, with the speed limit held along each
     # segment: the road and the cap every plan is audited on (checks.along_road_check).
-    return solve_mesh_dp(
-        mesh, params, settings, route_name=route.name, climbing_m=route.climbing_m,
-        progress=progress, road=Road.from_route(route, params, FORWARD_ROAD_STEP_M),
-    )
+    try:
+        return solve_mesh_dp(
+            mesh, params, settings, route_name=route.name, climbing_m=route.climbing_m,
+            progress=progress, road=Road.from_route(route, params, FORWARD_ROAD_STEP_M),
+        )
+    except InfeasibleError as exc:  # a certain cause, if there is one, goes first
+        short = speed_floor_shortfall(route, params)
+        if short is None:
+            raise
+        raise InfeasibleError(f"{short.describe(params)} [{exc}]") from exc
