@@ -108,3 +108,16 @@ def test_the_dp_command_names_the_km_where_the_up_front_check_passes(
     assert "DP: no feasible ride from the initial state" in err
     assert "at km 0.00 the finish is reached only with SOC in" in err
     assert "(--soc-final 0.9)" in err and not out.exists()
+
+
+def test_a_forward_ride_beyond_the_fatigue_limit_is_refused_where_it_happens() -> None:
+    """1.2 km at 15 % without a motor from half a battery: the value function (clipped at SOF
+    1) let the forward pass ride on to SOF 11 before any stage had no control; a ride that
+    ends a stage beyond SOF 1 (by more than dp.solve.SOF_OVERSHOOT) is now refused there."""
+    route = Route.from_profile(np.array([0.0, 300.0, 1500.0, 1800.0]),
+                               np.array([0.0, 0.0, 180.0, 180.0]), name="ramp", step_m=10.0)
+    p = _no_motor().replace(initial={"soc": 0.5})
+    with pytest.raises(InfeasibleError, match=r"beyond his fatigue limit \(SOF ") as err:
+        solve_route_dp(route, p, DPSettings(dv_mps=0.2))
+    km = [float(x) for x in re.findall(r"between (\d+\.\d+) and (\d+\.\d+) km", str(err.value))[0]]
+    assert 0.3 < km[0] < km[1] <= 1.5  # on the ramp

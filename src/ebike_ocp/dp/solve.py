@@ -76,6 +76,11 @@ REFERENCE_SPEED_MPS = 8.0  # the first pass's reference: a steady ride (29 km/h)
 #: mismatch 0.21 W (0.13 W after a fine first pass).
 FIRST_PASS_COARSENING = 2
 FIRST_PASS_MIN_STAGES = 16  # fewer: the fine first pass
+#: A forward ride that ends a stage with SOF above 1 by more than this has gone beyond the
+#: rider's fatigue limit (W' spent and more); the value function, clipped at SOF 1, would not
+#: see it, so its lookahead is inf. Below it: the road's cells against the stage's mean grade
+#: (the century's DP rides reach 1.000). A route where every ride does fails there, naming it.
+SOF_OVERSHOOT = 0.01
 
 
 # --------------------------------------------------------------------------------------------
@@ -239,6 +244,14 @@ def forward(
                 f"{mesh.nodes_m[i + 1] / 1000:.2f} km (the stage's decision cannot be ridden "
                 "on the road); a smaller dp.dx_m may help"
             )
+        if y1[2] > 1.0 + SOF_OVERSHOOT:
+            raise InfeasibleError(
+                f"DP forward pass: between {mesh.nodes_m[i] / 1000:.2f} and "
+                f"{mesh.nodes_m[i + 1] / 1000:.2f} km ({100 * float(mesh.grade[i]):.1f} %) "
+                f"every ride of the stage's decisions takes the rider beyond his fatigue "
+                f"limit (SOF {y1[2]:.2f} at its end, from {sof:.2f}); the grid may be too "
+                "coarse (--dv, --dsof, --dx) or the stretch too hard for the rider"
+            )
         states[i + 1] = y1
         if i % every == 0:
             progress("forward", i + 1, n)
@@ -306,7 +319,7 @@ def _ride_ways(y0: np.ndarray, decs: list[Decision], i: int, mesh: MeshInputs, r
 def _lookahead_s(table: DPTable, node: int, y: np.ndarray) -> np.ndarray:
     """Time at ``node`` plus the value function's time to go from each state ``y`` (4, B)
     there, s (inf for a ride that failed); one interpolation for the whole batch."""
-    ok = np.all(np.isfinite(y), axis=0) & (y[1] > 0.0)
+    ok = np.all(np.isfinite(y), axis=0) & (y[1] > 0.0) & (y[2] <= 1.0 + SOF_OVERSHOOT)
     v = np.where(ok, y[1], table.grid.v[0])
     sof = np.clip(np.where(ok, y[2], 0.0), 0.0, 1.0)
     soc = np.clip(np.where(ok, y[3], 0.0), 0.0, 1.0)
