@@ -24,7 +24,7 @@ def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, 
 
 @pytest.mark.parametrize(("extra", "why"), [
     ([], "--wind needs --start"),
-    (["--start", "2027-05-10T12:30"], "does not cover the ride's hours"),
+    (["--start", "2027-05-10T12:30"], "the ride starting 2027-05-10 12:30: it does not cover"),
 ])
 def test_wind_missing_the_ride_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                           extra: list[str], why: str) -> None:
@@ -86,3 +86,23 @@ def test_mpc_takes_the_forecast_but_not_yet_with_compare(
     code, _, err = run(["mpc", "mt-tam-climb", "--compare", "--start", "2027-05-10T07:30",
                         "--wind", str(wind), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "--compare" in err and not (tmp_path / "o").exists()
+
+
+def test_the_printed_mean_headwind_weighs_each_row_by_its_interval() -> None:
+    """Rows dense where the mesh was refined must not weigh more: 9 short rows of +8 m/s over
+    90 m and one row of -8 m/s over 910 m ride mostly against -8 m/s (a plain mean of the rows
+    said +6.4 m/s); the time weights (the short rows at 4 m/s, the long one at 10 m/s) too."""
+    from ebike_ocp.cli.ride_day import wind_lines
+    from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
+
+    x = np.r_[np.arange(10) * 10.0, 1000.0]
+    t = np.r_[np.arange(10) * 2.5, 22.5 + 91.0]
+    hw = np.r_[np.full(9, 8.0), -8.0, -8.0]
+    table = pd.DataFrame({c: np.zeros(x.size) for c in PLAN_COLUMNS})
+    table["distance_m"], table["time_s"], table["headwind_mps"] = x, t, hw
+    info = {"source": "a test", "height_factor": 0.6, "times": "the plan's",
+            "rounds": [{"max_time_change_s": 0.0}], "converged": True}
+    line = wind_lines(Plan(table, {"wind_forecast": info}))[1]
+    by_km = (90 * 8.0 - 910 * 8.0) / 1000 * 3.6
+    by_h = (22.5 * 8.0 - 91.0 * 8.0) / 113.5 * 3.6
+    assert f"mean {by_km:+.1f} km/h over the distance, {by_h:+.1f} km/h over the time" in line

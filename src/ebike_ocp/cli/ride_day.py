@@ -128,10 +128,16 @@ def wind_lines(plan: Plan) -> list[str]:
     if info is None:
         return []
     hw = plan.column("headwind_mps")
+    # each row's wind holds over its interval (to the next row): weighted by distance and by
+    # time, not a plain mean of rows that are dense where the mesh was refined
+    x, t = plan.column("distance_m"), plan.column("time_s")
+    by_km, by_h = (float(np.average(hw[:-1], weights=np.diff(w))) if len(w) > 1 else
+                   float(hw[0]) for w in (x, t))
     r = info["rounds"]
     return [f"wind: {info['source']} at rider height (x {info['height_factor']:.2f} of 10 m), "
             f"at {info['times']}: {len(r)} rounds, the last moved the times by "
             f"{r[-1]['max_time_change_s']:.0f} s" + ("" if info["converged"] else
                                                      " (NOT converged)"),
             f"headwind along the plan {hw.min() * 3.6:+.1f} .. {hw.max() * 3.6:+.1f} km/h "
-            f"(mean {np.mean(hw) * 3.6:+.1f} km/h; > 0 against the rider)"]
+            f"(mean {by_km * 3.6:+.1f} km/h over the distance, {by_h * 3.6:+.1f} km/h over the "
+            "time; > 0 against the rider)"]

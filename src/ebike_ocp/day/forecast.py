@@ -92,10 +92,13 @@ class WindForecast:
         """Refuse a ride from ``begin`` to ``end`` (aware) outside the forecast's hours."""
         first, last = self.window(begin.tzinfo)
         if begin.timestamp() < self.times[0] - 1e-6 or end.timestamp() > self.times[-1] + 1e-6:
+            # checked first at the start alone (the finish not yet known): say so, not "to"
+            ride = (f"the ride starting {begin:%Y-%m-%d %H:%M}" if end == begin else
+                    f"the ride {begin:%Y-%m-%d %H:%M} to {end:%Y-%m-%d %H:%M}")
             raise InputError(
                 f"ride_day.wind {self.source}: the forecast covers {first:%Y-%m-%d %H:%M} to "
-                f"{last:%Y-%m-%d %H:%M} ({begin:%z}), the ride {begin:%Y-%m-%d %H:%M} to "
-                f"{end:%Y-%m-%d %H:%M}: it does not cover the ride's hours")
+                f"{last:%Y-%m-%d %H:%M} ({begin:%z}), {ride}: it does not cover the ride's "
+                "hours")
 
     def check_place(self, lat_deg: np.ndarray, lon_deg: np.ndarray,
                     distance_m: np.ndarray) -> None:
