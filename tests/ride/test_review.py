@@ -276,3 +276,16 @@ def test_page_shows_plan_and_ride_on_the_profile(weak_review) -> None:
         assert pg.locator("#profile rect.sec").count() == len(table)
         data = json.loads(pg.locator("#review-data").text_content())
         assert data["n_sections"] == len(table)
+
+
+@pytest.mark.slow  # a 41 km plan of a real ride and its review: about 6 s
+def test_a_section_without_stops_has_none_not_the_rounding_of_two_clocks(tmp_path: Path) -> None:
+    """The Edge 810 ride against its own plan: section 3's stopped time was the difference of
+    two interpolations of the same clock, -2.27e-13 s in review.csv; it is 0."""
+    ride = Path(__file__).parents[1] / "riders" / "data" / "p_edge810_vector_power_78min.fit"
+    plan, out = tmp_path / "plan", tmp_path / "review"
+    assert main(["optimize", str(ride), "--dx", "500", "--out", str(plan), "-q"]) == 0
+    assert main(["review", str(plan), str(ride), "--out", str(out)]) == 0
+    stopped = pd.read_csv(out / "review.csv")["ride_stopped_s"]
+    assert (stopped >= 0.0).all() and ((stopped == 0.0) | (stopped >= 1.0)).all()
+    assert (stopped == 0.0).sum() >= 1 and stopped.max() >= 10.0  # the real stops stay

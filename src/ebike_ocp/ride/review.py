@@ -36,6 +36,7 @@ MIN_STOP_SHARE = 0.2  # stops are named when they are at least this share of the
 MOTOR_W = 5.0  # a plan's motor power above this is assistance a ride file does not show
 ENDS_M = 100.0  # a section counts as ridden if the ride covers it to within this, m
 SERIES_STEP_M = 100.0
+STOPPED_NOISE_S = 1e-6  # a section's stopped time below this is rounding: 0
 #: What the time lost while moving is, beyond the ride's power and the plan's motor: what the
 #: plan's model of the bike did not know (its drag, the wind, the mass), and braking.
 REST_MORE = "more drag, wind or weight than planned, or braking"
@@ -228,7 +229,9 @@ def _section_row(sec: Section, x_first, t_first, m_first, power, span: tuple[flo
     ta, tb = np.interp([sec.start_m, sec.end_m], x_first, t_first)
     ma, mb = np.interp([sec.start_m, sec.end_m], x_first, m_first)
     elapsed, moving = float(tb - ta), float(mb - ma)
-    row.update(ride_time_s=elapsed, ride_moving_s=moving, ride_stopped_s=elapsed - moving,
+    # the difference of two interpolations of the same clock: rounding (2e-13 s), not a stop
+    stopped = elapsed - moving if elapsed - moving > STOPPED_NOISE_S else 0.0
+    row.update(ride_time_s=elapsed, ride_moving_s=moving, ride_stopped_s=stopped,
                ride_v_mps=sec.length_m / elapsed if elapsed > 0 else float("nan"),
                ride_v_moving_mps=sec.length_m / moving if moving > 0 else float("nan"),
                time_lost_s=elapsed - sec.split_s)
