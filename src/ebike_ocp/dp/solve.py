@@ -238,20 +238,7 @@ def forward(
             controls[i] = ctrl.T @ w / np.sum(w)  # the stage's mean (the rows have their own)
             ways[way] += 1
         limiter_j += extra
-        if not (np.all(np.isfinite(y1)) and y1[1] >= 0.5 * p.limits.v_min_mps):
-            raise InfeasibleError(
-                f"DP forward pass: the ride stalls between {mesh.nodes_m[i] / 1000:.2f} and "
-                f"{mesh.nodes_m[i + 1] / 1000:.2f} km (the stage's decision cannot be ridden "
-                "on the road); a smaller dp.dx_m may help"
-            )
-        if y1[2] > 1.0 + SOF_OVERSHOOT:
-            raise InfeasibleError(
-                f"DP forward pass: between {mesh.nodes_m[i] / 1000:.2f} and "
-                f"{mesh.nodes_m[i + 1] / 1000:.2f} km ({100 * float(mesh.grade[i]):.1f} %) "
-                f"every ride of the stage's decisions takes the rider beyond his fatigue "
-                f"limit (SOF {y1[2]:.2f} at its end, from {sof:.2f}); the grid may be too "
-                "coarse (--dv, --dsof, --dx) or the stretch too hard for the rider"
-            )
+        _check_stage_end(y1, i, mesh, p, sof)
         states[i + 1] = y1
         if i % every == 0:
             progress("forward", i + 1, n)
@@ -260,6 +247,26 @@ def forward(
     out["cells"] = cells
     out["stages_by_way"] = ways
     return out
+
+
+def _check_stage_end(y1: np.ndarray, i: int, mesh: MeshInputs, p: Params, sof0: float) -> None:
+    """Refuse the forward pass's ride of stage ``i`` (end state ``y1``: t, v, SOF, SOC) where
+    it stalled or took the rider beyond his fatigue limit (every ride of the stage did: the
+    chosen one's lookahead was inf); ``sof0``: the SOF it started from."""
+    x0_km, x1_km = mesh.nodes_m[i] / 1000, mesh.nodes_m[i + 1] / 1000
+    if not (np.all(np.isfinite(y1)) and y1[1] >= 0.5 * p.limits.v_min_mps):
+        raise InfeasibleError(
+            f"DP forward pass: the ride stalls between {x0_km:.2f} and {x1_km:.2f} km (the "
+            "stage's decision cannot be ridden on the road); a smaller dp.dx_m may help"
+        )
+    if y1[2] > 1.0 + SOF_OVERSHOOT:
+        raise InfeasibleError(
+            f"DP forward pass: between {x0_km:.2f} and {x1_km:.2f} km "
+            f"({100 * float(mesh.grade[i]):.1f} %) every ride of the stage's decisions takes "
+            f"the rider beyond his fatigue limit (SOF {y1[2]:.2f} at its end, from "
+            f"{sof0:.2f}); the grid may be too coarse (dp.dv_mps, dp.dsof, dp.dx_m) or the "
+            "stretch too hard for the rider"
+        )
 
 
 def _best_ride(table: DPTable, i: int, rides: StageRides, y0: np.ndarray, p: Params,
