@@ -45,15 +45,17 @@ def resolve_route(route: str | None) -> Route:
     return load_route(route)
 
 
-def resolve_params(params_file: Path | None, base: str = "paper",
+def resolve_params(params_file: Path | None, base: str | Params = "paper",
                    ebike: str | None = None) -> Params:
-    """The named set ``base``, with the e-bike class ``ebike`` (a name or a TOML file), then
-    the overrides of ``params_file`` (None: the set as is)."""
+    """The named set ``base`` (or the parameters ``base``: a plan's own), with the e-bike
+    class ``ebike`` (a name or a TOML file), then the overrides of ``params_file`` (None: the
+    set as is)."""
     if params_file is not None and str(params_file) in ("", "."):
         raise InputError("--params: empty path; give a TOML file")
     if ebike is not None and not str(ebike).strip():
         raise InputError("--ebike: empty; give an e-bike class or a TOML file")
-    return load_params(params_file, base=with_ebike(get_parameter_set(base), ebike))
+    start = get_parameter_set(base) if isinstance(base, str) else base
+    return load_params(params_file, base=with_ebike(start, ebike))
 
 
 def echo_written(paths: list[Path] | tuple[Path, ...]) -> str:
@@ -93,13 +95,14 @@ RIDER_HELP = (
 
 
 def resolve_rider_params(
-    params_file: Path | None, rider: str | None, base: str = "paper", ebike: str | None = None,
+    params_file: Path | None, rider: str | None, base: str | Params = "paper",
+    ebike: str | None = None,
 ) -> tuple[Params, RiderSpec]:
     """The parameters with the e-bike class of ``--ebike`` and the rider of ``--rider``.
     Without ``--rider`` the default preset rides, unless the parameter file sets the rider
     itself (its [rider] table then stands)."""
     params = resolve_params(params_file, base=base, ebike=ebike)
-    if rider is None and _sets_the_rider(params_file, params, base):
+    if rider is None and sets_the_rider(params_file, params, base):
         spec = RiderSpec.of(params.rider, f"rider of {params_file}",
                             {"all": f"the [rider] table of {params_file}"})
         return params, spec
@@ -107,7 +110,7 @@ def resolve_rider_params(
     return spec.apply(params), spec
 
 
-def _sets_the_rider(params_file: Path | None, params: Params, base: str) -> bool:
+def sets_the_rider(params_file: Path | None, params: Params, base: str | Params) -> bool:
     """The parameter file has a [rider] table (even one that only names the model, whose
     values are then the base set's: ``[rider] model = "force-fatigue"`` is the paper's
     rider), or its rider differs from the base set's."""
@@ -115,8 +118,8 @@ def _sets_the_rider(params_file: Path | None, params: Params, base: str) -> bool
         return False
     from ebike_ocp.params.toml_file import read_toml
 
-    return "rider" in read_toml(params_file, "parameter file") or (
-        params.rider != get_parameter_set(base).rider)
+    start = get_parameter_set(base) if isinstance(base, str) else base
+    return "rider" in read_toml(params_file, "parameter file") or params.rider != start.rider
 
 
 def attach_rider(summary: dict, spec: RiderSpec, params: Params, ride_s: float) -> None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -14,7 +14,11 @@ from ebike_ocp.cli.groups import option_groups
 from ebike_ocp.cli.options import DtOption, OutOption, QuietOption, RideInputs
 from ebike_ocp.cli.plan_run import PlanRunOptions
 from ebike_ocp.io.atomic import result_set
-from ebike_ocp.sim.registry import STRATEGY_NAMES
+from ebike_ocp.sim.registry import STRATEGY_NAMES, check_strategy
+
+if TYPE_CHECKING:
+    from ebike_ocp.cli.plan_inputs import PlanRide
+    from ebike_ocp.plan.plan import Plan
 
 
 @app.command()
@@ -41,18 +45,20 @@ def simulate(
 
     plan_run.check(out, f"sim:{strategy}", reads=plan)
     with result_set(out, command="simulate") as rs:
-        params, rider_spec = inputs.params_and_rider()
-        # the plan to follow is read first: its goal is the ride's, named in the first lines
-        to_follow, plan_goal = plan, None
-        if plan is not None and strategy == "plan":
-            from ebike_ocp.plan.plan import Plan
-
-            to_follow = Plan.read(plan)
-            plan_goal = to_follow.summary.get("goal")
-        goal = strategy_goal(strategy, plan_goal)
+        # the plan to follow is read first: its goal is the ride's, named in the first lines,
+        # and its bike and rider ride it unless --ebike, --rider or --params say otherwise
+        to_follow, ride = _plan_to_follow(strategy, plan, inputs)
+        params, rider_spec = ride.params, ride.rider
+        goal = strategy_goal(strategy, None if to_follow is None
+                             else to_follow.summary.get("goal"))
         day = plan_run.read(inputs.load_route(), params, speed_floor=False)
+        if to_follow is not None:  # a plan this bike cannot ride: refused before the header
+            from ebike_ocp.sim.strategies.follower import PlanFollower
+
+            PlanFollower(to_follow).check_fits(params, day.route.total_distance_m)
         # the inputs are accepted: what is ridden, on stdout (a refusal above prints nothing)
         echo_inputs(params, goal["description"], rider_spec)
+        ride.echo()
         from ebike_ocp.sim import SimSettings, simulate_strategy
 
         settings = SimSettings(dt_s=dt, sample_m=sample, drivetrain=drivetrain)
@@ -66,6 +72,21 @@ def simulate(
         files = day.write(result.plan, windy, rs.dir, rider_spec, params)
     _echo_ride(files.summary)
     files.echo(rs.final)
+
+
+def _plan_to_follow(strategy: str, plan: Path | None,
+                    inputs: RideInputs) -> tuple[Plan | None, PlanRide]:
+    """The plan ``--strategy plan`` follows (None: another strategy, or no ``--plan``) and
+    the bike and rider that ride (:func:`ebike_ocp.cli.plan_inputs.plan_ride`)."""
+    from ebike_ocp.cli.plan_inputs import PlanRide, plan_ride
+
+    check_strategy(strategy, plan)  # before the header: the plan strategy needs a plan
+    if plan is None:
+        return None, PlanRide(*inputs.params_and_rider())
+    from ebike_ocp.plan.plan import Plan
+
+    to_follow = Plan.read(plan)
+    return to_follow, plan_ride(inputs, to_follow, plan)
 
 
 def _echo_ride(s: dict[str, Any]) -> None:

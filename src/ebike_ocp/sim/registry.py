@@ -16,6 +16,18 @@ if TYPE_CHECKING:
 STRATEGY_NAMES = ("aggressive", "conservative", "even", "even-no-regen", "plan")
 
 
+def check_strategy(name: str, plan: object) -> None:
+    """InputError unless ``name`` is a strategy and ``plan`` (None: none) goes with it: the
+    plan strategy needs one, the others take none."""
+    if name not in STRATEGY_NAMES:
+        raise InputError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")
+    if name == "plan" and plan is None:
+        raise InputError("simulate.strategy plan needs simulate.plan DIR_OR_CSV (an optimize "
+                         "or dp output)")
+    if name != "plan" and plan is not None:
+        raise InputError(f"simulate.plan is only used with simulate.strategy plan, not {name}")
+
+
 def simulate_strategy(
     route: Route,
     params: Params,
@@ -27,8 +39,7 @@ def simulate_strategy(
     """Ride ``route`` with the strategy called ``name`` (``plan``: a plan, or its folder / csv,
     for the "plan" strategy). Even pacing is calibrated to the largest constant assist the
     battery sustains for the whole ride (:func:`ebike_ocp.sim.strategies.calibrate_even_assist`)."""
-    if name not in STRATEGY_NAMES:
-        raise InputError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")
+    check_strategy(name, plan)
     # imported here: the strategy names alone (the command line's help) need no simulator
     from ebike_ocp.plan.plan import Plan
     from ebike_ocp.sim.simulator import simulate
@@ -41,13 +52,8 @@ def simulate_strategy(
     )
 
     if name == "plan":
-        if plan is None:
-            raise InputError("simulate.strategy plan needs simulate.plan DIR_OR_CSV (an optimize "
-                             "or dp output)")
         to_follow = plan if isinstance(plan, Plan) else Plan.read(plan)
         return simulate(route, params, PlanFollower(to_follow), settings)
-    if plan is not None:
-        raise InputError(f"simulate.plan is only used with simulate.strategy plan, not {name}")
     if name == "aggressive":
         return simulate(route, params, AggressiveStrategy(), settings)
     if name == "conservative":

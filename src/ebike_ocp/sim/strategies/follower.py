@@ -34,6 +34,7 @@ from ebike_ocp.model import (
     ratio_power_limit_w,
     rider_power_for_wheel_w,
 )
+from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.sim.strategy import Command, Observation, StrategyContext
 
@@ -91,23 +92,32 @@ class PlanFollower:
             raise InputError("the plan to follow needs increasing distances on two or more rows")
 
     def reset(self, ctx: StrategyContext) -> None:
+        self.check_fits(ctx.params, ctx.total_distance_m)
         self.params = ctx.params
         self.motor = motor_model(ctx.params)
         self.capacity_j = self.motor.energy_capacity_j()  # once, not at every step
+
+    def check_fits(self, params: Params, length_m: float) -> None:
+        """InputError unless the plan can be ridden on this bike over a route of
+        ``length_m``: its assist modes are the bike's, it covers the route. The command
+        that rides a plan checks this before it says what it rides; the ride, again."""
         if self.modes is not None:
-            known = {"off", *ctx.params.motor.assist_mode_names}
+            known = {"off", *params.motor.assist_mode_names}
             unknown = sorted(set(self.modes) - known)
             if unknown:
+                bike = self.plan.summary.get("ebike")
+                made = bike.get("name") if isinstance(bike, dict) else None
                 raise InputError(
-                    f"the plan's assist modes {', '.join(unknown)} are not modes of this bike "
-                    f"({ctx.params.ebike}: {', '.join(sorted(known))}); ride it with its "
-                    "params.ebike"
+                    f"the plan's assist modes {', '.join(unknown)} are not modes of bike "
+                    f"{params.ebike} ({', '.join(sorted(known))}); "
+                    + (f"it was made for bike {made}: ride it on that one"
+                       if isinstance(made, str) and made != params.ebike
+                       else "ride it on the bike it was made for")
                 )
-        length = ctx.total_distance_m
-        if abs(self.x[-1] - length) > max(1.0, 1e-3 * length):
+        if abs(self.x[-1] - length_m) > max(1.0, 1e-3 * length_m):
             raise InputError(
                 f"the plan covers {self.x[-1] / 1000:.2f} km but the route is "
-                f"{length / 1000:.2f} km: ride it on the route it was made for"
+                f"{length_m / 1000:.2f} km: ride it on the route it was made for"
             )
 
     def _motor_cap_w(self, v_mps: float, p_rider_w: float, i: int) -> float:
