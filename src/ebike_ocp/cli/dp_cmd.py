@@ -155,7 +155,7 @@ def dp(
             result, windy = day.ride(
                 params, lambda r: solve_route_dp(r, params, settings, progress=progress),
                 lambda res: res.plan, times="the DP plan's own")
-        files = day.write(result.plan, windy, rs.dir, rider_spec, params)
+        files = day.write(result.plan, windy, rs, rider_spec, params)
         if save_table is not None:
             files.paths["table"] = result.table.save(rs.extra("table"))
     _report(files.summary)

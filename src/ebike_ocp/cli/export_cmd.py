@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -12,9 +13,17 @@ from ebike_ocp.cli.common import echo_written
 from ebike_ocp.cli.options import START_HELP
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.formats import FORMATS, check_start, parse_formats
-from ebike_ocp.io.atomic import add_to_result_set, result_set
+from ebike_ocp.export.options import (
+    CLIMB_GAIN_M,
+    MAX_SECTION_KM,
+    MIN_SECTION_KM,
+    ExportOptions,
+    differences,
+)
+from ebike_ocp.io.atomic import add_to_result_set, read_manifest, result_set
 
 if TYPE_CHECKING:
+    from ebike_ocp.export.cues import CueSheet
     from ebike_ocp.routes import Route
 
 #: Formats that put the plan on a map (need positions).
@@ -23,16 +32,20 @@ MAP_FORMATS = ("fit-course", "gpx")
 FORMAT_HELP = f"Comma-separated: {', '.join(FORMATS)}, or all (the cue sheet is always written)."
 
 
-def export_into(folder: Path, formats: str | None) -> dict[str, Path]:
+def export_into(folder: Path, formats: str | None) -> tuple[dict[str, Path], dict[str, Any]]:
     """``--export`` of the plan-writing commands: export the plan just written into ``folder``
     (the command's staging folder, so the exports are committed with the plan or not at all);
-    the start and its clock times are those the plan's summary.json records."""
+    the start and its clock times are those the plan's summary.json records. The paths, and
+    the options the manifest records of them (:meth:`ExportOptions.record`; none without
+    ``--export``)."""
     if not formats:
-        return {}
+        return {}, {}
+    from ebike_ocp.export.options import ExportOptions
     from ebike_ocp.export.writer import export_plan
 
-    _, paths = export_plan(folder, parse_formats(formats))
-    return paths
+    options = ExportOptions()
+    sheet, paths = export_plan(folder, parse_formats(formats), **options.render_options())
+    return paths, {"export": options.record(sheet.start)}
 
 
 def check_export_options(formats: str | None, start: str | None) -> None:
@@ -59,19 +72,25 @@ def export(
     plan_dir: Path = typer.Argument(..., help="Plan folder (from optimize, dp or simulate)."),
     fmt: str = typer.Option("all", "--format", "-f", help=FORMAT_HELP),
     start: str = typer.Option(None, "--start", help=START_HELP + " Default: the start the "
-                              "plan's summary.json records, if any."),
+                              "folder's exports were rendered with (its manifest records "
+                              "it), else the one the plan's summary.json records, if any."),
     min_section: float = typer.Option(
-        2.0, "--min-section-km", help="Shortest section by terrain, km."),
+        None, "--min-section-km", help="Shortest section by terrain, km (default "
+        f"{MIN_SECTION_KM:g}; as the folder's exports, if they were rendered with another)."),
     max_section: float = typer.Option(
-        10.0, "--max-section-km", help="Longest section by terrain, km."),
+        None, "--max-section-km", help="Longest section by terrain, km (default "
+        f"{MAX_SECTION_KM:g}; as the folder's exports, if they were rendered with another)."),
     every: float = typer.Option(
-        None, "--section-km", help="Fixed sections of this length, km (instead of terrain)."),
+        None, "--section-km", help="Fixed sections of this length, km (instead of terrain; "
+        "0: by terrain, as without it; kept from the folder's exports if they had it)."),
     climb_gain: float = typer.Option(
-        150.0, "--climb-gain-m", help="A climb of this gain or more, m, starts a section at "
-        "its foot and ends one at its top (30 m hysteresis; see `route info`); 0: none."),
+        None, "--climb-gain-m", help="A climb of this gain or more, m, starts a section at "
+        "its foot and ends one at its top (30 m hysteresis; see `route info`); 0: none "
+        f"(default {CLIMB_GAIN_M:g}; as the folder's exports, if rendered with another)."),
     ftp: float = typer.Option(
         None, "--ftp", help="FTP for the Zwift workout's relative powers, W (default: the "
-                            "rider's threshold, else the plan's mean rider power)."),
+                            "rider's threshold, else the plan's mean rider power; 0: that "
+                            "default; kept from the folder's exports if they had one)."),
     out: Path = typer.Option(None, "--out", help="Output folder (default: PLAN_DIR)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Do not print the cue sheet."),
 ) -> None:
@@ -79,21 +98,86 @@ def export(
     formats = parse_formats(fmt)
     if not plan_dir.exists():  # before the renderers (pandas, the FIT SDK) are imported
         raise InputError(f"plan folder {plan_dir} does not exist")
-    from ebike_ocp.export.writer import render_plan_exports, write_files
-
     src = plan_dir if plan_dir.is_dir() else plan_dir.parent
-    sheet, files = render_plan_exports(
-        plan_dir, formats, start=start, min_length_m=1000.0 * min_section,
-        max_length_m=1000.0 * max_section,
-        every_m=1000.0 * every if every is not None else None, ftp_w=ftp,
-        climb_gain_m=climb_gain if climb_gain != 0.0 else None)
-    if out is None or (out.exists() and out.resolve() == src.resolve()):
-        # beside the plan: listed in its result set, so a new plan there replaces them
-        written = add_to_result_set(src, files)
+    beside = out is None or (out.exists() and out.resolve() == src.resolve())
+    given = {"start": start, "min_section_km": min_section, "max_section_km": max_section,
+             "section_km": every, "climb_gain_m": climb_gain, "ftp_w": ftp}
+    job = _ExportJob.plan(src, formats, given, beside=beside)
+    sheet, files = job.render(plan_dir)
+    if beside:
+        # beside the plan: listed in its result set, so a new plan there replaces them; the
+        # folder's other exports re-rendered with them if the options changed (job.stale)
+        written = add_to_result_set(src, files, job.record(sheet), since=job.manifest)
     else:
+        from ebike_ocp.export.writer import write_files
+
         with result_set(out, command="export") as rs:
+            rs.record.update(job.record(sheet))
             staged = write_files(rs.dir, files)
         written = [rs.final(p) for p in staged.values()]
     if not quiet:
         typer.echo(sheet.to_markdown())
+    if job.stale:
+        typer.echo(job.stale_line(sheet))
     typer.echo(echo_written(written))
+
+
+@dataclass
+class _ExportJob:
+    """What one ``export`` renders: the formats asked for, the options (those given, else
+    those the folder's exports were rendered with, else the defaults), and, beside the plan,
+    the folder's manifest as read and the exports already in its set that must be rendered
+    again (``stale``: formats) because the options differ from those they were made with."""
+
+    formats: list[str]
+    options: ExportOptions
+    manifest: dict[str, Any] | None = None
+    existing: list[str] = field(default_factory=list)
+    stale: list[str] = field(default_factory=list)
+
+    @classmethod
+    def plan(cls, src: Path, formats: list[str], given: dict[str, Any], *,
+             beside: bool) -> _ExportJob:
+        """The job: the options given, else those of the plan folder's exports (its manifest
+        records them), else the defaults; beside the plan, the exports already in its set."""
+        manifest = read_manifest(src)
+        recorded = (ExportOptions.from_record(manifest.get("export"))
+                    if manifest is not None else None)
+        options = (recorded or ExportOptions()).given(**given)
+        if not beside:  # a result set of its own: nothing in it to agree with
+            return cls(formats, options)
+        listed = set(manifest["files"]) if manifest is not None else None
+        existing = [f for f, name in FORMATS.items() if (src / name).is_file()
+                    and (listed is None or name in listed)]
+        return cls(formats, options, manifest, existing)
+
+    def render(self, plan_dir: Path) -> tuple[CueSheet, dict[str, bytes]]:
+        """The cue sheet, and the files of the formats asked for and of the stale ones."""
+        from ebike_ocp.export.writer import plan_sheet, render_exports
+
+        options = self.options.render_options()
+        ftp_w = options.pop("ftp_w")
+        sheet = plan_sheet(plan_dir, **options)
+        before, after = self._recorded(), self.record(sheet)["export"]
+        self.stale = [f for f in self.existing
+                      if f not in self.formats and differences(before, after, f)]
+        wanted = [f for f in FORMATS if f in self.formats or f in self.stale]
+        return sheet, render_exports(sheet, wanted, ftp_w=ftp_w)
+
+    def _recorded(self) -> dict[str, Any] | None:
+        """The manifest's record of the options, if this version reads it."""
+        record = None if self.manifest is None else self.manifest.get("export")
+        return record if ExportOptions.from_record(record) is not None else None
+
+    def record(self, sheet: CueSheet) -> dict[str, Any]:
+        """The manifest's record of the exports rendered now."""
+        return {"export": self.options.record(sheet.start)}
+
+    def stale_line(self, sheet: CueSheet) -> str:
+        """One line: which of the folder's exports were rendered again, and why."""
+        before, after = self._recorded(), self.record(sheet)["export"]
+        why = list(dict.fromkeys(w for f in self.stale for w in differences(before, after, f)))
+        return (f"re-rendered {', '.join(FORMATS[f] for f in self.stale)} with "
+                f"{' and '.join(why)}, so that the folder's exports agree")
+
+

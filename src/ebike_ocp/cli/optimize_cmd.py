@@ -139,7 +139,7 @@ def optimize(
         plan = result.plan
         if ride is not None:
             plan, rte = ride.continue_plan(plan, whole), whole
-        files = day.write(plan, windy, rs.dir, rider_spec, params, route=rte)
+        files = day.write(plan, windy, rs, rider_spec, params, route=rte)
     _report(files.summary, ride)
     files.echo(rs.final)
 

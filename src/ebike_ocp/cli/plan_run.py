@@ -33,6 +33,7 @@ from ebike_ocp.report.figure_process import FigureProcess
 if TYPE_CHECKING:
     from ebike_ocp.day import RideStart
     from ebike_ocp.day.forecast import WindForecast
+    from ebike_ocp.io.atomic import ResultSet
     from ebike_ocp.params import Params
     from ebike_ocp.params.riders import RiderSpec
     from ebike_ocp.plan.plan import Plan
@@ -98,21 +99,24 @@ class RideDay:
         return in_the_wind(self.route, self.forecast, self.start, params, method, plan_of,
                            times=times)
 
-    def write(self, plan: Plan, windy: Route, folder: Path, rider: RiderSpec, params: Params,
+    def write(self, plan: Plan, windy: Route, rs: ResultSet, rider: RiderSpec, params: Params,
               *, route: Route | None = None) -> PlanFiles:
         """Complete the plan's summary (its rider; its start, finish, daylight and wind) and
-        write plan.csv, summary.json, plan.png and the exports into ``folder``; ``windy``: the
-        route with the wind the plan was solved for, ``route``: the one written beside the plan
-        (default the day's)."""
+        write plan.csv, summary.json, plan.png and the exports into the result set ``rs``
+        (its manifest records the options of the exports); ``windy``: the route with the wind
+        the plan was solved for, ``route``: the one written beside the plan (default the
+        day's)."""
         from ebike_ocp.cli.ride_day import attach_ride_day, wind_lines
         from ebike_ocp.report.plan_files import write_plan_outputs
 
         s = plan.summary
         attach_rider(s, rider, params, s["travel_time_s"])
         day_lines = wind_lines(plan) + attach_ride_day(plan, windy, self.start)
-        paths = write_plan_outputs(plan, folder, route=self.route if route is None else route,
+        paths = write_plan_outputs(plan, rs.dir, route=self.route if route is None else route,
                                    figures=self.figures)
-        paths.update(export_into(folder, self.export))
+        exported, record = export_into(rs.dir, self.export)
+        paths.update(exported)
+        rs.record.update(record)
         return PlanFiles(s, day_lines, paths)
 
 

@@ -69,7 +69,7 @@ def simulate(
                                                     settings=settings),
                 lambda res: res.plan, times="the simulated ride's own")
         result.plan.summary["goal"] = goal
-        files = day.write(result.plan, windy, rs.dir, rider_spec, params)
+        files = day.write(result.plan, windy, rs, rider_spec, params)
     _echo_ride(files.summary)
     files.echo(rs.final)
 

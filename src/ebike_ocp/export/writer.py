@@ -8,6 +8,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from ebike_ocp.day import RideStart
 from ebike_ocp.errors import InputError
 from ebike_ocp.export.cues import CueSheet, check_sheet
 from ebike_ocp.export.fit import course_fit, workout_fit
@@ -45,31 +46,45 @@ def render_exports(
     return files
 
 
-def render_plan_exports(
+def plan_sheet(
     plan_dir: str | Path,
-    formats: Iterable[str] = (),
     *,
-    start: str | None = None,
+    start: str | RideStart | None = None,
     min_length_m: float = DEFAULT_MIN_LENGTH_M,
     max_length_m: float = DEFAULT_MAX_LENGTH_M,
     every_m: float | None = None,
-    ftp_w: float | None = None,
     climb_gain_m: float | None = MIN_GAIN_M,
-) -> tuple[CueSheet, dict[str, bytes]]:
-    """Read the plan in ``plan_dir`` (and its ``track.csv``) and render its cue sheet and
-    ``formats``: the sheet, and file name -> content.
+) -> CueSheet:
+    """The cue sheet of the plan in ``plan_dir`` (with its ``track.csv``): its sections and
+    its start (``--start`` as typed, a resolved start, or None: summary.json's).
 
     Raises:
-        InputError: unreadable plan, bad option, or a format the plan cannot give (a map
-            export of a plan without positions).
+        InputError: unreadable plan or bad option.
     """
     src = Path(plan_dir)
     if not src.exists():
         raise InputError(f"plan folder {src} does not exist")
     plan = Plan.read(src)
-    sheet = CueSheet.from_plan(plan, start=start, min_length_m=min_length_m,
-                               max_length_m=max_length_m, every_m=every_m,
-                               track=read_track(src), climb_gain_m=climb_gain_m)
+    return CueSheet.from_plan(plan, start=start, min_length_m=min_length_m,
+                              max_length_m=max_length_m, every_m=every_m,
+                              track=read_track(src), climb_gain_m=climb_gain_m)
+
+
+def render_plan_exports(
+    plan_dir: str | Path,
+    formats: Iterable[str] = (),
+    *,
+    ftp_w: float | None = None,
+    **options: Any,
+) -> tuple[CueSheet, dict[str, bytes]]:
+    """Read the plan in ``plan_dir`` (and its ``track.csv``) and render its cue sheet
+    (:func:`plan_sheet`, same options) and ``formats``: the sheet, and file name -> content.
+
+    Raises:
+        InputError: unreadable plan, bad option, or a format the plan cannot give (a map
+            export of a plan without positions).
+    """
+    sheet = plan_sheet(plan_dir, **options)
     return sheet, render_exports(sheet, formats, ftp_w=ftp_w)
 
 

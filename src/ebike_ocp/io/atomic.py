@@ -228,6 +228,10 @@ class ResultSet:
         self.manifest = manifest  # the file listing this set's files (manifest_name)
         self.extras = {k: Path(v) for k, v in (extras or {}).items()}
         self.command = command
+        #: What else the manifest records of the set (``export``: the options its exports
+        #: were rendered with, :mod:`ebike_ocp.export.options`); "command" and "files" are
+        #: the set's own.
+        self.record: dict[str, Any] = {}
         self._dir: Path | None = None
         self._staged_root: Path | None = None  # where the staging folder was (for final())
         self._extra_tmp: dict[str, Path] = {}
@@ -292,7 +296,8 @@ class ResultSet:
 
     # -- commit
     def _manifest(self, files: list[Path]) -> dict[str, Any]:
-        return {"command": self.command, "files": [str(f) for f in files]}
+        own = {"command": self.command, "files": [str(f) for f in files]}
+        return {**own, **{k: v for k, v in self.record.items() if k not in own}}
 
     def commit(self) -> None:
         """Swap the staged set in (see the class docstring); InputError if that fails."""
@@ -458,6 +463,7 @@ __all__ = [
     "check_output_dir",
     "check_output_file",
     "manifest_name",
+    "read_manifest",
     "result_set",
     "signals_deferred",
     "write_json_atomic",
@@ -466,31 +472,81 @@ __all__ = [
 ]
 
 
-def add_to_result_set(folder: str | os.PathLike, files: Mapping[str, bytes]) -> list[Path]:
+def read_manifest(folder: str | os.PathLike) -> dict[str, Any] | None:
+    """The manifest of the result set in ``folder`` (:data:`MANIFEST_NAME`) as written, or
+    None: no manifest, or none this tool can read (not a JSON object with a list of files)."""
+    path = Path(folder) / MANIFEST_NAME
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or not isinstance(record.get("files"), list):
+        return None
+    return record
+
+
+def add_to_result_set(folder: str | os.PathLike, files: Mapping[str, bytes],
+                      record: Mapping[str, Any] | None = None, *,
+                      since: Mapping[str, Any] | None = None) -> list[Path]:
     """Write derived files (name -> content) into a committed result folder and list them in
-    its manifest, under the folder's lock.
+    its manifest, with ``record``'s keys (what the files were made with) in place of the
+    manifest's own: in one transaction under the folder's lock, as a result set is committed
+    (every file staged first, then moved in with SIGINT and SIGTERM held, the manifest last;
+    on a failure every file moved back: the folder holds the old files or the new ones).
 
     Used for files made from a result after it was written (``ebike-ocp export PLAN_DIR``):
     listed in the manifest, they belong to that result, so the next result set committed into
     the folder moves them aside with the rest and an export never outlives the plan it was
-    made from. Each file is written atomically; a folder without a manifest (not written by a
-    result set) just receives the files.
+    made from. A folder without a manifest this tool can read (not written by a result set)
+    just receives the files. ``since``: the manifest as the caller read it before it made the
+    files from the result; if another result was committed since, nothing is written
+    (InputError).
     """
     target = Path(folder)
     check_output_dir(target)
-    written: list[Path] = []
-    with _locked(target), signals_deferred():
+    target.mkdir(parents=True, exist_ok=True)
+    with signals_deferred():  # known to the clean-up as soon as it exists
+        staged = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{target.name}.", dir=target))
+    try:
         for name, content in files.items():
-            path = target / name
-            write_with_atomic(path, lambda fh, c=content: fh.write(c))
-            written.append(path)
-        manifest = target / MANIFEST_NAME
-        if manifest.is_file():
-            try:
-                record = json.loads(manifest.read_text(encoding="utf-8"))
-                listed = [str(f) for f in record.get("files", [])]
-            except (OSError, ValueError, TypeError, AttributeError):
-                return written  # not a manifest this tool can read: leave it alone
-            record["files"] = list(dict.fromkeys([*listed, *files]))
-            write_text_atomic(manifest, json.dumps(record, indent=2) + "\n")
-    return written
+            (staged / name).write_bytes(content)
+            _apply_umask(staged / name)
+        with _locked(target), signals_deferred():
+            manifest = read_manifest(target)
+            if since is not None and manifest != since:
+                raise InputError(f"another result was written into {target} meanwhile; "
+                                 "nothing written: run the command again")
+            if manifest is not None:
+                manifest.update({k: v for k, v in (record or {}).items()
+                                 if k not in ("command", "files")})
+                manifest["files"] = list(dict.fromkeys([*map(str, manifest["files"]), *files]))
+                (staged / MANIFEST_NAME).write_text(json.dumps(manifest, indent=2) + "\n",
+                                                    encoding="utf-8")
+                _apply_umask(staged / MANIFEST_NAME)
+            _move_in(staged, target, [*files, *([MANIFEST_NAME] if manifest is not None
+                                                 else [])])
+    finally:
+        with signals_deferred():
+            shutil.rmtree(staged, ignore_errors=True)
+    return [target / name for name in files]
+
+
+def _move_in(staged: Path, target: Path, names: list[str]) -> None:
+    """Move each of ``names`` from ``staged`` into ``target``, the files they replace moved
+    aside first; on a failure every move undone (InputError: nothing changed)."""
+    backup = staged / f"{TEMP_PREFIX}previous"
+    backup.mkdir()
+    moves: list[tuple[Path, Path]] = []
+    try:
+        for name in names:
+            if (target / name).is_file() or (target / name).is_symlink():
+                os.rename(target / name, backup / name)
+                moves.append((target / name, backup / name))
+            os.rename(staged / name, target / name)
+            moves.append((staged / name, target / name))
+    except OSError as exc:
+        for src, dst in reversed(moves):
+            with contextlib.suppress(OSError):
+                os.rename(dst, src)
+        raise InputError(f"cannot write the results into {target}: {exc.strerror or exc}; "
+                         "nothing changed") from None
