@@ -25,6 +25,7 @@ from ebike_ocp.errors import InputError
 from ebike_ocp.export.sections import Section, plan_sections
 from ebike_ocp.model import drive_power_w, steady_speed_mps
 from ebike_ocp.params import Params
+from ebike_ocp.plan.made_with import recorded_params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.ride.align import align_ride
 from ebike_ocp.ride.recording import Recording
@@ -81,16 +82,11 @@ def normalized_power_w(power_1s: NDArray[np.float64]) -> float:
 
 
 def plan_params(plan: Plan) -> Params | None:
-    """The parameters ``plan`` was made with (its summary's ``params``: a null is a field
-    left at its default, such as no assist cut-off); None for a plan whose summary has none or
-    none this version reads."""
-    given = plan.summary.get("params")
-    if not isinstance(given, dict):
-        return None
+    """The parameters ``plan`` was made with (:func:`ebike_ocp.plan.made_with.recorded_params`);
+    None for a plan whose summary has none or none this version reads."""
     try:
-        return Params().replace(**{k: {f: x for f, x in v.items() if x is not None}
-                                   if isinstance(v, dict) else v for k, v in given.items()})
-    except (InputError, TypeError, ValueError):
+        return recorded_params(plan.summary)
+    except InputError:
         return None
 
 
