@@ -88,29 +88,23 @@ SUSTAINED_MARGIN = 0.05
 
 
 @dataclasses.dataclass(frozen=True)
-class SustainedPowerShortfall:
+class SustainedPowerShortfall(SpeedFloorShortfall):
     """A stretch of road too long at the speed floor for what rider and motor can sustain.
 
-    start_km, end_km: the stretch; grade: its mean grade; duration_s: the longest the floor
-    allows on it (its length over v_min); need_w: the mean power at the wheel that holding
-    v_min there needs beyond what the kinetic energy gives; rider_w: the most crank power the
-    rider can average over duration_s (the rider model's bound, else rider.p_max_w), with
-    rider_curve True for the former; motor_w: the most the motor can average (its peak, or
-    the battery's energy, battery_wh, over duration_s: battery_bound True); available_w: the
-    two at the wheel together.
+    The stretch, its grade and need_w as :class:`SpeedFloorShortfall`'s; available_w: what
+    rider and motor can average over it at the wheel together; duration_s: the longest the
+    floor allows on it (its length over v_min); rider_w: the most crank power the rider can
+    average over duration_s (the rider model's bound, else rider.p_max_w), with rider_curve
+    True for the former; motor_w: the most the motor can average (its peak, or the battery's
+    energy, battery_wh, over duration_s: battery_bound True).
     """
 
-    start_km: float
-    end_km: float
-    grade: float
-    duration_s: float
-    need_w: float
-    rider_w: float
-    rider_curve: bool
-    motor_w: float
-    battery_bound: bool
-    battery_wh: float
-    available_w: float
+    duration_s: float = 0.0
+    rider_w: float = 0.0
+    rider_curve: bool = False
+    motor_w: float = 0.0
+    battery_bound: bool = False
+    battery_wh: float = 0.0
 
     def describe(self, params: Params) -> str:
         """One line for a rider."""
