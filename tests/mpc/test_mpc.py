@@ -122,7 +122,7 @@ def test_failed_replan_falls_back_to_last_good_plan(short_route: Route, params: 
 def test_solver_exception_is_a_fallback(short_route: Route, params: Params) -> None:
     mpc = MpcStrategy(short_route, params, MpcConfig(dx_m=250.0))
 
-    def boom(node: int, state: np.ndarray, *args: object) -> None:
+    def boom(node: int, state: np.ndarray, *args: object, **kwargs: object) -> None:
         raise RuntimeError("solver crashed")
 
     # (the ignore below: the test replaces the method with one that fails)

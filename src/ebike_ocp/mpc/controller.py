@@ -12,7 +12,9 @@ speed tracking), capping the rider's force a margin below the limit its SOF *est
 Re-plans happen when the bicycle crosses a mesh node and either ``replan_every_m`` metres have
 passed since the last one or the measured state (speed, SOC, estimated SOF) has drifted from the
 plan by more than a threshold. Each re-plan fixes the ridden intervals, sets the state at that
-node to the measurement and warm-starts IPOPT (primal and dual) from the last good solution; a
+node to the measurement, starts its clock at the measured time (a critical-power rider's
+long-ride decline is taken at the ride's elapsed time, not at the one the old plans expected
+there) and warm-starts IPOPT (primal and dual) from the last good solution; a
 re-plan that fails or exceeds its budget (``max_iter`` IPOPT iterations) is logged and the
 last good plan stays in force. The budget is counted in iterations, not seconds, so that a
 scenario and seed give the same ride on any machine under any load; the wall time of each
@@ -294,6 +296,7 @@ class MpcStrategy:
         self._pv = t["v_mps"].to_numpy(float)
         self._psof = t["sof"].to_numpy(float)
         self._psoc = t["soc"].to_numpy(float)
+        self._pt = t["time_s"].to_numpy(float)
 
     def planned_state(self, x_m: float) -> tuple[float, float, float]:
         """The plan in force at ``x_m``: speed, SOF, SOC."""
@@ -340,7 +343,7 @@ class MpcStrategy:
             usable = self._margin(obs.t_s) * min(self._execution(), 1.0)
             wind = self._wind_for_plan()
             rp = self.planner.replan(node, np.array([obs.v_mps, sof_plan, obs.soc]), rider,
-                                     usable, wind)
+                                     usable, wind, t_s=obs.t_s)
             converged, status, iters, solve_s = (rp.converged, rp.solver_status, rp.iterations,
                                                  rp.solve_time_s)
             recovery = rp.recovery
@@ -363,9 +366,16 @@ class MpcStrategy:
         self.records.append(ReplanRecord(
             x_m=obs.x_m, t_s=obs.t_s, node=node, reason=reason, converged=converged,
             solver_status=status, iterations=iters, solve_time_s=solve_s, wall_time_s=wall,
-            fallback=fallback, planned_finish_s=float(self.plan.travel_time_s),
+            fallback=fallback, planned_finish_s=self.planned_finish_s(node, obs.t_s),
             recovery=recovery,
         ))
+
+    def planned_finish_s(self, node: int, t_s: float) -> float:
+        """When the plan in force finishes on the ride's clock, s: the measured time ``t_s``
+        at mesh node ``node`` plus the plan's time from that node to the finish (the plan's
+        own clock runs through the ridden part as the plans before it expected it)."""
+        t_node = float(np.interp(self.nodes[node], self._px, self._pt))
+        return float(t_s + self.plan.travel_time_s - t_node)
 
     def plan_in_force(self, x_m: np.ndarray) -> list[int]:
         """Index into :attr:`plans` of the plan in force at each position."""

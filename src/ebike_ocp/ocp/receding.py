@@ -239,7 +239,8 @@ class ShrinkingHorizonPlanner:
         return min(fits, key=lambda t: t.n)
 
     def replan(self, node: int, state: np.ndarray, rider: Rider | None = None,
-               force_limit_factor: float = 1.0, headwind_offset_mps: float = 0.0) -> OcpResult:
+               force_limit_factor: float = 1.0, headwind_offset_mps: float = 0.0,
+               t_s: float | None = None) -> OcpResult:
         """Re-plan from ``node`` (0 .. N-1) with the measured ``state`` (v, SOF, SOC).
 
         The state is clipped into the NLP's bounds (a stopped rider counts as riding at
@@ -247,7 +248,12 @@ class ShrinkingHorizonPlanner:
         to plan for (his k, R and MVC are NLP parameters; None: the nominal rider), with
         ``state``'s SOF on his scale; ``force_limit_factor``: the fraction of his F_max the
         plan may use; ``headwind_offset_mps``: a headwind along the heading added to the
-        route's own over the rest of the route (an estimate of the wind met so far).
+        route's own over the rest of the route (an estimate of the wind met so far);
+        ``t_s``: the ride's measured time at ``node``, where the re-plan's clock starts (a
+        rider's long-ride decline CP(t) is taken at it plus the last plan's times from the
+        node on); None: the last plan's own time there. The plan's table keeps the last
+        plan's clock (its ridden part is the old plan's): its finish on the ride's clock is
+        ``t_s`` plus its time from the node on.
         """
         if self.last is None:
             raise RuntimeError("replan needs a converged initial plan first")
@@ -281,9 +287,10 @@ class ShrinkingHorizonPlanner:
         ubx[sl] = xs
         w0[sl] = xs
         winds = self._winds[tail.offset:] + headwind_offset_mps
-        # the rider's long-ride decline at the last plan's times (an approximation of the
-        # rest of the ride's times that each re-plan refreshes)
-        elapsed = interval_ref_times_s(full, self.mesh, base.w)[tail.offset:]
+        # the rider's long-ride decline at the last plan's times from the node on (an
+        # approximation of the rest of the ride's that each re-plan refreshes), on the ride's
+        # clock: the ridden intervals are the old plan's, not the ride's
+        elapsed = self._elapsed_reference(base, node, t_s)[tail.offset:]
         par = tr.parameter_vector(self._grades[tail.offset:], winds, rider, force_limit_factor,
                                   elapsed_s=elapsed, step_from=self._step_from(tail, base.w))
         inputs = np.append(rider_inputs(par, n_rider_parameters(self.params)),
@@ -311,6 +318,16 @@ class ShrinkingHorizonPlanner:
         self._remember(result, inputs)
         result.recovery = solver is tail.recovery
         return result
+
+    def _elapsed_reference(self, base: OcpResult, node: int, t_s: float | None
+                           ) -> np.ndarray:
+        """The reference time of each interval of the whole route (the end of it) for a
+        re-plan from ``node``: ``base``'s, shifted so that its time at the node is ``t_s``
+        (None: not shifted)."""
+        ref = interval_ref_times_s(self.transcription, self.mesh, base.w)
+        if t_s is None:
+            return ref
+        return ref + (float(t_s) - (float(ref[node - 1]) if node > 0 else 0.0))
 
     def _whole_route(self, tail: Any, base: OcpResult, sub: dict[str, Any], k: int,
                      node: int) -> dict[str, Any]:
