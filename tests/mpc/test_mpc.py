@@ -95,6 +95,23 @@ def test_shrinking_ladder_solves_smaller_tails(climb: Route, params: Params) -> 
     assert a.plan.column("v_mps")[node] == pytest.approx(state[0], rel=1e-6)
 
 
+def test_replan_from_a_tails_first_node_holds_the_measured_state(climb: Route,
+                                                                   params: Params) -> None:
+    """A re-plan from the first node of a tail NLP fixes the measurement in the tail's start
+    state, which the whole route holds as the end of the interval before: the plan shows the
+    measurement there (it showed the old plan's state, speed and SOC alike)."""
+    planner = ShrinkingHorizonPlanner(climb, params, OcpSettings(dx_m=250.0),
+                                      max_wall_time_s=NO_WALL_LIMIT_S, shrink_ratio=0.8)
+    first = planner.initial_plan()
+    node = planner.tails[2].offset
+    assert planner.tail_for(node) is planner.tails[2]
+    state = first.plan.table[["v_mps", "sof", "soc"]].to_numpy(float)[node] * [0.9, 1.0, 0.97]
+    rp = planner.replan(node, state)
+    assert rp.converged
+    np.testing.assert_allclose(rp.plan.table[["v_mps", "sof", "soc"]].to_numpy(float)[node],
+                               state, rtol=1e-9)
+
+
 def test_soc_reserve_is_kept(climb: Route, params: Params) -> None:
     planner = ShrinkingHorizonPlanner(climb, params, OcpSettings(dx_m=250.0), soc_min=0.3,
                                       max_wall_time_s=NO_WALL_LIMIT_S)

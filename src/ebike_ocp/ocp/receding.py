@@ -189,7 +189,11 @@ class ShrinkingHorizonPlanner:
         return self.transcription.span(full, tail.offset)
 
     def _from_tail(self, tail: _Tail, base: np.ndarray, sub: np.ndarray) -> np.ndarray:
-        return self.transcription.with_span(base, tail.offset, sub)
+        """``base`` with the tail's answer ``sub``, its start state too: a re-plan from the
+        tail's first node fixed the measured state there, which the whole route holds as the
+        end of the ridden interval before it (its constraints are off: see
+        :meth:`_whole_route`)."""
+        return self.transcription.with_span(base, tail.offset, sub, start_too=True)
 
     def initial_plan(self) -> OcpResult:
         """The open-loop plan from the parameters' initial state (cold start)."""
