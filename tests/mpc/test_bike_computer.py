@@ -85,7 +85,7 @@ def test_the_strategy_is_shown_every_field_of_the_observation_as_it_was() -> Non
     spy = Keep()
     bc = BikeComputer(spy, Params())
     simulate(_route(), Params(), bc, SimSettings(dt_s=1.0, max_time_s=1.0))
-    obs = Observation(1.0, 2.0, 3.0, 0.4, 0.5, 0.06, 7.0, 8.0, 9.0, 10.0, None)
+    obs = Observation(1.0, 2.0, 3.0, 0.4, 0.5, 0.06, 7.0, 8.0, 9.0, 10.0, None, 61.5)
     bc.control(obs)
     expect = dataclasses.replace(obs, sof=spy.shown.sof, f_max_n=spy.shown.f_max_n,
                                  headwind_mps=0.0)

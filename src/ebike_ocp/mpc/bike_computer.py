@@ -1,8 +1,9 @@
 """What a rider's bike computer shows a rule-based strategy: the MPC's information, no more.
 
 :class:`BikeComputer` wraps any simulator strategy. The strategy sees the speed, the battery's
-SOC, the grade (from a GPS head unit's elevation), the cadence and gear as before, but not the
-rider's true state of fatigue, his true force limit or the true wind:
+SOC, the grade (from a GPS head unit's elevation), the cadence and gear and the motor's
+temperature (the drive reports it over the bus) as before, but not the rider's true state of
+fatigue, his true force limit or the true wind:
 
 - SOF and F_max are the paper's estimate (:class:`~ebike_ocp.mpc.estimator.SofEstimator` with
   the nominal rider, the one the MPC and the DP table use), run on the power meter's reading
@@ -55,7 +56,8 @@ class BikeComputer:
         omega = obs.cadence_radps
         # (built field by field: dataclasses.replace costs as much as the estimator's step)
         seen = Observation(obs.t_s, obs.x_m, obs.v_mps, min(sof, 1.0), obs.soc, obs.grade, 0.0,
-                           omega, obs.gear_ratio, self.estimator.f_max_n(omega), obs.route)
+                           omega, obs.gear_ratio, self.estimator.f_max_n(omega), obs.route,
+                           obs.motor_temp_c)
         # (the ignore below: likewise control: the Strategy protocol does not declare it)
         cmd = self.inner.control(seen)  # type: ignore[attr-defined]
         if self._metered:

@@ -12,13 +12,15 @@ speed tracking), capping the rider's force a margin below the limit its SOF *est
 Re-plans happen when the bicycle crosses a mesh node and either ``replan_every_m`` metres have
 passed since the last one or the measured state (speed, SOC, estimated SOF) has drifted from the
 plan by more than a threshold. Each re-plan fixes the ridden intervals, sets the state at that
-node to the measurement, starts its clock at the measured time (a critical-power rider's
-long-ride decline is taken at the ride's elapsed time, not at the one the old plans expected
-there) and warm-starts IPOPT (primal and dual) from the last good solution; a
-re-plan that fails or exceeds its budget (``max_iter`` IPOPT iterations) is logged and the
-last good plan stays in force. The budget is counted in iterations, not seconds, so that a
-scenario and seed give the same ride on any machine under any load; the wall time of each
-re-plan is recorded (and benchmarked by ``benchmarks/mpc_century.py``) but decides nothing.
+node to the measurement (speed, SOC, the SOF estimate and, where the NLP carries it, the
+motor's winding temperature as the drive reports it), starts its clock at the measured time
+(a critical-power rider's long-ride decline is taken at the ride's elapsed time, not at the
+one the old plans expected there) and warm-starts IPOPT (primal and dual) from the last good
+solution; a re-plan that fails or exceeds its budget (``max_iter`` IPOPT iterations) is
+logged and the last good plan stays in force. The budget is counted in iterations, not
+seconds, so that a scenario and seed give the same ride on any machine under any load; the
+wall time of each re-plan is recorded (and benchmarked by ``benchmarks/mpc_century.py``) but
+decides nothing.
 """
 
 from __future__ import annotations
@@ -342,8 +344,10 @@ class MpcStrategy:
             # the plan is made for that, so the ride does not fall behind it on every climb
             usable = self._margin(obs.t_s) * min(self._execution(), 1.0)
             wind = self._wind_for_plan()
-            rp = self.planner.replan(node, np.array([obs.v_mps, sof_plan, obs.soc]), rider,
-                                     usable, wind, t_s=obs.t_s)
+            # the drive's winding temperature, as it reports it (NaN: not reported, the
+            # plan's is taken; the planner drops it where its NLP does not carry it)
+            measured = np.array([obs.v_mps, sof_plan, obs.soc, obs.motor_temp_c])
+            rp = self.planner.replan(node, measured, rider, usable, wind, t_s=obs.t_s)
             converged, status, iters, solve_s = (rp.converged, rp.solver_status, rp.iterations,
                                                  rp.solve_time_s)
             recovery = rp.recovery

@@ -34,12 +34,14 @@ from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.solve import OcpResult, interval_ref_times_s, make_plan, time_fixed_point
 from ebike_ocp.ocp.transcription import (
     N_CONTROLS,
+    N_STATES,
     Transcription,
     build_transcription,
     constraint_bounds,
     has_step_limit,
     n_rider_parameters,
     rider_inputs,
+    state_box,
     variable_bounds,
 )
 from ebike_ocp.params import Params, Rider
@@ -245,19 +247,22 @@ class ShrinkingHorizonPlanner:
     def replan(self, node: int, state: np.ndarray, rider: Rider | None = None,
                force_limit_factor: float = 1.0, headwind_offset_mps: float = 0.0,
                t_s: float | None = None) -> OcpResult:
-        """Re-plan from ``node`` (0 .. N-1) with the measured ``state`` (v, SOF, SOC).
+        """Re-plan from ``node`` (0 .. N-1) with the measured ``state`` (v, SOF, SOC and, as a
+        drive reports it, the motor's winding temperature T_m, degC).
 
         The state is clipped into the NLP's bounds (a stopped rider counts as riding at
-        ``limits.v_min_mps``). Warm-started from the last good solution. ``rider``: the rider
-        to plan for (his k, R and MVC are NLP parameters; None: the nominal rider), with
-        ``state``'s SOF on his scale; ``force_limit_factor``: the fraction of his F_max the
-        plan may use; ``headwind_offset_mps``: a headwind along the heading added to the
-        route's own over the rest of the route (an estimate of the wind met so far);
-        ``t_s``: the ride's measured time at ``node``, where the re-plan's clock starts (a
-        rider's long-ride decline CP(t) is taken at it plus the last plan's times from the
-        node on); None: the last plan's own time there. The plan's table keeps the last
-        plan's clock (its ridden part is the old plan's): its finish on the ride's clock is
-        ``t_s`` plus its time from the node on.
+        ``limits.v_min_mps``). T_m is used where the NLP carries it (a motor whose heat can
+        bind) and dropped elsewhere; a state without it, or with NaN there (not measured),
+        starts from the last plan's T_m at the node. Warm-started from the last good
+        solution. ``rider``: the rider to plan for (his k, R and MVC are NLP parameters;
+        None: the nominal rider), with ``state``'s SOF on his scale; ``force_limit_factor``:
+        the fraction of his F_max the plan may use; ``headwind_offset_mps``: a headwind
+        along the heading added to the route's own over the rest of the route (an estimate
+        of the wind met so far); ``t_s``: the ride's measured time at ``node``, where the
+        re-plan's clock starts (a rider's long-ride decline CP(t) is taken at it plus the
+        last plan's times from the node on); None: the last plan's own time there. The
+        plan's table keeps the last plan's clock (its ridden part is the old plan's): its
+        finish on the ride's clock is ``t_s`` plus its time from the node on.
         """
         if self.last is None:
             raise RuntimeError("replan needs a converged initial plan first")
@@ -265,31 +270,14 @@ class ShrinkingHorizonPlanner:
         N = full.n_intervals
         if not 0 <= node < N:
             raise ValueError(f"node must lie in [0, {N - 1}], got {node}")
-        lim = self.params.limits
-        x = np.clip(np.array(state, dtype=float), [lim.v_min_mps, 0.0, 0.0],
-                    [lim.v_max_mps, 1.0, 1.0])
+        x = self._measured_state(state)
         tail = self.tail_for(node)
         tr, k = tail.tr, node - tail.offset  # k: the node within the tail
         base = self.warm if self.warm is not None else self.last
         w0 = self._to_tail(tail, base.w)
         lam_x0 = self._to_tail(tail, base.lam_x)
         lam_g0 = base.lam_g[full.n_g * tail.offset:]
-        # a measured SOC below the reserve: the reserve starts from it
-        floor = None if self.soc_min is None else min(self.soc_min, float(x[2]))
-        lbx, ubx, lbg, ubg = self._bounds(tr, w0[:tr.n_states] * tr.scaling.state, floor)
-        if k > 0:
-            frozen = slice(tr.n_states, tr.block_slice(k - 1).stop)
-            lbx[frozen] = w0[frozen]
-            ubx[frozen] = w0[frozen]
-            lbg[: tr.n_g * k] = -np.inf
-            ubg[: tr.n_g * k] = np.inf
-        sl = tr.node_state_slice(k)
-        if x.size < tr.n_states:  # the motor's temperature is not measured: the plan's there
-            x = np.append(x, w0[sl][x.size:] * tr.scaling.state[x.size:])
-        xs = x / tr.scaling.state
-        lbx[sl] = xs
-        ubx[sl] = xs
-        w0[sl] = xs
+        lbx, ubx, lbg, ubg = self._start_at(tr, k, w0, x)
         winds = self._winds[tail.offset:] + headwind_offset_mps
         # the rider's long-ride decline at the last plan's times from the node on (an
         # approximation of the rest of the ride's that each re-plan refreshes), on the ride's
@@ -322,6 +310,39 @@ class ShrinkingHorizonPlanner:
         self._remember(result, inputs)
         result.recovery = solver is tail.recovery
         return result
+
+    def _start_at(self, tr: Transcription, k: int, w0: np.ndarray, x: np.ndarray
+                  ) -> tuple[Any, Any, Any, Any]:
+        """The bounds of tail ``tr`` for a re-plan from its node ``k``: the intervals before
+        it frozen at the warm start ``w0``, the state at it fixed to the measurement ``x``
+        (T_m from ``w0`` where ``x`` has none), which ``w0`` gets too."""
+        # a measured SOC below the reserve: the reserve starts from it
+        floor = None if self.soc_min is None else min(self.soc_min, float(x[2]))
+        lbx, ubx, lbg, ubg = self._bounds(tr, w0[:tr.n_states] * tr.scaling.state, floor)
+        if k > 0:
+            frozen = slice(tr.n_states, tr.block_slice(k - 1).stop)
+            lbx[frozen] = w0[frozen]
+            ubx[frozen] = w0[frozen]
+            lbg[: tr.n_g * k] = -np.inf
+            ubg[: tr.n_g * k] = np.inf
+        sl = tr.node_state_slice(k)
+        if x.size < tr.n_states:  # T_m not measured: the last plan's at the node
+            x = np.append(x, w0[sl][x.size:] * tr.scaling.state[x.size:])
+        xs = x / tr.scaling.state
+        lbx[sl] = xs
+        ubx[sl] = xs
+        w0[sl] = xs
+        return lbx, ubx, lbg, ubg
+
+    def _measured_state(self, state: np.ndarray) -> np.ndarray:
+        """A re-plan's measured ``state`` in the NLP's bounds and with its states only: T_m
+        dropped where the NLP does not carry it or it is NaN (not measured)."""
+        x = np.asarray(state, dtype=float).ravel()
+        n = self.transcription.n_states
+        if x.size > n or not np.isfinite(x[N_STATES:]).all():
+            x = x[:N_STATES]
+        lo, hi = state_box(self.params)
+        return np.clip(x, lo[:x.size], hi[:x.size])
 
     def _elapsed_reference(self, base: OcpResult, node: int, t_s: float | None
                            ) -> np.ndarray:

@@ -786,6 +786,18 @@ def constraint_bounds(tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
     return np.tile(lb, tr.n_intervals), np.tile(ub, tr.n_intervals)
 
 
+def state_box(p: Params, sof_max: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The states' bounds (physical), in the NLP's order: v within the limits, SOF in
+    [0, ``sof_max``], SOC in [0, 1], and T_m, where carried, from 50 K below ambient to the
+    drive's cut-off."""
+    lim = p.limits
+    rows = state_rows(p)
+    lo_extra = {"temp": thermal_of(p.motor).ambient_c - 50.0}
+    hi_extra = {"temp": thermal_of(p.motor).cutoff_c}
+    return (np.array([lim.v_min_mps, 0.0, 0.0, *(lo_extra[k] for k in rows)]),
+            np.array([lim.v_max_mps, sof_max, 1.0, *(hi_extra[k] for k in rows)]))
+
+
 def variable_bounds(
     tr: Transcription,
     x_initial: np.ndarray,
@@ -797,11 +809,7 @@ def variable_bounds(
     p = tr.params
     d = tr.scheme.degree
     lim = p.limits
-    rows = state_rows(p)
-    lo_extra = {"temp": thermal_of(p.motor).ambient_c - 50.0}
-    hi_extra = {"temp": thermal_of(p.motor).cutoff_c}
-    x_lo = np.array([lim.v_min_mps, 0.0, 0.0, *(lo_extra[k] for k in rows)])
-    x_hi = np.array([lim.v_max_mps, sof_max, 1.0, *(hi_extra[k] for k in rows)])
+    x_lo, x_hi = state_box(p, sof_max)
     u_lo = np.zeros(N_CONTROLS)
     e_hi = p.rider.p_max_w if rider_model(p).lifts_excess_power else 0.0
     u_hi = np.array(

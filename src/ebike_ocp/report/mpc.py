@@ -100,12 +100,17 @@ def write_mpc_outputs(run: MpcRun, out_dir: str | Path, *, figures: bool = True,
     """trace: plan.csv (plan schema + planned/first-plan/estimate columns), summary.json,
     replans.csv, mpc.png, replan_times.png; with ``route`` (one with positions) the trace's
     rows get their positions and track.csv the route's, as a plan's (so that ``export`` and
-    ``review`` take an MPC ride's folder too)."""
-    # (here: plan.table reads the route through the model, which a report's import must not)
+    ``review`` take an MPC ride's folder too). The summary gets the motor's heat figures of
+    the ride (``motor_temp_max_c``, ``motor_temp_limit_c``, ``motor_heat``: in place, as a
+    simulated plan's by :func:`~ebike_ocp.report.plan_files.write_plan_outputs`)."""
+    # (here: plan.table reads the route through the model, and metrics.motor_heat the model's
+    # thermal equations, which a report's import must not)
+    from ebike_ocp.metrics.motor_heat import attach_motor_heat
     from ebike_ocp.plan.table import add_positions, route_track_table
 
     out = Path(out_dir)
-    table = run.trace.table if route is None else add_positions(run.trace.table, route)
+    table = attach_motor_heat(run.trace.table, run.summary)  # the simulator's own T_m
+    table = table if route is None else add_positions(table, route)
     track = route_track_table(route) if route is not None else None
     figs = {}
     if figures:

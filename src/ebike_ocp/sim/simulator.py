@@ -290,7 +290,7 @@ class _Decider:
         f_max = float(self.rider.max_pedal_force_n(sof, omega, t))
         cmd = strategy.control(
             Observation(t, x, v, sof, soc, grade, hw, omega, g, f_max,
-                        self.route if strategy.sees_route else None)
+                        self.route if strategy.sees_route else None, self.temp_c)
         )
         if cmd.f_rider_n is not None:
             f_req = float(cmd.f_rider_n)

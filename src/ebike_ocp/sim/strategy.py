@@ -9,6 +9,7 @@ themselves (the even pacing's calibration).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -19,7 +20,9 @@ from ebike_ocp.sim.cadence_table import CadenceTable
 
 @dataclass(frozen=True)
 class Observation:
-    """What a strategy knows at one step. ``route`` is None unless the strategy may see it."""
+    """What a strategy knows at one step. ``route`` is None unless the strategy may see it;
+    ``motor_temp_c``: the motor's winding temperature, degC, as a drive reports it over the
+    bike's bus (the simulator's own; NaN where no one measures it)."""
 
     t_s: float
     x_m: float
@@ -32,6 +35,7 @@ class Observation:
     gear_ratio: float
     f_max_n: float
     route: Route | None = None
+    motor_temp_c: float = math.nan
 
 
 @dataclass(frozen=True)
