@@ -153,3 +153,14 @@ def test_a_record_reads_back_and_says_what_changed() -> None:
     other = {**record, "ftp_w": 250.0}
     assert differences(record, other) == ["the new FTP"]
     assert differences(record, other, "gpx") == [] and differences(record, other, "zwo")
+
+
+def test_the_command_lines_defaults_are_the_renderers() -> None:
+    """export.options holds the defaults the command line shows without importing the
+    renderers; the sections take theirs from it, and the climb gain is routes.climbs's."""
+    from ebike_ocp.export import options, sections
+    from ebike_ocp.routes.climbs import MIN_GAIN_M
+
+    assert sections.DEFAULT_MIN_LENGTH_M == 1000.0 * options.MIN_SECTION_KM
+    assert sections.DEFAULT_MAX_LENGTH_M == 1000.0 * options.MAX_SECTION_KM
+    assert options.CLIMB_GAIN_M == MIN_GAIN_M

@@ -23,8 +23,10 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ebike_ocp.day import RideStart
 
-#: The defaults of the command line (``export.sections.DEFAULT_MIN_LENGTH_M`` and
-#: ``DEFAULT_MAX_LENGTH_M`` in km, ``routes.climbs.MIN_GAIN_M``).
+#: The defaults of the command line: the sections' shortest and longest, km (the figures
+#: ``export.sections.DEFAULT_MIN_LENGTH_M`` and ``DEFAULT_MAX_LENGTH_M`` take), and the gain
+#: of a climb, m (``routes.climbs.MIN_GAIN_M``'s, which routes/ keeps below export/; a test
+#: holds the two equal).
 MIN_SECTION_KM = 2.0
 MAX_SECTION_KM = 10.0
 CLIMB_GAIN_M = 150.0

@@ -18,17 +18,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ebike_ocp.errors import InputError
+from ebike_ocp.export.options import MAX_SECTION_KM, MIN_SECTION_KM
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes.climbs import MIN_GAIN_M, find_climbs
 
 #: A section's mean grade above this is a climb, below its negative a descent (fraction).
 CLIMB_GRADE = 0.02
 #: Default shortest section, m: about five minutes on a climb, short enough to keep the
-#: climbs of the bundled century apart, long enough to fit its sections on one page.
-DEFAULT_MIN_LENGTH_M = 2000.0
+#: climbs of the bundled century apart, long enough to fit its sections on one page (the
+#: figure is export.options's, which the command line reads without this module's imports).
+DEFAULT_MIN_LENGTH_M = 1000.0 * MIN_SECTION_KM
 #: Longest section, m: a longer one is cut into equal parts, so a long rolling stretch still
 #: gets a target (and a time check) every few kilometres.
-DEFAULT_MAX_LENGTH_M = 10000.0
+DEFAULT_MAX_LENGTH_M = 1000.0 * MAX_SECTION_KM
 
 KINDS = ("climb", "flat", "descent")
 #: A stretch between two climbs (or a climb and the finish) shorter than this, m, is ridden
