@@ -127,13 +127,15 @@ class _ExportJob:
     """What one ``export`` renders: the formats asked for, the options (those given, else
     those the folder's exports were rendered with, else the defaults), and, beside the plan,
     the folder's manifest as read and the exports already in its set that must be rendered
-    again (``stale``: formats) because the options differ from those they were made with."""
+    again (``stale``: formats) because the options differ from those they were made with
+    (``before``: the manifest's record of those, where this version reads it)."""
 
     formats: list[str]
     options: ExportOptions
     manifest: dict[str, Any] | None = None
     existing: list[str] = field(default_factory=list)
     stale: list[str] = field(default_factory=list)
+    before: dict[str, Any] | None = None
 
     @classmethod
     def plan(cls, src: Path, formats: list[str], given: dict[str, Any], *,
@@ -141,15 +143,16 @@ class _ExportJob:
         """The job: the options given, else those of the plan folder's exports (its manifest
         records them), else the defaults; beside the plan, the exports already in its set."""
         manifest = read_manifest(src)
-        recorded = (ExportOptions.from_record(manifest.get("export"))
-                    if manifest is not None else None)
+        record = manifest.get("export") if manifest is not None else None
+        recorded = ExportOptions.from_record(record)
         options = (recorded or ExportOptions()).given(**given)
         if not beside:  # a result set of its own: nothing in it to agree with
             return cls(formats, options)
         listed = set(manifest["files"]) if manifest is not None else None
         existing = [f for f, name in FORMATS.items() if (src / name).is_file()
                     and (listed is None or name in listed)]
-        return cls(formats, options, manifest, existing)
+        return cls(formats, options, manifest, existing,
+                   before=record if recorded is not None else None)
 
     def render(self, plan_dir: Path) -> tuple[CueSheet, dict[str, bytes]]:
         """The cue sheet, and the files of the formats asked for and of the stale ones."""
@@ -158,16 +161,11 @@ class _ExportJob:
         options = self.options.render_options()
         ftp_w = options.pop("ftp_w")
         sheet = plan_sheet(plan_dir, **options)
-        before, after = self._recorded(), self.record(sheet)["export"]
+        after = self.record(sheet)["export"]
         self.stale = [f for f in self.existing
-                      if f not in self.formats and differences(before, after, f)]
+                      if f not in self.formats and differences(self.before, after, f)]
         wanted = [f for f in FORMATS if f in self.formats or f in self.stale]
         return sheet, render_exports(sheet, wanted, ftp_w=ftp_w)
-
-    def _recorded(self) -> dict[str, Any] | None:
-        """The manifest's record of the options, if this version reads it."""
-        record = None if self.manifest is None else self.manifest.get("export")
-        return record if ExportOptions.from_record(record) is not None else None
 
     def record(self, sheet: CueSheet) -> dict[str, Any]:
         """The manifest's record of the exports rendered now."""
@@ -175,8 +173,9 @@ class _ExportJob:
 
     def stale_line(self, sheet: CueSheet) -> str:
         """One line: which of the folder's exports were rendered again, and why."""
-        before, after = self._recorded(), self.record(sheet)["export"]
-        why = list(dict.fromkeys(w for f in self.stale for w in differences(before, after, f)))
+        after = self.record(sheet)["export"]
+        why = list(dict.fromkeys(w for f in self.stale
+                                 for w in differences(self.before, after, f)))
         return (f"re-rendered {', '.join(FORMATS[f] for f in self.stale)} with "
                 f"{' and '.join(why)}, so that the folder's exports agree")
 
