@@ -7,7 +7,7 @@ from the collocation that made the plan, so a plan that exploits its discretisat
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -49,20 +49,16 @@ class IntegrationCheck:
         return abs(self.travel_time_s - self.plan_travel_time_s) / self.plan_travel_time_s
 
     def as_dict(self) -> dict[str, float]:
-        return {
-            "integrated_travel_time_s": self.travel_time_s,
-            "plan_travel_time_s": self.plan_travel_time_s,
-            "travel_time_rel_error": self.travel_time_rel_error,
-            "max_abs_soc_error": self.max_abs_soc_error,
-            "max_abs_sof_error": self.max_abs_sof_error,
-            "max_abs_v_error_mps": self.max_abs_v_error_mps,
-            "substeps_per_segment": self.substeps,
-            "max_v_mps": self.max_v_mps,
-            "min_v_mps": self.min_v_mps,
-            "max_sof": self.max_sof,
-            "min_soc": self.min_soc,
-            "max_force_excess_n": self.max_force_excess_n,
-        }
+        """JSON-ready: every field under its summary name, and the relative travel-time
+        error."""
+        out = {_SUMMARY_NAMES.get(f.name, f.name): getattr(self, f.name) for f in fields(self)}
+        out["travel_time_rel_error"] = self.travel_time_rel_error
+        return out
+
+
+#: The summary's names of the fields that it names otherwise (the rest keep their own).
+_SUMMARY_NAMES = {"travel_time_s": "integrated_travel_time_s",
+                  "substeps": "substeps_per_segment"}
 
 
 def integrate_plan(
