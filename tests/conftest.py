@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.routes import Route, load_route
 
@@ -43,6 +44,17 @@ def climb_route() -> Route:
     return load_route("mt-tam-climb")
 
 
+@pytest.fixture(scope="session")
+def climb_result(climb_route: Route, paper_params: Params):
+    """The paper's bicycle on the bundled climb at dx 125 m, refined, with its secondary solve:
+    the plan that the NLP's tests (ocp/test_solve, test_along_road, test_checkers_reject_forgeries,
+    test_budget_refined), the plan follower's (sim/test_follower) and the DP's comparison
+    (dp/test_route) all use: one solve instead of one per module (SHARED_FIXTURE_GROUPS). Tests
+    must not change it: they copy its table before forging a row."""
+    return solve_route(climb_route, paper_params,
+                       OcpSettings(dx_m=125.0, measure_secondary_cost=True))
+
+
 SHORT_CLIMB_M = 5000.0
 
 
@@ -68,3 +80,37 @@ def short_climb_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def short_climb(short_climb_csv: Path) -> Route:
     """The first 5 km of the bundled climb as a Route (see ``short_climb_csv``)."""
     return load_route(short_climb_csv)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Byte-compile the package once, in the controller, before the workers start: where
+    PYTHONDONTWRITEBYTECODE is set (as on the CI machines) nothing else writes the
+    ``.pyc`` files, and every worker and every command a test starts (about a hundred) would
+    compile the modules it imports again: about 0.3 s of CPU each."""
+    if hasattr(config, "workerinput"):  # a pytest-xdist worker: the controller did it
+        return
+    import compileall
+
+    compileall.compile_dir(REPO / "src" / "ebike_ocp", quiet=1)
+
+
+#: Files whose tests share an expensive session fixture, each set run on one pytest-xdist
+#: worker (its fixture then made once per run instead of once per worker: 3-6 s each).
+SHARED_FIXTURE_GROUPS: dict[str, tuple[str, ...]] = {
+    "climb_result": ("ocp/test_solve.py", "ocp/test_along_road.py",
+                     "ocp/test_checkers_reject_forgeries.py", "ocp/test_budget_refined.py",
+                     "sim/test_follower.py", "dp/test_route.py"),
+    "climb_plan_dir": ("export/test_decode.py", "export/test_cli_export.py",
+                       "export/test_page.py", "export/test_cues.py"),
+    "hilly_dp": ("dp/test_plan_invariants.py", "dp/test_table.py"),
+    "short_plan_dir": ("ride/test_review.py", "ride/test_replan.py"),
+}
+_GROUP_OF_FILE = {f"tests/{f}": g for g, files in SHARED_FIXTURE_GROUPS.items() for f in files}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test in an xdist group (``--dist loadgroup``, pyproject.toml): its file's, or
+    its file's set's in SHARED_FIXTURE_GROUPS."""
+    for item in items:
+        path = item.nodeid.split("::", 1)[0]
+        item.add_marker(pytest.mark.xdist_group(_GROUP_OF_FILE.get(path, path)))

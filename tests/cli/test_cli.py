@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -148,7 +147,7 @@ def test_usage_errors_are_one_line_exit_2(capsys, args: list[str], fragment: str
 
 
 def test_followable_limits_the_plans_steps_and_a_params_file_wins(
-        tmp_path: Path, capsys, short_climb_csv: Path) -> None:
+        tmp_path: Path, capsys, short_climb_csv: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """--followable: the limits of a plan a rider can follow (issue 23, item 5), in every
     riding command's options; a --params file's own limit is kept."""
     out = tmp_path / "followable"
@@ -170,7 +169,7 @@ def test_followable_limits_the_plans_steps_and_a_params_file_wins(
     assert code == 0
     lim = json.loads((out2 / "summary.json").read_text())["params"]["limits"]
     assert (lim["rider_step_max_w"], lim["climb_min_power_w"]) == (80.0, 50.0)
+    monkeypatch.setenv("COLUMNS", "200")  # the help's table whole, in the test's process
     for cmd in ("dp", "mpc", "simulate", "compare", "validate"):
-        assert "--followable" in subprocess.run(
-            [sys.executable, "-m", "ebike_ocp", cmd, "--help"], capture_output=True,
-            text=True, env={**os.environ, "COLUMNS": "200"}).stdout
+        code, text, _ = run([cmd, "--help"], capsys)
+        assert code == 0 and "--followable" in text, cmd

@@ -11,7 +11,6 @@ from ebike_ocp.cli import main
 from ebike_ocp.dp import DPSettings, solve_route_dp
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import Road
-from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.plan.plan import PLAN_COLUMNS, Plan
 from ebike_ocp.routes import load_route
 
@@ -46,18 +45,18 @@ def test_dp_plan_passes_integration_check(climb, climb_dp, params):
     assert s["limiter_brake_energy_wh"] < 2.0
 
 
-def test_dp_close_to_nlp_on_the_climb(climb, climb_dp, params):
+def test_dp_close_to_nlp_on_the_climb(climb_dp, climb_result):
     """Issue 10: ridden the same way (the route at 10 m, v <= v_max along it) the DP and the
     NLP differ by at most 0.5 %, the DP not faster beyond its grid error. Measured +0.37 %
     (DP on 50 m stages; on 125 m +0.8 %, with held 125 m controls +2.5 %; docs/model.md)."""
-    # the same plan without the secondary criterion's cost measured (one solve fewer)
-    nlp = solve_route(climb, params, OcpSettings(dx_m=125.0, measure_secondary_cost=False)).plan
+    nlp = climb_result.plan  # tests/conftest.py: the paper's bike at dx 125 m, refined
     gap = climb_dp.plan.travel_time_s / nlp.travel_time_s - 1.0
     assert -0.003 < gap <= 0.005  # the DP's grid error: a few tenths of a percent
     assert climb_dp.plan.summary["forward_road"] == "route"
     assert climb_dp.plan.summary["dx_m"] < 51.0
 
 
+@pytest.mark.slow  # the command's DP over the climb, about 4 s
 def test_dp_rides_the_climb_at_dx_500(tmp_path, params):
     """At 500 m stages the held controls of a stage holding a descent and a 13 % ramp stalled
     the bike (v < 0, then an IndexError in the table's fallback): the ride now follows the
@@ -91,8 +90,8 @@ def test_gears_drivetrain(hilly, params):
 
 
 @pytest.mark.slow
-def test_dp_converges_towards_nlp_on_the_climb(climb, params):
-    nlp = solve_route(climb, params, OcpSettings(dx_m=125.0)).plan.travel_time_s
+def test_dp_converges_towards_nlp_on_the_climb(climb, params, climb_result):
+    nlp = climb_result.plan.travel_time_s  # tests/conftest.py: the climb at dx 125 m
     gaps = []
     for dv, dsof, dsoc in [(0.88, 0.084, 0.048), (0.44, 0.042, 0.024), (0.33, 0.028, 0.012)]:
         res = solve_route_dp(climb, params, DPSettings(dv_mps=dv, dsof=dsof, dsoc=dsoc))

@@ -86,6 +86,7 @@ def test_every_replan_starts_at_the_plant_temperature(climb_route: Route,
     assert max(gaps) < 0.5  # the trace's 50 m rows against the re-plan's step
 
 
+@pytest.mark.slow  # the command's closed loop over the climb, about 7 s
 def test_mpc_summary_reports_the_motor_heat(tmp_path, capsys) -> None:
     out = tmp_path / "m"
     assert main(["mpc", "mt-tam-climb", "--ebike", "eu-pedelec", "--scenario", "headwind",

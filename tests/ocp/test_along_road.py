@@ -127,8 +127,11 @@ def test_refinement_cuts_on_road_edges() -> None:
     np.testing.assert_allclose(within, [0.0, 2.0, 4.0, 6.0, 8.0])  # one cell: equal parts
 
 
-@pytest.mark.parametrize("bike", ["paper", "25 km/h 250 W"])
-@pytest.mark.parametrize("where", ["climb", "flat"])
+# The 25 km/h, 250 W bike's climb plan takes about 13 s: slow (the flat's and the paper bike's
+# climb stay in the default run)
+@pytest.mark.parametrize(("where", "bike"), [
+    ("climb", "paper"), ("flat", "paper"), ("flat", "25 km/h 250 W"),
+    pytest.param("climb", "25 km/h 250 W", marks=pytest.mark.slow)])
 def test_no_motor_against_the_brake(bike: str, where: str,
                                     request: pytest.FixtureRequest) -> None:
     """No interval assists above 5 W while braking above 5 N; the secondary criterion
@@ -151,6 +154,7 @@ def test_no_motor_against_the_brake(bike: str, where: str,
     assert s["assist_sign_changes_per_10km"] <= (30.0 if where == "climb" else 2.0)
 
 
+@pytest.mark.slow  # the 25 km/h, 250 W bike's climb plan (above)
 def test_time_only_plans_did_fight_the_brake(eu_climb_plan) -> None:
     """What the secondary criterion removes: on the climb with the 25 km/h, 250 W bike the
     plan of the travel time alone assists while braking and brakes far more."""

@@ -135,6 +135,8 @@ def test_what_solves_its_refined_meshes_whole() -> None:
     assert in_windows(p.replace(limits={"rider_step_max_w": 50.0}), OcpSettings())
 
 
+@pytest.mark.slow  # two refined solves of the climb, about 6 s: the unit tests above cover
+# each tie; this is the whole plan's
 def test_a_followable_plan_refined_in_windows_keeps_its_steps(climb_route: Route) -> None:
     """With the step limit a window's first step starts from the power before it and its last
     interval's power is bounded by the step into the plan after it: the stitched plan has no

@@ -5,15 +5,14 @@ from __future__ import annotations
 import pytest
 
 from ebike_ocp.checks.reintegration import constraint_report
-from ebike_ocp.ocp import OcpSettings, solve_route
 from ebike_ocp.params import Params
 from ebike_ocp.sim import PlanFollower, SimSettings, energy_account, simulate
 from ebike_ocp.sim.strategies.follower import FollowerConfig
 
 
 @pytest.fixture(scope="module")
-def nlp_plan(climb_route):
-    return solve_route(climb_route, Params(), OcpSettings(dx_m=125.0)).plan
+def nlp_plan(climb_result):
+    return climb_result.plan  # tests/conftest.py: the climb at dx 125 m, refined
 
 
 @pytest.mark.parametrize("drivetrain", ["smooth", "gears"])

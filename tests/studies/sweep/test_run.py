@@ -228,7 +228,7 @@ def test_a_signal_stops_the_sweep_and_the_rerun_finishes_it(
 [routes]
 files = ["routes/hill.csv"]
 [grid]
-battery.capacity_ah = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3]
+battery.capacity_ah = [0.2, 0.4, 0.6, 0.8]
 motor.p_motoring_max_w = [250.0, 400.0, 600.0]
 [methods.nlp]
 dx_m = 20.0
@@ -254,9 +254,9 @@ dx_m = 20.0
     entries = sorted(p.name for p in (out / "cases").iterdir())
     assert not [n for n in entries if not n.endswith(".json")], entries  # no temporary left
     stored = len(entries)
-    assert 2 <= stored < 36
+    assert 2 <= stored < 12  # the signal came mid-sweep (a case takes about 0.3 s)
     run = run_sweep(load_spec(spec), out, n_workers=0)
-    assert run.n_stored == stored and run.n_computed == 36 - stored
+    assert run.n_stored == stored and run.n_computed == 12 - stored
     assert run.table["ok"].all()  # the interrupted case was not stored as a failure
 
 
