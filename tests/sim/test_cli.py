@@ -66,3 +66,26 @@ def test_compare_writes_table_and_figures(tmp_path):
     md = (out / "comparison.md").read_text()
     assert "| strategy |" in md
     assert md.splitlines()[0].endswith("; bike paper; goal fastest ride")  # issue 13, item 5
+
+
+def test_simulate_says_when_the_drive_derated_the_assist(tmp_path, capsys,
+                                                          short_climb_csv) -> None:
+    """A drive that heats in 5 min (thermal time constant 300 s, 20 in the named set) on the
+    climb's first 5 km at full assist: its windings pass the derate onset and the ride's
+    output says so, with the summary's figures (the line ``mpc`` prints too); a cool ride
+    prints none."""
+    hot = tmp_path / "hot.toml"
+    hot.write_text("[motor]\nthermal_time_constant_s = 300.0\n")
+    args = ["simulate", str(short_climb_csv), "--ebike", "eu-pedelec", "--strategy",
+            "aggressive"]
+    assert main([*args, "--params", str(hot), "--out", str(tmp_path / "hot")]) == 0
+    s = json.loads((tmp_path / "hot" / "summary.json").read_text())
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("motor heat:")]
+    derated = s["counters"]["motor_derated_steps"]
+    assert s["motor_heat"]["exceeds_derate"] and derated > 0 and len(lines) == 1
+    assert f"{s['motor_temp_max_c']:.1f} degC at most" in lines[0]
+    assert f"derated the assist on {derated} steps" in lines[0]
+    assert main([*args, "--out", str(tmp_path / "cool")]) == 0
+    cool = json.loads((tmp_path / "cool" / "summary.json").read_text())
+    assert not cool["motor_heat"]["exceeds_derate"]
+    assert "motor heat:" not in capsys.readouterr().out

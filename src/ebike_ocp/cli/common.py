@@ -143,6 +143,21 @@ def steps_line(s: dict, *, how: bool = False) -> str | None:
     return fig + (f" ({r['how']})" if how else "")
 
 
+def heat_line(s: dict[str, Any]) -> str | None:
+    """A ridden plan's motor heat (``metrics.motor_heat``'s figures of the simulator's
+    windings: ``simulate``, ``mpc``) where it reached the drive's derate onset or the drive
+    derated the assist; else None."""
+    heat = s.get("motor_heat")
+    derated = s.get("counters", {}).get("motor_derated_steps", 0)
+    if heat is None or not (heat["exceeds_derate"] or derated):
+        return None
+    return (f"motor heat: {s['motor_temp_max_c']:.1f} degC at most, above the drive's derate "
+            f"onset ({s['motor_temp_limit_c']:.0f} degC) for "
+            f"{heat['time_above_derate_s'] / 60:.1f} min (down to "
+            f"{heat['least_derate_factor']:.0%} of peak); the drive derated the assist on "
+            f"{derated} steps ({derated * s['dt_s'] / 60:.1f} min)")
+
+
 def intensity_line(s: dict) -> str:
     """One line of a plan's intensity: NP, IF, TSS, VI, work, and the effort statement."""
     fig = (f"intensity: NP {s['np_w']:.0f} W"

@@ -13,6 +13,7 @@ from ebike_ocp.cli.common import (
     check_speed_floor,
     echo_inputs,
     echo_written,
+    heat_line,
     steps_line,
 )
 from ebike_ocp.cli.feedback import progress_bar, set_quiet
@@ -213,25 +214,11 @@ def _echo_run(s: dict[str, Any]) -> None:
     steps = steps_line(s, how=True)  # the same line as optimize's and dp's
     if steps is not None:
         typer.echo(steps)
-    heat = _heat_line(s)
+    heat = heat_line(s)
     if heat is not None:
         typer.echo(heat)
     for msg in s["messages"]:
         typer.echo(f"  {msg}")
-
-
-def _heat_line(s: dict[str, Any]) -> str | None:
-    """The ride's motor heat (``metrics.motor_heat``'s figures of the simulator's windings)
-    where it reached the drive's derate onset or the drive derated the assist; else None."""
-    heat = s.get("motor_heat")
-    derated = s.get("counters", {}).get("motor_derated_steps", 0)
-    if heat is None or not (heat["exceeds_derate"] or derated):
-        return None
-    return (f"motor heat: {s['motor_temp_max_c']:.1f} degC at most, above the drive's derate "
-            f"onset ({s['motor_temp_limit_c']:.0f} degC) for "
-            f"{heat['time_above_derate_s'] / 60:.1f} min (down to "
-            f"{heat['least_derate_factor']:.0%} of peak); the drive derated the assist on "
-            f"{derated} steps ({derated * s['dt_s'] / 60:.1f} min)")
 
 
 def _echo_comparison(comp: Any) -> None:

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import typer
 
 from ebike_ocp.cli import app
-from ebike_ocp.cli.common import echo_inputs
+from ebike_ocp.cli.common import echo_inputs, heat_line
 from ebike_ocp.cli.feedback import set_quiet, working
 from ebike_ocp.cli.groups import option_groups
 from ebike_ocp.cli.options import DtOption, OutOption, QuietOption, RideInputs
@@ -106,3 +106,6 @@ def _echo_ride(s: dict[str, Any]) -> None:
         f"{s['battery_energy_wh']:.0f} Wh  rider {s['rider_work_wh']:.0f} Wh  "
         f"clipped steps {s['clipped_steps']}"
     )
+    heat = heat_line(s)
+    if heat is not None:
+        typer.echo(heat)
