@@ -127,3 +127,25 @@ def test_the_sustained_bound_never_refuses_what_the_nlp_rides(grade: float,
     short = speed_floor_shortfall(ramp, p)
     assert (short is None) == feasible
     assert solve_route(ramp, p, raise_on_failure=False).plan.converged == feasible
+
+
+def test_a_drive_that_cannot_regenerate_has_only_its_starting_charge() -> None:
+    """2.9 km at 30 % on the EU pedelec (no regeneration, 482 Wh), the recreational rider:
+    started full the motor's peak and battery would hold the floor, started at 10 % its 48 Wh
+    do not, and the check says so before any solve (it bounded the motor by the full battery
+    and let the NLP find no ride, with no km in its words). A drive that regenerates may fill
+    its battery before a climb: its whole capacity stays the bound."""
+    from ebike_ocp.checks.feasibility import SustainedPowerShortfall
+    from ebike_ocp.params import with_ebike
+    from ebike_ocp.params.riders import RIDER_PRESETS
+
+    p = with_ebike(RIDER_PRESETS["recreational"].apply(Params()), "eu-pedelec")
+    ramp = _ramp(3000.0, 900.0, flat_m=300.0)
+    assert speed_floor_shortfall(ramp, p) is None
+    low = p.replace(initial={"soc": 0.1})
+    short = speed_floor_shortfall(ramp, low)
+    assert isinstance(short, SustainedPowerShortfall) and short.battery_bound
+    assert short.battery_wh == pytest.approx(0.1 * 482.0, rel=0.01)  # the class's 482 Wh
+    assert "48 Wh at its starting charge, initial.soc 0.1" in short.describe(low)
+    regen = low.replace(motor={"p_regen_max_w": 250.0})
+    assert speed_floor_shortfall(ramp, regen) is None

@@ -114,8 +114,12 @@ class SustainedPowerShortfall(SpeedFloorShortfall):
                  f"even fresh (the rider model's power-duration curve; rider.p_max_w "
                  f"{params.rider.p_max_w:g} W lasts seconds)" if self.rider_curve else
                  f"the rider gives at most {self.rider_w:.0f} W (rider.p_max_w)")
+        held = ("" if motor_model(params).p_regen_max_w > 0.0 or params.initial.soc >= 1.0
+                else f" at its starting charge, initial.soc {params.initial.soc:g}, with no "
+                     f"regeneration to fill it")
         motor = (f"the motor at most {self.motor_w:.0f} W on average (the battery's "
-                 f"{self.battery_wh:.0f} Wh over {minutes:.0f} min)" if self.battery_bound else
+                 f"{self.battery_wh:.0f} Wh{held} over {minutes:.0f} min)"
+                 if self.battery_bound else
                  f"the motor at most {self.motor_w:g} W (motor.p_motoring_max_w)")
         return (
             f"infeasible: from km {self.start_km:.2f} to km {self.end_km:.2f} "
@@ -202,17 +206,28 @@ def _window_supply_j(params: Params, durations_s: np.ndarray
     motor's part (J) and where the battery bounds it. The motor's net work at the wheel is at
     most its peak x T and at most the battery's energy E: the cells give V_oc I, at least the
     motor's net power at the wheel (motoring through its losses, taking back less than it
-    regenerates), so over any window the net work is at most E (SOC_start - SOC_end) <= E."""
+    regenerates), so over any window the net work is at most E (SOC_start - SOC_end), and
+    that at most the charge it can hold at the window's start (:func:`battery_available_j`)."""
     rider_j = rider_model(params).window_work_bound_j(durations_s)
     curve = rider_j is not None
     rider = (np.asarray(rider_j, dtype=float) if curve
              else params.rider.p_max_w * durations_s)
     motor = motor_model(params)
     peak_j = motor.p_motoring_max_w * durations_s
-    battery = peak_j > motor.energy_capacity_j()
-    motor_j = np.minimum(peak_j, motor.energy_capacity_j())
+    available_j = battery_available_j(params)
+    battery = peak_j > available_j
+    motor_j = np.minimum(peak_j, available_j)
     supply = np.asarray(drive_power_w(rider, motor_j, params), dtype=float)
     return supply, rider, curve, motor_j, battery
+
+
+def battery_available_j(params: Params) -> float:
+    """The most charge the battery can hold at the start of any stretch of the ride, J: its
+    energy at the starting SOC (``initial.soc``) where the motor cannot regenerate, all of it
+    where it can (a descent before the stretch may fill it)."""
+    motor = motor_model(params)
+    full_j = motor.energy_capacity_j()
+    return full_j if motor.p_regen_max_w > 0.0 else full_j * float(params.initial.soc)
 
 
 def sustained_power_shortfall(route: Route, params: Params, dx_m: float = 10.0
@@ -245,5 +260,5 @@ def sustained_power_shortfall(route: Route, params: Params, dx_m: float = 10.0
         start_km=a / 1000.0, end_km=b / 1000.0, grade=_mean_grade(route, a, b), duration_s=t,
         need_w=(float(work[i + m] - work[i]) - kinetic) / t, rider_w=float(rider_j[k]) / t,
         rider_curve=curve, motor_w=float(motor_j[k]) / t, battery_bound=bool(battery[k]),
-        battery_wh=motor_model(params).energy_capacity_j() / 3600.0,
+        battery_wh=battery_available_j(params) / 3600.0,
         available_w=float(supply[k]) / t)
