@@ -12,10 +12,13 @@ from __future__ import annotations
 import functools
 import sys
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ebike_ocp.errors import InputError
 from ebike_ocp.plan.status import Status
+
+if TYPE_CHECKING:
+    from ebike_ocp.params import Params
 
 #: IPOPT over every NLP of the project, unless a setting or a rider model says otherwise.
 DEFAULT_OPTIONS: dict[str, Any] = {
@@ -94,20 +97,36 @@ WARM_START_OPTIONS: dict[str, Any] = {
 #: bike: the century's refined pass took 33 iterations from 1e-6 and 69 from 1e-4.
 FADING_MOTOR_WARM_OPTIONS: dict[str, Any] = {"mu_init": 1e-4}
 
+#: A bicycle without a motor (neither motoring nor regenerating: both limits 0): its motor
+#: controls are fixed at 0 in every interval, and IPOPT's default treatment of fixed variables
+#: (taking them out of the problem) left the refined mesh's windows with a KKT system it could
+#: not factorise ("Problem in step computation", restoration failed at the first iteration);
+#: the windows failed, then the whole refined mesh after 90 s. Relaxing their bounds (to
+#: +-1e-8, honour_original_bounds returns exactly 0) solves it: mt-tam-climb, the trained
+#: amateur without a motor, 2.0 s, 283 iterations, 1:01:28 (3,688.3 s).
+MOTORLESS_OPTIONS: dict[str, Any] = {"fixed_variable_treatment": "relax_bounds"}
+
 #: IPOPT's return statuses that are a (local) solution, and the project's status for each.
 CONVERGED = {"Solve_Succeeded": Status.LOCALLY_OPTIMAL.value,
              "Solved_To_Acceptable_Level": Status.ACCEPTABLE.value}
 
 
 def options(overrides: dict[str, Any] | None = None, *, rider_model: str | None = None,
-            warm: bool = False, fading_motor: bool = False) -> dict[str, Any]:
+            warm: bool = False, fading_motor: bool = False,
+            motorless: bool = False) -> dict[str, Any]:
     """IPOPT's options: the defaults, then the rider model's, then a warm start's (if
-    ``warm``; with ``fading_motor``, a motor with an assist cut-off, its own), then
-    ``overrides`` (a user's or a caller's, which win)."""
+    ``warm``; with ``fading_motor``, a motor with an assist cut-off, its own), then a bicycle
+    without a motor's (``motorless``, :data:`MOTORLESS_OPTIONS`), then ``overrides`` (a user's
+    or a caller's, which win)."""
     warm_options = ({**WARM_START_OPTIONS, **(FADING_MOTOR_WARM_OPTIONS if fading_motor else {})}
                     if warm else {})
     return {**DEFAULT_OPTIONS, **RIDER_MODEL_OPTIONS.get(rider_model or "", {}),
-            **warm_options, **(overrides or {})}
+            **warm_options, **(MOTORLESS_OPTIONS if motorless else {}), **(overrides or {})}
+
+
+def motorless(params: Params) -> bool:
+    """True for a bicycle whose motor can neither motor nor regenerate (both limits 0)."""
+    return params.motor.p_motoring_max_w <= 0.0 and params.motor.p_regen_max_w <= 0.0
 
 
 def status_of(return_status: str) -> str:

@@ -263,8 +263,10 @@ def solver_options(params: Params, settings: OcpSettings) -> tuple[dict[str, Any
     """IPOPT's options for a cold and a warm (primal-dual) start of this rider's NLP."""
     model = rider_model(params).name
     fading = motor_model(params).fades_with_speed
-    return (ipopt.options(settings.ipopt, rider_model=model),
-            ipopt.options(settings.ipopt, rider_model=model, warm=True, fading_motor=fading))
+    bare = ipopt.motorless(params)
+    return (ipopt.options(settings.ipopt, rider_model=model, motorless=bare),
+            ipopt.options(settings.ipopt, rider_model=model, warm=True, fading_motor=fading,
+                          motorless=bare))
 
 
 def _build(params: Params, settings: OcpSettings, n: int, options: dict[str, Any]
