@@ -3,7 +3,11 @@ other, its motor controls fixed at zero in every interval."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from ebike_ocp.checks.reintegration import integrate_plan
 from ebike_ocp.ocp import ipopt
@@ -46,3 +50,18 @@ def test_only_a_bicycle_without_a_motor_has_its_options() -> None:
         assert ipopt.motorless(p) == relaxed
         for opts in solver_options(p, OcpSettings()):
             assert ("fixed_variable_treatment" in opts) == relaxed
+
+
+@pytest.mark.slow  # the climb's fastest plan and its target-time solve, about 8 s
+def test_a_target_time_without_a_motor_is_planned(tmp_path: Path, climb_route: Route) -> None:
+    """The least-effort ride within 1:10:00 on the climb: its solve failed as the fastest's
+    did (Restoration_Failed at the first iteration)."""
+    from ebike_ocp.cli import main
+
+    bare = tmp_path / "bare.toml"
+    bare.write_text("[motor]\np_motoring_max_w = 0.0\np_regen_max_w = 0.0\n")
+    out = tmp_path / "goal"
+    assert main(["optimize", "mt-tam-climb", "--params", str(bare), "--target-time",
+                 "1:10:00", "--out", str(out), "-q"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "locally_optimal" and s["travel_time_s"] <= 4200.0 + 1.0
