@@ -114,9 +114,8 @@ class SustainedPowerShortfall(SpeedFloorShortfall):
                  f"even fresh (the rider model's power-duration curve; rider.p_max_w "
                  f"{params.rider.p_max_w:g} W lasts seconds)" if self.rider_curve else
                  f"the rider gives at most {self.rider_w:.0f} W (rider.p_max_w)")
-        held = ("" if motor_model(params).p_regen_max_w > 0.0 or params.initial.soc >= 1.0
-                else f" at its starting charge, initial.soc {params.initial.soc:g}, with no "
-                     f"regeneration to fill it")
+        held = (f" at its starting charge, initial.soc {params.initial.soc:g}, with no "
+                f"regeneration to fill it" if only_its_starting_charge(params) else "")
         motor = (f"the motor at most {self.motor_w:.0f} W on average (the battery's "
                  f"{self.battery_wh:.0f} Wh{held} over {minutes:.0f} min)"
                  if self.battery_bound else
@@ -221,13 +220,18 @@ def _window_supply_j(params: Params, durations_s: np.ndarray
     return supply, rider, curve, motor_j, battery
 
 
+def only_its_starting_charge(params: Params) -> bool:
+    """True where no stretch of the ride can start with more charge than the ride does: a
+    drive that cannot regenerate, started below full."""
+    return motor_model(params).p_regen_max_w <= 0.0 and params.initial.soc < 1.0
+
+
 def battery_available_j(params: Params) -> float:
     """The most charge the battery can hold at the start of any stretch of the ride, J: its
     energy at the starting SOC (``initial.soc``) where the motor cannot regenerate, all of it
     where it can (a descent before the stretch may fill it)."""
-    motor = motor_model(params)
-    full_j = motor.energy_capacity_j()
-    return full_j if motor.p_regen_max_w > 0.0 else full_j * float(params.initial.soc)
+    full_j = motor_model(params).energy_capacity_j()
+    return full_j * float(params.initial.soc) if only_its_starting_charge(params) else full_j
 
 
 def sustained_power_shortfall(route: Route, params: Params, dx_m: float = 10.0

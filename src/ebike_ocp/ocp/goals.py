@@ -506,9 +506,8 @@ def _with_rows(route: Route, settings: OcpSettings, start: OcpResult, f: ca.MX, 
     x_all = tr.nlp["x"] if aux is None else ca.vertcat(tr.nlp["x"], aux)
     nlp: dict[str, Any] = {"x": x_all, "p": tr.nlp["p"], "f": f,
                            "g": ca.vertcat(tr.nlp["g"], extra)}
-    bare = ipopt.MOTORLESS_OPTIONS if ipopt.motorless(tr.params) else {}
-    solver = ipopt.build(nlp, {**settings.ipopt_options(), **bare,
-                               **(WARM_START if warm is None else warm)}, name=name)
+    opts = ipopt.options(settings.ipopt, motorless=ipopt.motorless(tr.params))
+    solver = ipopt.build(nlp, {**opts, **(WARM_START if warm is None else warm)}, name=name)
     build_s = time.perf_counter() - t0
     p = tr.params
     rider = rider_model(p)
