@@ -12,7 +12,9 @@ What no code of the project can cover is the interpreter's own start (before the
 script's first line, some 20-40 ms on an idle machine): a signal then ends Python as it ends
 any program, or, where Python's own handler raises inside a callback it cannot propagate
 from (an import lock's weak reference, in the wrapper's ``import re``), Python prints
-"Exception ignored ... KeyboardInterrupt" and goes on with the signal lost.
+"Exception ignored ... KeyboardInterrupt" and goes on with the signal lost, as it does
+where the signal lands in site's reading of the editable install's ``.pth`` ("Error
+processing line 1 ... Remainder of file ignored").
 """
 
 from __future__ import annotations

@@ -170,67 +170,6 @@ def _console_script() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "ebike_ocp"]
 
 
-def _first_handled_line() -> int:
-    """The line of ebike_ocp/console.py from which signals are handled (blocked, then
-    handled): the first line the project can act on."""
-    import ebike_ocp.console as console
-
-    lines = Path(console.__file__).read_text(encoding="utf-8").splitlines()
-    return next(i for i, line in enumerate(lines, 1) if "HANDLED FROM HERE" in line)
-
-
-def _reached_project_code(stderr: str) -> bool:
-    """A traceback with a frame in the project after the line from which signals are
-    handled (the console script's own file, ``bin/ebike-ocp``, and the editable install's
-    path finder in site are not the project)."""
-    first = _first_handled_line()
-    frames = [line.strip() for line in stderr.splitlines()
-              if line.lstrip().startswith("File ")]
-    for f in frames:
-        if "ebike_ocp" not in f or "__editable__" in f:
-            continue
-        if "ebike_ocp/console.py" in f:
-            line = int(f.split(", line ")[1].split(",")[0])
-            if line <= first:  # raised before the mask took effect (at its call, at the
-                continue       # latest: Python checks for signals before a call)
-        return True
-    return False
-
-
-def _before_the_first_line(code: int, stderr: str) -> bool:
-    """The signal ended Python before the console script's handling began (nothing of the
-    project could handle it): killed by SIGINT before Python's own handler was installed,
-    site failing to import, or Python's KeyboardInterrupt raised by the import system while
-    it was still looking for ``ebike_ocp.console`` (a traceback with no frame of the
-    project after its first line: the import system's own frames are hidden)."""
-    if code == -signal.SIGINT and not stderr:
-        return True
-    if "init_import_site" in stderr:
-        return True
-    lines = stderr.strip().splitlines()
-    return (bool(lines) and lines[-1] == "KeyboardInterrupt"
-            and not _reached_project_code(stderr))
-
-
-def _lost_before_the_first_line(stderr: str) -> bool:
-    """Python's own handler raised the KeyboardInterrupt in a callback it cannot propagate
-    from (an import lock's weak reference, in an import of the console script's wrapper,
-    ``import re``, before the project's first line): Python prints "Exception ignored" and
-    goes on, the signal lost, with no frame of the project. The run then completes (the user
-    presses Ctrl-C again); no code of the project exists yet to keep the signal."""
-    return (stderr.startswith("Exception ignored in: <function _get_module_lock")
-            and stderr.rstrip().endswith("KeyboardInterrupt:")
-            and not _reached_project_code(stderr))
-
-
-def _dropped_before_the_first_line(code: int, stderr: str) -> bool:
-    """The interpreter went on as if no signal had come: exit 0, nothing on stderr, the run
-    done (seen in CI at 0 and 10 ms, in about one run of the test in ten on a loaded
-    machine). Accepted only for a signal sent before the console script's first line had
-    run (its started file did not exist yet): the project had no code to keep it."""
-    return code == 0 and stderr == ""
-
-
 #: The console script's signal-handling module, and the environment variable naming the file
 #: it creates once the signals are the project's (ebike_ocp/console.py).
 _CONSOLE_PY = Path(__file__).resolve().parents[2] / "src" / "ebike_ocp" / "console.py"
@@ -238,6 +177,49 @@ STARTED_FILE_ENV = "EBIKE_OCP_STARTED_FILE"
 
 #: Delays after the start at which the console script is signalled, ms.
 DELAYS_MS = (0, 5, 10, 20, 30, 40, 50, 100, 200, 500, 1000)
+
+
+def _started_line() -> int:
+    """The line of ebike_ocp/console.py that creates the started file: the signals are the
+    project's from here. Before it the module is still setting them up, and a signal sent
+    just before the mask (tripped, then raised by Python's default handler at its next check
+    of the eval loop) may surface in any of its lines."""
+    lines = _CONSOLE_PY.read_text(encoding="utf-8").splitlines()
+    return next(i for i, line in enumerate(lines, 1)
+                if "open(os.environ[STARTED_FILE_ENV]" in line)
+
+
+def _reached_project_code(stderr: str) -> bool:
+    """A traceback with a frame in the project past the point where the signals became its
+    own (the console script's own file, ``bin/ebike-ocp``, and the editable install's path
+    finder in site are not the project)."""
+    started = _started_line()
+    frames = [line.strip() for line in stderr.splitlines()
+              if line.lstrip().startswith("File ")]
+    for f in frames:
+        if "ebike_ocp" not in f or "__editable__" in f:
+            continue
+        if "ebike_ocp/console.py" in f:
+            line = int(f.split(", line ")[1].split(",")[0])
+            if line <= started:
+                continue
+        return True
+    return False
+
+
+def test_the_early_signal_judge_sees_a_frame_of_the_project() -> None:
+    """The judge of the test below, on tracebacks made up for it: a frame of the command
+    line counts, one of the editable finder or of the console module's set-up does not."""
+    src = "/x/src/ebike_ocp"
+    tail = "  File \"<frozen os>\", line 680, in __getitem__\nKeyboardInterrupt\n"
+    cli = f'Traceback (most recent call last):\n  File "{src}/cli/app.py", line 9, in <m>\n'
+    setup = (f'Traceback (most recent call last):\n  File "{src}/console.py", '
+             f"line {_started_line() - 1}, in <module>\n")
+    after = f'Traceback:\n  File "{src}/console.py", line {_started_line() + 1}, in main\n'
+    finder = ('Traceback:\n  File "/v/site-packages/__editable___ebike_ocp_0_1_0_finder.py",'
+              " line 5, in <module>\n")
+    assert _reached_project_code(cli + tail) and _reached_project_code(after + tail)
+    assert not _reached_project_code(setup + tail) and not _reached_project_code(finder + tail)
 
 
 def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
@@ -248,7 +230,6 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
     # (not imported: importing ebike_ocp.console installs its handlers in this process)
     assert f'STARTED_FILE_ENV = "{STARTED_FILE_ENV}"' in Path(_CONSOLE_PY).read_text("utf-8")
     base_env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    outcomes = []
     for delay_ms in DELAYS_MS:
         out = tmp_path / f"out{delay_ms}"
         started = tmp_path / f"started{delay_ms}"  # created by the console script's first line
@@ -263,12 +244,16 @@ def test_sigint_within_the_first_moments_exits_130(tmp_path: Path) -> None:
         handled = proc.returncode == 130 and err == "interrupted (SIGINT); nothing written\n"
         if ours:
             assert handled, (delay_ms, proc.returncode, err)
-        lost = (_lost_before_the_first_line(err)
-                or _dropped_before_the_first_line(proc.returncode, err))
-        assert handled or lost or _before_the_first_line(proc.returncode, err), (
-            delay_ms, proc.returncode, err)
-        assert lost or not out.exists()
-        outcomes.append(handled)
+            continue
+        # Sent before the console script's first line: Python's to handle, not the project's.
+        # Seen: killed by SIGINT with nothing printed; a KeyboardInterrupt traceback from site
+        # or from the import system; "Exception ignored" in an import lock's callback and the
+        # run goes on; site's .pth processing swallowing it ("Error processing line 1 of
+        # __editable__...pth ... Remainder of file ignored") and the run goes on; no trace at
+        # all and the run goes on. What the project owns: no frame of its code in what is
+        # printed, and an output written only by a run that completed.
+        assert not _reached_project_code(err), (delay_ms, proc.returncode, err)
+        assert proc.returncode == 0 or not out.exists(), (delay_ms, proc.returncode, err)
     # ... and one that lands once the command has printed its first line (on a loaded machine
     # 1 s may still be the interpreter's start): the project's handling, always.
     out = tmp_path / "out-after-first-line"
