@@ -1,7 +1,8 @@
-"""The backward kernel over SOC rows padded with inf (dp/kernel.backward_stage) against the
-kernel that cuts each control's SOC range to the grid (dp/kernel.reference_stage): the same
-values up to float32 rounding, the same infeasible states; and the padding is what makes it
-so (a pad that is not inf changes the values)."""
+"""The backward kernel over padded SOC rows (dp/kernel.backward_stage: inf below an empty
+battery, the full battery's value above a full one) against the kernel that cuts each
+control's SOC range to the grid and takes a charge past full at full
+(dp/kernel.reference_stage): the same values up to float32 rounding, the same infeasible
+states; and the padding is what makes it so (a pad that is not inf changes the values)."""
 
 from __future__ import annotations
 
@@ -106,12 +107,45 @@ def test_a_finite_pad_would_change_the_values(params):
 
 def test_rows_are_padded_to_whole_vectors():
     v = np.zeros((3, 2, 85), np.float32)
+    v[:, :, -1] = np.arange(6, dtype=np.float32).reshape(3, 2)  # the full battery's values
     S = np.array([[[-2.5, 1.2]]])
     vp, pad, n_out = padded_rows(v, S, np.full((1, 1, 1), np.inf))
     assert n_out % LANES == 0 and n_out >= 85
     assert pad >= 3 and vp.shape[2] >= pad + n_out + 1 + 2
-    assert np.all(vp[:, :, pad:pad + 85] == 0.0)
-    assert np.all(np.isinf(vp[:, :, :pad])) and np.all(np.isinf(vp[:, :, pad + 85:]))
+    assert np.array_equal(vp[:, :, pad:pad + 85], v)
+    # below an empty battery inf (no charge to draw); above a full one its value (a charge
+    # past full stops at full)
+    assert np.all(np.isinf(vp[:, :, :pad]))
+    assert np.array_equal(vp[:, :, pad + 85:], np.broadcast_to(v[:, :, -1:],
+                                                               vp[:, :, pad + 85:].shape))
+
+
+def test_a_charge_past_full_takes_the_full_batterys_value(params):
+    """A stage that only regenerates (a descent) from every SOC: the cells whose charge
+    would pass full take the full battery's value in both kernels (they were cut, infeasible,
+    before), and nothing lands below empty."""
+    settings = DPSettings(dsoc=0.05, dx_m=50.0)
+    grid = StateGrid.build(settings, params)
+    solver = StageSolver(_mesh(), grid, settings, params)
+    v_next = np.full(grid.shape, 100.0, dtype=np.float32)
+    v_next[:, :, -1] = 50.0  # full is worth 50 s less
+    args = solver.kernel_inputs(3)
+    S = np.array(args[3])
+    S[S < 1e30] = 2.5  # every control charges by 2.5 cells
+    Sf = np.full_like(np.array(args[6]), np.inf)
+    coast = np.zeros_like(np.array(args[7]))
+    args = (*args[:3], S, args[4], args[5], Sf, coast)
+    want = np.empty_like(v_next)
+    reference_stage(v_next, *args, want)
+    got = _padded_stage(v_next, args)
+    fin = np.isfinite(want)
+    assert np.array_equal(np.isfinite(got), fin)
+    assert np.all(np.abs(got[fin] - want[fin]) <= 4 * np.spacing(want[fin]))
+    assert fin.any() and all(np.array_equal(fin[:, :, j], fin[:, :, 0]) for j in (-3, -2, -1))
+    # SOC cells n-3, n-2, n-1 charge past full: the full battery's value plus the stage time
+    assert np.all((want[:, :, -3:][fin[:, :, -3:]] - 50.0) < np.max(np.array(args[0])) + 1e-3)
+    # (cell n-4 lands half way between n-2 and full; the cells below it short of full)
+    assert np.all(want[:, :, :-4][fin[:, :, :-4]] > 100.0)
 
 
 def test_compiled_sof_cells_are_the_numpy_cells_bit_for_bit(params):

@@ -180,11 +180,13 @@ def shift_bounds(S: np.ndarray, Sf: np.ndarray) -> tuple[int, int]:
 
 def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray,
                 bounds: tuple[int, int] | None = None) -> tuple[np.ndarray, int, int]:
-    """The next node's value with each SOC row padded by inf for :func:`backward_stage`:
-    (the padded array, the offset of each row's first cell, the output's row length, a
-    multiple of :data:`~ebike_ocp.dp.kernel.LANES`). The pads hold the largest SOC shifts
-    of this stage's controls (``S``, ``Sf``; coasting shifts by 0; ``bounds``: their
-    :func:`shift_bounds`, when computed already)."""
+    """The next node's value with each SOC row padded for :func:`backward_stage`: (the
+    padded array, the offset of each row's first cell, the output's row length, a multiple
+    of :data:`~ebike_ocp.dp.kernel.LANES`). The pads hold the largest SOC shifts of this
+    stage's controls (``S``, ``Sf``; coasting shifts by 0; ``bounds``: their
+    :func:`shift_bounds`, when computed already). Below an empty battery the pad is inf (no
+    charge to draw); above a full one it repeats the full battery's value: a charge past
+    full stops at full, its surplus braked (as ``transitions.candidates`` rides it)."""
     n_v, n_sof, n_soc = v_next.shape
     k_lo, k_hi = shift_bounds(S, Sf) if bounds is None else bounds
     n_out = -(-n_soc // LANES) * LANES
@@ -192,6 +194,7 @@ def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray,
     width = pad + n_out + max(k_hi, 0) + 2
     vp = np.full((n_v, n_sof, width), np.inf, dtype=np.float32)
     vp[:, :, pad:pad + n_soc] = v_next
+    vp[:, :, pad + n_soc:] = v_next[:, :, -1:]
     return vp, pad, n_out
 
 

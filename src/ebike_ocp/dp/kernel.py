@@ -32,7 +32,9 @@ FAST: set[str] = set()  # no fast-math flags (above)
 @njit(inline="always", fastmath=FAST, cache=True)
 def _relax(out, ob, V, vb, n_soc, a, s, d):  # pragma: no cover - compiled
     """out[ob + i] = min(out[ob + i], d + V at (the SOF row starting at vb, blended with the
-    next row by a) shifted by s SOC cells), for the i where the shifted SOC is on the grid.
+    next row by a) shifted by s SOC cells), for the i where the shifted SOC is on the grid,
+    and the full battery's value where a charge takes it past full (it stops at full, the
+    surplus braked: ``transitions.battery_split``); below empty nothing.
 
     Indices are unsigned so numba emits no negative-index wrap-around and LLVM vectorises
     the loops (about six times faster than with signed indices).
@@ -41,10 +43,16 @@ def _relax(out, ob, V, vb, n_soc, a, s, d):  # pragma: no cover - compiled
     b = np.float32(s - k)
     lo = max(0, -k)
     hi = min(n_soc, n_soc - k - (1 if b > 0 else 0))
-    if hi <= lo:
-        return
-    _blend_min(out, np.uint64(ob + lo), V, np.uint64(vb + k + lo), np.uint64(n_soc),
-               np.uint64(hi - lo), np.float32(a), b, d)
+    if hi > lo:
+        _blend_min(out, np.uint64(ob + lo), V, np.uint64(vb + k + lo), np.uint64(n_soc),
+                   np.uint64(hi - lo), np.float32(a), b, d)
+    if k >= 0 and hi < n_soc:  # past full: the top cell's value
+        top = vb + n_soc - 1
+        a32 = np.float32(a)
+        v_top = ((np.float32(1.0) - a32) * V[top] + a32 * V[top + n_soc] if a32 > 0
+                 else V[top])
+        for i in range(max(hi, 0), n_soc):
+            out[ob + i] = min(out[ob + i], d + v_top)
 
 
 @njit(inline="always", fastmath=FAST, cache=True)
@@ -80,7 +88,8 @@ def _blend_min(out, o, V, x, row, n, a32, b, d):  # pragma: no cover - compiled
 @njit(fastmath=FAST, cache=True)
 def reference_stage(Vn3, dt, J, A, S, Jf, Af, Sf, coast_ok, out3):  # pragma: no cover - compiled
     """One backward step, state by state with the SOC range of each control cut to the grid
-    (the kernel before :func:`backward_stage`; the tests hold that one to it):
+    (a charge past full taken at full, :func:`_relax`; the kernel before
+    :func:`backward_stage`; the tests hold that one to it):
     ``out3[v0, sof0, soc0]`` = min over controls of dt + V_next.
 
     Vn3 (n_v, n_sof, n_soc) float32, C-contiguous: the next node's value; dt (n_v, n_v):
@@ -129,9 +138,10 @@ def _relax_row(out, o0, V, x0, n, row, a, s, d):  # pragma: no cover - compiled
     """out[o0 + i] = min(out[o0 + i], d + V interpolated at (the SOF row starting at x0,
     blended with the next row, ``row`` cells on, by a) shifted by s SOC cells), i < n.
 
-    No bounds: the value rows are padded with inf on both sides (:func:`backward_stage`), so
-    where the shifted SOC leaves the grid a positive weight meets inf and out keeps its value,
-    as the range cut of :func:`_relax` does."""
+    No bounds: the value rows are padded (:func:`backward_stage`) with inf below an empty
+    battery, so where the shifted SOC leaves the grid there a positive weight meets inf and
+    out keeps its value, as the range cut of :func:`_relax` does; above a full one with the
+    full battery's value, as :func:`_relax` takes it past full."""
     k = int(np.floor(s))
     b = np.float32(s - k)
     _blend_min(out, np.uint64(o0), V, np.uint64(x0 + k), np.uint64(row), np.uint64(n),
@@ -143,7 +153,8 @@ def backward_stage(Vp3, pad, dt, J, A, S, Jf, Af, Sf, coast_ok, outp3):  # pragm
     """One backward step: ``outp3[v0, sof0, soc0]`` = min over controls of dt + V_next.
 
     Vp3 (n_v, n_sof, W) float32: the next node's value, each SOC row starting ``pad`` cells
-    in, inf before it and after it (``pad`` at least the largest SOC shift down, W at least
+    in, inf before it and its last cell repeated after it (``backward_pass.padded_rows``;
+    ``pad`` at least the largest SOC shift down, W at least
     ``pad`` + n_out + the largest shift up + 2); outp3 (n_v, n_sof, n_out), n_out a multiple
     of :data:`LANES` at least n_soc (the cells past n_soc are scratch). The other arrays as in
     :func:`reference_stage`. One speed v0 a task: its output block and the next node's plane

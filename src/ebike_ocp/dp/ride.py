@@ -48,8 +48,8 @@ import numpy as np
 
 from ebike_ocp.dp.table import Decision
 from ebike_ocp.dp.transitions import (
+    battery_split,
     integrate_segment,
-    motor_split,
     rider_wheel_power_w,
     segment_time_s,
     wheel_power_needed_w,
@@ -168,12 +168,13 @@ def _cell_controls(y: np.ndarray, v1: np.ndarray, p_rider: np.ndarray, coast: np
     dt = segment_time_s(v0, v_t, h_m)
     p_wheel = wheel_power_needed_w(v0, v_t, dt, grade, wind, h_m, p)
     factor = mean_assist_factor(v0, v_t, motor_section(p))
-    p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
+    # a full battery takes no more charge: the surplus is braked (battery_split)
+    p_em, brake_w, _ = battery_split(p_wheel, p_rider, y[3], dt, p, assist_factor=factor)
     braking = brake_w > 0.0
     if np.any(braking):  # never pedal into the brake: the rider eases off first
         eased = np.maximum(p_rider_floor, p_rider - brake_w / float(rider_wheel_power_w(1.0, p)))
         p_rider = np.where(braking, np.minimum(p_rider, eased), p_rider)
-        p_em, brake_w, _ = motor_split(p_wheel, p_rider, p, assist_factor=factor)
+        p_em, brake_w, _ = battery_split(p_wheel, p_rider, y[3], dt, p, assist_factor=factor)
     top = np.asarray(motor_model(p).motoring_limit_w(0.0, p_rider), dtype=float) * factor
     p_em = np.minimum(p_em, top)
     with np.errstate(divide="ignore", invalid="ignore"):

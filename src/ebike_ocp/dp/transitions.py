@@ -33,12 +33,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ebike_ocp.model import (
+    battery_power_for_current_w,
+    capacity_c,
     drive_force_n,
     kinetic_energy_change_j,
     mean_assist_factor,
     motor_model,
     resistance_force_n,
     rider_model,
+    wheel_power_for_battery_w,
 )
 from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CadenceFn
@@ -103,6 +106,26 @@ def soc_change(p_em_w: Any, dt_s: Any, p: Params) -> Any:
     """SOC change over dt at constant motor power (Eq. 6 does not depend on SOC)."""
     motor = motor_model(p)
     return motor.dsoc_dt_per_s(motor.battery_power_w(p_em_w)) * dt_s
+
+
+def regen_to_fill_w(soc0: Any, dt_s: Any, p: Params) -> Any:
+    """The motor's power at the wheel, W (<= 0), that charges the battery from ``soc0`` to
+    full in ``dt_s`` (Eq. 6 solved for the power): what the drive regenerates where more would
+    overfill it. The battery's management stops the charge at full; the rest of the wheel's
+    surplus goes to the brake (``model.MotorModel.clip_w``: no regeneration into a full one)."""
+    i_a = -(1.0 - np.asarray(soc0, dtype=float)) * capacity_c(p) / np.asarray(dt_s, dtype=float)
+    return wheel_power_for_battery_w(battery_power_for_current_w(i_a, p), p)
+
+
+def battery_split(p_wheel_w: Any, p_rider_w: Any, soc0: Any, dt_s: Any, p: Params, *,
+                  assist_factor: Any = 1.0) -> tuple[Any, Any, Any]:
+    """:func:`motor_split` from charge ``soc0`` over ``dt_s``: motor power, brake power (W at
+    the wheel) and feasibility, with no regeneration past full (:func:`regen_to_fill_w`:
+    the drive regenerates what fills the battery, the brake takes the rest)."""
+    p_em, brake_w, ok = motor_split(p_wheel_w, p_rider_w, p, assist_factor=assist_factor)
+    p_fill = regen_to_fill_w(soc0, dt_s, p)
+    over = p_em < p_fill
+    return np.where(over, p_fill, p_em), np.where(over, brake_w + (p_fill - p_em), brake_w), ok
 
 
 @dataclass(frozen=True)
@@ -285,20 +308,22 @@ def candidates(
     )
     sof1, ok_rider = rider_step(pr, sof0, dt, cad, p, elapsed_s)
     p_wheel = wheel_power_needed_w(v0, v1, dt, grade, headwind, dx_m, p)
-    p_em, brake_w, ok_motor = motor_split(
-        p_wheel, pr, p, assist_factor=mean_assist_factor(v0, v1, motor_section(p)))
+    p_em, brake_w, ok_motor = battery_split(
+        p_wheel, pr, soc0, dt, p, assist_factor=mean_assist_factor(v0, v1, motor_section(p)))
     coast = np.zeros(pr.shape, dtype=bool)
     coast[:, -1] = True
     p_em = np.where(coast, 0.0, p_em)
     brake_w = np.where(coast, np.maximum(-p_wheel, 0.0), brake_w)
     ok_coast = ~coast | (p_wheel < 0.0)
     with np.errstate(invalid="ignore"):  # beyond the motor's limit Eq. 6 has no real root
-        soc1 = soc0 + soc_change(p_em, dt, p)
+        # at most full: a charge past it is braked (battery_split); the value beyond the
+        # SOC grid is the full battery's (backward_pass.padded_rows)
+        soc1 = np.minimum(soc0 + soc_change(p_em, dt, p), 1.0)
     # Pedalling while braking is dominated by resting while braking (same speed and SOC) where
     # the segment needs no drive at all; where it does (a climb on an empty battery or a drive
     # that cannot regenerate), the brake only trims the rider's grid power to the power needed.
     wasted = (brake_w > 0.0) & (pr > 0.0) & (p_wheel < 0.0)
-    feasible = ok_rider & ok_motor & ok_coast & ~wasted & (soc1 >= 0.0) & (soc1 <= 1.0)
+    feasible = ok_rider & ok_motor & ok_coast & ~wasted & (soc1 >= 0.0)
     return Candidates(
         v1=np.broadcast_to(v1, pr.shape),
         p_rider_w=pr,

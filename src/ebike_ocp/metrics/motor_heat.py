@@ -7,7 +7,7 @@ its plan already respects the derate. For any other plan (the DP, the NLP of a m
 cannot bind) the thermal model (``model.motor_thermal``) is evaluated on the plan's motor power
 after the plan is made, and summary.json says the method does not model it, with how long and
 how far the plan's assist is above the drive's derate onset. A motor without a continuous rating
-(``p_rated_w`` 0) gets none.
+(``p_rated_w`` 0) gets none, nor does a bicycle whose motor can neither motor nor regenerate.
 """
 
 from __future__ import annotations
@@ -88,11 +88,13 @@ def attach_motor_heat(table: Any, summary: dict) -> Any:
     how = summary.pop("motor_heat_how", None)
     if not rated or not np.isfinite(rated) or rated <= 0 or len(table) < 2:
         return table
+    peak = motor.get("p_motoring_max_w", np.inf)
+    if peak <= 0 and motor.get("p_regen_max_w", np.inf) <= 0:
+        return table  # a bicycle without a motor: no current, no heat to speak of
     own = table["motor_temp_c"].to_numpy() if "motor_temp_c" in table else None
     temp, info = motor_heat(table["time_s"].to_numpy(), table["p_em_w"].to_numpy(), rated,
                             thermal_from_dict(motor), temp_c=own,
                             how=how or "modelled by the method")
-    peak = motor.get("p_motoring_max_w", np.inf)
     if own is None and peak <= rated:
         info["motor_heat"]["how"] = CANNOT_BIND.format(peak=peak, rated=rated)
     summary.update(info)

@@ -5,11 +5,13 @@ from ebike_ocp.model.battery import (
     battery_chemical_power_w,
     battery_current_a,
     battery_loss_w,
+    battery_power_for_current_w,
     battery_power_split_w,
     battery_power_w,
     capacity_c,
     dsoc_dt_per_s,
     energy_capacity_j,
+    wheel_power_for_battery_w,
 )
 from ebike_ocp.model.critical_power import CriticalPowerRider
 from ebike_ocp.model.drivetrain import (
@@ -85,6 +87,7 @@ __all__ = [
     "battery_chemical_power_w",
     "battery_current_a",
     "battery_loss_w",
+    "battery_power_for_current_w",
     "battery_power_split_w",
     "battery_power_w",
     "brake_power_w",
@@ -133,6 +136,7 @@ __all__ = [
     "threshold_force_n",
     "time_rates",
     "wheel_force_n",
+    "wheel_power_for_battery_w",
 ]
 
 # The e-bike's assist limits (cut-off, assist ratio, pedal-required, no regeneration).

@@ -27,6 +27,21 @@ def battery_power_w(p_em_w: Any, p: Params) -> Any:
     return battery_power_split_w(fmax(p_em_w, 0.0), fmax(-p_em_w, 0.0), p)
 
 
+def wheel_power_for_battery_w(p_batt_w: Any, p: Params) -> Any:
+    """The motor's power at the wheel, W (> 0 assist, < 0 regeneration), whose battery power
+    is ``p_batt_w`` (> 0 discharging): the inverse of :func:`battery_power_w`."""
+    eta = p.motor.efficiency
+    return eta * fmax(p_batt_w, 0.0) - fmax(-p_batt_w, 0.0) / eta
+
+
+def battery_power_for_current_w(i_a: Any, p: Params) -> Any:
+    """Terminal power, W (> 0 discharging), that draws current ``i_a`` (Eq. 6 solved for the
+    power: P = V_oc I - R I^2); the inverse of :func:`battery_current_a` below the current of
+    the largest power, V_oc / 2R, and for every charging current."""
+    b = p.battery
+    return b.open_circuit_voltage_v * i_a - b.internal_resistance_ohm * i_a * i_a
+
+
 def battery_current_a(p_batt_w: Any, p: Params) -> Any:
     """Current, A (> 0 discharging), that delivers ``p_batt_w`` at the terminals (Eq. 6):
     I = (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R)."""
