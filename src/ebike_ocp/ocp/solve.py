@@ -32,6 +32,7 @@ from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.transcription import (
     BATTERY_ENERGY_PRICE_S_PER_WH,
     BRAKE_WORK_PRICE_S_PER_WH,
+    N_CONTROLS,
     RIDER_WORK_PRICE_S_PER_KJ,
     Transcription,
     build_transcription,
@@ -205,15 +206,72 @@ def solve_route(
             passed = _fixed_point_closed(solvers, mesh, x_initial, settings, passed)
             continue
         break
+    solvers, passed, plan = assist_and_brake_apart(route, params, road, mesh, solvers, passed,
+                                                   plan, audit, x_initial, settings, rounds)
     raw = passed.raw
     if settings.measure_secondary_cost and plan.converged:
         secondary_cost(plan, solvers, mesh, raw, route, x_initial, settings, passed.reference)
     report_passes(plan, rounds, mesh, passed, stopped, None if start is None else start.record,
                   fallback)
-    result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"], solvers.tr, mesh)
+    result = OcpResult(plan, raw["w"], raw["lam_x"], raw["lam_g"],
+                       dataclasses.replace(solvers.tr, control_caps=None), mesh)
     if raise_on_failure and not plan.converged:
         raise InfeasibleError(describe_failure(plan.summary, settings))
     return result
+
+
+#: The controls :func:`assist_and_brake_apart` caps (the transcription's order: rider power,
+#: motoring, regeneration, brake force, excess power), and the cap: not 0, which would make
+#: them fixed variables (IPOPT takes those out of the problem; see ipopt.MOTORLESS_OPTIONS),
+#: but below the audit's thresholds (ocp.refine: 5 W, 5 N) by far: 1 mW, 1 mN.
+_MOTORING, _BRAKE = 1, 3
+APART_CAP = 1e-3
+#: Passes of :func:`assist_and_brake_apart` at most.
+APART_PASSES = 3
+
+
+def assist_and_brake_apart(route: Route, params: Params, road: Road, mesh: MeshInputs,
+                           solvers: _Solvers, passed: _Pass, plan: Plan, audit: Audit,
+                           x_initial: np.ndarray, settings: OcpSettings,
+                           rounds: list[dict[str, Any]]) -> tuple[_Solvers, _Pass, Plan]:
+    """The final mesh solved again, warm, while intervals the refinement cannot cut (the
+    road's cells) still assist while braking (at most :data:`APART_PASSES` times; a
+    converged plan only): in each, the smaller of the motor's power and the brake's (at the
+    row's speed) is capped at :data:`APART_CAP`, the caps of the passes before kept, and the
+    passes after the first take any interval a fight moved to. An interval the refinement
+    could cut is otherwise left to it (a plan whose refinement was stopped, or not asked for,
+    keeps it: capping a long interval's assist costs time).
+    Held over an interval at the speed cap, assist and brake together are degenerate: the
+    time is the same for any assist the brake takes back, and the brake's price (0.01 s/Wh)
+    is below what IPOPT's tolerance sees (the 25 km/h paper bike on mt-tam-climb: 250 W of
+    assist against 3-63 N of brake on 6 rows, one on a -4.3 % descent). A pass is kept where
+    it converges (a pass of its own in ``mesh_refinement``); else the plan before it."""
+    caps = np.full((mesh.n_intervals, N_CONTROLS), np.inf)
+    uncut = ~splittable(mesh, road, settings)
+    for k in range(APART_PASSES):
+        # the passes after the first take every interval the ones before moved a fight to
+        stuck = audit.fights & (uncut if k == 0 else True)
+        if not plan.converged or not np.any(stuck):
+            break
+        p_em = plan.column("p_em_w")[:-1]
+        brake_w = plan.column("brake_n")[:-1] * plan.column("v_mps")[:-1]
+        caps[stuck & (p_em >= brake_w), _BRAKE] = APART_CAP
+        caps[stuck & (p_em < brake_w), _MOTORING] = APART_CAP
+        apart = dataclasses.replace(solvers, tr=dataclasses.replace(solvers.tr,
+                                                                    control_caps=caps.copy()))
+        raw = passed.raw
+        tried = solve_pass(apart, mesh, x_initial, settings,
+                           start=_Warm(raw["w"], raw["lam_x"], raw["lam_g"]),
+                           max_time_passes=(1 if passed.time_reference is None
+                                            else TIME_REFERENCE_MAX_PASSES))
+        kept = make_plan(apart.tr, mesh, tried.raw, route, settings)
+        if not kept.converged:
+            break
+        tried.warm_start = f"primal-dual, assist and brake apart in {int(stuck.sum())}"
+        solvers, passed, plan = apart, tried, kept
+        audit = audit_between_rows(plan, params, road, mesh, settings, near_cap=False)
+        rounds.append(_round_record(mesh, plan, passed, audit))
+    return solvers, passed, plan
 
 
 def _terrain_failure(passed: _Pass, start: CoarseStart | None, settings: OcpSettings,

@@ -247,6 +247,10 @@ class Transcription:
     #: nlpsol's jac_g and hess_lag, assembled from one interval's (ocp.derivatives)
     derivatives: dict[str, Any] = field(default_factory=dict)
     n_states: int = N_STATES  # 4 with the motor's temperature (:func:`n_states`)
+    #: Upper bounds on each interval's controls over the model's own, (n_intervals,
+    #: N_CONTROLS), unscaled (W, N); inf where the model's bound holds (None: none at all).
+    #: Set by the pass that keeps assist and brake apart (``ocp.solve.assist_and_brake_apart``).
+    control_caps: np.ndarray | None = None
 
     def make_solver(self, ipopt_options: dict[str, Any]) -> ca.Function:
         """Another IPOPT instance on the same NLP (e.g. with warm-start options); no rebuild
@@ -826,4 +830,7 @@ def variable_bounds(
     if soc_final_min is not None:  # the final node's SOC (T_m, if carried, comes after it)
         k = tr.n_variables - tr.n_states + 2
         lbx[k] = max(lbx[k], soc_final_min)
+    if tr.control_caps is not None:  # each interval's controls lead its block
+        blocks = ubx[x0.size:].reshape(tr.n_intervals, blk_hi.size)
+        blocks[:, :N_CONTROLS] = np.minimum(blocks[:, :N_CONTROLS], tr.control_caps / us)
     return lbx, ubx
