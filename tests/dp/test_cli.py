@@ -87,6 +87,16 @@ def test_validation_says_plainly_whether_the_dp_beats_the_nlp():
     assert "does not beat the NLP beyond its grid error" in within
     assert "locally optimal" in within
     assert "locally optimal" in optimality_verdict(val(0.02))
+    # a DP plan whose independent ride does not reproduce it gives no verdict either way
+    broken = val(-0.02)
+    broken.checks["DP"] = {"travel_time_rel_error": 2.74, "plan_travel_time_s": 3615.0,
+                           "integrated_travel_time_s": 13519.2}
+    says = optimality_verdict(broken)
+    assert says.startswith("No verdict") and "NOT the best plan" not in says
+    held = val(-0.01)
+    held.checks["DP"] = {"travel_time_rel_error": 0.0007, "plan_travel_time_s": 1.0,
+                         "integrated_travel_time_s": 1.0}
+    assert "NOT the best plan" in optimality_verdict(held)
 
 
 @pytest.mark.parametrize(("table", "says"), [

@@ -166,6 +166,11 @@ def grid_error(dp_rows: Sequence[dict[str, Any]]) -> float:
     return abs(a - b) / b
 
 
+#: The DP plan's independent re-integration must reproduce its travel time to this, relative
+#: (or to its grid error, if larger), for the verdict to compare it with the NLP's.
+REINTEGRATION_TOL = 1e-3
+
+
 def optimality_verdict(v: Validation) -> str:
     """What the DP cross-check says of the NLP's plan, in words: IPOPT finds local optima;
     a DP (global on its grid) that beats it by more than its grid error proves a better plan
@@ -174,6 +179,17 @@ def optimality_verdict(v: Validation) -> str:
     gap = finest["gap_integrated"]
     err = grid_error(v.dp_rows)
     err_txt = "unknown (one grid)" if err != err else f"{100 * err:.2f} %"
+    dp = v.checks.get("DP")
+    if dp is not None and not (float(dp["travel_time_rel_error"])
+                               <= max(err if err == err else 0.0, REINTEGRATION_TOL)):
+        # a DP plan that its independent ride does not reproduce compares nothing
+        return (
+            f"No verdict: the DP's plan ridden again independently (RK4, 2 m steps) takes "
+            f"{dp['integrated_travel_time_s']:.1f} s against its own "
+            f"{dp['plan_travel_time_s']:.1f} s "
+            f"({100 * float(dp['travel_time_rel_error']):.2f} %, more than its grid error "
+            f"{err_txt}): its time is not a ride of the model, and says nothing of the NLP's."
+        )
     if err == err and gap < -err:
         return (
             f"The DP beats the NLP by {100 * -gap:.2f} %, more than its grid error ({err_txt}), "
