@@ -38,6 +38,7 @@ def test_mpc_command_writes_trace_summary_and_figures(tmp_path) -> None:
     assert (out / "plan.gpx").stat().st_size > 1000
 
 
+@pytest.mark.slow  # the MPC's closed loop and the compare report on the climb, about 5 s
 def test_mpc_compare_writes_table_and_report(tmp_path) -> None:
     out = tmp_path / "cmp"
     rc = main(["mpc", "mt-tam-climb", "--scenario", "rider-strong", "--dx", "250", "--dt", "1.0",

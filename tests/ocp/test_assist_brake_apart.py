@@ -36,9 +36,14 @@ def _fights(plan) -> int:
                       & (plan.column("brake_n")[:-1] > BRAKE_THRESHOLD_N)))
 
 
-def test_a_plan_that_assisted_against_the_brake_no_longer_does(capped_descent) -> None:
+@pytest.fixture(scope="module")
+def apart(capped_descent):
     route, p = capped_descent
-    res = solve_route(route, p, OcpSettings())
+    return solve_route(route, p, OcpSettings())
+
+
+def test_a_plan_that_assisted_against_the_brake_no_longer_does(apart) -> None:
+    res = apart
     rounds = res.plan.summary["mesh_refinement"]
     assert res.plan.converged and _fights(res.plan) == 0
     assert rounds[-1]["warm_start"].startswith("primal-dual, assist and brake apart")
@@ -59,9 +64,10 @@ def test_without_the_pass_the_plan_assists_against_the_brake(capped_descent,
     assert res.plan.converged and _fights(res.plan) >= 1
 
 
-def test_control_caps_lower_only_the_capped_controls_upper_bounds(capped_descent) -> None:
-    route, p = capped_descent
-    tr = solve_route(route, p, OcpSettings(refine_rounds=0)).transcription
+def test_control_caps_lower_only_the_capped_controls_upper_bounds(capped_descent,
+                                                                  apart) -> None:
+    _, p = capped_descent
+    tr = apart.transcription
     x0 = np.array([p.initial.v_mps, p.initial.sof, p.initial.soc])
     lbx, ubx = variable_bounds(tr, x0, None)
     caps = np.full((tr.n_intervals, N_CONTROLS), np.inf)

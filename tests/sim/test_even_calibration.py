@@ -88,6 +88,7 @@ def test_an_empty_battery_has_nothing_to_spend(rolling) -> None:
     assert cfg.p_assist_w == 0.0 and res.plan.summary["final_soc"] == pytest.approx(SOC_TOL)
 
 
+@pytest.mark.slow  # the even strategy calibrated on the climb, about 5.5 s
 def test_on_the_climb_with_regeneration_the_assist_lasts_the_whole_ride(climb_route) -> None:
     """The climb's last 1.5 km descend: a ride that empties the battery on the climb refills it
     there by regenerating at v_max and finishes with SOC over the tolerance. Judged by its final

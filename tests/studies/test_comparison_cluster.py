@@ -80,6 +80,7 @@ def test_a_run_needing_a_later_one_is_refused(route: Route) -> None:
         run_comparison(route, Params(), runs)
 
 
+@pytest.mark.slow  # a Dask cluster draws the strategies' figures, about 4 s
 def test_compares_figures_are_drawn_on_the_cluster_as_plans_arrive(route: Route,
                                                                       client) -> None:
     from ebike_ocp.cli.compare_cmd import FiguresOnCluster
