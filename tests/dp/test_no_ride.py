@@ -118,7 +118,7 @@ def test_a_forward_ride_beyond_the_fatigue_limit_is_refused_where_it_happens() -
                                np.array([0.0, 0.0, 180.0, 180.0]), name="ramp", step_m=10.0)
     p = _no_motor().replace(initial={"soc": 0.5})
     # (since the ride's RK4 steps are halved where they blew up at walking pace,
-    # dp.transitions.MAX_STEP_SPEED_CHANGE, the ride stops at the stage with no control left)
+    # model.integrate.MAX_STEP_SPEED_CHANGE, the ride stops at the stage with no control left)
     with pytest.raises(InfeasibleError, match=r"beyond his fatigue limit \(SOF |no feasible "
                        r"control at") as err:
         solve_route_dp(route, p, DPSettings(dv_mps=0.2))

@@ -1,7 +1,8 @@
 """The DP's ride in distance at walking pace on a steep ramp: dv/dx = a / v is stiff there,
 and one RK4 step over a 10 m road cell blew up (mt-tam-climb's 19 % ramp at km 1.74, the
 bicycle without a motor: 2.4 m/s -> 14 m/s, the cap's limiter taking it for a braked
-overspeed). dp.transitions.integrate_segment halves such steps."""
+overspeed). dp.transitions.integrate_segment halves such steps
+(model.integrate.halving_rk4_distance_step)."""
 
 from __future__ import annotations
 

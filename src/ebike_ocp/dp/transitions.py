@@ -33,8 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ebike_ocp.model import (
-    battery_power_for_current_w,
-    capacity_c,
+    battery_power_for_soc_rate_w,
     drive_force_n,
     kinetic_energy_change_j,
     mean_assist_factor,
@@ -45,7 +44,7 @@ from ebike_ocp.model import (
 )
 from ebike_ocp.model.assist import motor_section
 from ebike_ocp.model.drivetrain import CadenceFn
-from ebike_ocp.model.integrate import rk4_distance_step
+from ebike_ocp.model.integrate import halving_rk4_distance_step
 from ebike_ocp.params import Params
 
 
@@ -113,8 +112,8 @@ def regen_to_fill_w(soc0: Any, dt_s: Any, p: Params) -> Any:
     full in ``dt_s`` (Eq. 6 solved for the power): what the drive regenerates where more would
     overfill it. The battery's management stops the charge at full; the rest of the wheel's
     surplus goes to the brake (``model.MotorModel.clip_w``: no regeneration into a full one)."""
-    i_a = -(1.0 - np.asarray(soc0, dtype=float)) * capacity_c(p) / np.asarray(dt_s, dtype=float)
-    return wheel_power_for_battery_w(battery_power_for_current_w(i_a, p), p)
+    dsoc_dt = (1.0 - np.asarray(soc0, dtype=float)) / np.asarray(dt_s, dtype=float)
+    return wheel_power_for_battery_w(battery_power_for_soc_rate_w(dsoc_dt, p), p)
 
 
 def battery_split(p_wheel_w: Any, p_rider_w: Any, soc0: Any, dt_s: Any, p: Params, *,
@@ -341,35 +340,6 @@ def candidates(
 # Re-integration of a segment (forward pass)
 
 
-#: An RK4 step in distance is taken again in halves where it changes a ride's speed by more
-#: than this fraction (or leaves it not finite), at most :data:`MAX_STEP_HALVINGS` times.
-#: In distance dv/dx = a / v, whose stiffness grows as P / (m v^3) at low speed: explicit
-#: RK4 is unstable there for steps over about 2 m v^3 / P (2.6 m for the trained amateur at
-#: 300 W, 1.6 m/s on a 19 % ramp, his steady speed there). A 10 m cell of mt-tam-climb's
-#: ramp at km 1.74 ridden in one step ended at 14 m/s (the cap's limiter took the blow-up
-#: for a braked overspeed) and the bicycle without a motor gained 12 m/s from nothing.
-MAX_STEP_SPEED_CHANGE = 0.25
-MAX_STEP_HALVINGS = 6
-
-
-def _stable_step(y: np.ndarray, h_m: Any, p_rider_w: Any, p_em_w: Any, brake_n: Any,
-                 grade: Any, headwind: Any, cadence: CadenceFn, p: Params, rider: Any,
-                 depth: int = 0) -> Any:
-    """One RK4 step of ``h_m`` (model.integrate.rk4_distance_step), taken again in two
-    halves where a ride's speed changes by more than :data:`MAX_STEP_SPEED_CHANGE` of
-    itself (every ride of the batch then: the same steps for all)."""
-    y1 = rk4_distance_step(y, h_m, p_rider_w, p_em_w, brake_n, grade, headwind, cadence, p,
-                           rider, fade_assist=True)
-    with np.errstate(invalid="ignore"):
-        jump = ~np.isfinite(y1[1]) | (np.abs(y1[1] - y[1]) > MAX_STEP_SPEED_CHANGE * y[1])
-    if depth >= MAX_STEP_HALVINGS or not np.any(jump):
-        return y1
-    mid = _stable_step(y, 0.5 * h_m, p_rider_w, p_em_w, brake_n, grade, headwind, cadence, p,
-                       rider, depth + 1)
-    return _stable_step(mid, 0.5 * h_m, p_rider_w, p_em_w, brake_n, grade, headwind, cadence,
-                        p, rider, depth + 1)
-
-
 def integrate_segment(
     y0: np.ndarray,
     p_rider_w: ArrayLike,
@@ -403,7 +373,8 @@ def integrate_segment(
     rider = rider_model(p)
     work = np.zeros(p_em_w.shape[0])
     for h, g, w in zip(step_m, grade, headwind, strict=True):
-        y = _stable_step(y, h, p_rider_w, p_em_w, brake_n, g, w, cadence, p, rider)
+        y = halving_rk4_distance_step(y, h, p_rider_w, p_em_w, brake_n, g, w, cadence, p,
+                                      rider, fade_assist=True)
         if v_cap_mps is not None:
             capped = np.minimum(y[1], v_cap_mps)
             work += kinetic_energy_change_j(capped, y[1], p)

@@ -42,6 +42,12 @@ def battery_power_for_current_w(i_a: Any, p: Params) -> Any:
     return b.open_circuit_voltage_v * i_a - b.internal_resistance_ohm * i_a * i_a
 
 
+def battery_power_for_soc_rate_w(dsoc_dt_per_s: Any, p: Params) -> Any:
+    """Terminal power, W (> 0 discharging), at which the charge changes by ``dsoc_dt_per_s``
+    (1/s, > 0 charging): the inverse of :func:`dsoc_dt_per_s`."""
+    return battery_power_for_current_w(-dsoc_dt_per_s * capacity_c(p), p)
+
+
 def battery_current_a(p_batt_w: Any, p: Params) -> Any:
     """Current, A (> 0 discharging), that delivers ``p_batt_w`` at the terminals (Eq. 6):
     I = (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R)."""

@@ -130,3 +130,34 @@ def rk4_distance_step(
                               rider, fade_assist)
 
     return _rk4(f, y, h_m)
+
+
+#: :func:`halving_rk4_distance_step` takes an RK4 step again in halves where it changes a
+#: ride's speed by more than this fraction (or leaves it not finite), at most
+#: :data:`MAX_STEP_HALVINGS` times. In distance dv/dx = a / v, whose stiffness grows as
+#: P / (m v^3) at low speed: explicit RK4 is unstable there for steps over about 2 m v^3 / P
+#: (2.6 m for the trained amateur at 300 W, 1.6 m/s on a 19 % ramp, his steady speed there).
+#: A 10 m cell of mt-tam-climb's ramp at km 1.74 ridden in one step ended at 14 m/s (the DP's
+#: forward pass: the cap's limiter took the blow-up for a braked overspeed).
+MAX_STEP_SPEED_CHANGE = 0.25
+MAX_STEP_HALVINGS = 6
+
+
+def halving_rk4_distance_step(
+    y: np.ndarray, h_m: Any, p_rider_w: Any, p_em_w: Any, brake_n: Any, grade: Any,
+    headwind_mps: Any, cadence: CadenceFn, p: Params, rider: RiderModel,
+    fade_assist: bool = False, depth: int = 0,
+) -> Any:
+    """:func:`rk4_distance_step` of a batch ``y`` (4, batch), taken again in two halves
+    where a ride's speed changes by more than :data:`MAX_STEP_SPEED_CHANGE` of itself
+    (every ride of the batch then: the same steps for all)."""
+    y1 = rk4_distance_step(y, h_m, p_rider_w, p_em_w, brake_n, grade, headwind_mps, cadence,
+                           p, rider, fade_assist)
+    with np.errstate(invalid="ignore"):
+        jump = ~np.isfinite(y1[1]) | (np.abs(y1[1] - y[1]) > MAX_STEP_SPEED_CHANGE * y[1])
+    if depth >= MAX_STEP_HALVINGS or not np.any(jump):
+        return y1
+    half = 0.5 * h_m
+    args = (p_rider_w, p_em_w, brake_n, grade, headwind_mps, cadence, p, rider, fade_assist)
+    mid = halving_rk4_distance_step(y, half, *args, depth=depth + 1)
+    return halving_rk4_distance_step(mid, half, *args, depth=depth + 1)

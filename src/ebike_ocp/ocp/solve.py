@@ -13,7 +13,7 @@ import numpy as np
 
 from ebike_ocp.errors import InfeasibleError
 from ebike_ocp.mesh import MeshInputs, Road, collocation_scheme, mesh_inputs, mesh_on_nodes
-from ebike_ocp.model import motor_model, rider_model, smooth_cadence_radps
+from ebike_ocp.model import brake_power_w, motor_model, rider_model, smooth_cadence_radps
 from ebike_ocp.ocp import ipopt
 from ebike_ocp.ocp.budget import refinement_budget_stop
 from ebike_ocp.ocp.diagnostics import constraint_violations, describe_failure
@@ -254,7 +254,7 @@ def assist_and_brake_apart(route: Route, params: Params, road: Road, mesh: MeshI
         if not plan.converged or not np.any(stuck):
             break
         p_em = plan.column("p_em_w")[:-1]
-        brake_w = plan.column("brake_n")[:-1] * plan.column("v_mps")[:-1]
+        brake_w = brake_power_w(plan.column("brake_n")[:-1], plan.column("v_mps")[:-1])
         caps[stuck & (p_em >= brake_w), _BRAKE] = APART_CAP
         caps[stuck & (p_em < brake_w), _MOTORING] = APART_CAP
         apart = dataclasses.replace(solvers, tr=dataclasses.replace(solvers.tr,
