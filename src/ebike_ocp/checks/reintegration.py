@@ -19,7 +19,7 @@ from ebike_ocp.model import (
     rider_model,
 )
 from ebike_ocp.model.drivetrain import CADENCE_MODELS
-from ebike_ocp.model.integrate import rk4_distance_step
+from ebike_ocp.model.integrate import rk4_distance_step, stable_step_m
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
@@ -99,7 +99,11 @@ def integrate_plan(
     pr, pem, fb = (t[c].to_numpy(float) for c in ("p_rider_w", "p_em_w", "brake_n"))
     if road is None:  # the plan's own segments as the road
         road = Road(x, t["grade"].to_numpy(float)[:-1], _headwinds(plan, params)[:-1])
-    steps = road.steps(x, step_m)  # cut at the road's cell edges: no step straddles a grade
+    # cut at the road's cell edges (no step straddles a grade), and at walking pace on a
+    # ramp no longer than RK4 rides stably
+    v = t["v_mps"].to_numpy(float)
+    steps = road.steps(x, np.minimum(step_m, stable_step_m(
+        np.minimum(v[:-1], v[1:]), (pr + pem)[:-1], params)))
     n_steps, seg, k_in = steps.count, steps.owner, steps.index_in_interval
 
     rider = rider_model(params)

@@ -86,11 +86,12 @@ class Road:
         i = np.clip(np.searchsorted(self.edges_m, x_m, side="right") - 1, 0, len(self.grade) - 1)
         return self.grade[i], self.headwind_mps[i]
 
-    def steps(self, nodes_m: np.ndarray, step_m: float) -> RoadSteps:
+    def steps(self, nodes_m: np.ndarray, step_m: float | np.ndarray) -> RoadSteps:
         """The steps that ride each interval between ``nodes_m`` (increasing) on this road:
         the interval cut at the road's cell edges, each piece in equal steps of at most
-        ``step_m``, each with its cell's grade and headwind. (A step whose midpoint samples
-        the road would ride the wrong grade for part of any step across an edge.)"""
+        ``step_m`` (m: one for all, or one per interval), each with its cell's grade and
+        headwind. (A step whose midpoint samples the road would ride the wrong grade for
+        part of any step across an edge.)"""
         x = np.asarray(nodes_m, dtype=float)
         n = len(x) - 1
         edges = self.edges_m[(self.edges_m > x[0]) & (self.edges_m < x[-1])]
@@ -100,7 +101,8 @@ class Road:
         cuts = np.union1d(x, edges[gap > SAME_POINT_M])  # no sliver between edge and node
         length = np.diff(cuts)
         owner = np.clip(np.searchsorted(x, cuts[:-1], side="right") - 1, 0, n - 1)
-        parts = np.maximum(1, np.ceil(length / step_m - 1e-9)).astype(int)
+        longest = np.broadcast_to(np.asarray(step_m, dtype=float), (n,))[owner]
+        parts = np.maximum(1, np.ceil(length / longest - 1e-9)).astype(int)
         grade, wind = self.at(cuts[:-1] + 0.5 * length)
         step_owner = np.repeat(owner, parts)
         return RoadSteps(h_m=np.repeat(length / parts, parts), grade=np.repeat(grade, parts),

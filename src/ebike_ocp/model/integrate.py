@@ -142,6 +142,22 @@ def rk4_distance_step(
 MAX_STEP_SPEED_CHANGE = 0.25
 MAX_STEP_HALVINGS = 6
 
+#: :func:`stable_step_m`'s shortest step, m (a ride at a standstill is flagged, not stepped).
+MIN_STABLE_STEP_M = 0.05
+
+
+def stable_step_m(v_mps: Any, p_wheel_w: Any, p: Params) -> np.ndarray:
+    """The longest RK4 step in distance, m, that rides the power term of dv/dx = P / (m v^2)
+    - F / (m v) well inside RK4's stability: its rate's derivative is -2 P / (m v^3), and
+    steps of at most m v^3 / |P| keep h times it within 2 (RK4 is unstable past 2.79; the
+    resistances only add stiffness at speed, where the steps are short anyway). ``v_mps``:
+    the slowest speed of the ride, ``p_wheel_w``: the power held at the wheel (rider plus
+    motor); at least :data:`MIN_STABLE_STEP_M`. The trained amateur at 300 W and 1.5 m/s on
+    a 19 % ramp: 1.2 m; a 4 m step there ends 0.09 m/s off, a 5 m one diverges."""
+    v = np.maximum(np.asarray(v_mps, dtype=float), V_FLOOR_MPS)
+    power = np.maximum(np.abs(np.asarray(p_wheel_w, dtype=float)), 1e-9)
+    return np.maximum(p.total_mass_kg * v**3 / power, MIN_STABLE_STEP_M)
+
 
 def halving_rk4_distance_step(
     y: np.ndarray, h_m: Any, p_rider_w: Any, p_em_w: Any, brake_n: Any, grade: Any,

@@ -16,7 +16,7 @@ import numpy as np
 
 from ebike_ocp.mesh import MeshInputs, Road
 from ebike_ocp.model import brake_power_w, rider_model, smooth_cadence_radps
-from ebike_ocp.model.integrate import rk4_distance_step
+from ebike_ocp.model.integrate import rk4_distance_step, stable_step_m
 from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.transcription import Transcription
 from ebike_ocp.params import Params
@@ -61,7 +61,10 @@ def ride_intervals(plan: Plan, params: Params, road: Road, *, step_m: float = AU
     fade = "p_motor_command_w" in t.columns
     if fade:
         pem = np.where(pem < 0.0, pem, t["p_motor_command_w"].to_numpy(float)[:-1])
-    steps = ride_steps(x, road, step_m)
+    v = t["v_mps"].to_numpy(float)
+    # at walking pace on a ramp the audit's steps shorten to what RK4 rides stably
+    steps = ride_steps(x, road, np.minimum(step_m, stable_step_m(
+        np.minimum(v[:-1], v[1:]), pr + t["p_em_w"].to_numpy(float)[:-1], params)))
     order = np.argsort(-steps.count, kind="stable")
     h, grade, wind = (a[:, order] for a in (steps.h_m, steps.grade, steps.headwind_mps))
     pr, pem, fb = pr[order], pem[order], fb[order]
@@ -97,9 +100,10 @@ class RideSteps:
     count: np.ndarray
 
 
-def ride_steps(nodes_m: np.ndarray, road: Road, step_m: float) -> RideSteps:
+def ride_steps(nodes_m: np.ndarray, road: Road, step_m: float | np.ndarray) -> RideSteps:
     """The steps that ride each interval between ``nodes_m`` on ``road``
-    (:meth:`~ebike_ocp.mesh.Road.steps`), an interval a column."""
+    (:meth:`~ebike_ocp.mesh.Road.steps`, ``step_m`` one or one per interval), an interval a
+    column."""
     flat = road.steps(nodes_m, step_m)
     row, n = flat.index_in_interval, len(flat.count)
     out = [np.zeros((int(flat.count.max()), n)) for _ in range(3)]
