@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ebike_ocp.model.motor import no_drive
 from ebike_ocp.model.motor_thermal import derate_factor, temperature_series_c
 from ebike_ocp.params.motor_thermal import (
     DEFAULT_MOTOR_THERMAL,
@@ -89,7 +90,7 @@ def attach_motor_heat(table: Any, summary: dict) -> Any:
     if not rated or not np.isfinite(rated) or rated <= 0 or len(table) < 2:
         return table
     peak = motor.get("p_motoring_max_w", np.inf)
-    if peak <= 0 and motor.get("p_regen_max_w", np.inf) <= 0:
+    if no_drive(peak, motor.get("p_regen_max_w", np.inf)):
         return table  # a bicycle without a motor: no current, no heat to speak of
     own = table["motor_temp_c"].to_numpy() if "motor_temp_c" in table else None
     temp, info = motor_heat(table["time_s"].to_numpy(), table["p_em_w"].to_numpy(), rated,

@@ -38,6 +38,12 @@ from ebike_ocp.model.battery import (
 from ebike_ocp.params import Motor, Params
 
 
+def no_drive(p_motoring_max_w: float, p_regen_max_w: float) -> bool:
+    """True for a motor that can neither motor nor regenerate (both limits, W, 0 or less): a
+    bicycle. The one test of it (the NLP's IPOPT options, the heat figures of any plan)."""
+    return p_motoring_max_w <= 0.0 and p_regen_max_w <= 0.0
+
+
 class MotorModel(ABC):
     """A motor with its battery, bound to the parameters ``p`` (section ``p.motor``)."""
 

@@ -126,7 +126,9 @@ def options(overrides: dict[str, Any] | None = None, *, rider_model: str | None 
 
 def motorless(params: Params) -> bool:
     """True for a bicycle whose motor can neither motor nor regenerate (both limits 0)."""
-    return params.motor.p_motoring_max_w <= 0.0 and params.motor.p_regen_max_w <= 0.0
+    from ebike_ocp.model.motor import no_drive  # here: the options are read without NumPy
+
+    return no_drive(params.motor.p_motoring_max_w, params.motor.p_regen_max_w)
 
 
 def status_of(return_status: str) -> str:
