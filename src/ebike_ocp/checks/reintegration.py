@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ebike_ocp.mesh import Road
+from ebike_ocp.mesh.road import RoadSteps
 from ebike_ocp.model import (
     motor_model,
     pedal_force_n,
@@ -61,6 +62,17 @@ _SUMMARY_NAMES = {"travel_time_s": "integrated_travel_time_s",
                   "substeps": "substeps_per_segment"}
 
 
+def _steps(plan: Plan, params: Params, road: Road, step_m: float) -> RoadSteps:
+    """The re-integration's steps: each segment cut at the road's cell edges (no step
+    straddles a grade), in steps of at most ``step_m`` and, at walking pace on a ramp, of
+    at most what RK4 rides stably (:func:`~ebike_ocp.model.integrate.stable_step_m`)."""
+    t = plan.table
+    v = t["v_mps"].to_numpy(float)
+    wheel_w = (t["p_rider_w"] + t["p_em_w"]).to_numpy(float)
+    return road.steps(t["distance_m"].to_numpy(float), np.minimum(step_m, stable_step_m(
+        np.minimum(v[:-1], v[1:]), wheel_w[:-1], params)))
+
+
 def integrate_plan(
     plan: Plan,
     params: Params,
@@ -99,11 +111,7 @@ def integrate_plan(
     pr, pem, fb = (t[c].to_numpy(float) for c in ("p_rider_w", "p_em_w", "brake_n"))
     if road is None:  # the plan's own segments as the road
         road = Road(x, t["grade"].to_numpy(float)[:-1], _headwinds(plan, params)[:-1])
-    # cut at the road's cell edges (no step straddles a grade), and at walking pace on a
-    # ramp no longer than RK4 rides stably
-    v = t["v_mps"].to_numpy(float)
-    steps = road.steps(x, np.minimum(step_m, stable_step_m(
-        np.minimum(v[:-1], v[1:]), (pr + pem)[:-1], params)))
+    steps = _steps(plan, params, road, step_m)
     n_steps, seg, k_in = steps.count, steps.owner, steps.index_in_interval
 
     rider = rider_model(params)
