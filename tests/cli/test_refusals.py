@@ -133,3 +133,11 @@ def test_an_infeasible_solve_follows_the_same_header_in_optimize_and_dp(
     assert [x.split(" ")[0] for x in lines] == ["bike", "goal", "rider:"]
     assert "final SOC >= 1" in lines[1]
     assert printed["dp"] == printed["optimize"]
+
+
+def test_a_kernel_thread_count_out_of_range_is_refused(short_climb_csv: Path, tmp_path: Path,
+                                                       capsys) -> None:
+    out = tmp_path / "o"
+    err = refused(["dp", str(short_climb_csv), "--threads", "0", "--out", str(out)], capsys)
+    assert "--threads must lie in 1..256, got 0" in err
+    assert not out.exists()

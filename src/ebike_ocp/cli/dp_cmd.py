@@ -6,7 +6,7 @@ import contextlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -30,8 +30,11 @@ STAGE_LABELS = {
 }
 
 
-def kernel_compile_notice() -> str | None:
-    """A line to print when numba will compile the DP kernels now (no cache yet), else None.
+def kernel_compile_notice(settings: DPSettings | None = None) -> str | None:
+    """A line to print when numba will compile a DP kernel now (no cache yet), else None: the
+    kernels a backward pass with ``settings`` runs (``dp.backward_pass.kernels_for``: on a
+    machine of 2 cores the one-thread kernel alone, whose cache the parallel one's does not
+    stand for).
 
     The first DP run on a machine compiles for about 10-20 s before the first bar moves;
     numba caches the result beside the module (or under NUMBA_CACHE_DIR).
@@ -39,23 +42,28 @@ def kernel_compile_notice() -> str | None:
     import numba
 
     from ebike_ocp.dp import kernel
+    from ebike_ocp.dp.backward_pass import kernels_for
 
-    if kernel.backward_stage.signatures:
-        return None  # already compiled in this process
-    pattern = "kernel.backward_stage-*.nbi"
     cache_dir = numba.config.CACHE_DIR
     folder = Path(cache_dir) if cache_dir else Path(kernel.__file__).parent / "__pycache__"
-    if folder.is_dir() and any(folder.rglob(pattern)):
+
+    def ready(compiled: Any) -> bool:
+        if compiled.signatures:
+            return True  # already compiled in this process
+        pattern = f"kernel.{compiled.py_func.__qualname__}-*.nbi"
+        return folder.is_dir() and any(folder.rglob(pattern))
+
+    if all(ready(k) for k in kernels_for(settings or DPSettings())):
         return None
     return ("compiling the DP kernels with numba (first run only, about 10-20 s; cached "
             "afterwards)")
 
 
-def announce_kernel_compilation() -> None:
+def announce_kernel_compilation(settings: DPSettings | None = None) -> None:
     """Print :func:`kernel_compile_notice` on stderr when there is one (not with --quiet)."""
     if is_quiet():
         return
-    text = kernel_compile_notice()
+    text = kernel_compile_notice(settings)
     if text:
         notice(text)
 
@@ -98,18 +106,25 @@ class GridOptions:
     drivetrain: Annotated[str, typer.Option(
         "--drivetrain", help="Cadence model: smooth (as the NLP) or gears.")] = "smooth"
 
-    def settings(self, *, soc_final: float | None, max_memory_mb: float | None) -> DPSettings:
-        """The DP's settings: this grid, the lower bound on the final SOC and the memory cap."""
+    def settings(self, *, soc_final: float | None, max_memory_mb: float | None,
+                 threads: int | None = None) -> DPSettings:
+        """The DP's settings: this grid, the lower bound on the final SOC, the memory cap and
+        the kernel's threads (None: by the machine)."""
         return DPSettings(
             dx_m=self.dx, dv_mps=self.dv, dsof=self.dsof, dsoc=self.dsoc,
             dp_rider_w=self.dp_rider, drivetrain=self.drivetrain, soc_final_min=soc_final,
-            max_memory_mb=max_memory_mb,
+            max_memory_mb=max_memory_mb, threads=threads,
         )
 
 
 # The DP's own options beside the grid (the table, the memory cap)
 _SaveTable = Annotated[Path, typer.Option(
     "--save-table", help="Also write the value function (npz) for feedback use.")]
+_Threads = Annotated[int, typer.Option(
+    "--threads", help="Threads of the backward pass's kernel (default: one on a machine of "
+                      "2 cores or fewer, where the other prepares the next stage; else "
+                      "measured as it runs). On an idle 2-core machine whose vector units are "
+                      "narrow (AVX2) 2 is about 30 % faster; on a loaded one it is slower.")]
 _MaxMemory = Annotated[float, typer.Option(
     "--max-memory-mb", help="Refuse a grid whose memory estimate exceeds this, MB (default: "
                             "80 % of the memory available).")]
@@ -130,6 +145,7 @@ def dp(
     out: OutOption = Path("out"),
     save_table: _SaveTable = None,
     max_memory_mb: _MaxMemory = None,
+    threads: _Threads = None,
     plan_run: PlanRunOptions,
     quiet: QuietOption = False,
 ) -> None:
@@ -138,7 +154,8 @@ def dp(
     from ebike_ocp.plan.goal import RideGoal
 
     plan_run.check(out, "dp")
-    settings = grid.settings(soc_final=soc_final, max_memory_mb=max_memory_mb)
+    settings = grid.settings(soc_final=soc_final, max_memory_mb=max_memory_mb,
+                             threads=threads)
     extras = {"table": save_table} if save_table is not None else {}
     with result_set(out, extras=extras, extra_options={"table": "--save-table"},
                     command="dp", result_files=_PLAN_FILES) as rs:
@@ -150,7 +167,7 @@ def dp(
         from ebike_ocp.dp import STAGES, solve_route_dp  # numba: once the inputs are checked
 
         assert set(STAGE_LABELS) == set(STAGES)
-        announce_kernel_compilation()
+        announce_kernel_compilation(settings)
         with stage_progress() as progress:
             result, windy = day.ride(
                 params, lambda r: solve_route_dp(r, params, settings, progress=progress),

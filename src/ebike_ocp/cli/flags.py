@@ -35,6 +35,7 @@ FLAGS: dict[str, str] = {
     "dp.dsoc": "--dsoc",
     "dp.dp_rider_w": "--dp-rider",
     "dp.max_memory_mb": "--max-memory-mb",
+    "dp.threads": "--threads",
     "ride_day.start": "--start",
     "ride_day.wind": "--wind",
     "params.ebike": "--ebike",

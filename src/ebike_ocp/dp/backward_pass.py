@@ -208,6 +208,25 @@ def padded_rows(v_next: np.ndarray, S: np.ndarray, Sf: np.ndarray,
 ONE_THREAD_UP_TO_CORES = 2
 
 
+def fixed_kernel_threads(settings: DPSettings) -> int | None:
+    """The backward kernel's threads when they are fixed before the pass (``settings.threads``,
+    or one on :data:`ONE_THREAD_UP_TO_CORES` cores or fewer); None: measured as it runs
+    (:class:`_ThreadChoice`)."""
+    if settings.threads is not None:
+        return settings.threads
+    return 1 if usable_cores() <= ONE_THREAD_UP_TO_CORES else None
+
+
+def kernels_for(settings: DPSettings) -> tuple[Any, ...]:
+    """The compiled kernels a backward pass with ``settings`` may call: the one-thread kernel
+    on one thread, the parallel one on more, both where the choice is measured."""
+    threads = fixed_kernel_threads(settings)
+    if threads == 1:
+        return (backward_stage_one_thread,)
+    return (backward_stage,) if threads is not None else (backward_stage_one_thread,
+                                                            backward_stage)
+
+
 class _ThreadChoice:
     """Threads for the kernel. A fixed number, or (None) the faster of one thread and all
     cores, measured on a few stages with each and measured again after :data:`RECHECK`
@@ -301,8 +320,7 @@ class StageSolver:
         # for it
         cores = usable_cores()
         self.prefetch = cores > 1
-        self.threads = _ThreadChoice(settings.threads if settings.threads is not None
-                                     else 1 if cores <= ONE_THREAD_UP_TO_CORES else None)
+        self.threads = _ThreadChoice(fixed_kernel_threads(settings))
         self._last_start: float | None = None  # perf_counter at the last stage's start
 
     def band(self, i: int) -> int:

@@ -126,7 +126,7 @@ class DPSettings:
             raise InputError(f"forward_candidates must lie in 1..64, got "
                              f"{self.forward_candidates}")
         if self.threads is not None and not 1 <= self.threads <= 256:
-            raise InputError(f"threads must lie in 1..256, got {self.threads}")
+            raise InputError.bad_value("dp.threads", self.threads, "must lie in 1..256")
         if self.keep_value_mb is not None and not (
                 isinstance(self.keep_value_mb, int | float) and self.keep_value_mb >= 0):
             raise InputError(f"keep_value_mb must be a size >= 0 MB, got {self.keep_value_mb!r}")
