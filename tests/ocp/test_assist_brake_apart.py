@@ -46,6 +46,9 @@ def test_a_plan_that_assisted_against_the_brake_no_longer_does(apart) -> None:
     res = apart
     rounds = res.plan.summary["mesh_refinement"]
     assert res.plan.converged and _fights(res.plan) == 0
+    # on a full battery the windows' held ends left the charge nowhere to go: the fight moved
+    # inside its window, and the whole mesh was solved again
+    assert any(r["warm_start"].startswith("windows, assist and brake apart") for r in rounds)
     assert rounds[-1]["warm_start"].startswith("primal-dual, assist and brake apart")
     assert rounds[-1]["intervals_assist_while_braking"] == 0
     assert rounds[-1]["intervals_over_v_max"] == 0  # the cap still holds between the rows
@@ -54,6 +57,20 @@ def test_a_plan_that_assisted_against_the_brake_no_longer_does(apart) -> None:
     assert res.plan.travel_time_s == pytest.approx(rounds[-2]["travel_time_s"], rel=1e-4)
     # the result's transcription is the NLP's own (its caps were that pass's)
     assert res.transcription.control_caps is None
+
+
+def test_with_room_in_the_battery_windows_keep_them_apart(capped_descent) -> None:
+    # started at 70 % the charge the caps save stays in the battery: one pass in a window
+    # around the interval, the rest of the plan kept
+    route, p = capped_descent
+    res = solve_route(route, p.replace(initial={"soc": 0.7}), OcpSettings())
+    rounds = res.plan.summary["mesh_refinement"]
+    assert res.plan.converged and _fights(res.plan) == 0
+    assert rounds[-2]["intervals_assist_while_braking"] >= 1
+    assert rounds[-1]["warm_start"].startswith("windows, assist and brake apart")
+    assert rounds[-1]["windows"]["intervals"] < rounds[-1]["n_intervals"]
+    assert rounds[-1]["intervals_over_v_max"] == 0
+    assert res.plan.travel_time_s == pytest.approx(rounds[-2]["travel_time_s"], rel=1e-4)
 
 
 def test_without_the_pass_the_plan_assists_against_the_brake(capped_descent,

@@ -41,7 +41,7 @@ from ebike_ocp.ocp.transcription import (
     travel_time_s,
     variable_bounds,
 )
-from ebike_ocp.ocp.windows import solve_in_windows, windows_on
+from ebike_ocp.ocp.windows import Window, WindowedSolve, solve_in_windows, windows_on
 from ebike_ocp.params import Params, ebike_summary
 from ebike_ocp.plan.assist_modes import add_assist_modes
 from ebike_ocp.plan.goal import RideGoal, battery_used_wh, rider_work_j
@@ -248,9 +248,12 @@ def assist_and_brake_apart(route: Route, params: Params, road: Road, mesh: MeshI
     it converges (a pass of its own in ``mesh_refinement``); else the plan before it."""
     caps = np.full((mesh.n_intervals, N_CONTROLS), np.inf)
     uncut = ~splittable(mesh, road, settings)
-    for k in range(APART_PASSES):
+    windows = in_windows(params, settings)  # until a pass in windows leaves a fight
+    whole, first = 0, True
+    while whole < APART_PASSES:
         # the passes after the first take every interval the ones before moved a fight to
-        stuck = audit.fights & (uncut if k == 0 else True)
+        stuck = audit.fights & (uncut if first else True)
+        first = False
         if not plan.converged or not np.any(stuck):
             break
         p_em = plan.column("p_em_w")[:-1]
@@ -259,19 +262,48 @@ def assist_and_brake_apart(route: Route, params: Params, road: Road, mesh: MeshI
         caps[stuck & (p_em < brake_w), _MOTORING] = APART_CAP
         apart = dataclasses.replace(solvers, tr=dataclasses.replace(solvers.tr,
                                                                     control_caps=caps.copy()))
-        raw = passed.raw
-        tried = solve_pass(apart, mesh, x_initial, settings,
-                           start=_Warm(raw["w"], raw["lam_x"], raw["lam_g"]),
-                           max_time_passes=(1 if passed.time_reference is None
-                                            else TIME_REFERENCE_MAX_PASSES))
+        tried, windowed = _kept_apart(apart, mesh, passed, stuck, x_initial, settings, windows)
+        whole += int(not windowed)
         kept = make_plan(apart.tr, mesh, tried.raw, route, settings)
         if not kept.converged:
             break
-        tried.warm_start = f"primal-dual, assist and brake apart in {int(stuck.sum())}"
         solvers, passed, plan = apart, tried, kept
         audit = audit_between_rows(plan, params, road, mesh, settings, near_cap=False)
         rounds.append(_round_record(mesh, plan, passed, audit))
+        # a window's ends hold the charge the plan had there: where the battery has no room
+        # for what the caps save, the fight only moves inside the window (the start of
+        # mt-tam-climb on a full battery); the whole mesh can spend it elsewhere
+        windows = windows and not np.any(audit.fights)
     return solvers, passed, plan
+
+
+def _kept_apart(apart: _Solvers, mesh: MeshInputs, passed: _Pass, stuck: np.ndarray,
+                x_initial: np.ndarray, settings: OcpSettings, windows: bool
+                ) -> tuple[_Pass, bool]:
+    """``passed``'s mesh solved again warm under ``apart``'s control caps: with ``windows``,
+    in windows around the ``stuck`` intervals (the mesh's other intervals keep their answer,
+    as a refinement's do), the elapsed-time fixed point closed after them where it is open;
+    else, or where a window fails, the whole mesh. True with the pass where it was in
+    windows."""
+    raw = passed.raw
+    start = _Warm(raw["w"], raw["lam_x"], raw["lam_g"])
+    label = f"assist and brake apart in {int(stuck.sum())}"
+    if windows:
+        reference = raw.get("elapsed_s")
+        done = _solved_in_windows(apart, mesh, windows_on(mesh, stuck, mesh), start,
+                                  reference, x_initial, settings)
+        if done.success:
+            kept = _windows_pass(apart.tr, mesh, done, reference, 0.0, f"windows, {label}")
+            if _fixed_point_open(kept):
+                closed = _fixed_point_closed(apart, mesh, x_initial, settings, kept)
+                closed.warm_start = f"primal-dual, {label} (windows, then the fixed point)"
+                return closed, True
+            return kept, True
+    whole = solve_pass(apart, mesh, x_initial, settings, start=start,
+                       max_time_passes=(1 if passed.time_reference is None
+                                        else TIME_REFERENCE_MAX_PASSES))
+    whole.warm_start = f"primal-dual, {label}"
+    return whole, False
 
 
 def _terrain_failure(passed: _Pass, start: CoarseStart | None, settings: OcpSettings,
@@ -656,19 +688,13 @@ def refined_in_windows(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine:
     """The refined mesh ``fine`` solved only in windows around the intervals ``audit`` cut,
     their ends held (:mod:`ebike_ocp.ocp.windows`); the whole refined mesh, as
     :func:`refined_pass`, where a window fails."""
-    p = solvers.tr.params
     raw = passed.raw
     fine_solvers, start = _carried_onto(solvers, mesh, raw, fine, settings)
-    tr = fine_solvers.tr
     old_ref = raw.get("elapsed_s")
     reference = (None if old_ref is None
                  else np.interp(fine.nodes_m[1:], mesh.nodes_m[1:], np.asarray(old_ref)))
-    lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min, settings.sof_max)
-    lbg, ubg = constraint_bounds(tr)
-    par = tr.parameters_on(fine, elapsed_s=reference)
-    done = solve_in_windows(tr, fine, windows_on(mesh, audit.split, fine), vars(start),
-                            {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}, reference, par,
-                            settings, lambda n: _build(p, settings, n, solvers.warm))
+    done = _solved_in_windows(fine_solvers, fine, windows_on(mesh, audit.split, fine), start,
+                              reference, x_initial, settings)
     if not done.success:  # the whole refined mesh, from the same start
         again = solve_pass(fine_solvers, fine, x_initial, settings, start=start)
         again.raw["solve_time_s"] += done.raw["solve_time_s"]
@@ -676,11 +702,35 @@ def refined_in_windows(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine:
             again, iterations=again.iterations + done.iterations,
             build_time_s=again.build_time_s + done.build_time_s,
             warm_start=f"primal-dual (windows failed: {done.raw['return_status']})")
-    done.raw["g"] = constraint_values(tr, done.raw["w"], par)
-    info = _windows_fixed_point(tr, fine, done.raw, reference)
-    return fine_solvers, _Pass(done.raw, done.iterations, info,
-                               tr.build_time_s + done.build_time_s, "windows (ends held)",
-                               _reference_of(tr, fine, done.raw["w"]), windows=done.record)
+    return fine_solvers, _windows_pass(fine_solvers.tr, fine, done, reference,
+                                       fine_solvers.tr.build_time_s)
+
+
+def _solved_in_windows(solvers: _Solvers, mesh: MeshInputs, windows: list[Window],
+                       start: _Warm, reference: np.ndarray | None, x_initial: np.ndarray,
+                       settings: OcpSettings) -> WindowedSolve:
+    """``mesh``'s NLP (``solvers.tr``, its control caps included) solved in ``windows`` from
+    ``start``, the rest kept (:func:`~ebike_ocp.ocp.windows.solve_in_windows`), the constraint
+    values of the stitched answer in its ``raw``."""
+    tr = solvers.tr
+    lbx, ubx = variable_bounds(tr, x_initial, settings.soc_final_min, settings.sof_max)
+    lbg, ubg = constraint_bounds(tr)
+    par = tr.parameters_on(mesh, elapsed_s=reference)
+    done = solve_in_windows(tr, mesh, windows, vars(start),
+                            {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}, reference, par,
+                            settings, lambda n: _build(tr.params, settings, n, solvers.warm))
+    if done.success:
+        done.raw["g"] = constraint_values(tr, done.raw["w"], par)
+    return done
+
+
+def _windows_pass(tr: Transcription, mesh: MeshInputs, done: WindowedSolve,
+                  reference: np.ndarray | None, build_time_s: float,
+                  how: str = "windows (ends held)") -> _Pass:
+    """A converged :func:`_solved_in_windows` as a pass of the pipeline."""
+    return _Pass(done.raw, done.iterations, _windows_fixed_point(tr, mesh, done.raw, reference),
+                 build_time_s + done.build_time_s, how, _reference_of(tr, mesh, done.raw["w"]),
+                 windows=done.record)
 
 
 def constraint_values(tr: Transcription, w: np.ndarray, par: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ converges that fixed point on the mesh first (:func:`ebike_ocp.ocp.solve.solve_r
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -174,6 +175,8 @@ def _solve_window(tr: Transcription, grades: np.ndarray, win: Window,
     stitched so far; ``grades``: its collocation points'): IPOPT's raw result on the
     window's NLP and its build time."""
     trw = build(win.n_intervals)
+    if tr.control_caps is not None:  # the whole NLP's caps on the window's intervals
+        trw = dataclasses.replace(trw, control_caps=tr.control_caps[win.first:win.end])
     node = tr.node_state_slice(win.first)
     w0 = tr.span(now["w"], win.first, win.end)
     lam_x0 = tr.span(now["lam_x"], win.first, win.end)
