@@ -20,7 +20,7 @@ from ebike_ocp.model import (
     rider_model,
 )
 from ebike_ocp.model.drivetrain import CADENCE_MODELS
-from ebike_ocp.model.integrate import rk4_distance_step, stable_step_m
+from ebike_ocp.model.integrate import interval_steps_m, rk4_distance_step
 from ebike_ocp.params import Params
 from ebike_ocp.plan.plan import Plan
 from ebike_ocp.routes import Route
@@ -65,12 +65,11 @@ _SUMMARY_NAMES = {"travel_time_s": "integrated_travel_time_s",
 def _steps(plan: Plan, params: Params, road: Road, step_m: float) -> RoadSteps:
     """The re-integration's steps: each segment cut at the road's cell edges (no step
     straddles a grade), in steps of at most ``step_m`` and, at walking pace on a ramp, of
-    at most what RK4 rides stably (:func:`~ebike_ocp.model.integrate.stable_step_m`)."""
+    at most what RK4 rides stably (:func:`~ebike_ocp.model.integrate.interval_steps_m`)."""
     t = plan.table
-    v = t["v_mps"].to_numpy(float)
-    wheel_w = (t["p_rider_w"] + t["p_em_w"]).to_numpy(float)
-    return road.steps(t["distance_m"].to_numpy(float), np.minimum(step_m, stable_step_m(
-        np.minimum(v[:-1], v[1:]), wheel_w[:-1], params)))
+    wheel_w = (t["p_rider_w"] + t["p_em_w"]).to_numpy(float)[:-1]
+    return road.steps(t["distance_m"].to_numpy(float),
+                      interval_steps_m(t["v_mps"].to_numpy(float), wheel_w, step_m, params))
 
 
 def integrate_plan(

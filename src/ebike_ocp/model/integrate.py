@@ -159,6 +159,15 @@ def stable_step_m(v_mps: Any, p_wheel_w: Any, p: Params) -> np.ndarray:
     return np.maximum(p.total_mass_kg * v**3 / power, MIN_STABLE_STEP_M)
 
 
+def interval_steps_m(v_nodes_mps: Any, p_wheel_w: Any, step_m: float, p: Params) -> np.ndarray:
+    """Each interval's longest RK4 step, m, between nodes whose speeds are ``v_nodes_mps``
+    (N + 1) under the wheel power held over it (``p_wheel_w``, N): ``step_m``, or at walking
+    pace :func:`stable_step_m` at the interval's slower end (the audit's and the
+    re-integration's rides of a plan)."""
+    v = np.asarray(v_nodes_mps, dtype=float)
+    return np.minimum(step_m, stable_step_m(np.minimum(v[:-1], v[1:]), p_wheel_w, p))
+
+
 def halving_rk4_distance_step(
     y: np.ndarray, h_m: Any, p_rider_w: Any, p_em_w: Any, brake_n: Any, grade: Any,
     headwind_mps: Any, cadence: CadenceFn, p: Params, rider: RiderModel,

@@ -16,7 +16,7 @@ import numpy as np
 
 from ebike_ocp.mesh import MeshInputs, Road
 from ebike_ocp.model import brake_power_w, rider_model, smooth_cadence_radps
-from ebike_ocp.model.integrate import rk4_distance_step, stable_step_m
+from ebike_ocp.model.integrate import interval_steps_m, rk4_distance_step
 from ebike_ocp.ocp.settings import OcpSettings
 from ebike_ocp.ocp.transcription import Transcription
 from ebike_ocp.params import Params
@@ -61,10 +61,9 @@ def ride_intervals(plan: Plan, params: Params, road: Road, *, step_m: float = AU
     fade = "p_motor_command_w" in t.columns
     if fade:
         pem = np.where(pem < 0.0, pem, t["p_motor_command_w"].to_numpy(float)[:-1])
-    v = t["v_mps"].to_numpy(float)
     # at walking pace on a ramp the audit's steps shorten to what RK4 rides stably
-    steps = ride_steps(x, road, np.minimum(step_m, stable_step_m(
-        np.minimum(v[:-1], v[1:]), pr + t["p_em_w"].to_numpy(float)[:-1], params)))
+    steps = ride_steps(x, road, interval_steps_m(
+        t["v_mps"].to_numpy(float), pr + t["p_em_w"].to_numpy(float)[:-1], step_m, params))
     order = np.argsort(-steps.count, kind="stable")
     h, grade, wind = (a[:, order] for a in (steps.h_m, steps.grade, steps.headwind_mps))
     pr, pem, fb = pr[order], pem[order], fb[order]
