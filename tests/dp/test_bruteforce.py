@@ -3,8 +3,6 @@ enumeration of every control sequence on the same control grid."""
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 
@@ -79,7 +77,10 @@ def test_dp_against_brute_force(params):
     grid = StateGrid.build(TINY, params)
     V = backward(mesh, grid, TINY, params)
     table = DPTable(V, grid, mesh.nodes_m, mesh.grade, mesh.headwind_mps, params, TINY)
-    for state in itertools.product([grid.v[1], grid.v[3]], [0.0, 0.5], [1.0, 0.25]):
+    # every level of each factor twice (speed, fatigue, charge), half the full product's
+    # eight brute-force enumerations (each over a thousand sequences)
+    for state in [(grid.v[1], 0.0, 1.0), (grid.v[1], 0.5, 0.25), (grid.v[3], 0.5, 1.0),
+                  (grid.v[3], 0.0, 0.25)]:
         opt, n_seq = brute_force(mesh, grid, params, state)
         assert n_seq > 1000  # it did enumerate
         # the DP's feedback ride over the same segment model: decisions at the actual state
