@@ -288,6 +288,7 @@ def _kept_apart(apart: _Solvers, mesh: MeshInputs, passed: _Pass, stuck: np.ndar
     raw = passed.raw
     start = _Warm(raw["w"], raw["lam_x"], raw["lam_g"])
     label = f"assist and brake apart in {int(stuck.sum())}"
+    done = None
     if windows:
         reference = raw.get("elapsed_s")
         done = _solved_in_windows(apart, mesh, windows_on(mesh, stuck, mesh), start,
@@ -303,7 +304,8 @@ def _kept_apart(apart: _Solvers, mesh: MeshInputs, passed: _Pass, stuck: np.ndar
                        max_time_passes=(1 if passed.time_reference is None
                                         else TIME_REFERENCE_MAX_PASSES))
     whole.warm_start = f"primal-dual, {label}"
-    return whole, False
+    return (whole if done is None else _after_failed_windows(whole, done, whole.warm_start),
+            False)
 
 
 def _terrain_failure(passed: _Pass, start: CoarseStart | None, settings: OcpSettings,
@@ -697,13 +699,19 @@ def refined_in_windows(solvers: _Solvers, mesh: MeshInputs, passed: _Pass, fine:
                               reference, x_initial, settings)
     if not done.success:  # the whole refined mesh, from the same start
         again = solve_pass(fine_solvers, fine, x_initial, settings, start=start)
-        again.raw["solve_time_s"] += done.raw["solve_time_s"]
-        return fine_solvers, dataclasses.replace(
-            again, iterations=again.iterations + done.iterations,
-            build_time_s=again.build_time_s + done.build_time_s,
-            warm_start=f"primal-dual (windows failed: {done.raw['return_status']})")
+        return fine_solvers, _after_failed_windows(again, done, "primal-dual")
     return fine_solvers, _windows_pass(fine_solvers.tr, fine, done, reference,
                                        fine_solvers.tr.build_time_s)
+
+
+def _after_failed_windows(again: _Pass, done: WindowedSolve, how: str) -> _Pass:
+    """The whole mesh's pass ``again`` after windows that failed (``done``), their
+    iterations, build and solve time counted in it."""
+    again.raw["solve_time_s"] += done.raw["solve_time_s"]
+    return dataclasses.replace(
+        again, iterations=again.iterations + done.iterations,
+        build_time_s=again.build_time_s + done.build_time_s,
+        warm_start=f"{how} (windows failed: {done.raw['return_status']})")
 
 
 def _solved_in_windows(solvers: _Solvers, mesh: MeshInputs, windows: list[Window],
